@@ -1,0 +1,133 @@
+"""Wheel slip and wind (paper eq. 23-25 and 39).
+
+Slip follows eq. 24 in ratio form: longitudinal slip v_t = k_t v and lateral slip v_s = k_s v, with
+v the applied forward speed and constant ratios per episode. The angular slip omega_s is a constant
+rate per episode, as the paper's scenario gives it (eq. 39: omega_s = 2 rad/s), not kappa_1 v as
+eq. 24 would have it (README, assumptions).
+
+Wind is a sum of K sinusoids, p(t) = sum_k (A_xk, A_yk) cos(W_k t + phi_k) [m/s]; the paper's
+p_x = p_y = 3 cos(2 t) (eq. 39) is one component with A_x = A_y = 3, W = 2, phi = 0.
+
+Scalar fields hold one value per robot (a float, or an array (N,)); per-component fields hold K of
+them (a tuple of K floats, or an array (K, N)), so ``field[k]`` is component k either way.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from wmr_gym.numerics import Batch, math_for
+from wmr_gym.sampling import UniformDraws, validate_range
+
+WIND_COMPONENTS = 2
+"""K, the number of sinusoids in every wind (unused ones have zero amplitude)."""
+
+
+@dataclass
+class Disturbance:
+    """Slip ratios k_t, k_s [-] and angular slip omega_s [rad/s] (eq. 24, 39); wind amplitudes
+    wind_x, wind_y [m/s], frequencies [rad/s] and phases [rad] per component."""
+
+    k_t: Batch
+    k_s: Batch
+    omega_s: Batch
+    wind_x: Any
+    wind_y: Any
+    wind_frequency: Any
+    wind_phase: Any
+
+    def wind(self, t: Batch) -> tuple[Batch, Batch]:
+        """Wind velocity (p_x, p_y) at time t."""
+        xp = math_for(t)
+        px = py = 0.0
+        for k in range(WIND_COMPONENTS):
+            c = xp.cos(self.wind_frequency[k] * t + self.wind_phase[k])
+            px = px + self.wind_x[k] * c
+            py = py + self.wind_y[k] * c
+        return px, py
+
+    def wind_displacement(self, t0: Batch, t1: Batch) -> tuple[Batch, Batch]:
+        """Exact integral of the wind over [t0, t1]: sum_k A_k (sin(W_k t1 + phi_k) - sin(W_k t0 + phi_k)) / W_k."""
+        xp = math_for(t0)
+        dx = dy = 0.0
+        for k in range(WIND_COMPONENTS):
+            w, phi = self.wind_frequency[k], self.wind_phase[k]
+            gain = (xp.sin(w * t1 + phi) - xp.sin(w * t0 + phi)) / w
+            dx = dx + self.wind_x[k] * gain
+            dy = dy + self.wind_y[k] * gain
+        return dx, dy
+
+    def slip_velocities(self, v: Batch) -> tuple[Batch, Batch]:
+        """(v_t, v_s) of eq. 24 for the applied forward speed v."""
+        return self.k_t * v, self.k_s * v
+
+
+def constant(n: int, *, k_t: float, k_s: float, omega_s: float, wind: tuple[float, float], wind_frequency: float) -> Disturbance:
+    """n copies (arrays) of a fixed disturbance whose wind is one component, (A_x, A_y) cos(W t)."""
+    amplitude = np.zeros((2, WIND_COMPONENTS, n))
+    amplitude[:, 0] = np.asarray(wind, dtype=float)[:, None]
+    return Disturbance(
+        k_t=np.full(n, float(k_t)),
+        k_s=np.full(n, float(k_s)),
+        omega_s=np.full(n, float(omega_s)),
+        wind_x=amplitude[0],
+        wind_y=amplitude[1],
+        wind_frequency=np.full((WIND_COMPONENTS, n), float(wind_frequency)),
+        wind_phase=np.zeros((WIND_COMPONENTS, n)),
+    )
+
+
+def paper(n: int = 1) -> Disturbance:
+    """Section IV: k_t = k_s = 0.3, omega_s = 2 rad/s, p_x = p_y = 3 cos(2 t) m/s (eq. 39)."""
+    return constant(n, k_t=0.3, k_s=0.3, omega_s=2.0, wind=(3.0, 3.0), wind_frequency=2.0)
+
+
+def nominal(n: int = 1) -> Disturbance:
+    """No slip and no wind: eq. 23 reduces to eq. 1."""
+    return constant(n, k_t=0.0, k_s=0.0, omega_s=0.0, wind=(0.0, 0.0), wind_frequency=1.0)
+
+
+@dataclass(frozen=True)
+class DisturbanceRanges:
+    """Ranges of the randomized scenario at difficulty 1; all but the frequencies scale linearly with
+    the difficulty. Uniform draws: k_t, k_s in [-max_slip_ratio, max_slip_ratio]; omega_s in
+    [-max_angular_slip, max_angular_slip]; each of the K wind components a speed in
+    [0, max_wind_speed / K] along a uniform direction, a frequency in wind_frequency, a phase in
+    [0, 2 pi). At difficulty 1 the paper's scenario (slip 0.3, omega_s 2 rad/s, a 4.24 m/s wind
+    peak) is at the edge of the ranges."""
+
+    max_slip_ratio: float = 0.3
+    max_angular_slip: float = 2.0
+    max_wind_speed: float = 4.5
+    wind_frequency: tuple[float, float] = (0.5, 3.0)
+
+    def __post_init__(self) -> None:
+        for name in ("max_slip_ratio", "max_angular_slip", "max_wind_speed"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a non-negative finite number, got {value!r}")
+        validate_range("wind_frequency", self.wind_frequency)
+
+
+SAMPLE_DRAWS = 3 + 4 * WIND_COMPONENTS
+"""Uniform numbers :func:`sample` consumes per robot."""
+
+
+def sample(draws: UniformDraws, difficulty: float, ranges: DisturbanceRanges) -> Disturbance:
+    """One randomized disturbance per row of ``draws`` at the given difficulty (0: none; 1: paper level)."""
+    slip = ranges.max_slip_ratio * difficulty
+    speed = draws.uniform(0.0, ranges.max_wind_speed * difficulty / WIND_COMPONENTS, WIND_COMPONENTS)
+    direction = draws.uniform(0.0, 2.0 * np.pi, WIND_COMPONENTS)
+    return Disturbance(
+        k_t=draws.uniform(-slip, slip),
+        k_s=draws.uniform(-slip, slip),
+        omega_s=draws.uniform(-1.0, 1.0) * ranges.max_angular_slip * difficulty,
+        wind_x=speed * np.cos(direction),
+        wind_y=speed * np.sin(direction),
+        wind_frequency=draws.uniform(*ranges.wind_frequency, WIND_COMPONENTS),
+        wind_phase=draws.uniform(0.0, 2.0 * np.pi, WIND_COMPONENTS),
+    )

@@ -1,0 +1,100 @@
+"""Uncertain kinematics of the differential-drive WMR (paper eq. 1-4 and 23-25).
+
+Every function takes one value per robot (:data:`wmr_gym.numerics.Batch`: a float, or an array of
+shape (N,)), so one implementation serves the single environment and the vector environment.
+No Gymnasium here. Units: metres, seconds, radians; wheel speeds in rad/s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from wmr_gym.disturbances import Disturbance
+from wmr_gym.numerics import Batch, math_for
+
+
+@dataclass(frozen=True)
+class RobotGeometry:
+    """Wheel radius ``r`` [m], half wheel track ``b`` [m] (2b between the wheels, paper section II)
+    and the limit [rad/s] at which each wheel's speed saturates.
+
+    The default limit of 60 rad/s allows |v| <= 6 m/s and |omega| <= 40 rad/s: the paper scenario's
+    wind of 3 m/s per axis makes the flatness controllers command |v| up to about 4 m/s.
+    """
+
+    r: float = 0.1
+    b: float = 0.15
+    wheel_speed_limit: float = 60.0
+
+    def __post_init__(self) -> None:
+        for name in ("r", "b", "wheel_speed_limit"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+
+    @property
+    def max_speed(self) -> float:
+        """Largest forward speed [m/s] the wheels allow (both wheels at the limit)."""
+        return self.r * self.wheel_speed_limit
+
+    @property
+    def max_turn_rate(self) -> float:
+        """Largest turn rate [rad/s] the wheels allow (wheels at opposite limits)."""
+        return self.r * self.wheel_speed_limit / self.b
+
+
+def body_to_wheels(geometry: RobotGeometry, v: Batch, omega: Batch) -> tuple[Batch, Batch]:
+    """Right and left wheel speeds (omega_r, omega_l): eq. 2-3 solved for the wheels."""
+    return (v + geometry.b * omega) / geometry.r, (v - geometry.b * omega) / geometry.r
+
+
+def wheels_to_body(geometry: RobotGeometry, right: Batch, left: Batch) -> tuple[Batch, Batch]:
+    """Body velocities (v, omega) from wheel speeds: eq. 2 and eq. 3."""
+    return 0.5 * geometry.r * (right + left), 0.5 * geometry.r * (right - left) / geometry.b
+
+
+def apply_wheel_limits(geometry: RobotGeometry, v: Batch, omega: Batch) -> tuple[Batch, Batch, Batch, Batch]:
+    """Commanded (v, omega) -> wheel speeds, each clipped at the limit on its own, -> applied (v, omega).
+
+    Returns (v, omega, omega_r, omega_l) as applied. Clipping each wheel separately (not scaling
+    both) is what a wheel's motor driver does; it can change the commanded curvature.
+    """
+    xp = math_for(v)
+    limit = geometry.wheel_speed_limit
+    right, left = body_to_wheels(geometry, v, omega)
+    right, left = xp.clip(right, -limit, limit), xp.clip(left, -limit, limit)
+    v, omega = wheels_to_body(geometry, right, left)
+    return v, omega, right, left
+
+
+def ground_velocity(theta: Batch, v: Batch, disturbance: Disturbance, t: Batch) -> tuple[Batch, Batch]:
+    """World-frame velocity (x', y') of eq. 23 with slip v_t = k_t v, v_s = k_s v (eq. 24) and wind p(t)."""
+    xp = math_for(theta)
+    along = v * (1.0 + disturbance.k_t)
+    across = v * disturbance.k_s
+    c, s = xp.cos(theta), xp.sin(theta)
+    wind_x, wind_y = disturbance.wind(t)
+    return along * c + across * s + wind_x, along * s - across * c + wind_y
+
+
+def advance_pose(
+    x: Batch, y: Batch, theta: Batch, v: Batch, omega: Batch, disturbance: Disturbance, t: Batch, dt: float
+) -> tuple[Batch, Batch, Batch]:
+    """Pose (x, y, theta) after ``dt`` of eq. 23 with (v, omega) held from time t, integrated exactly.
+
+    With the action held and constant slip the heading is linear in time (eq. 23, third row):
+    theta(t + tau) = theta + Omega tau, Omega = omega + omega_s. In complex form z = x + i y eq. 23
+    reads z' = (a - i c) exp(i theta) + p(t) with a = (1 + k_t) v and c = k_s v, whose integral over
+    the step is (a - i c) dt exp(i (theta + Omega dt / 2)) sinc(Omega dt / 2), plus the wind's own
+    closed-form integral. sinc keeps the straight-line limit Omega -> 0 exact.
+    """
+    xp = math_for(theta)
+    turn = (omega + disturbance.omega_s) * dt
+    mid = theta + 0.5 * turn
+    chord = dt * xp.sinc(0.5 * turn)
+    along = chord * v * (1.0 + disturbance.k_t)
+    across = chord * v * disturbance.k_s
+    c, s = xp.cos(mid), xp.sin(mid)
+    drift_x, drift_y = disturbance.wind_displacement(t, t + dt)
+    return x + along * c + across * s + drift_x, y + along * s - across * c + drift_y, theta + turn

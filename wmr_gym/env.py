@@ -1,0 +1,188 @@
+"""WMRSlip-v0: trajectory tracking by a differential-drive robot under wheel slip and wind."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from wmr_gym.numerics import single_robot
+from wmr_gym.observation import observation_bounds
+from wmr_gym.scenarios import EPISODE_DRAWS, WMRConfig, draw_episodes
+from wmr_gym.simulation import Feedback, advance, as_float32, disturbance_now, feedback, initial_state
+
+
+def action_space_for(config: WMRConfig) -> spaces.Box:
+    geometry = config.geometry
+    high = np.array([geometry.max_speed, geometry.max_turn_rate], dtype=np.float32)
+    return spaces.Box(-high, high, dtype=np.float32)
+
+
+def observation_space_for(config: WMRConfig) -> spaces.Box:
+    low, high = observation_bounds(config.geometry.max_speed, config.geometry.max_turn_rate)
+    return spaces.Box(low, high, dtype=np.float32)
+
+
+class WMRSlipEnv(gym.Env):
+    r"""
+    ## Description
+
+    A differential-drive wheeled mobile robot follows a reference trajectory while its wheels slip
+    and wind pushes it, the uncertain kinematics of "Robust tracking control of wheeled mobile robot
+    subject to uncertainties" (eq. 23):
+
+        x'     = cos(th) v + v_t cos(th) + v_s sin(th) + p_x(t)
+        y'     = sin(th) v + v_t sin(th) - v_s cos(th) + p_y(t)
+        theta' = omega + omega_s
+
+    with slip v_t = k_t v, v_s = k_s v (eq. 24) and wind p(t) a sum of sinusoids. The command is
+    held over each period dt and integrated exactly (closed form, see ``wmr_gym.dynamics``).
+
+    ## Action Space
+
+    ``Box(2,)`` float32, body velocities as in ROS ``cmd_vel``. Out-of-box values are clipped, then
+    each wheel speed (eq. 2-3 inverted) is clipped at ``wheel_speed_limit``; the applied values are
+    observed and reported in ``info``.
+
+    | Num | Action              | Min     | Max    | Unit  |
+    |-----|---------------------|---------|--------|-------|
+    | 0   | forward speed v     | -6.0    | 6.0    | m/s   |
+    | 1   | turn rate omega     | -40.0   | 40.0   | rad/s |
+
+    (bounds are r * wheel_speed_limit and r * wheel_speed_limit / b: the defaults shown.)
+
+    ## Observation Space
+
+    ``Box(16,)`` float32, laid out by ``wmr_gym.observation.Obs`` (import it, never hard-code).
+    No absolute position and no disturbance value: the task is translation invariant, and the
+    disturbance is what the controller must reject.
+
+    | Num | Observation                                  | Min  | Max  | Unit  |
+    |-----|----------------------------------------------|------|------|-------|
+    | 0-1 | position error e = p - p_r (world)           | -Inf | Inf  | m     |
+    | 2-3 | velocity error e' = p' - p_r', p' measured   | -Inf | Inf  | m/s   |
+    | 4-5 | cos(theta), sin(theta)                       | -1   | 1    |       |
+    | 6-7 | reference velocity p_r'                      | -Inf | Inf  | m/s   |
+    | 8-9 | reference acceleration p_r''                 | -Inf | Inf  | m/s^2 |
+    | 10  | applied v over the last step                 | -6   | 6    | m/s   |
+    | 11  | applied omega over the last step             | -40  | 40   | rad/s |
+    | 12-13 | robot-frame error (x_e, y_e) = R(th)^T (p_r - p) | -Inf | Inf | m |
+    | 14-15 | sin, cos of th_e = atan2(y_r', x_r') - theta  | -1   | 1    |       |
+
+    The measured velocity p' is the robot's true x', y' of eq. 23 at the observation's time.
+
+    ## Rewards
+
+    r = -tanh((|e_1| + |e_2|) / error_scale) - effort_weight tanh((v'^2 + omega^2) / effort_scale),
+    with v' = (v_k - v_{k-1}) / dt of the applied speed: the integrands of IAE and P_avg (eq. 42),
+    bounded in [-1 - effort_weight, 0]. Defaults error_scale = 0.5 m, effort_weight = 0.05,
+    effort_scale = 10 (``reward={...}`` to change).
+
+    ## Starting State
+
+    ``"paper"`` and ``"nominal"``: on the reference at (1, 0, pi/2), last applied (v, omega) = (1, 1).
+    ``"random"``: the reference at t = 0 offset by up to ``initial_position_offset`` m (uniform in a
+    disk) and ``initial_heading_offset`` rad; last applied (v, omega) the reference's own (eq. 10-11),
+    or (0, 0) with probability ``standing_start_probability`` (a standing start).
+
+    ## Episode End
+
+    Termination when |p - p_r| > ``max_position_error`` (5 m: diverged). Truncation after
+    ``max_episode_steps`` steps (1000, 10 s at dt = 0.01 s; the registration's TimeLimit agrees).
+
+    ## Arguments
+
+    ``gymnasium.make("WMRSlip-v0", **kwargs)`` with any field of ``wmr_gym.WMRConfig``:
+    scenario ("random" | "paper" | "nominal", default "random"), difficulty (1.0), trajectories
+    (("circle", "figure8", "random_smooth")), dt (0.01), max_episode_steps (1000), r (0.1),
+    b (0.15), wheel_speed_limit (60.0), max_position_error (5.0), initial_position_offset (0.2),
+    initial_heading_offset (pi/6), standing_start_probability (0.25), disturbance_ranges,
+    reference_ranges, reward (dicts of those dataclasses' fields), and render_mode
+    ("rgb_array" | "human"). ``reset(options=...)`` overrides per episode: scenario, difficulty,
+    trajectory, k_t, k_s, omega_s, initial_pose (x, y, theta), initial_action (v, omega).
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        self.config = WMRConfig.from_kwargs(**kwargs)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"unknown render_mode {render_mode!r}; accepted: {self.metadata['render_modes']}")
+        self.render_mode = render_mode
+        self.action_space = action_space_for(self.config)
+        self.observation_space = observation_space_for(self.config)
+        self._state = None
+        self._renderer = None
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        block = self.np_random.random((1, EPISODE_DRAWS))
+        start = draw_episodes(self.config, block, options)
+        self._disturbance = single_robot(start.disturbance)
+        self._reference = single_robot(start.reference)
+        self._state = single_robot(initial_state(self.config, start))
+        result = feedback(self.config, self._state, self._reference, None)
+        if self._renderer is not None:
+            self._renderer.reset(self._reference, self.config)
+        return as_float32(result.terms), self._info(result)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
+        if self._state is None:
+            raise RuntimeError("call reset() before step()")
+        v_cmd, omega_cmd = _checked_action(action)
+        previous_v = self._state.v
+        self._state = advance(self.config, self._state, self._disturbance, v_cmd, omega_cmd)
+        result = feedback(self.config, self._state, self._reference, previous_v)
+        if self.render_mode == "human":
+            self.render()
+        return as_float32(result.terms), result.reward, result.terminated, result.truncated, self._info(result)
+
+    def _info(self, result: Feedback) -> dict[str, Any]:
+        s = self._state
+        return {
+            "t": s.t,
+            "pose": np.array((s.x, s.y, s.theta)),
+            "ref": np.array((result.ref_x, result.ref_y)),
+            "position_error": np.array((result.error_x, result.error_y)),
+            "applied_action": np.array((s.v, s.omega)),
+            "wheel_speeds": np.array((s.wheel_right, s.wheel_left)),
+            "disturbance": disturbance_now(self._disturbance, s),
+        }
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        if self._state is None:
+            raise RuntimeError("call reset() before render()")
+        if self._renderer is None:
+            from wmr_gym.rendering import Renderer
+
+            self._renderer = Renderer(self.render_mode)
+            self._renderer.reset(self._reference, self.config)
+        return self._renderer.draw(self._state, self._disturbance)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def _checked_action(action: Any) -> tuple[float, float]:
+    """(v, omega) as floats; ValueError for a wrong shape or a non-finite entry (state untouched)."""
+    if np.shape(action) != (2,):
+        raise ValueError(f"action must have shape (2,) (v, omega), got shape {np.shape(action)}")
+    try:
+        v, omega = float(action[0]), float(action[1])
+    except (TypeError, ValueError):
+        raise ValueError(f"action must be 2 numbers (v, omega), got {action!r}") from None
+    if not (math.isfinite(v) and math.isfinite(omega)):
+        raise ValueError(f"action must be finite, got (v, omega) = ({v}, {omega})")
+    return v, omega

@@ -1,0 +1,87 @@
+"""The observation layout, named once: every agent reads the observation through these indices.
+
+The observation holds what a feedback controller may know, never the disturbance itself. World-frame
+errors follow the paper's convention e = actual - reference (e_1, e_2 of eq. 22 and 26-27); the
+robot-frame errors follow Kanayama's, reference - actual rotated into the robot frame. The
+"measured" ground velocity is the robot's true x', y' (eq. 23, slip and wind included) at the
+observation's time, as an odometry-plus-IMU or motion-capture estimate would give it.
+"""
+
+from __future__ import annotations
+
+import enum
+
+import numpy as np
+
+from wmr_gym.numerics import Batch, math_for
+
+
+class Obs(enum.IntEnum):
+    """Index of each observation entry (units in brackets)."""
+
+    ERROR_X = 0  # e_1 = x - x_r [m]
+    ERROR_Y = 1  # e_2 = y - y_r [m]
+    VELOCITY_ERROR_X = 2  # e_1' = x' - x_r', x' measured [m/s]
+    VELOCITY_ERROR_Y = 3  # e_2' = y' - y_r' [m/s]
+    COS_HEADING = 4  # cos(theta) [-]
+    SIN_HEADING = 5  # sin(theta) [-]
+    REF_VELOCITY_X = 6  # x_r' [m/s]
+    REF_VELOCITY_Y = 7  # y_r' [m/s]
+    REF_ACCELERATION_X = 8  # x_r'' [m/s^2]
+    REF_ACCELERATION_Y = 9  # y_r'' [m/s^2]
+    APPLIED_SPEED = 10  # v applied over the last step, after wheel limits [m/s]
+    APPLIED_TURN_RATE = 11  # omega applied over the last step [rad/s]
+    ROBOT_ERROR_X = 12  # x_e: (reference - actual) along the robot's heading [m]
+    ROBOT_ERROR_Y = 13  # y_e: (reference - actual) to the robot's left [m]
+    SIN_HEADING_ERROR = 14  # sin(theta_e), theta_e = atan2(y_r', x_r') - theta [-]
+    COS_HEADING_ERROR = 15  # cos(theta_e) [-]
+
+
+OBS_DIM = len(Obs)
+
+
+def observation_bounds(max_speed: float, max_turn_rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of the observation Box: unbounded but for the trigonometric and applied entries."""
+    high = np.full(OBS_DIM, np.inf, dtype=np.float32)
+    for unit in (Obs.COS_HEADING, Obs.SIN_HEADING, Obs.SIN_HEADING_ERROR, Obs.COS_HEADING_ERROR):
+        high[unit] = 1.0
+    high[Obs.APPLIED_SPEED] = max_speed
+    high[Obs.APPLIED_TURN_RATE] = max_turn_rate
+    return -high, high
+
+
+def observation_terms(
+    error_x: Batch,
+    error_y: Batch,
+    velocity_error_x: Batch,
+    velocity_error_y: Batch,
+    theta: Batch,
+    ref_velocity_x: Batch,
+    ref_velocity_y: Batch,
+    ref_acceleration_x: Batch,
+    ref_acceleration_y: Batch,
+    v: Batch,
+    omega: Batch,
+) -> tuple[Batch, ...]:
+    """The observation's entries in :class:`Obs` order."""
+    xp = math_for(theta)
+    c, s = xp.cos(theta), xp.sin(theta)
+    heading_error = xp.atan2(ref_velocity_y, ref_velocity_x) - theta
+    return (
+        error_x,
+        error_y,
+        velocity_error_x,
+        velocity_error_y,
+        c,
+        s,
+        ref_velocity_x,
+        ref_velocity_y,
+        ref_acceleration_x,
+        ref_acceleration_y,
+        v,
+        omega,
+        -(c * error_x + s * error_y),
+        s * error_x - c * error_y,
+        xp.sin(heading_error),
+        xp.cos(heading_error),
+    )

@@ -1,0 +1,36 @@
+"""The environment's reward: dense, bounded, aligned with the benchmark metrics (IAE and P_avg)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from wmr_gym.numerics import Batch, math_for
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """r = -tanh((|e_1| + |e_2|) / error_scale) - effort_weight tanh((v'^2 + omega^2) / effort_scale).
+
+    The first term is the integrand of IAE (eq. 42) for errors small against error_scale [m], and
+    saturates beyond; the second is the integrand of P_avg (eq. 42, second part, u = (v', omega))
+    against effort_scale [(m/s^2)^2 + (rad/s)^2]. So r lies in [-1 - effort_weight, 0].
+    """
+
+    error_scale: float = 0.5
+    effort_weight: float = 0.05
+    effort_scale: float = 10.0
+
+    def __post_init__(self) -> None:
+        for name in ("error_scale", "effort_scale"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+                raise ValueError(f"reward {name} must be a positive finite number, got {value!r}")
+        if not isinstance(self.effort_weight, (int, float)) or not math.isfinite(self.effort_weight) or self.effort_weight < 0:
+            raise ValueError(f"reward effort_weight must be a non-negative finite number, got {self.effort_weight!r}")
+
+    def __call__(self, error_x: Batch, error_y: Batch, v_rate: Batch, omega: Batch) -> Batch:
+        xp = math_for(error_x)
+        tracking = xp.tanh((xp.abs(error_x) + xp.abs(error_y)) / self.error_scale)
+        effort = xp.tanh((v_rate * v_rate + omega * omega) / self.effort_scale)
+        return -tracking - self.effort_weight * effort

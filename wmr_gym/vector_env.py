@@ -1,0 +1,137 @@
+"""The native vector environment of WMRSlip-v0: N robots stepped by one numpy call per equation."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from wmr_gym.env import action_space_for, observation_space_for
+from wmr_gym.numerics import assign_robots, robot_slice
+from wmr_gym.scenarios import EPISODE_DRAWS, WMRConfig, draw_episodes
+from wmr_gym.simulation import Feedback, advance, as_float32, disturbance_now, feedback, initial_state
+
+
+class WMRSlipVectorEnv(VectorEnv):
+    """N independent WMRSlip-v0 robots, computed together with numpy arrays.
+
+    The physics, disturbances, references, observations and rewards are the single environment's
+    own functions (``wmr_gym.simulation``) run on arrays of shape (N,), so robot i, seeded s_i,
+    sees exactly what ``WMRSlipEnv`` reset with seed s_i sees. Each robot owns its generator;
+    ``reset(seed=s)`` seeds robot i with s + i (as ``SyncVectorEnv`` does), and a list seeds
+    each robot.
+
+    Autoreset (Gymnasium 1.x): ``autoreset_mode="NextStep"`` (the default, as for Gymnasium's own
+    vector envs) resets a robot on the step after its episode ended, returning its first
+    observation with reward 0 and ignoring its action; ``"SameStep"`` resets it within the ending
+    step and returns the last observation in ``info["final_obs"]`` (what stable-baselines3 expects,
+    see ``wmr_gym.sb3``).
+
+    Arguments: ``num_envs`` and ``autoreset_mode``; every other keyword is the single
+    environment's (``wmr_gym.WMRConfig``). ``info`` holds arrays with the robot index first:
+    t, pose, ref, position_error, applied_action, wheel_speeds and disturbance (a dict).
+    """
+
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int = 1, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP, **kwargs: Any) -> None:
+        if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+        modes = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError:
+            mode = None
+        if mode not in modes:
+            raise ValueError(f"unknown autoreset_mode {autoreset_mode!r}; accepted: {[m.value for m in modes]}")
+        self.config = WMRConfig.from_kwargs(**kwargs)
+        self.num_envs = int(num_envs)
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self.render_mode = None
+        self.single_action_space = action_space_for(self.config)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.single_observation_space = observation_space_for(self.config)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self._generators = [seeding.np_random()[0] for _ in range(self.num_envs)]
+        self._ended = np.zeros(self.num_envs, dtype=bool)
+        self._state = None
+
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+        """Reset every robot; ``seed``: None, an int (robot i gets seed + i) or a list of N seeds;
+        ``options``: as the single environment's, for every robot."""
+        if seed is not None:
+            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, (int, np.integer)) else list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed must be an int or a list of {self.num_envs} seeds, got {len(seeds)}")
+            self._generators = [seeding.np_random(s)[0] for s in seeds]
+        everyone = np.arange(self.num_envs)
+        start = self._draw(everyone, options)
+        self._disturbance, self._reference = start.disturbance, start.reference
+        self._state = initial_state(self.config, start)
+        self._ended[:] = False
+        result = feedback(self.config, self._state, self._reference, None)
+        return as_float32(result.terms), self._info(result)
+
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+        if self._state is None:
+            raise RuntimeError("call reset() before step()")
+        actions = np.asarray(actions, dtype=np.float64)
+        if actions.shape != (self.num_envs, 2):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 2) (v, omega per robot), got {actions.shape}")
+        if not np.isfinite(actions).all():
+            bad = np.flatnonzero(~np.isfinite(actions).all(axis=1))
+            raise ValueError(f"actions must be finite; robots {bad[:10].tolist()} have NaN or inf")
+        previous_v = self._state.v
+        self._state = advance(self.config, self._state, self._disturbance, actions[:, 0], actions[:, 1])
+        result = feedback(self.config, self._state, self._reference, previous_v)
+        observation = as_float32(result.terms)
+        reward = np.asarray(result.reward, dtype=np.float64)
+        terminated, truncated = result.terminated, result.truncated
+        mode = self.metadata["autoreset_mode"]
+        if mode is AutoresetMode.NEXT_STEP and self._ended.any():
+            restarted = np.flatnonzero(self._ended)
+            fresh = self._restart(restarted)
+            observation[restarted] = as_float32(fresh.terms)
+            for name in ("ref_x", "ref_y", "error_x", "error_y"):
+                getattr(result, name)[restarted] = getattr(fresh, name)
+            reward[restarted] = 0.0
+            terminated[restarted] = truncated[restarted] = False
+        info = self._info(result)
+        self._ended = terminated | truncated
+        if mode is AutoresetMode.SAME_STEP and self._ended.any():
+            info["final_obs"] = observation.copy()
+            info["_final_obs"] = self._ended.copy()
+            observation[self._ended] = as_float32(self._restart(np.flatnonzero(self._ended)).terms)
+            self._ended[:] = False
+        return observation, reward, terminated, truncated, info
+
+    def _draw(self, index: np.ndarray, options: dict[str, Any] | None):
+        block = np.stack([self._generators[i].random(EPISODE_DRAWS) for i in index])
+        return draw_episodes(self.config, block, options)
+
+    def _restart(self, index: np.ndarray) -> Feedback:
+        """Start new episodes for the robots at ``index``; what their first state shows."""
+        start = self._draw(index, None)
+        assign_robots(self._disturbance, index, start.disturbance)
+        assign_robots(self._reference, index, start.reference)
+        fresh = initial_state(self.config, start)
+        assign_robots(self._state, index, fresh)
+        return feedback(self.config, fresh, robot_slice(self._reference, index), None)
+
+    def _info(self, result: Feedback) -> dict[str, Any]:
+        s = self._state
+        info = {
+            "t": s.t,
+            "pose": np.stack((s.x, s.y, s.theta), axis=1),
+            "ref": np.stack((result.ref_x, result.ref_y), axis=1),
+            "position_error": np.stack((result.error_x, result.error_y), axis=1),
+            "applied_action": np.stack((s.v, s.omega), axis=1),
+            "wheel_speeds": np.stack((s.wheel_right, s.wheel_left), axis=1),
+            "disturbance": disturbance_now(self._disturbance, s),
+        }
+        everyone = np.ones(self.num_envs, dtype=bool)
+        info.update({f"_{key}": everyone for key in list(info)})
+        return info
