@@ -89,7 +89,7 @@ def test_ground_velocity_is_the_derivative_of_the_step():
     x, y, th, v, omega, t = 0.3, -0.2, 1.1, 0.9, -0.4, 2.5
     x1, y1, _ = advance_pose(x, y, th, v, omega, dist, t, h)
     x0, y0, _ = advance_pose(x, y, th, v, omega, dist, t, -h)
-    vx, vy = ground_velocity(th, v, dist, t)
+    vx, vy = ground_velocity(math.cos(th), math.sin(th), v, dist, *dist.wind(t))
     assert (x1 - x0) / (2 * h) == pytest.approx(vx, abs=1e-7)
     assert (y1 - y0) / (2 * h) == pytest.approx(vy, abs=1e-7)
 

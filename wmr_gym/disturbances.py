@@ -27,7 +27,7 @@ WIND_COMPONENTS = 2
 """K, the number of sinusoids in every wind (unused ones have zero amplitude)."""
 
 
-@dataclass
+@dataclass(slots=True)
 class Disturbance:
     """Slip ratios k_t, k_s [-] and angular slip omega_s [rad/s] (eq. 24, 39); wind amplitudes
     wind_x, wind_y [m/s], frequencies [rad/s] and phases [rad] per component."""
@@ -44,22 +44,30 @@ class Disturbance:
         """Wind velocity (p_x, p_y) at time t."""
         xp = math_for(t)
         px = py = 0.0
-        for k in range(WIND_COMPONENTS):
-            c = xp.cos(self.wind_frequency[k] * t + self.wind_phase[k])
-            px = px + self.wind_x[k] * c
-            py = py + self.wind_y[k] * c
+        for a_x, a_y, w, phi in zip(self.wind_x, self.wind_y, self.wind_frequency, self.wind_phase, strict=True):
+            c = xp.cos(w * t + phi)
+            px = px + a_x * c
+            py = py + a_y * c
         return px, py
 
     def wind_displacement(self, t0: Batch, t1: Batch) -> tuple[Batch, Batch]:
         """Exact integral of the wind over [t0, t1]: sum_k A_k (sin(W_k t1 + phi_k) - sin(W_k t0 + phi_k)) / W_k."""
         xp = math_for(t0)
         dx = dy = 0.0
-        for k in range(WIND_COMPONENTS):
-            w, phi = self.wind_frequency[k], self.wind_phase[k]
+        for a_x, a_y, w, phi in zip(self.wind_x, self.wind_y, self.wind_frequency, self.wind_phase, strict=True):
             gain = (xp.sin(w * t1 + phi) - xp.sin(w * t0 + phi)) / w
-            dx = dx + self.wind_x[k] * gain
-            dy = dy + self.wind_y[k] * gain
+            dx = dx + a_x * gain
+            dy = dy + a_y * gain
         return dx, dy
+
+    def without_idle_components(self) -> Disturbance:
+        """The same single-robot disturbance (Python numbers) without its windless components,
+        which add exactly nothing."""
+        active = [k for k, (a_x, a_y) in enumerate(zip(self.wind_x, self.wind_y, strict=True)) if a_x != 0.0 or a_y != 0.0]
+        pick = lambda values: tuple(values[k] for k in active)  # noqa: E731
+        return Disturbance(
+            self.k_t, self.k_s, self.omega_s, pick(self.wind_x), pick(self.wind_y), pick(self.wind_frequency), pick(self.wind_phase)
+        )
 
     def slip_velocities(self, v: Batch) -> tuple[Batch, Batch]:
         """(v_t, v_s) of eq. 24 for the applied forward speed v."""

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 from wmr_gym.disturbances import Disturbance
 from wmr_gym.numerics import Batch, math_for
@@ -33,12 +34,12 @@ class RobotGeometry:
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
                 raise ValueError(f"{name} must be a positive finite number, got {value!r}")
 
-    @property
+    @cached_property
     def max_speed(self) -> float:
         """Largest forward speed [m/s] the wheels allow (both wheels at the limit)."""
         return self.r * self.wheel_speed_limit
 
-    @property
+    @cached_property
     def max_turn_rate(self) -> float:
         """Largest turn rate [rad/s] the wheels allow (wheels at opposite limits)."""
         return self.r * self.wheel_speed_limit / self.b
@@ -68,14 +69,14 @@ def apply_wheel_limits(geometry: RobotGeometry, v: Batch, omega: Batch) -> tuple
     return v, omega, right, left
 
 
-def ground_velocity(theta: Batch, v: Batch, disturbance: Disturbance, t: Batch) -> tuple[Batch, Batch]:
-    """World-frame velocity (x', y') of eq. 23 with slip v_t = k_t v, v_s = k_s v (eq. 24) and wind p(t)."""
-    xp = math_for(theta)
+def ground_velocity(
+    cos_theta: Batch, sin_theta: Batch, v: Batch, disturbance: Disturbance, wind_x: Batch, wind_y: Batch
+) -> tuple[Batch, Batch]:
+    """World-frame velocity (x', y') of eq. 23 with slip v_t = k_t v, v_s = k_s v (eq. 24) and the
+    wind (p_x, p_y) = disturbance.wind(t), given the heading's cosine and sine."""
     along = v * (1.0 + disturbance.k_t)
     across = v * disturbance.k_s
-    c, s = xp.cos(theta), xp.sin(theta)
-    wind_x, wind_y = disturbance.wind(t)
-    return along * c + across * s + wind_x, along * s - across * c + wind_y
+    return along * cos_theta + across * sin_theta + wind_x, along * sin_theta - across * cos_theta + wind_y
 
 
 def advance_pose(

@@ -125,8 +125,8 @@ class WMRSlipEnv(gym.Env):
         super().reset(seed=seed)
         block = self.np_random.random((1, EPISODE_DRAWS))
         start = draw_episodes(self.config, block, options)
-        self._disturbance = single_robot(start.disturbance)
-        self._reference = single_robot(start.reference)
+        self._disturbance = single_robot(start.disturbance).without_idle_components()
+        self._reference = single_robot(start.reference).without_idle_components()
         self._state = single_robot(initial_state(self.config, start))
         result = feedback(self.config, self._state, self._reference, None)
         if self._renderer is not None:
@@ -146,13 +146,16 @@ class WMRSlipEnv(gym.Env):
 
     def _info(self, result: Feedback) -> dict[str, Any]:
         s = self._state
+        packed = np.array(
+            (s.x, s.y, s.theta, result.ref_x, result.ref_y, result.error_x, result.error_y, s.v, s.omega, s.wheel_right, s.wheel_left)
+        )
         return {
             "t": s.t,
-            "pose": np.array((s.x, s.y, s.theta)),
-            "ref": np.array((result.ref_x, result.ref_y)),
-            "position_error": np.array((result.error_x, result.error_y)),
-            "applied_action": np.array((s.v, s.omega)),
-            "wheel_speeds": np.array((s.wheel_right, s.wheel_left)),
+            "pose": packed[0:3],
+            "ref": packed[3:5],
+            "position_error": packed[5:7],
+            "applied_action": packed[7:9],
+            "wheel_speeds": packed[9:11],
             "disturbance": disturbance_now(self._disturbance, s),
         }
 

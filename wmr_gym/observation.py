@@ -55,7 +55,8 @@ def observation_terms(
     error_y: Batch,
     velocity_error_x: Batch,
     velocity_error_y: Batch,
-    theta: Batch,
+    cos_theta: Batch,
+    sin_theta: Batch,
     ref_velocity_x: Batch,
     ref_velocity_y: Batch,
     ref_acceleration_x: Batch,
@@ -63,10 +64,17 @@ def observation_terms(
     v: Batch,
     omega: Batch,
 ) -> tuple[Batch, ...]:
-    """The observation's entries in :class:`Obs` order."""
-    xp = math_for(theta)
-    c, s = xp.cos(theta), xp.sin(theta)
-    heading_error = xp.atan2(ref_velocity_y, ref_velocity_x) - theta
+    """The observation's entries in :class:`Obs` order, from the heading's cosine c and sine s.
+
+    theta_e = theta_r - theta with theta_r = atan2(y_r', x_r'), by the angle-difference identities:
+    sin(theta_e) = (y_r' c - x_r' s) / |p_r'|, cos(theta_e) = (x_r' c + y_r' s) / |p_r'|, and
+    theta_r = 0 (atan2's convention) where the reference is at rest.
+    """
+    xp = math_for(cos_theta)
+    c, s = cos_theta, sin_theta
+    ref_speed = xp.hypot(ref_velocity_x, ref_velocity_y)
+    moving = ref_speed > 0.0
+    inverse_speed = 1.0 / xp.where(moving, ref_speed, 1.0)
     return (
         error_x,
         error_y,
@@ -82,6 +90,6 @@ def observation_terms(
         omega,
         -(c * error_x + s * error_y),
         s * error_x - c * error_y,
-        xp.sin(heading_error),
-        xp.cos(heading_error),
+        xp.where(moving, (ref_velocity_y * c - ref_velocity_x * s) * inverse_speed, -s),
+        xp.where(moving, (ref_velocity_x * c + ref_velocity_y * s) * inverse_speed, c),
     )

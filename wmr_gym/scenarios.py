@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -100,7 +101,7 @@ class WMRConfig:
             raise ValueError(f"standing_start_probability must be in [0, 1], got {self.standing_start_probability!r}")
         RobotGeometry(self.r, self.b, self.wheel_speed_limit)  # validates them
 
-    @property
+    @cached_property
     def geometry(self) -> RobotGeometry:
         return RobotGeometry(self.r, self.b, self.wheel_speed_limit)
 

@@ -19,25 +19,30 @@ from wmr_gym.scenarios import EpisodeStart, WMRConfig
 from wmr_gym.trajectories import Reference
 
 
-@dataclass
+@dataclass(slots=True)
 class RobotState:
-    """Time [s] and step count; pose (x, y, theta); applied (v, omega) and wheel speeds over the
-    last step; and the true ground velocity (x', y') of eq. 23 at time t."""
+    """Step count and time [s]; pose (x, y, theta) and the heading's cosine and sine; applied
+    (v, omega) and wheel speeds over the last step; the true wind (p_x, p_y) and ground velocity
+    (x', y') of eq. 23 at time t."""
 
     steps: Any
     t: Batch
     x: Batch
     y: Batch
     theta: Batch
+    cos_theta: Batch
+    sin_theta: Batch
     v: Batch
     omega: Batch
     wheel_right: Batch
     wheel_left: Batch
+    wind_x: Batch
+    wind_y: Batch
     velocity_x: Batch
     velocity_y: Batch
 
 
-@dataclass
+@dataclass(slots=True)
 class Feedback:
     """What the robot's new state shows: observation entries, reward, episode end, and the
     reference position and error for analysis."""
@@ -56,9 +61,7 @@ def initial_state(config: WMRConfig, start: EpisodeStart) -> RobotState:
     """Arrays (n,) of the robots' state at t = 0; the start's last action passes the wheel limits."""
     n = len(start.x)
     v, omega, right, left = apply_wheel_limits(config.geometry, start.v, start.omega)
-    t = np.zeros(n)
-    velocity_x, velocity_y = ground_velocity(start.theta, v, start.disturbance, t)
-    return RobotState(np.zeros(n, dtype=np.int64), t, start.x, start.y, start.theta, v, omega, right, left, velocity_x, velocity_y)
+    return _settled(np.zeros(n, dtype=np.int64), np.zeros(n), start.x, start.y, start.theta, v, omega, right, left, start.disturbance)
 
 
 def advance(config: WMRConfig, state: RobotState, disturbance: Disturbance, v_cmd: Batch, omega_cmd: Batch) -> RobotState:
@@ -71,9 +74,16 @@ def advance(config: WMRConfig, state: RobotState, disturbance: Disturbance, v_cm
     v, omega, right, left = apply_wheel_limits(geometry, v_cmd, omega_cmd)
     x, y, theta = advance_pose(state.x, state.y, state.theta, v, omega, disturbance, state.t, config.dt)
     steps = state.steps + 1
-    t = steps * config.dt
-    velocity_x, velocity_y = ground_velocity(theta, v, disturbance, t)
-    return RobotState(steps, t, x, y, theta, v, omega, right, left, velocity_x, velocity_y)
+    return _settled(steps, steps * config.dt, x, y, theta, v, omega, right, left, disturbance)
+
+
+def _settled(steps, t, x, y, theta, v, omega, right, left, disturbance: Disturbance) -> RobotState:
+    """The state with its heading trigonometry, wind and ground velocity (eq. 23) at time t."""
+    xp = math_for(theta)
+    c, s = xp.cos(theta), xp.sin(theta)
+    wind_x, wind_y = disturbance.wind(t)
+    velocity_x, velocity_y = ground_velocity(c, s, v, disturbance, wind_x, wind_y)
+    return RobotState(steps, t, x, y, theta, c, s, v, omega, right, left, wind_x, wind_y, velocity_x, velocity_y)
 
 
 def feedback(config: WMRConfig, state: RobotState, reference: Reference, previous_v: Batch | None) -> Feedback:
@@ -83,7 +93,7 @@ def feedback(config: WMRConfig, state: RobotState, reference: Reference, previou
     ref_x, ref_y, ref_vx, ref_vy, ref_ax, ref_ay = reference.evaluate(state.t)
     error_x, error_y = state.x - ref_x, state.y - ref_y
     terms = observation_terms(
-        error_x, error_y, state.velocity_x - ref_vx, state.velocity_y - ref_vy, state.theta,
+        error_x, error_y, state.velocity_x - ref_vx, state.velocity_y - ref_vy, state.cos_theta, state.sin_theta,
         ref_vx, ref_vy, ref_ax, ref_ay, state.v, state.omega,
     )  # fmt: skip
     v_rate = 0.0 * state.v if previous_v is None else (state.v - previous_v) / config.dt
@@ -103,10 +113,10 @@ def disturbance_now(disturbance: Disturbance, state: RobotState) -> dict[str, Ba
     """The true disturbance acting over the last step (for plots, never for agents): slip
     velocities v_t, v_s (eq. 24), angular slip omega_s and wind p_x, p_y at time t (eq. 23)."""
     v_t, v_s = disturbance.slip_velocities(state.v)
-    p_x, p_y = disturbance.wind(state.t)
-    return {"v_t": v_t, "v_s": v_s, "omega_s": disturbance.omega_s + 0.0 * state.v, "p_x": p_x, "p_y": p_y}
+    return {"v_t": v_t, "v_s": v_s, "omega_s": disturbance.omega_s + 0.0 * state.v, "p_x": state.wind_x, "p_y": state.wind_y}
 
 
 def as_float32(terms: tuple[Batch, ...]) -> np.ndarray:
     """The observation vector (OBS_DIM,) or batch (N, OBS_DIM) from its entries."""
-    return np.array(terms, dtype=np.float32) if isinstance(terms[0], float) else np.stack(terms, axis=1, dtype=np.float32)
+    observation = np.array(terms, dtype=np.float32)
+    return observation if observation.ndim == 1 else observation.T  # (N, OBS_DIM), column-major: no copy

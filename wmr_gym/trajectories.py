@@ -27,7 +27,7 @@ TRAJECTORIES = ("circle", "figure8", "random_smooth")
 """The reference shapes the randomized scenario draws from."""
 
 
-@dataclass
+@dataclass(slots=True)
 class Reference:
     """Offset c [m], drift d [m/s] per axis; amplitudes A [m], frequencies W [rad/s] and phases
     phi [rad] per axis and component."""
@@ -50,14 +50,22 @@ class Reference:
         py, vy, ay = _axis(xp, t, self.offset_y, self.drift_y, self.amplitude_y, self.frequency_y, self.phase_y)
         return px, py, vx, vy, ax, ay
 
+    def without_idle_components(self) -> Reference:
+        """The same single-robot reference (Python numbers) without its zero-amplitude sinusoids,
+        which add exactly nothing: the circle then costs one sinusoid per axis, not J."""
+        x = [(a, w, phi) for a, w, phi in zip(self.amplitude_x, self.frequency_x, self.phase_x, strict=True) if a != 0.0]
+        y = [(a, w, phi) for a, w, phi in zip(self.amplitude_y, self.frequency_y, self.phase_y, strict=True) if a != 0.0]
+        ax, wx, px = (tuple(column) for column in zip(*x, strict=True)) if x else ((), (), ())
+        ay, wy, py = (tuple(column) for column in zip(*y, strict=True)) if y else ((), (), ())
+        return Reference(self.offset_x, self.offset_y, self.drift_x, self.drift_y, ax, ay, wx, wy, px, py)
+
 
 def _axis(xp: Any, t: Batch, offset: Batch, drift: Batch, amplitude: Any, frequency: Any, phase: Any) -> tuple[Batch, Batch, Batch]:
     position = offset + drift * t
     velocity = drift
     acceleration = 0.0
-    for j in range(COMPONENTS):
-        a, w = amplitude[j], frequency[j]
-        angle = w * t + phase[j]
+    for a, w, phi in zip(amplitude, frequency, phase, strict=True):
+        angle = w * t + phi
         c, s = xp.cos(angle), xp.sin(angle)
         position = position + a * c
         velocity = velocity - a * w * s

@@ -1,0 +1,114 @@
+"""The native vector environment: registration, equivalence with single envs, autoreset, SB3 adapter."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+from stable_baselines3 import PPO
+
+import wmr_gym  # noqa: F401
+from wmr_gym.sb3 import SB3VectorEnv, make_sb3_vec_env
+from wmr_gym.vector_env import WMRSlipVectorEnv
+
+SEEDS = [11, 12, 40, 99, 1234, 7]
+
+
+def actions_at(k: int, n: int) -> np.ndarray:
+    i = np.arange(n)
+    return np.stack((1.0 + np.sin(0.02 * k + i), 1.5 * np.cos(0.05 * k - i)), axis=1)
+
+
+def test_make_vec_returns_the_native_vector_env_with_the_env_kwargs():
+    env = gym.make_vec("WMRSlip-v0", num_envs=4, vectorization_mode="vector_entry_point", scenario="paper", difficulty=0.5)
+    assert isinstance(env, WMRSlipVectorEnv)
+    assert env.config.scenario == "paper" and env.config.max_episode_steps == 1000
+    assert env.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (4, 16) and obs.dtype == np.float32
+    assert env.observation_space.contains(obs)
+    assert info["pose"].shape == (4, 3)
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"max_position_error": 1.5, "max_episode_steps": 300}])
+def test_robots_equal_single_envs_with_the_same_seeds_across_autoresets(kwargs):
+    """Robot i of the vector env, seeded s_i, equals a single env reset with s_i, through episode ends
+    (termination at 1.5 m, or truncation) and NextStep autoresets."""
+    n, steps = len(SEEDS), 1100 if not kwargs else 700
+    vector = WMRSlipVectorEnv(num_envs=n, **kwargs)
+    singles = [gym.make("WMRSlip-v0", **kwargs) for _ in range(n)]
+    obs, _ = vector.reset(seed=SEEDS)
+    expected = [env.reset(seed=s)[0] for env, s in zip(singles, SEEDS, strict=True)]
+    np.testing.assert_allclose(obs, np.array(expected), rtol=1e-6, atol=1e-6)
+    ended = np.zeros(n, dtype=bool)
+    ends = 0
+    for k in range(steps):
+        actions = actions_at(k, n)
+        obs, reward, terminated, truncated, _ = vector.step(actions)
+        for i, env in enumerate(singles):
+            if ended[i]:
+                single_obs, single_reward, single_term, single_trunc = env.reset()[0], 0.0, False, False
+            else:
+                single_obs, single_reward, single_term, single_trunc, _ = env.step(actions[i])
+            np.testing.assert_allclose(obs[i], single_obs, rtol=1e-5, atol=1e-5, err_msg=f"robot {i} step {k}")
+            assert reward[i] == pytest.approx(single_reward, abs=1e-9)
+            assert (terminated[i], truncated[i]) == (single_term, single_trunc)
+        ended = terminated | truncated
+        ends += ended.sum()
+    assert ends >= n  # every robot finished at least one episode
+
+
+def test_same_step_autoreset_returns_the_final_observation():
+    env = WMRSlipVectorEnv(num_envs=3, autoreset_mode="SameStep", max_episode_steps=5, scenario="paper")
+    env.reset(seed=0)
+    for _ in range(4):
+        obs, _, _, truncated, info = env.step(np.ones((3, 2)))
+        assert not truncated.any() and "final_obs" not in info
+    last, _, _, truncated, info = env.step(np.ones((3, 2)))
+    assert truncated.all()
+    first, _ = WMRSlipVectorEnv(num_envs=3, scenario="paper").reset(seed=0)
+    np.testing.assert_array_equal(last, first)  # reset within the step
+    assert not np.allclose(info["final_obs"], first)
+
+
+def test_bad_actions_raise_and_leave_the_state_alone():
+    env = WMRSlipVectorEnv(num_envs=3)
+    env.reset(seed=0)
+    before = env._state
+    bad = np.ones((3, 2))
+    bad[1, 0] = np.nan
+    with pytest.raises(ValueError, match=r"robots \[1\]"):
+        env.step(bad)
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.ones((2, 2)))
+    assert env._state is before
+
+
+@pytest.mark.parametrize(
+    "kwargs, name", [({"num_envs": 0}, "num_envs"), ({"autoreset_mode": "Never"}, "autoreset_mode"), ({"dt": -1.0}, "dt")]
+)
+def test_bad_arguments(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        WMRSlipVectorEnv(**kwargs)
+
+
+def test_reset_seed_list_must_match_num_envs():
+    with pytest.raises(ValueError, match="seed"):
+        WMRSlipVectorEnv(num_envs=3).reset(seed=[1, 2])
+
+
+def test_sb3_adapter_gives_terminal_observations_and_trains():
+    venv = make_sb3_vec_env(4, seed=3, max_episode_steps=7)
+    first = venv.reset()
+    reference, _ = WMRSlipVectorEnv(num_envs=4, max_episode_steps=7).reset(seed=3)
+    np.testing.assert_array_equal(first, reference)
+    for _ in range(7):
+        venv.step_async(np.zeros((4, 2), dtype=np.float32))
+        obs, reward, dones, infos = venv.step_wait()
+    assert dones.all() and all(info["TimeLimit.truncated"] for info in infos)
+    assert all(info["terminal_observation"].shape == (16,) for info in infos)
+    assert all("episode" in info for info in infos)  # VecMonitor statistics
+    model = PPO("MlpPolicy", make_sb3_vec_env(4, seed=0), n_steps=32, batch_size=64, n_epochs=1, seed=0)
+    model.learn(256)
+    assert model.num_timesteps >= 256
+    with pytest.raises(ValueError, match="SameStep"):
+        SB3VectorEnv(WMRSlipVectorEnv(num_envs=2))
