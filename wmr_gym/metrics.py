@@ -89,10 +89,16 @@ def integral_absolute_error(error: np.ndarray, dt: float) -> np.ndarray:
     return dt * (magnitude[1:] + magnitude[:-1]).sum(axis=0) / 2.0
 
 
-def average_power(applied: np.ndarray, dt: float) -> float:
-    """P_avg of eq. 42: the mean over k = 1..N of v'(k)^2 + omega(k)^2, applied (N+1, 2) rows (v, omega)."""
+def average_power_terms(applied: np.ndarray, dt: float) -> tuple[float, float]:
+    """The two parts of P_avg (eq. 42): (mean of v'(k)^2, mean of omega(k)^2) over k = 1..N, from the
+    applied commands (N+1, 2) (rows v, omega; row 0 the last action before the episode)."""
     v_rate = np.diff(applied[:, 0]) / dt
-    return float(np.mean(v_rate**2 + applied[1:, 1] ** 2))
+    return float(np.mean(v_rate**2)), float(np.mean(applied[1:, 1] ** 2))
+
+
+def average_power(applied: np.ndarray, dt: float) -> float:
+    """P_avg of eq. 42: 1/N sum_k u_1(k)^2 + u_2(k)^2 with u = (v', omega) (eq. 12)."""
+    return sum(average_power_terms(applied, dt))
 
 
 def chattering_index(applied: np.ndarray, dt: float) -> float:

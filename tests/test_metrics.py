@@ -1,0 +1,146 @@
+"""Metrics of wmr_gym.metrics on hand-made episodes whose values are known in closed form."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from wmr_gym.metrics import EpisodeTrace, average_power, average_power_terms, episode_metrics, hold_to_horizon, mean_ci
+
+DT = 0.01
+HORIZON = 1000
+
+
+def trace(error, applied=None, wheels=None, horizon=HORIZON, terminated=False) -> EpisodeTrace:
+    error = np.asarray(error, dtype=float)
+    n = len(error)
+    applied = np.ones((n, 2)) if applied is None else applied
+    wheels = np.ones((n, 2)) if wheels is None else wheels
+    return EpisodeTrace(error=error, applied=applied, wheel_speeds=wheels, dt=DT, horizon=horizon, terminated=terminated)
+
+
+def test_constant_error_integrates_to_error_times_horizon():
+    error = np.tile([0.3, -0.2], (HORIZON + 1, 1))
+    m = episode_metrics(trace(error))
+    t_f = HORIZON * DT
+    assert m["iae_x"] == pytest.approx(0.3 * t_f, rel=1e-12)
+    assert m["iae_y"] == pytest.approx(0.2 * t_f, rel=1e-12)
+    assert m["iae"] == pytest.approx(0.5 * t_f, rel=1e-12)
+    assert m["max_error"] == pytest.approx(np.hypot(0.3, 0.2))
+    assert m["rms_error_last_half"] == pytest.approx(np.hypot(0.3, 0.2))
+    assert m["diverged"] is False and m["steps"] == HORIZON
+
+
+def test_ramp_error_integrates_to_half_slope_times_horizon_squared():
+    t = np.arange(HORIZON + 1) * DT
+    error = np.stack((0.4 * t, -1.5 * t), axis=1)
+    m = episode_metrics(trace(error))
+    t_f = HORIZON * DT
+    assert m["iae_x"] == pytest.approx(0.4 * t_f**2 / 2, rel=1e-12)
+    assert m["iae_y"] == pytest.approx(1.5 * t_f**2 / 2, rel=1e-12)
+    speed = np.hypot(0.4, 1.5)
+    assert m["max_error"] == pytest.approx(speed * t_f)
+    half = t[t >= t_f / 2]
+    assert m["rms_error_last_half"] == pytest.approx(speed * np.sqrt(np.mean(half**2)))
+
+
+def test_diverged_episode_holds_its_last_error_to_the_horizon():
+    ended = 300
+    t = np.arange(ended + 1) * DT
+    error = np.stack((2.0 * t, np.zeros_like(t)), axis=1)  # reaches 6 m at t = 3 s
+    m = episode_metrics(trace(error, terminated=True))
+    t_k, t_f = ended * DT, HORIZON * DT
+    assert m["iae_x"] == pytest.approx(2.0 * t_k**2 / 2 + 2.0 * t_k * (t_f - t_k), rel=1e-12)
+    assert m["diverged"] is True and m["steps"] == ended
+    assert m["rms_error_last_half"] == pytest.approx(2.0 * t_k)  # the held error fills the last half
+    full = trace(hold_to_horizon(error, HORIZON))
+    assert m["iae"] == pytest.approx(episode_metrics(full)["iae"], rel=1e-12)
+
+
+def test_diverged_iae_equals_an_independent_integral_of_the_held_errors():
+    error = np.cumsum(np.random.default_rng(3).normal(0, 0.05, size=(HORIZON + 1, 2)), axis=0)
+    for ended in (1, 400, 999):
+        shortened = episode_metrics(trace(error[: ended + 1], terminated=True))["iae"]
+        held = np.concatenate((error[: ended + 1], np.repeat(error[ended : ended + 1], HORIZON - ended, axis=0)))
+        assert shortened == pytest.approx(_trapezoid(np.abs(held)), rel=1e-12)
+
+
+def _trapezoid(magnitude: np.ndarray) -> float:
+    """Independent trapezoid: an explicit loop over the periods."""
+    total = 0.0
+    for k in range(1, len(magnitude)):
+        total += DT * (magnitude[k].sum() + magnitude[k - 1].sum()) / 2
+    return total
+
+
+def test_p_avg_wheel_effort_and_chattering_on_a_known_command_sequence():
+    n = 200
+    v = 1.0 + 0.01 * (np.arange(n + 1) % 2)  # v' = +-1 m/s^2 every period
+    omega = np.full(n + 1, 2.0)
+    omega[0] = 0.0  # one jump of 2 rad/s in the first period
+    applied = np.stack((v, omega), axis=1)
+    wheels = np.tile([3.0, 4.0], (n + 1, 1))
+    m = episode_metrics(trace(np.zeros((n + 1, 2)), applied, wheels, horizon=n))
+    assert m["p_avg"] == pytest.approx(1.0 + 4.0, rel=1e-9)  # (v')^2 = 1, omega^2 = 4
+    assert m["wheel_effort"] == pytest.approx((9.0 + 16.0) / 2)
+    assert m["chattering"] == pytest.approx((n * 0.01 + 2.0) / (n * DT), rel=1e-9)
+    explicit = np.mean([((v[k] - v[k - 1]) / DT) ** 2 + omega[k] ** 2 for k in range(1, n + 1)])
+    assert m["p_avg"] == pytest.approx(explicit, rel=1e-12)
+
+
+def test_constant_commands_have_zero_chattering_and_p_avg_omega_squared():
+    applied = np.tile([1.0, 1.0], (HORIZON + 1, 1))
+    m = episode_metrics(trace(np.zeros((HORIZON + 1, 2)), applied))
+    assert m["chattering"] == 0.0
+    assert m["p_avg"] == pytest.approx(1.0)
+
+
+def test_bootstrap_ci_matches_the_exact_bootstrap_distribution_of_a_small_sample():
+    sample = np.array([0.0, 1.0, 2.0, 10.0])
+    means = np.array([sample[list(idx)].mean() for idx in itertools.product(range(4), repeat=4)])  # all 256 resamples
+    exact_low, exact_high = np.quantile(means, [0.025, 0.975])
+    mean, low, high = mean_ci(sample, resamples=100_000)
+    assert mean == pytest.approx(3.25)
+    assert low == pytest.approx(exact_low, abs=0.25) and high == pytest.approx(exact_high, abs=0.25)
+    assert low < mean < high
+
+
+def test_bootstrap_ci_agrees_with_the_t_interval_on_a_large_normal_sample():
+    sample = np.random.default_rng(7).normal(5.0, 2.0, size=400)
+    _, low, high = mean_ci(sample)
+    t_low, t_high = stats.t.interval(0.95, len(sample) - 1, loc=sample.mean(), scale=stats.sem(sample))
+    assert high - low == pytest.approx(t_high - t_low, rel=0.1)
+    assert low == pytest.approx(t_low, abs=0.05) and high == pytest.approx(t_high, abs=0.05)
+
+
+def test_ci_of_constant_and_single_samples_is_a_point_and_reproducible():
+    assert mean_ci([2.5] * 10) == (2.5, 2.5, 2.5)
+    assert mean_ci([4.0]) == (4.0, 4.0, 4.0)
+    assert mean_ci([1.0, 2.0, 5.0]) == mean_ci([1.0, 2.0, 5.0])
+
+
+@pytest.mark.parametrize(
+    ("values", "word"), [([], "values"), ([1.0, np.nan], "values")]
+)  # fmt: skip
+def test_ci_rejects_bad_samples(values, word):
+    with pytest.raises(ValueError, match=word):
+        mean_ci(values)
+
+
+def test_trace_rejects_non_finite_or_misshaped_input():
+    with pytest.raises(ValueError, match="error"):
+        trace([[0.0, 0.0], [np.nan, 0.0]])
+    with pytest.raises(ValueError, match="applied"):
+        trace(np.zeros((3, 2)), applied=np.zeros((2, 2)))
+    with pytest.raises(ValueError, match="horizon"):
+        trace(np.zeros((3, 2)), horizon=1)
+
+
+def test_p_avg_is_the_sum_of_its_speed_rate_and_turn_rate_parts():
+    applied = np.stack((np.linspace(0.0, 2.0, 101), np.full(101, 3.0)), axis=1)  # v' = 2 m/s^2, omega = 3 rad/s
+    rate_part, turn_part = average_power_terms(applied, DT)
+    assert rate_part == pytest.approx(4.0) and turn_part == pytest.approx(9.0)
+    assert average_power(applied, DT) == pytest.approx(13.0)
