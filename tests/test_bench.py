@@ -1,0 +1,189 @@
+"""The `wmr` command: a tiny bench run end to end, its files, atomic writes, and bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import baselines
+from wmr_bench import choices
+from wmr_bench.atomic import atomic_write, write_text
+from wmr_bench.cli import main
+from wmr_bench.ranking import pareto_front, rank
+from wmr_gym.metrics import METRICS
+from wmr_gym.observation import Obs
+
+
+class StandIn:
+    """A Kanayama-like tracking law from the observation (tests only; no baselines code)."""
+
+    name = "standin"
+
+    def __init__(self, dt: float = 0.01) -> None:
+        self.dt = dt
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        o = np.asarray(observation, dtype=np.float64)
+        vx, vy, ax, ay = (o[:, i] for i in (Obs.REF_VELOCITY_X, Obs.REF_VELOCITY_Y, Obs.REF_ACCELERATION_X, Obs.REF_ACCELERATION_Y))
+        v_r = np.hypot(vx, vy)
+        omega_r = (vx * ay - vy * ax) / np.maximum(v_r, 1e-9) ** 2
+        sin_e, cos_e = o[:, Obs.SIN_HEADING_ERROR], o[:, Obs.COS_HEADING_ERROR]
+        v = v_r * cos_e + 10.0 * o[:, Obs.ROBOT_ERROR_X]
+        omega = omega_r + v_r * (64.0 * o[:, Obs.ROBOT_ERROR_Y] + 16.0 * sin_e)
+        return np.stack((v, omega), axis=1).astype(np.float32), state
+
+
+class Runaway(StandIn):
+    """Drives straight off at full speed: diverges (|e| > 5 m) well before the horizon."""
+
+    name = "runaway"
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.tile(np.float32([6.0, 0.0]), (len(observation), 1)), state
+
+
+@pytest.fixture
+def stand_ins(monkeypatch):
+    monkeypatch.setitem(baselines.AGENTS, "standin", StandIn)
+    monkeypatch.setitem(baselines.AGENTS, "runaway", Runaway)
+
+
+def tiny_bench(out: Path) -> dict:
+    argv = ["bench", "--agents", "standin,runaway", "--scenarios", "random", "--episodes", "2", "--difficulties", "1",
+            "--no-plots", "--no-progress", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    return json.loads((out / "results.json").read_text())
+
+
+def test_tiny_bench_writes_results_matching_the_schema(stand_ins, tmp_path, capsys):
+    results = tiny_bench(tmp_path)
+    assert results["schema"] == 1 and results["env_id"] == "WMRSlip-v0"
+    assert isinstance(results["created"], str) and isinstance(results["versions"], dict)
+    episodes = results["episodes"]
+    assert len(episodes) == 4
+    types = {"agent": str, "scenario": str, "iae_x": float, "iae_y": float, "iae": float, "p_avg": float,
+             "wheel_effort": float, "chattering": float, "max_error": float, "diverged": bool}  # fmt: skip
+    for row in episodes:
+        for key, kind in types.items():
+            assert isinstance(row[key], kind), key
+        assert isinstance(row["seed"], int)
+        assert row["iae"] == pytest.approx(row["iae_x"] + row["iae_y"])
+    seeds = {agent: [row["seed"] for row in episodes if row["agent"] == agent] for agent in ("standin", "runaway")}
+    assert seeds["standin"] == seeds["runaway"] == [100_000, 100_001]  # the same held-out episodes for every agent
+    assert not any((tmp_path / name).exists() for name in ("xy_paths_random.png", "iae_bars.png"))
+    with open(tmp_path / "results.csv", newline="") as file:
+        assert len(list(csv.DictReader(file))) == 4
+    assert "## random" in (tmp_path / "report.md").read_text()
+    printed = capsys.readouterr().out
+    assert "standin" in printed and "Pareto" in printed
+
+
+def test_the_ranking_follows_from_the_episode_rows(stand_ins, tmp_path):
+    results = tiny_bench(tmp_path)
+    entries = results["ranking"]["random"]
+    for entry in entries:
+        rows = [row for row in results["episodes"] if row["agent"] == entry["agent"]]
+        for metric in METRICS:
+            assert entry[f"{metric}_mean"] == pytest.approx(np.mean([row[metric] for row in rows]))
+            assert entry[f"{metric}_ci_low"] <= entry[f"{metric}_mean"] <= entry[f"{metric}_ci_high"]
+        assert entry["n_diverged"] == sum(row["diverged"] for row in rows)
+    means = [entry["iae_mean"] for entry in entries]
+    assert means == sorted(means) and [entry["rank"] for entry in entries] == [1, 2]
+    assert [entry["agent"] for entry in entries] == ["standin", "runaway"]
+
+
+def test_a_diverged_episode_is_flagged_and_holds_its_error_to_the_horizon(stand_ins, tmp_path):
+    rows = [row for row in tiny_bench(tmp_path)["episodes"] if row["agent"] == "runaway"]
+    for row in rows:
+        assert row["diverged"] and row["steps"] < 1000
+        assert 5.0 < row["max_error"] < 5.2  # ends the period it crossed 5 m (at most ~0.1 m travel per period)
+        # at least the held 5 m error over the rest of the 10 s horizon
+        assert row["iae"] >= 5.0 * (1000 - row["steps"]) * 0.01
+    tracked = [row for row in tiny_bench(tmp_path)["episodes"] if row["agent"] == "standin"]
+    assert not any(row["diverged"] for row in tracked) and all(row["steps"] == 1000 for row in tracked)
+
+
+def test_pareto_front_and_ranking_on_hand_made_rows():
+    assert pareto_front([(1.0, 5.0), (2.0, 1.0), (3.0, 3.0), (1.0, 5.0)]) == [True, True, False, True]
+    rows = [{"agent": agent, "condition": "c", "diverged": False, "compute_time_us": 1.0,
+             **{metric: value for metric in METRICS}, "p_avg": effort}
+            for agent, value, effort in (("a", 3.0, 1.0), ("b", 1.0, 9.0), ("c", 2.0, 10.0), ("b", 2.0, 9.0))]  # fmt: skip
+    entries = rank(rows)["c"]
+    assert [(e["agent"], e["iae_mean"], e["n"], e["pareto"]) for e in entries] == [
+        ("b", 1.5, 2, True), ("c", 2.0, 1, False), ("a", 3.0, 1, True)]  # fmt: skip
+
+
+def test_an_interrupted_write_leaves_the_previous_file_intact(tmp_path):
+    target = write_text(tmp_path / "results.json", '{"schema": 1}\n')
+
+    def half_then_interrupted(file):
+        file.write('{"schema": 1, "episodes": [')
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        atomic_write(target, half_then_interrupted)
+    assert target.read_text() == '{"schema": 1}\n'
+    assert [path.name for path in tmp_path.iterdir()] == ["results.json"]  # no temporary file left behind
+
+
+def test_an_interrupted_bench_keeps_the_previous_results(stand_ins, tmp_path, monkeypatch):
+    before = tiny_bench(tmp_path)
+
+    def crash(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr("wmr_bench.bench.json.dumps", crash)
+    with pytest.raises(KeyboardInterrupt):
+        tiny_bench(tmp_path)
+    assert json.loads((tmp_path / "results.json").read_text()) == before
+    assert not [path for path in tmp_path.iterdir() if path.name.endswith(".tmp")]
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["bench", "--agents", "fbtc,nosuch"], ["'nosuch'", "fbtc", "fsmc"]),
+        (["bench", "--scenarios", "moon"], ["'moon'", "paper", "nominal", "random"]),
+        (["bench", "--episodes", "0"], ["--episodes"]),
+        (["bench", "--difficulties", "-1"], ["--difficulties"]),
+    ],
+)
+def test_bad_input_exits_2_with_one_line_naming_the_valid_choices(argv, words, tmp_path, capsys):
+    status = _status(lambda: main([*argv, "--out", str(tmp_path), "--no-progress"]))
+    assert status == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1
+    for word in words:
+        assert word in error
+    assert not (tmp_path / "results.json").exists()
+
+
+def test_ppo_without_a_model_exits_2_and_is_skipped_by_default(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr("train.agent.SHIPPED_MODEL", tmp_path / "missing" / "ppo.zip")
+    assert _status(lambda: main(["bench", "--agents", "ppo", "--out", str(tmp_path), "--no-progress"])) == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1 and "ppo" in error and "fbtc" in error
+    agents, skipped = choices.build_agents(None, dt=0.01)
+    assert "ppo" not in agents and "fbtc" in agents and any("ppo" in note for note in skipped)
+
+
+def _status(call) -> int:
+    """The exit status of a `wmr` call, whether returned or raised by argparse."""
+    try:
+        return call()
+    except SystemExit as exit_:
+        return exit_.code if isinstance(exit_.code, int) else 1
+
+
+def test_deterministic_scenarios_run_one_episode_with_a_null_seed(stand_ins, tmp_path):
+    argv = ["bench", "--agents", "standin", "--scenarios", "paper", "--json-only", "--no-progress", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert [(row["scenario"], row["seed"]) for row in results["episodes"]] == [("paper", None)]
+    assert not (tmp_path / "report.md").exists()
+    assert math.isfinite(results["ranking"]["paper"][0]["iae_mean"])

@@ -1,0 +1,177 @@
+"""``wmr bench``: every agent on the same episodes, ranked, written to results/ and printed.
+
+Conditions: ``paper`` and ``nominal`` are deterministic (one episode each); ``random`` runs the held-out
+seeds seed, seed + 1, ..., and the difficulty sweep reruns those seeds at each level of the env's
+``difficulty`` knob (level 1 is ``random`` itself). Outputs, each written atomically: the PNG plots,
+results.csv, report.md, then results.json last.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, TextIO
+
+from tqdm import tqdm
+
+from wmr_bench import provenance, report
+from wmr_bench.atomic import write_text
+from wmr_bench.choices import DEFAULT_SCENARIOS, UsageError, build_agents
+from wmr_bench.episodes import Condition, Episode, run_condition
+from wmr_bench.ranking import episode_row, rank
+from wmr_gym import ENV_ID, WMRConfig
+
+SCHEMA = 1
+DEFAULT_EPISODES = 100
+DEFAULT_SEED = 100_000
+"""First held-out seed; training draws its episodes from other seeds (see the README)."""
+DEFAULT_DIFFICULTIES = (0.0, 0.5, 1.0, 1.5, 2.0)
+DETERMINISTIC = ("paper", "nominal")
+
+
+@dataclass
+class BenchSettings:
+    """What ``wmr bench`` runs and writes; ``agents=None`` is every registered agent."""
+
+    agents: list[str] | None = None
+    scenarios: Sequence[str] = DEFAULT_SCENARIOS
+    episodes: int = DEFAULT_EPISODES
+    seed: int = DEFAULT_SEED
+    difficulties: Sequence[float] = DEFAULT_DIFFICULTIES
+    out: Path = Path("results")
+    plots: bool = True
+    json_only: bool = False
+    command: str = "wmr bench"
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.episodes, int) or self.episodes < 1:
+            raise UsageError(f"--episodes must be a positive integer, got {self.episodes!r}")
+        if any(not 0.0 <= level for level in self.difficulties):
+            raise UsageError(f"--difficulties must be non-negative numbers, got {list(self.difficulties)}")
+
+    @property
+    def seeds(self) -> list[int]:
+        return list(range(self.seed, self.seed + self.episodes))
+
+
+def plan(settings: BenchSettings) -> list[tuple[Condition, list[int | None]]]:
+    """The conditions to run and their episodes' seeds (None: deterministic scenario)."""
+    conditions: list[tuple[Condition, list[int | None]]] = []
+    for scenario in settings.scenarios:
+        if scenario in DETERMINISTIC:
+            conditions.append((Condition(scenario), [None]))
+        else:
+            levels = sorted({1.0, *map(float, settings.difficulties)})
+            conditions += [(Condition(scenario, level), list(settings.seeds)) for level in levels]
+    return conditions
+
+
+def sweep_of(conditions: Sequence[Condition]) -> dict[float, str]:
+    """difficulty -> condition name of the random scenario's levels (empty without ``random``)."""
+    return {c.difficulty: c.name for c in conditions if c.scenario not in DETERMINISTIC}
+
+
+def run_episodes(agents: dict[str, Any], conditions: Sequence[tuple[Condition, list[int | None]]], progress: bool) -> list[Episode]:
+    total = sum(len(agents) * len(seeds) for _, seeds in conditions)
+    episodes: list[Episode] = []
+    with tqdm(total=total, unit="episode", desc="wmr bench", disable=not progress, file=sys.stderr) as bar:
+        for condition, seeds in conditions:
+            bar.set_postfix_str(condition.name)
+            episodes += run_condition(agents, condition, seeds, on_done=bar.update)
+    return episodes
+
+
+def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Sequence[str], rows: list[dict[str, Any]],
+                     elapsed: float) -> dict[str, Any]:  # fmt: skip
+    config = WMRConfig()
+    return {
+        "schema": SCHEMA,
+        "env_id": ENV_ID,
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "elapsed_s": elapsed,
+        "versions": provenance.versions(),
+        "machine": provenance.machine(),
+        "settings": {
+            "command": settings.command,
+            "agents": list(agents),
+            "scenarios": list(settings.scenarios),
+            "episodes": settings.episodes,
+            "seeds": settings.seeds,
+            "difficulties": sorted({1.0, *map(float, settings.difficulties)}),
+            "dt": config.dt,
+            "horizon_steps": config.max_episode_steps,
+            "confidence": 0.95,
+            "ci_method": "percentile bootstrap of the mean, 10000 resamples",
+            "compute_time_us": "agent predict wall time per robot and period, amortised over the batch of the condition's episodes",
+        },
+        "skipped": list(skipped),
+        "episodes": rows,
+        "ranking": rank(rows),
+    }
+
+
+def write_figures(out: Path, episodes: Sequence[Episode], ranking: dict[str, Any], main: Sequence[str], sweep: dict[float, str],
+                  agents: Sequence[str]) -> list[tuple[str, str]]:  # fmt: skip
+    """Every PNG of the run; returns (file name, caption) pairs for report.md."""
+    from wmr_bench import plots
+
+    colour = plots.colours(agents)
+    figures = []
+    for condition in main:
+        series = {e.agent: e.series for e in episodes if e.condition.name == condition and e.series is not None}
+        seed = next(e.seed for e in episodes if e.condition.name == condition and e.series is not None)
+        label = condition if seed is None else f"{condition}, seed {seed}"
+        for kind, draw, caption in (
+            ("xy_paths", plots.xy_paths, f"XY paths against the reference ({label}; the paper's Fig. 2)"),
+            ("control_signals", plots.control_signals, f"Applied v and ω ({label}; the paper's Fig. 3)"),
+            ("position_error", plots.error_over_time, f"Position error over time ({label})"),
+        ):
+            name = f"{kind}_{condition}.png"
+            draw(series, caption, out / name, colour)
+            figures.append((name, caption))
+    for metric, label in (("iae", "IAE [m s]"), ("p_avg", "P_avg")):
+        name = f"{metric}_bars.png"
+        plots.metric_bars(ranking, main, metric, label, out / name, colour)
+        figures.append((name, f"{label} per agent, mean and 95% CI"))
+    if len(sweep) > 1:
+        plots.iae_vs_difficulty(ranking, sweep, out / "iae_vs_difficulty.png", colour)
+        figures.append(("iae_vs_difficulty.png", "IAE against the difficulty knob (random scenario), mean and 95% CI"))
+    return figures
+
+
+def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str, Any]:
+    """Run, rank, write the outputs under ``settings.out`` and print the ranking; returns results.json's content."""
+    stream = stream or sys.stdout
+    started = time.perf_counter()
+    agents, skipped = build_agents(settings.agents, dt=WMRConfig().dt)
+    conditions = plan(settings)
+    episodes = run_episodes(agents, conditions, settings.progress)
+    rows = [episode_row(e) for e in episodes]
+    names = [c.name for c, _ in conditions]
+    main = [name for name in names if name in settings.scenarios]
+    sweep = sweep_of([c for c, _ in conditions])
+    out = Path(settings.out)
+    results = results_document(settings, list(agents), skipped, rows, elapsed=time.perf_counter() - started)
+    written = []
+    if not settings.json_only:
+        figures = write_figures(out, episodes, results["ranking"], main, sweep, list(agents)) if settings.plots else []
+        written += [out / name for name, _ in figures]
+        results["elapsed_s"] = time.perf_counter() - started
+        written.append(write_text(out / "results.csv", report.episodes_csv(rows)))
+        written.append(write_text(out / "report.md", report.markdown_report(results, main, sweep, figures)))
+    results["elapsed_s"] = time.perf_counter() - started
+    written.append(write_text(out / "results.json", json.dumps(results, indent=1, allow_nan=False) + "\n"))
+    for note in skipped:
+        print(f"note: {note}; skipped", file=stream)
+    print(report.terminal_ranking(results["ranking"], main), file=stream)
+    if len(sweep) > 1:
+        header, table = report.sweep_cells(results["ranking"], sweep)
+        print(f"\n== IAE against difficulty (random scenario)\n{report.text_table(header, table)}", file=stream)
+    print(f"\nwrote {len(written)} files to {out}/ in {results['elapsed_s']:.1f} s", file=stream)
+    return results

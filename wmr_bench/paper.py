@@ -1,0 +1,196 @@
+"""``wmr paper``: the seed paper's section IV reproduced, Table I beside the paper's own numbers.
+
+FBTC (eq. 22), BSMC and FSMC with the boundary layer (eq. 37-38, the paper's "FMSMC") run on the
+``paper`` scenario (eq. 39-40); FSMC with the pure sgn (eq. 37, ``fsmc-sign``) runs too, as the
+reference of the chattering claim. Nothing is tuned to the paper's table: the agents run with the
+paper's gains, and where our numbers differ the report says so.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any, TextIO
+
+from wmr_bench import provenance, report
+from wmr_bench.atomic import write_text
+from wmr_bench.choices import build_agents
+from wmr_bench.episodes import Condition, Episode, run_condition
+from wmr_bench.ranking import episode_row
+from wmr_gym import ENV_ID, WMRConfig
+from wmr_gym.metrics import average_power_terms
+
+TABLE_I = {"fbtc": ("FBTC", 3.2127, 0.75), "bsmc": ("BSMC", 0.08, 1.1266), "fsmc": ("FMSMC", 0.0427, 0.035)}
+"""The paper's Table I: agent -> (the paper's name, IAE, P_avg)."""
+SIGN_LAW = "fsmc-sign"
+
+
+def assumptions(config: WMRConfig, v_min: float) -> list[str]:
+    """Every choice made where section IV is silent or inconsistent."""
+    return [
+        f"Horizon: t_f = {config.max_episode_steps * config.dt:g} s ({config.max_episode_steps} periods); the paper gives no duration.",
+        f"Control rate: {1 / config.dt:g} Hz, each command held over its period (zero-order hold) and eq. 23 integrated exactly; "
+        "the paper states neither the rate nor the integrator.",
+        "Start state: on the reference at (x, y, theta) = (1, 0, pi/2) with last applied (v, omega) = (1, 1), the circle's own "
+        "velocities; the paper gives no initial condition.",
+        "IAE: Table I's single IAE per controller is read as IAE_x + IAE_y (eq. 42 defines one per axis; both axes are listed "
+        "below); the integral is the trapezoidal rule on the samples.",
+        "P_avg: u = (u_r1, u_r2) = (v', omega), the inputs of the extended system (eq. 12), u^2 = u_1^2 + u_2^2, with v' the "
+        "rate (finite difference) of the applied forward speed and omega the applied turn rate after the wheel limits, "
+        "N = every control period; the paper writes only u^2(k).",
+        f"The v = 0 guard: B_rob (eq. 14) is singular at v = 0 and the 3 m/s wind drives the commanded v through zero; the "
+        f"flatness laws divide by sign(v) max(|v|, v_min) with v_min = {v_min:g} m/s (baselines.flatness).",
+        "The double use of kappa_1: the slip ratio kappa_1 = 0.3 of eq. 24 (k_t = k_s = 0.3, v_t = k_t v, v_s = k_s v) and the "
+        "switching gains kappa_1 = kappa_2 = 10 of eq. 35-37 are taken as distinct parameters; omega_s = 2 rad/s constant "
+        "(eq. 39), not kappa_1 v as eq. 24 would give.",
+        "The velocity error e' of eq. 22 and 26-27 is the measured ground velocity (slip and wind included) minus p_r'.",
+        "Wheel limits: |omega_r|, |omega_l| <= 60 rad/s (so |v| <= 6 m/s, |omega| <= 40 rad/s); the paper has none.",
+        "BSMC: the paper gives no law or gains; ours is the backstepping sliding-mode law of J. Liu (baselines.bsmc).",
+        "FMSMC of Table I is FSMC with the boundary layer (eq. 37-38, a_s = 0.2), agent 'fsmc'; gains are the paper's "
+        "(m = 1, eps_c = 2, beta = 5, kappa = 10).",
+    ]
+
+
+@dataclass
+class Claim:
+    text: str
+    holds: bool | None  # None: could not be checked
+    evidence: str
+
+    @property
+    def verdict(self) -> str:
+        return "not checked" if self.holds is None else ("holds" if self.holds else "does not hold")
+
+
+def claims(metrics: dict[str, dict[str, Any]]) -> list[Claim]:
+    """The paper's qualitative claims, checked on our paper-scenario episodes."""
+    iae = {agent: metrics[agent]["iae"] for agent in TABLE_I}
+    p_avg = {agent: metrics[agent]["p_avg"] for agent in TABLE_I}
+    found = [
+        Claim("IAE ranking FSMC < BSMC < FBTC (Table I)", iae["fsmc"] < iae["bsmc"] < iae["fbtc"],
+              ", ".join(f"{TABLE_I[a][0]} {iae[a]:.4g}" for a in sorted(iae, key=iae.get))),
+        Claim("FSMC needs the least effort: lowest P_avg of the three (Table I)", min(p_avg, key=p_avg.get) == "fsmc",
+              ", ".join(f"{TABLE_I[a][0]} {p_avg[a]:.4g}" for a in sorted(p_avg, key=p_avg.get))),
+    ]  # fmt: skip
+    if SIGN_LAW in metrics:
+        layer, sign = metrics["fsmc"]["chattering"], metrics[SIGN_LAW]["chattering"]
+        found.append(Claim("The boundary layer reduces chattering: FSMC (Sat, eq. 38) chatters less than with sgn (eq. 37)",
+                           layer < sign, f"chattering index {layer:.4g} with Sat vs {sign:.4g} with sgn [1/s]"))  # fmt: skip
+    else:
+        found.append(Claim("The boundary layer reduces chattering", None, f"agent {SIGN_LAW!r} is not registered"))
+    return found
+
+
+def table_rows(metrics: dict[str, dict[str, Any]]) -> tuple[list[str], list[list[str]]]:
+    header = ["controller", "IAE paper", "IAE ours", "ratio ours/paper", "P_avg paper", "P_avg ours", "ratio ours/paper",
+              "IAE_x ours", "IAE_y ours", "mean v'² ours", "mean ω² ours"]  # fmt: skip
+    rows = []
+    for agent, (label, iae, p_avg) in TABLE_I.items():
+        m = metrics[agent]
+        rows.append([f"{label} ({agent})", f"{iae:g}", report.number(m["iae"]), f"{m['iae'] / iae:.3g}", f"{p_avg:g}",
+                     report.number(m["p_avg"]), f"{m['p_avg'] / p_avg:.3g}", report.number(m["iae_x"]), report.number(m["iae_y"]),
+                     report.number(m["v_rate_squared"]), report.number(m["omega_squared"])])  # fmt: skip
+    return header, rows
+
+
+def differences(metrics: dict[str, dict[str, Any]]) -> list[str]:
+    """Plain statements of where our numbers differ from Table I (by more than a factor 1.5)."""
+    lines = []
+    for agent, (label, iae, p_avg) in TABLE_I.items():
+        for name, ours, theirs in (("IAE", metrics[agent]["iae"], iae), ("P_avg", metrics[agent]["p_avg"], p_avg)):
+            ratio = ours / theirs
+            if not 1 / 1.5 <= ratio <= 1.5:
+                lines.append(f"{label} {name}: ours {ours:.4g} vs the paper's {theirs:g} ({ratio:.3g}x).")
+    turn = min(metrics[agent]["omega_squared"] for agent in TABLE_I)
+    lines.append(f"The applied turn rate alone gives every controller mean omega^2 >= {turn:.3g} (the circle needs omega = 1 rad/s "
+                 "against omega_s = 2 rad/s), so a P_avg below that, such as FMSMC's 0.035, cannot come from u = (v', omega) "
+                 "on this scenario; the paper's u is not recoverable from the text.")  # fmt: skip
+    return lines
+
+
+def run_paper(out: Path, plots: bool = True, stream: TextIO | None = None) -> dict[str, Any]:
+    """Run, write paper.md, paper.json (and the plots) under ``out``, print the table and the claims."""
+    import baselines.flatness
+
+    stream = stream or sys.stdout
+    config = WMRConfig()
+    agents, _ = build_agents([*TABLE_I, SIGN_LAW], dt=config.dt)
+    episodes = run_condition(agents, Condition("paper"), [None])
+    metrics = {e.agent: {**episode_row(e), **dict(zip(("v_rate_squared", "omega_squared"),
+               average_power_terms(e.series.applied, config.dt), strict=True))} for e in episodes}  # fmt: skip
+    header, rows = table_rows(metrics)
+    checked = claims(metrics)
+    listed = assumptions(config, baselines.flatness.V_MIN)
+    notes = differences(metrics)
+    figures = write_figures(out, episodes) if plots else []
+    document = {
+        "schema": 1,
+        "env_id": ENV_ID,
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "versions": provenance.versions(),
+        "machine": provenance.machine(),
+        "table_i": {agent: {"paper_name": label, "iae_paper": iae, "p_avg_paper": p_avg, **metrics[agent]}
+                    for agent, (label, iae, p_avg) in TABLE_I.items()},  # fmt: skip
+        "episodes": list(metrics.values()),
+        "claims": [{"claim": c.text, "verdict": c.verdict, "evidence": c.evidence} for c in checked],
+        "differences": notes,
+        "assumptions": listed,
+    }
+    write_text(out / "paper.md", paper_markdown(header, rows, checked, notes, listed, figures, document))
+    write_text(out / "paper.json", json.dumps(document, indent=1, allow_nan=False) + "\n")
+    print("Table I (paper section IV) beside our reproduction, paper scenario, one deterministic episode:", file=stream)
+    print(report.text_table(header, rows), file=stream)
+    print("\nWhere we differ:", file=stream)
+    print("\n".join(f"- {line}" for line in notes), file=stream)
+    print("\nThe paper's claims in our reproduction:", file=stream)
+    print("\n".join(f"- {c.text}: {c.verdict.upper()} ({c.evidence})" for c in checked), file=stream)
+    print("\nAssumptions (where the paper is silent or inconsistent):", file=stream)
+    print("\n".join(f"{i}. {line}" for i, line in enumerate(listed, start=1)), file=stream)
+    print(f"\nwrote {out}/paper.md, paper.json{' and the plots' if figures else ''}", file=stream)
+    return document
+
+
+def write_figures(out: Path, episodes: Sequence[Episode]) -> list[tuple[str, str]]:
+    from wmr_bench import plots
+
+    series = {e.agent: e.series for e in episodes}
+    colour = plots.colours(list(series))
+    plots.xy_paths(series, "Paper scenario: XY paths (cf. the paper's Fig. 2)", out / "fig2_xy_paths.png", colour)
+    plots.control_signals(series, "Paper scenario: applied v and ω (cf. the paper's Fig. 3)", out / "fig3_control_signals.png", colour)
+    plots.error_over_time(series, "Paper scenario: position error", out / "position_error.png", colour)
+    return [("fig2_xy_paths.png", "XY paths (Fig. 2 style)"), ("fig3_control_signals.png", "Control signals (Fig. 3 style)"),
+            ("position_error.png", "Position error over time")]  # fmt: skip
+
+
+def paper_markdown(header, rows, checked: Sequence[Claim], notes: Sequence[str], listed: Sequence[str],
+                   figures: Sequence[tuple[str, str]], document: dict[str, Any]) -> str:  # fmt: skip
+    lines = [
+        "# The paper's section IV reproduced (`wmr paper`)",
+        "",
+        f"Created {document['created']}; source {document['versions']['git_commit']}. Paper scenario (eq. 39-40), one "
+        "deterministic episode per controller, the paper's gains; nothing fitted to Table I.",
+        "",
+        "## Table I beside ours",
+        "",
+        report.markdown_table(header, rows),
+        "",
+        "## Where we differ",
+        "",
+        *(f"- {line}" for line in notes),
+        "",
+        "## The paper's claims",
+        "",
+        report.markdown_table(["claim", "verdict", "evidence"], [[c.text, f"**{c.verdict}**", c.evidence] for c in checked]),
+        "",
+        "## Assumptions",
+        "",
+        *(f"{i}. {line}" for i, line in enumerate(listed, start=1)),
+        "",
+    ]
+    for name, caption in figures:
+        lines += [f"![{caption}]({name})", "", f"*{caption}*", ""]
+    return "\n".join(lines)

@@ -1,0 +1,70 @@
+"""The ranking: per condition, agents sorted by mean IAE, every metric with its 95% CI, the Pareto front.
+
+Input is the list of episode rows of ``results.json`` (one dict per episode, see :func:`episode_row`),
+so the ranking can always be recomputed from the rows it was built from.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+from wmr_bench.episodes import Episode
+from wmr_gym.metrics import METRICS, mean_ci
+
+RANKED = (*METRICS, "compute_time_us")
+"""Every per-episode number the ranking summarises by its mean and CI."""
+
+PARETO_AXES = ("iae", "p_avg")
+"""The IAE-effort trade-off: tracking error and the paper's effort index, both to be minimised."""
+
+
+def episode_row(episode: Episode) -> dict[str, Any]:
+    """One ``results.json`` episode row: identity, metrics, compute time per step [us]."""
+    condition = episode.condition
+    return {
+        "agent": episode.agent,
+        "condition": condition.name,
+        "scenario": condition.scenario,
+        "difficulty": condition.difficulty,
+        "seed": episode.seed,
+        **episode.metrics,
+        "compute_time_us": episode.compute_time_us,
+    }
+
+
+def pareto_front(points: Sequence[tuple[float, float]]) -> list[bool]:
+    """For each point, whether no other point is at least as good on both axes and better on one."""
+    def dominated(p, q):
+        return q[0] <= p[0] and q[1] <= p[1] and (q[0] < p[0] or q[1] < p[1])
+
+    return [not any(dominated(p, q) for q in points) for p in points]
+
+
+def summarise(rows: Sequence[dict[str, Any]], confidence: float = 0.95) -> dict[str, Any]:
+    """One agent's entry from its episode rows: n, divergences, each metric's mean and CI."""
+    entry: dict[str, Any] = {"agent": rows[0]["agent"], "n": len(rows), "n_diverged": sum(bool(row["diverged"]) for row in rows)}
+    for metric in RANKED:
+        mean, low, high = mean_ci([row[metric] for row in rows], confidence)
+        entry.update({f"{metric}_mean": mean, f"{metric}_ci_low": low, f"{metric}_ci_high": high})
+    return entry
+
+
+def rank(rows: Iterable[dict[str, Any]], confidence: float = 0.95) -> dict[str, list[dict[str, Any]]]:
+    """condition -> agents' entries sorted by mean IAE (ties by name), with ``rank`` and ``pareto``.
+
+    Conditions and agents keep the order of their first row. ``pareto``: on the front of mean IAE
+    against mean P_avg (:data:`PARETO_AXES`) among that condition's agents.
+    """
+    groups: dict[str, dict[str, list[dict[str, Any]]]] = {}
+    for row in rows:
+        groups.setdefault(row["condition"], {}).setdefault(row["agent"], []).append(row)
+    ranking = {}
+    for condition, by_agent in groups.items():
+        entries = sorted((summarise(agent_rows, confidence) for agent_rows in by_agent.values()),
+                         key=lambda entry: (entry["iae_mean"], entry["agent"]))  # fmt: skip
+        front = pareto_front([tuple(entry[f"{axis}_mean"] for axis in PARETO_AXES) for entry in entries])
+        for place, (entry, on_front) in enumerate(zip(entries, front, strict=True), start=1):
+            entry["rank"], entry["pareto"] = place, on_front
+        ranking[condition] = entries
+    return ranking

@@ -1,0 +1,136 @@
+"""The ranking as text: the terminal table, the per-episode CSV and the Markdown report."""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Collection, Sequence
+from typing import Any
+
+COLUMNS = (
+    ("iae", "IAE [m s]"),
+    ("p_avg", "P_avg"),
+    ("wheel_effort", "wheel [rad²/s²]"),
+    ("chattering", "chatter [1/s]"),
+    ("max_error", "max|e| [m]"),
+    ("rms_error_last_half", "RMS½ [m]"),
+)
+"""Metrics shown in the ranking tables (all of them, with CIs, are in results.json)."""
+ALL = tuple(metric for metric, _ in COLUMNS)
+TERMINAL_INTERVALS = ("iae", "p_avg")
+"""The terminal shows these metrics' CIs (the table stays readable); report.md shows every CI."""
+
+
+def number(value: float) -> str:
+    """Four significant digits, no exponent for everyday magnitudes."""
+    return f"{value:.4g}"
+
+
+def with_interval(entry: dict[str, Any], metric: str) -> str:
+    """'mean [low, high]', or just the mean for a single (deterministic) episode."""
+    mean = number(entry[f"{metric}_mean"])
+    if entry["n"] == 1:
+        return mean
+    return f"{mean} [{number(entry[f'{metric}_ci_low'])}, {number(entry[f'{metric}_ci_high'])}]"
+
+
+def cell(entry: dict[str, Any], metric: str, interval: bool) -> str:
+    return with_interval(entry, metric) if interval else number(entry[f"{metric}_mean"])
+
+
+def ranking_cells(entries: Sequence[dict[str, Any]], intervals: Collection[str] = ALL) -> tuple[list[str], list[list[str]]]:
+    """Header and rows of one condition's ranking table; the metrics in ``intervals`` show their CI."""
+    header = ["#", "agent", *(label for _, label in COLUMNS), "diverged", "µs/step", "Pareto"]
+    rows = [
+        [str(entry["rank"]), entry["agent"], *(cell(entry, metric, metric in intervals) for metric, _ in COLUMNS),
+         f"{entry['n_diverged']}/{entry['n']}", f"{entry['compute_time_us_mean']:.1f}", "*" if entry["pareto"] else ""]
+        for entry in entries
+    ]  # fmt: skip
+    return header, rows
+
+
+def text_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """Left-aligned columns separated by two spaces, a rule under the header."""
+    widths = [max(len(str(cell)) for cell in column) for column in zip(header, *rows, strict=True)]
+    lines = ["  ".join(str(cell).ljust(width) for cell, width in zip(line, widths, strict=True)).rstrip() for line in (header, *rows)]
+    lines.insert(1, "  ".join("-" * width for width in widths))
+    return "\n".join(lines)
+
+
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(str(cell) for cell in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def condition_title(condition: str, entries: Sequence[dict[str, Any]]) -> str:
+    n = entries[0]["n"]
+    return f"{condition}: {n} episode{'s' if n != 1 else ''} per agent, sorted by mean IAE, 95% bootstrap CI"
+
+
+def terminal_ranking(ranking: dict[str, list[dict[str, Any]]], conditions: Sequence[str]) -> str:
+    """The ranking tables of ``conditions``, for the terminal."""
+    blocks = []
+    for condition in conditions:
+        header, rows = ranking_cells(ranking[condition], TERMINAL_INTERVALS)
+        blocks.append(f"== {condition_title(condition, ranking[condition])}\n{text_table(header, rows)}")
+    legend = "Pareto *: no other agent has both a lower mean IAE and a lower mean P_avg (IAE-effort front)."
+    return "\n\n".join(blocks) + "\n" + legend
+
+
+def sweep_cells(ranking: dict[str, list[dict[str, Any]]], sweep: dict[float, str]) -> tuple[list[str], list[list[str]]]:
+    """IAE mean [CI] (divergences) per agent (rows) and difficulty (columns)."""
+    header = ["agent", *(f"d = {difficulty:g}" for difficulty in sweep)]
+    by_condition = {condition: {entry["agent"]: entry for entry in ranking[condition]} for condition in sweep.values()}
+    order = sweep.get(1.0, next(iter(sweep.values())))  # agents in the order of the default difficulty's ranking
+    agents = [entry["agent"] for entry in ranking[order]]
+    rows = []
+    for agent in agents:
+        cells = []
+        for condition in sweep.values():
+            entry = by_condition[condition][agent]
+            cells.append(f"{with_interval(entry, 'iae')} ({entry['n_diverged']} div.)")
+        rows.append([agent, *cells])
+    return header, rows
+
+
+def episodes_csv(rows: Sequence[dict[str, Any]]) -> str:
+    """One line per episode, the columns of the results.json episode rows."""
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]), lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({key: "" if value is None else value for key, value in row.items()})
+    return buffer.getvalue()
+
+
+def markdown_report(results: dict[str, Any], main: Sequence[str], sweep: dict[float, str], figures: Sequence[tuple[str, str]]) -> str:
+    """report.md: settings, the ranking tables, the sweep, the figures, machine and versions."""
+    settings = results["settings"]
+    lines = [
+        "# WMRSlip-v0 benchmark",
+        "",
+        f"Created {results['created']} by `{settings['command']}` in {results['elapsed_s']:.0f} s.",
+        f"Agents: {', '.join(settings['agents'])}. Held-out seeds of the random scenario: {settings['seeds'][0]} to "
+        f"{settings['seeds'][-1]} ({len(settings['seeds'])} episodes); paper and nominal are deterministic (one episode).",
+        "",
+        "Metrics (definitions and formulas: `wmr_gym/metrics.py`): IAE = IAE_x + IAE_y (eq. 42, trapezoidal), "
+        "P_avg = mean of v'^2 + omega^2 (eq. 42, u = (v', omega) of eq. 12), wheel = mean squared wheel speed, "
+        "chatter = mean absolute change of the applied (v, omega) per second, max|e|, RMS½ = RMS position error over "
+        "the last half; a diverged episode (|e| > 5 m) holds its last error to the horizon.",
+        "",
+    ]
+    for note in results.get("skipped", []):
+        lines += [f"Skipped: {note}.", ""]
+    for condition in main:
+        header, rows = ranking_cells(results["ranking"][condition])
+        lines += [f"## {condition_title(condition, results['ranking'][condition])}", "", markdown_table(header, rows), ""]
+    if len(sweep) > 1:
+        header, rows = sweep_cells(results["ranking"], sweep)
+        lines += ["## IAE against disturbance level (random scenario, `difficulty` knob)", "", markdown_table(header, rows), ""]
+    if figures:
+        lines += ["## Figures", ""]
+        lines += [f"![{caption}]({name})\n\n*{caption}*\n" for name, caption in figures]
+    lines += ["## Machine and versions", "", "| | |", "|---|---|"]
+    lines += [f"| {key} | {value} |" for key, value in {**results["machine"], **results["versions"]}.items()]
+    return "\n".join(lines) + "\n"
