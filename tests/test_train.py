@@ -1,0 +1,170 @@
+"""train/: the training command end to end, the model card's checks, resume, the action map, the YAML."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import wmr_gym
+from train import hyperparams
+from train.action_scaling import RescaledAction, action_scale, to_env_units
+from train.agent import PPOAgent, shipped_model_available
+from train.card import ModelFileError, card_path, fingerprint, read_card, statistics_path
+from train.cli import main
+from wmr_gym.observation import Obs
+
+STEPS = 2048
+FAST = ["--n-envs", "2", "--eval-freq", "1024", "--eval-episodes", "2", "--checkpoint-freq", "1024", "--no-progress-bar"]
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One short training run shared by the tests (a few thousand steps)."""
+    out = tmp_path_factory.mktemp("run")
+    assert main(["--total-steps", str(STEPS), "--out", str(out), *FAST]) == 0
+    return out
+
+
+def copy_model(run: Path, directory: Path) -> Path:
+    for name in ("ppo.zip", "ppo_vecnormalize.pkl", "ppo.json"):
+        shutil.copyfile(run / name, directory / name)
+    return directory / "ppo.zip"
+
+
+def test_training_writes_model_statistics_and_card(run: Path) -> None:
+    for stem in ("ppo", "best_model", "last_model"):
+        for path in (run / f"{stem}.zip", statistics_path(run / f"{stem}.zip"), card_path(run / f"{stem}.zip")):
+            assert path.is_file() and path.stat().st_size > 0, path
+    card = json.loads((run / "ppo.json").read_text())
+    assert card["command"].startswith("wmr train --total-steps 2048")
+    assert card["seed"] == 0 and card["total_steps"] == STEPS and card["wall_time_s"] > 0
+    assert card["fingerprint"] == fingerprint(card["env_kwargs"])
+    assert card["observation_layout"][Obs.ERROR_Y] == "ERROR_Y" and len(card["observation_layout"]) == len(Obs)
+    assert {"torch", "stable_baselines3", "gymnasium", "numpy"} <= set(card["libraries"])
+    assert card["hyperparameters"] == yaml.safe_load(hyperparams.DEFAULT_FILE.read_text())[wmr_gym.ENV_ID]
+    progress = next((run / "logs").glob("segment_0/progress.csv")).read_text().splitlines()
+    assert "time/total_timesteps" in progress[0] and len(progress) > 2
+    assert list((run / "logs" / "segment_0").glob("events.out.tfevents.*"))
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == [
+        "ppo_1024_steps.zip", "ppo_2048_steps.zip", "ppo_vecnormalize_1024_steps.pkl", "ppo_vecnormalize_2048_steps.pkl"]
+
+
+def test_loaded_agent_acts_in_env_units_on_raw_observations(run: Path) -> None:
+    agent = PPOAgent(model_path=run / "ppo.zip")
+    env = gym.make(wmr_gym.ENV_ID)
+    observation, _ = env.reset(seed=3)
+    action, state = agent.predict(observation)
+    assert action.shape == (2,) and action.dtype == np.float32 and np.isfinite(action).all() and state is None
+    assert np.all(np.abs(action) <= np.asarray(agent.card["action_scale"]) + 1e-6)
+    batch = np.stack([observation, -observation, 2 * observation])
+    actions, _ = agent.predict(batch)
+    assert actions.shape == (3, 2) and np.allclose(actions[0], action, atol=1e-6)
+    # The agent applies the saved statistics itself: the same as the policy on normalized inputs.
+    normalized = agent.statistics.normalize_obs(batch)
+    raw_policy, _ = agent.policy.predict(normalized, deterministic=True)
+    assert np.allclose(actions, to_env_units(raw_policy, agent.scale), atol=1e-6)
+    for _ in range(5):
+        observation, _, terminated, truncated, _ = env.step(agent.predict(observation)[0])
+        assert np.isfinite(observation).all()
+    with pytest.raises(ValueError, match="observation must have shape"):
+        agent.predict(np.zeros(15))
+    with pytest.raises(ValueError, match="dt must be"):
+        PPOAgent(model_path=run / "ppo.zip", dt=0.02)
+
+
+def test_mismatched_fingerprint_is_refused_saying_retrain(run: Path, tmp_path: Path) -> None:
+    model = copy_model(run, tmp_path)
+    card = json.loads(card_path(model).read_text())
+    card["fingerprint"] = fingerprint({"r": 0.2})  # a model trained for another robot
+    card_path(model).write_text(json.dumps(card))
+    with pytest.raises(ModelFileError, match="Retrain it: wmr train"):
+        PPOAgent(model_path=model)
+
+
+def test_changed_env_defaults_change_the_fingerprint() -> None:
+    assert fingerprint({}) == fingerprint({"scenario": "random"})
+    assert fingerprint({}) != fingerprint({"b": 0.2})
+    assert fingerprint({}) != fingerprint({"reward": {"error_scale": 0.3}})
+
+
+def test_missing_or_corrupt_files_give_a_clear_error(run: Path, tmp_path: Path) -> None:
+    with pytest.raises(ModelFileError, match="is missing"):
+        PPOAgent(model_path=tmp_path / "nothing.zip")
+    model = copy_model(run, tmp_path)
+    model.write_bytes(b"PK\x03\x04 not really a zip")
+    with pytest.raises(ModelFileError, match="corrupt or not an SB3 PPO model"):
+        PPOAgent(model_path=model)
+    model = copy_model(run, tmp_path)
+    statistics_path(model).write_bytes(b"\x80\x04garbage")
+    with pytest.raises(ModelFileError, match="statistics .* unreadable"):
+        PPOAgent(model_path=model)
+    model = copy_model(run, tmp_path)
+    card_path(model).write_text("{not json")
+    with pytest.raises(ModelFileError, match="card .* unreadable"):
+        read_card(model)
+    card_path(model).unlink()
+    with pytest.raises(ModelFileError, match="card .* is missing"):
+        PPOAgent(model_path=model)
+
+
+def test_resume_continues_the_step_count(run: Path, tmp_path: Path) -> None:
+    out = tmp_path / "resumed"
+    shutil.copytree(run, out)
+    assert main(["--total-steps", str(2 * STEPS), "--out", str(out), "--resume", str(out / "last_model.zip"), *FAST]) == 0
+    card = json.loads((out / "last_model.json").read_text())
+    assert card["total_steps"] == 2 * STEPS
+    assert [(s["from_step"], s["to_step"]) for s in card["segments"]] == [(0, STEPS), (STEPS, 2 * STEPS)]
+    from stable_baselines3 import PPO
+
+    assert PPO.load(out / "last_model.zip").num_timesteps == 2 * STEPS
+    # The new segment's log starts where the first ended; the first segment's CSV is kept.
+    resumed_log = (out / "logs" / f"segment_{STEPS}" / "progress.csv").read_text().splitlines()
+    header = resumed_log[0].split(",")
+    first_steps = int(float(resumed_log[1].split(",")[header.index("time/total_timesteps")]))
+    assert STEPS < first_steps <= 2 * STEPS
+    assert (out / "logs" / "segment_0" / "progress.csv").is_file()
+    assert (out / "checkpoints" / f"ppo_{2 * STEPS}_steps.zip").is_file()
+    # Asking for no more steps than the model already has is refused, not silently ignored.
+    assert main(["--total-steps", str(STEPS), "--out", str(out), "--resume", str(out / "last_model.zip"), *FAST]) == 2
+
+
+def test_action_map_and_wrapper() -> None:
+    env = RescaledAction(gym.make(wmr_gym.ENV_ID), max_speed=3.0, max_turn_rate=10.0)
+    assert env.action_space.low.tolist() == [-1, -1] and env.action_space.high.tolist() == [1, 1]
+    assert np.allclose(env.action(np.array([0.5, -1.0])), [1.5, -10.0])
+    assert np.allclose(env.action(np.array([2.0, -3.0])), [3.0, -10.0])  # clipped to the box first
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([0.5, 0.2], dtype=np.float32))
+    assert np.allclose(info["applied_action"], [1.5, 2.0], atol=1e-6)  # within the wheel limits: applied as mapped
+    assert np.allclose(action_scale(gym.make(wmr_gym.ENV_ID).action_space), [6.0, 40.0])
+    with pytest.raises(ValueError, match="max_turn_rate"):
+        RescaledAction(gym.make(wmr_gym.ENV_ID), max_turn_rate=50.0)
+
+
+def test_yaml_follows_rl_zoo3_conventions() -> None:
+    params = hyperparams.load()
+    assert params.normalize_kwargs["norm_obs"] and params.normalize_kwargs["norm_reward"]
+    assert params.normalize_kwargs["gamma"] == params.ppo_kwargs["gamma"]  # rl-zoo3 passes PPO's gamma on
+    assert params.wrappers[0][0] is RescaledAction
+    assert isinstance(params.ppo_kwargs["policy_kwargs"], dict) and "net_arch" in params.ppo_kwargs["policy_kwargs"]
+    wmr_gym.WMRConfig.from_kwargs(**params.env_kwargs)
+    schedule = hyperparams.interpret({"n_timesteps": 10, "learning_rate": "lin_0.001"}).ppo_kwargs["learning_rate"]
+    assert schedule(1.0) == pytest.approx(1e-3) and schedule(0.25) == pytest.approx(2.5e-4)
+    with pytest.raises(ValueError, match="frame_stack"):
+        hyperparams.interpret({"n_timesteps": 10, "frame_stack": 4})
+    with pytest.raises(ValueError, match="learning_rate"):
+        hyperparams.interpret({"n_timesteps": 10, "learning_rate": "exp_0.1"})
+
+
+def test_shipped_model_loads_when_present() -> None:
+    if not shipped_model_available():
+        pytest.skip("no shipped model under train/models/")
+    agent = PPOAgent()
+    action, _ = agent.predict(np.zeros((4, len(Obs)), dtype=np.float32))
+    assert action.shape == (4, 2) and np.isfinite(action).all()

@@ -1,0 +1,80 @@
+"""The policy's normalized action box [-1, 1]^2 and its map to the env's units (v [m/s], omega [rad/s]).
+
+PPO's Gaussian policy starts at mean 0 with unit-scale noise and SB3 clips its samples to the
+action space, so the policy is given the box [-1, 1]^2 and the wrapper rescales linearly,
+
+    v = a_0 * max_speed,    omega = a_1 * max_turn_rate,
+
+with ``max_speed`` and ``max_turn_rate`` defaulting to the env's own bounds (r * wheel_speed_limit
+and r * wheel_speed_limit / b: 6 m/s and 40 rad/s). Smaller values give the policy a finer
+resolution of the commands it needs and tamer initial exploration; the env still applies its own
+clipping and wheel limits afterwards. The map is symmetric (the env's box is), so a = 0 is standing
+still.
+
+``RescaledAction`` wraps a single env (usable as rl-zoo3's ``env_wrapper``); ``VecRescaledAction``
+wraps an SB3 VecEnv (the native vector env adapter); ``PPOAgent`` applies the same map.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+
+NORMALIZED_ACTION_SPACE = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+
+
+def action_scale(env_action_space: spaces.Box, max_speed: float | None = None, max_turn_rate: float | None = None) -> np.ndarray:
+    """(max_speed, max_turn_rate) [m/s, rad/s]: each given value, or the env's bound; ValueError if
+    a value is not positive and finite or exceeds the env's bound (the env would clip it anyway)."""
+    if not isinstance(env_action_space, spaces.Box) or env_action_space.shape != (2,):
+        raise ValueError(f"env action space must be a Box of shape (2,) (v, omega), got {env_action_space}")
+    bounds = np.asarray(env_action_space.high, dtype=np.float64)
+    if not np.allclose(env_action_space.low, -bounds):
+        raise ValueError(f"env action space must be symmetric about 0, got low {env_action_space.low}, high {bounds}")
+    scale = bounds.copy()
+    for index, (name, value) in enumerate((("max_speed", max_speed), ("max_turn_rate", max_turn_rate))):
+        if value is None:
+            continue
+        if not isinstance(value, (int, float)) or not math.isfinite(value) or not 0 < value <= bounds[index]:
+            raise ValueError(f"{name} must be a number in (0, {bounds[index]:g}] (the env's bound), got {value!r}")
+        scale[index] = float(value)
+    return scale
+
+
+def to_env_units(normalized_action: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """(..., 2) actions in [-1, 1] (clipped there first) -> (v, omega) in env units, float32."""
+    return (np.clip(normalized_action, -1.0, 1.0) * scale).astype(np.float32)
+
+
+class RescaledAction(gym.ActionWrapper):
+    """A WMRSlip-v0 env acting from [-1, 1]^2; see the module docstring for the map."""
+
+    def __init__(self, env: gym.Env, max_speed: float | None = None, max_turn_rate: float | None = None) -> None:
+        super().__init__(env)
+        self.scale = action_scale(env.action_space, max_speed, max_turn_rate)
+        self.action_space = NORMALIZED_ACTION_SPACE
+
+    def action(self, action: Any) -> np.ndarray:
+        return to_env_units(np.asarray(action, dtype=np.float64), self.scale)
+
+
+class VecRescaledAction(VecEnvWrapper):
+    """An SB3 VecEnv of WMRSlip-v0 robots acting from [-1, 1]^2 (n_envs, 2); same map."""
+
+    def __init__(self, venv: VecEnv, max_speed: float | None = None, max_turn_rate: float | None = None) -> None:
+        self.scale = action_scale(venv.action_space, max_speed, max_turn_rate)
+        super().__init__(venv, action_space=NORMALIZED_ACTION_SPACE)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self.venv.step_async(to_env_units(np.asarray(actions, dtype=np.float64), self.scale))
+
+    def step_wait(self):
+        return self.venv.step_wait()
+
+    def reset(self) -> np.ndarray:
+        return self.venv.reset()

@@ -1,0 +1,241 @@
+"""``wmr train`` / ``python -m train``: train PPO on WMRSlip-v0 from the hyperparameter YAML.
+
+The run directory (``--out``) receives
+
+- ``ppo.zip``, ``ppo_vecnormalize.pkl``, ``ppo.json``: the selected model (the best held-out
+  evaluation when evaluating, else the last), its observation statistics and its card;
+- ``last_model.*`` (same three files) and ``best_model.*``: the last and the best policies;
+- ``checkpoints/``: periodic ``ppo_<N>_steps.zip`` with ``ppo_vecnormalize_<N>_steps.pkl``;
+- ``logs/segment_<first step>/``: ``progress.csv`` and TensorBoard events (one segment per run,
+  so a resumed run adds a segment instead of overwriting the CSV);
+- ``evaluations/evaluations.npz``: SB3's record of this segment's evaluations.
+
+Seeds: the training robots are seeded ``TRAINING_SEEDS + seed + i`` and the evaluation robots
+``EVALUATION_SEEDS + seed + i`` (i < number of envs), far from the small seeds a benchmark draws,
+so evaluation and benchmark episodes are held out from training. ``--resume`` loads a model (and its
+statistics) and continues its step count up to ``--total-steps``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import shutil
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import CheckpointCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.utils import set_random_seed
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
+
+import wmr_gym
+from train import hyperparams
+from train.action_scaling import RescaledAction, VecRescaledAction
+from train.card import (
+    ModelFileError,
+    card_path,
+    fingerprint,
+    git_commit,
+    layout,
+    library_versions,
+    read_card,
+    statistics_path,
+    write_atomically,
+    write_card,
+)
+from train.evaluation import BEST_MODEL, HeldOutEvaluation, save_model
+from train.shaping import SurvivalBonus, VecSurvivalBonus
+
+TRAINING_SEEDS = 2_000_000
+EVALUATION_SEEDS = 1_000_000
+SELECTED, LAST = "ppo", "last_model"
+VEC_ENVS = ("native", "dummy")
+VEC_COUNTERPARTS = {RescaledAction: VecRescaledAction, SurvivalBonus: VecSurvivalBonus}
+"""Env wrappers the native vector env can apply, and their VecEnv form."""
+TRAINING_ONLY = (SurvivalBonus,)
+"""Reward shaping the evaluation env leaves out: the best model is chosen on the env's own reward."""
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="wmr train",
+        description="Train PPO (stable-baselines3) on WMRSlip-v0 with the hyperparameters of an rl-zoo3 YAML file.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--conf-file", type=Path, default=hyperparams.DEFAULT_FILE, help="rl-zoo3 YAML (entry WMRSlip-v0)")
+    p.add_argument("--total-steps", type=int, help="env steps in all, a resumed model's included (default: YAML n_timesteps)")
+    p.add_argument("--seed", type=int, default=0, help="seed of torch, numpy, the training and the evaluation robots")
+    p.add_argument("--n-envs", type=int, default=None, help="parallel robots (default: YAML n_envs)")
+    p.add_argument("--out", type=Path, default=Path("runs/ppo"), help="run directory")
+    p.add_argument("--resume", type=Path, default=None, help="model .zip to continue (_vecnormalize.pkl beside it), keeping its step count")
+    p.add_argument("--eval-freq", type=int, default=50_000, help="env steps between held-out evaluations (0: none, keep the last model)")
+    p.add_argument("--eval-episodes", type=int, default=20, help="held-out episodes per evaluation")
+    p.add_argument("--checkpoint-freq", type=int, default=250_000, help="env steps between checkpoints (0: none)")
+    p.add_argument("--vec-env", choices=VEC_ENVS, default="native", help="native: wmr_gym's vector env; dummy: SB3 DummyVecEnv")
+    p.add_argument("--threads", type=int, default=1, help="torch CPU threads (1 is fastest for small MLPs)")
+    p.add_argument("--device", default="cpu", help="torch device")
+    p.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
+    p.add_argument("--verbose", action="store_true", help="print SB3's training tables")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = parser().parse_args(argv)
+    try:
+        train(args, command="wmr train " + shlex.join(argv))
+    except (ValueError, ModelFileError) as error:
+        print(f"wmr train: error: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def train(args: argparse.Namespace, command: str) -> Path:
+    """Run one training segment as ``args`` say; returns the selected model's path."""
+    params = hyperparams.load(args.conf_file)
+    n_envs = params.n_envs if args.n_envs is None else args.n_envs
+    total_steps = params.n_timesteps if args.total_steps is None else args.total_steps
+    limits = (("--n-envs", n_envs, 1), ("--total-steps", total_steps, 1), ("--threads", args.threads, 1),
+              ("--eval-freq", args.eval_freq, 0), ("--eval-episodes", args.eval_episodes, 1),
+              ("--checkpoint-freq", args.checkpoint_freq, 0))
+    for name, value, minimum in limits:
+        if value < minimum:
+            raise ValueError(f"{name} must be at least {minimum}, got {value}")
+    if params.normalize_kwargs is None:
+        raise ValueError(f"{args.conf_file}: normalize must be set: the agent applies the saved VecNormalize statistics")
+    torch.set_num_threads(args.threads)
+    set_random_seed(args.seed)
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+
+    env = make_env(args.vec_env, n_envs, TRAINING_SEEDS + args.seed, params)
+    previous: dict[str, Any] = {}
+    if args.resume is None:
+        env = VecNormalize(env, **params.normalize_kwargs)
+        model = PPO(env=env, seed=args.seed, device=args.device, verbose=int(args.verbose), **params.ppo_kwargs)
+    else:
+        previous = read_card(args.resume) if card_path(args.resume).exists() else {}
+        env = _load_statistics(args.resume, env)
+        model = _load_model(args.resume, env, args.device)
+        model.set_random_seed(args.seed + model.num_timesteps)
+    start_steps = model.num_timesteps
+    if total_steps <= start_steps:
+        raise ValueError(f"--total-steps {total_steps} must exceed the resumed model's {start_steps} steps")
+
+    formats = ["csv", "tensorboard", *(["stdout"] if args.verbose else [])]
+    model.set_logger(configure(str(out / "logs" / f"segment_{start_steps}"), formats))
+    callbacks = []
+    if args.checkpoint_freq:
+        every = max(args.checkpoint_freq // n_envs, 1)
+        callbacks.append(CheckpointCallback(every, str(out / "checkpoints"), "ppo", save_vecnormalize=True))
+    evaluation = None
+    if args.eval_freq:
+        eval_seed = EVALUATION_SEEDS + args.seed
+        eval_env = make_env(args.vec_env, min(args.eval_episodes, 10), eval_seed, params, training=False)
+        eval_env = VecNormalize(eval_env, **{**params.normalize_kwargs, "training": False, "norm_reward": False})
+        evaluation = HeldOutEvaluation(eval_env, eval_seed, out, max(args.eval_freq // n_envs, 1), args.eval_episodes, verbose=1)
+        best_card = out / f"{BEST_MODEL}.json"
+        if args.resume is not None and best_card.exists():
+            evaluation.best_mean_reward = json.loads(best_card.read_text()).get("evaluation", {}).get("mean_reward", -np.inf)
+        callbacks.append(evaluation)
+
+    began = time.perf_counter()
+    model.learn(total_steps - start_steps, callback=callbacks, reset_num_timesteps=False, progress_bar=not args.no_progress_bar)
+    wall_time = time.perf_counter() - began
+
+    card = {
+        "command": command,
+        "seed": args.seed,
+        "total_steps": int(model.num_timesteps),
+        "wall_time_s": round(previous.get("wall_time_s", 0.0) + wall_time, 1),
+        "segments": [*previous.get("segments", []), {"command": command, "from_step": start_steps, "to_step": int(model.num_timesteps),
+                                                      "wall_time_s": round(wall_time, 1)}],
+        "n_envs": n_envs,
+        "vec_env": args.vec_env,
+        "training_seeds": f"{TRAINING_SEEDS + args.seed} + robot index",
+        "evaluation_seeds": f"{EVALUATION_SEEDS + args.seed} + robot index",
+        "env_id": wmr_gym.ENV_ID,
+        "env_kwargs": params.env_kwargs,
+        "fingerprint": fingerprint(params.env_kwargs),
+        "observation_layout": layout(),
+        "action_scale": [float(s) for s in _action_scale(env)],
+        "hyperparameters": params.raw,
+        "conf_file": str(args.conf_file),
+        "libraries": library_versions(),
+        "git_commit": git_commit(Path(__file__).parent),
+        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
+    save_model(model, out / f"{LAST}.zip")
+    write_card(out / f"{LAST}.zip", {**card, "model_steps": int(model.num_timesteps)})
+    selected = LAST
+    if evaluation is not None:
+        if evaluation.saved_best is not None:
+            write_card(out / f"{BEST_MODEL}.zip", {**card, **evaluation.saved_best})
+        if (out / f"{BEST_MODEL}.json").exists():
+            selected = BEST_MODEL
+    for name in (Path(f"{selected}.zip"), statistics_path(Path(f"{selected}.zip")), card_path(Path(f"{selected}.zip"))):
+        copy = out / name.name.replace(selected, SELECTED, 1)
+        write_atomically(copy, lambda temporary, name=name: shutil.copyfile(out / name, temporary))
+    print(f"wmr train: {model.num_timesteps} steps in {wall_time:.0f} s; selected {selected} -> {out / (SELECTED + '.zip')}")
+    return out / f"{SELECTED}.zip"
+
+
+def make_env(kind: str, n_envs: int, seed: int, params: hyperparams.Hyperparameters, training: bool = True) -> VecEnv:
+    """``n_envs`` robots, robot i seeded ``seed + i``, with the YAML's env wrappers (VecEnv forms
+    for the native vector env; without the TRAINING_ONLY ones unless ``training``); the caller adds
+    VecNormalize."""
+    wrappers = [(w, kwargs) for w, kwargs in params.wrappers if training or w not in TRAINING_ONLY]
+    if kind == "dummy":
+        def wrap(env: gym.Env) -> gym.Env:
+            for wrapper, kwargs in wrappers:
+                env = wrapper(env, **kwargs)
+            return env
+
+        return make_vec_env(wmr_gym.ENV_ID, n_envs=n_envs, seed=seed, env_kwargs=params.env_kwargs, wrapper_class=wrap)
+    from wmr_gym.sb3 import make_sb3_vec_env
+
+    venv: VecEnv = make_sb3_vec_env(n_envs, seed=seed, **params.env_kwargs)
+    for wrapper, kwargs in wrappers:
+        if wrapper not in VEC_COUNTERPARTS:
+            raise ValueError(f"env_wrapper {wrapper.__name__} has no VecEnv form for --vec-env native; use --vec-env dummy")
+        venv = VEC_COUNTERPARTS[wrapper](venv, **kwargs)
+    return venv
+
+
+def _action_scale(env: VecEnv) -> np.ndarray:
+    """The (max_speed, max_turn_rate) the policy's [-1, 1] actions are multiplied by."""
+    while not isinstance(env, VecRescaledAction):
+        if isinstance(env, VecNormalize) or hasattr(env, "venv"):
+            env = env.venv
+        else:
+            scales = env.get_attr("scale")
+            return np.asarray(scales[0])
+    return env.scale
+
+
+def _load_statistics(model_path: Path, env: VecEnv) -> VecNormalize:
+    path = statistics_path(model_path)
+    if not path.exists():
+        raise ModelFileError(f"cannot resume: VecNormalize statistics {path} of {model_path} are missing")
+    try:
+        return VecNormalize.load(str(path), env)
+    except Exception as error:
+        raise ModelFileError(f"cannot resume: {path} is not a readable VecNormalize file ({type(error).__name__}: {error})") from None
+
+
+def _load_model(model_path: Path, env: VecEnv, device: str) -> PPO:
+    if not model_path.is_file():
+        raise ModelFileError(f"cannot resume: model file {model_path} is missing")
+    try:
+        return PPO.load(str(model_path), env=env, device=device)
+    except Exception as error:
+        raise ModelFileError(f"cannot resume: {model_path} is not a readable SB3 PPO model ({type(error).__name__}: {error})") from None

@@ -1,0 +1,56 @@
+"""Training-only reward shaping: a constant survival bonus per step.
+
+WMRSlip-v0's reward is never positive (r in [-1 - effort_weight, 0]) and the episode terminates
+without penalty when the robot is more than ``max_position_error`` from its reference. So ending an
+episode early is worth more than tracking badly, and PPO learns exactly that: with the plain reward,
+every one of 20 held-out episodes diverged after 200k steps (train/README, search). Adding a constant
+``bonus`` to every step,
+
+    r' = r + bonus,   bonus >= 1 + effort_weight  makes every surviving step worth r' >= 0,
+
+removes that incentive; on episodes that run to the time limit (SB3 bootstraps truncations) a
+constant shift leaves the ranking of policies unchanged. Evaluation, the benchmark and the model's
+selection never see the bonus: the evaluation env is built without it.
+
+``SurvivalBonus`` wraps a single env (rl-zoo3's ``env_wrapper``), ``VecSurvivalBonus`` an SB3 VecEnv.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+
+
+def checked_bonus(bonus: float) -> float:
+    if not isinstance(bonus, (int, float)) or not math.isfinite(bonus) or bonus < 0:
+        raise ValueError(f"bonus must be a non-negative finite number, got {bonus!r}")
+    return float(bonus)
+
+
+class SurvivalBonus(gym.RewardWrapper):
+    """Adds ``bonus`` to every reward of a single env."""
+
+    def __init__(self, env: gym.Env, bonus: float = 1.0) -> None:
+        super().__init__(env)
+        self.bonus = checked_bonus(bonus)
+
+    def reward(self, reward: float) -> float:
+        return reward + self.bonus
+
+
+class VecSurvivalBonus(VecEnvWrapper):
+    """Adds ``bonus`` to every robot's reward of an SB3 VecEnv."""
+
+    def __init__(self, venv: VecEnv, bonus: float = 1.0) -> None:
+        super().__init__(venv)
+        self.bonus = checked_bonus(bonus)
+
+    def reset(self) -> np.ndarray:
+        return self.venv.reset()
+
+    def step_wait(self):
+        observation, reward, done, info = self.venv.step_wait()
+        return observation, reward + np.float32(self.bonus), done, info
