@@ -5,6 +5,8 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
+import types
 from pathlib import Path
 
 import numpy as np
@@ -187,3 +189,12 @@ def test_deterministic_scenarios_run_one_episode_with_a_null_seed(stand_ins, tmp
     assert [(row["scenario"], row["seed"]) for row in results["episodes"]] == [("paper", None)]
     assert not (tmp_path / "report.md").exists()
     assert math.isfinite(results["ranking"]["paper"][0]["iae_mean"])
+
+
+def test_train_forwards_the_rest_of_the_command_line_to_train_cli(monkeypatch):
+    seen = []
+    fake = types.ModuleType("train.cli")
+    fake.main = lambda argv: seen.append(argv) or 7
+    monkeypatch.setitem(sys.modules, "train.cli", fake)  # the real one imports torch
+    assert main(["train", "--total-steps", "10", "--seed", "3"]) == 7
+    assert seen == [["--total-steps", "10", "--seed", "3"]]

@@ -106,9 +106,11 @@ def differences(metrics: dict[str, dict[str, Any]]) -> list[str]:
             if not 1 / 1.5 <= ratio <= 1.5:
                 lines.append(f"{label} {name}: ours {ours:.4g} vs the paper's {theirs:g} ({ratio:.3g}x).")
     turn = min(metrics[agent]["omega_squared"] for agent in TABLE_I)
-    lines.append(f"The applied turn rate alone gives every controller mean omega^2 >= {turn:.3g} (the circle needs omega = 1 rad/s "
-                 "against omega_s = 2 rad/s), so a P_avg below that, such as FMSMC's 0.035, cannot come from u = (v', omega) "
-                 "on this scenario; the paper's u is not recoverable from the text.")  # fmt: skip
+    below = [f"{label}'s {p_avg:g}" for label, _, p_avg in TABLE_I.values() if p_avg < turn]
+    if below:
+        lines.append(f"Every controller here applies mean omega^2 >= {turn:.3g} (on the circle the heading turns at 1 rad/s against "
+                     f"omega_s = 2 rad/s, so omega is about -1 rad/s at best); a P_avg below that ({', '.join(below)}) cannot be "
+                     "1/N sum (v'^2 + omega^2) of the applied commands here; the paper does not say which u it used.")  # fmt: skip
     return lines
 
 

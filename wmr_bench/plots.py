@@ -31,7 +31,7 @@ def colours(agents: Sequence[str]) -> dict[str, Any]:
 
 
 def xy_paths(series: Mapping[str, Series], title: str, path: Path, colour: Mapping[str, Any]) -> Path:
-    figure = Figure(figsize=(6.0, 6.0), dpi=DPI)
+    figure = Figure(figsize=(6.0, 6.0), dpi=DPI, layout="constrained")
     axes = figure.subplots()
     reference = next(iter(series.values())).reference
     axes.plot(reference[:, 0], reference[:, 1], "k--", linewidth=1.5, label="reference")
@@ -52,7 +52,7 @@ def xy_paths(series: Mapping[str, Series], title: str, path: Path, colour: Mappi
 
 def control_signals(series: Mapping[str, Series], title: str, path: Path, colour: Mapping[str, Any]) -> Path:
     """One row per agent, applied v (left) and omega (right) over time, so each agent's chattering shows."""
-    figure = Figure(figsize=(10.0, 1.0 + 1.6 * len(series)), dpi=DPI)
+    figure = Figure(figsize=(10.0, 1.0 + 1.6 * len(series)), dpi=DPI, layout="constrained")
     grid = np.atleast_2d(figure.subplots(len(series), 2, sharex=True, squeeze=False))
     for (speed, turn), (agent, s) in zip(grid, series.items(), strict=True):
         speed.plot(s.t, s.applied[:, 0], color=colour[agent], linewidth=0.7)
@@ -68,7 +68,7 @@ def control_signals(series: Mapping[str, Series], title: str, path: Path, colour
 
 
 def error_over_time(series: Mapping[str, Series], title: str, path: Path, colour: Mapping[str, Any]) -> Path:
-    figure = Figure(figsize=(8.0, 4.0), dpi=DPI)
+    figure = Figure(figsize=(8.0, 4.0), dpi=DPI, layout="constrained")
     axes = figure.subplots()
     for agent, s in series.items():
         axes.semilogy(s.t, np.maximum(np.hypot(s.error[:, 0], s.error[:, 1]), 1e-6), color=colour[agent], linewidth=1.0, label=agent)
@@ -83,7 +83,7 @@ def error_over_time(series: Mapping[str, Series], title: str, path: Path, colour
 def metric_bars(ranking: Mapping[str, Sequence[dict[str, Any]]], conditions: Sequence[str], metric: str, label: str, path: Path,
                 colour: Mapping[str, Any]) -> Path:  # fmt: skip
     """Bars of the mean with the 95% CI as error bars, log scale (the agents differ by decades)."""
-    figure = Figure(figsize=(4.0 * len(conditions), 4.0), dpi=DPI)
+    figure = Figure(figsize=(4.0 * len(conditions), 4.0), dpi=DPI, layout="constrained")
     panels = np.atleast_1d(figure.subplots(1, len(conditions)))
     for axes, condition in zip(panels, conditions, strict=True):
         entries = ranking[condition]
@@ -102,7 +102,7 @@ def metric_bars(ranking: Mapping[str, Sequence[dict[str, Any]]], conditions: Seq
 
 def iae_vs_difficulty(ranking: Mapping[str, Sequence[dict[str, Any]]], sweep: Mapping[float, str], path: Path,
                       colour: Mapping[str, Any]) -> Path:  # fmt: skip
-    figure = Figure(figsize=(7.0, 4.5), dpi=DPI)
+    figure = Figure(figsize=(7.0, 4.5), dpi=DPI, layout="constrained")
     axes = figure.subplots()
     levels = np.array(list(sweep))
     for agent in colour:

@@ -1,0 +1,41 @@
+"""`wmr paper`: Table I beside the paper's numbers, the claims check, the assumptions."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from wmr_bench.cli import main
+from wmr_bench.paper import TABLE_I, claims
+
+
+def metrics(iae, p_avg, chattering=(1.0, 2.0)):
+    found = {agent: {"iae": i, "p_avg": p} for agent, i, p in zip(("fbtc", "bsmc", "fsmc"), iae, p_avg, strict=True)}
+    found["fsmc"]["chattering"], sign = chattering
+    found["fsmc-sign"] = {"chattering": sign}
+    return found
+
+
+def test_claims_follow_from_the_numbers():
+    paper_like = [c.verdict for c in claims(metrics((3.2, 0.08, 0.04), (0.75, 1.1, 0.035)))]
+    assert paper_like == ["holds", "holds", "holds"]
+    reversed_ = [c.verdict for c in claims(metrics((0.04, 0.08, 3.2), (0.035, 1.1, 0.75), chattering=(5.0, 2.0)))]
+    assert reversed_ == ["does not hold", "does not hold", "does not hold"]
+
+
+def test_paper_writes_table_i_beside_ours_with_ratios_and_claims(tmp_path, capsys):
+    assert main(["paper", "--no-plots", "--out", str(tmp_path)]) == 0
+    document = json.loads((tmp_path / "paper.json").read_text())
+    for agent, (label, iae, p_avg) in TABLE_I.items():
+        row = document["table_i"][agent]
+        assert (row["paper_name"], row["iae_paper"], row["p_avg_paper"]) == (label, iae, p_avg)
+        assert row["iae"] == pytest.approx(row["iae_x"] + row["iae_y"])
+        assert row["p_avg"] == pytest.approx(row["v_rate_squared"] + row["omega_squared"])
+    assert [c["verdict"] for c in document["claims"]] == [c.verdict for c in claims({**document["table_i"], **{
+        row["agent"]: row for row in document["episodes"] if row["agent"] == "fsmc-sign"}})]  # fmt: skip
+    assert len(document["assumptions"]) >= 7
+    printed = capsys.readouterr().out
+    assert "3.2127" in printed and "FMSMC" in printed and ("HOLDS" in printed or "DOES NOT HOLD" in printed)
+    text = (tmp_path / "paper.md").read_text()
+    assert "## Assumptions" in text and "v = 0 guard" in text and "kappa_1" in text
