@@ -153,6 +153,7 @@ def test_an_interrupted_bench_keeps_the_previous_results(stand_ins, tmp_path, mo
         (["bench", "--scenarios", "moon"], ["'moon'", "paper", "nominal", "random"]),
         (["bench", "--episodes", "0"], ["--episodes"]),
         (["bench", "--difficulties", "-1"], ["--difficulties"]),
+        (["bench", "--seed", "-5"], ["--seed"]),
     ],
 )
 def test_bad_input_exits_2_with_one_line_naming_the_valid_choices(argv, words, tmp_path, capsys):

@@ -52,6 +52,8 @@ class BenchSettings:
     def __post_init__(self) -> None:
         if not isinstance(self.episodes, int) or self.episodes < 1:
             raise UsageError(f"--episodes must be a positive integer, got {self.episodes!r}")
+        if not isinstance(self.seed, int) or self.seed < 0:
+            raise UsageError(f"--seed must be a non-negative integer, got {self.seed!r}")
         if any(not 0.0 <= level for level in self.difficulties):
             raise UsageError(f"--difficulties must be non-negative numbers, got {list(self.difficulties)}")
 

@@ -38,11 +38,12 @@ def parser() -> Parser:
     commands = wmr.add_subparsers(dest="command", required=True, parser_class=Parser)
     bench = commands.add_parser("bench", help="rank every agent on IAE and effort, write results/", description=(
         "Run every agent on the same episodes (paper, nominal, and held-out seeds of the random scenario, plus a "
-        "difficulty sweep), rank them by mean IAE with 95%% CIs and the IAE-effort Pareto front, and write "
+        "difficulty sweep), rank them by mean IAE with 95% CIs and the IAE-effort Pareto front, and write "
         "results.json, results.csv, report.md and PNG plots."))  # fmt: skip
     bench.add_argument("--agents", help="comma-separated agent names (default: every registered agent with its model present)")
     bench.add_argument("--scenarios", default=",".join(DEFAULT_SCENARIOS), help="comma-separated scenarios (default: %(default)s)")
-    bench.add_argument("--episodes", type=int, default=DEFAULT_EPISODES, help="held-out random-scenario seeds (default: %(default)s)")
+    bench.add_argument("--episodes", type=int, default=DEFAULT_EPISODES,
+                       help="held-out random-scenario seeds, per sweep level too (default: %(default)s)")  # fmt: skip
     bench.add_argument("--seed", type=int, default=DEFAULT_SEED, help="first held-out seed (default: %(default)s)")
     bench.add_argument("--difficulties", type=difficulties, default=list(DEFAULT_DIFFICULTIES),
                        help="levels of the random scenario's difficulty sweep; '1' skips it (default: 0,0.5,1,1.5,2)")  # fmt: skip

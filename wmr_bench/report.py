@@ -67,7 +67,9 @@ def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 
 def condition_title(condition: str, entries: Sequence[dict[str, Any]]) -> str:
     n = entries[0]["n"]
-    return f"{condition}: {n} episode{'s' if n != 1 else ''} per agent, sorted by mean IAE, 95% bootstrap CI"
+    if n == 1:
+        return f"{condition}: one deterministic episode per agent, sorted by IAE"
+    return f"{condition}: {n} episodes per agent, sorted by mean IAE, 95% bootstrap CI"
 
 
 def terminal_ranking(ranking: dict[str, list[dict[str, Any]]], conditions: Sequence[str]) -> str:
