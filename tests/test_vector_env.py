@@ -55,6 +55,8 @@ def test_robots_equal_single_envs_with_the_same_seeds_across_autoresets(kwargs):
         ended = terminated | truncated
         ends += ended.sum()
     assert ends >= n  # every robot finished at least one episode
+    obs, _ = vector.reset()  # unseeded: each robot's next episode, as for the single envs
+    np.testing.assert_allclose(obs, np.array([env.reset()[0] for env in singles]), rtol=1e-6, atol=1e-6)
 
 
 def test_same_step_autoreset_returns_the_final_observation():

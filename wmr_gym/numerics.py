@@ -80,10 +80,12 @@ def robot_slice(record: Any, index: Any) -> Any:
     return type(record)(**{f.name: getattr(record, f.name)[..., index] for f in fields(record)})
 
 
-def assign_robots(record: Any, index: Any, values: Any) -> None:
-    """Overwrite the robots at ``index`` of a dataclass of arrays with those of ``values``."""
-    for f in fields(record):
-        getattr(record, f.name)[..., index] = getattr(values, f.name)
+def copy_robots(target: Any, source: Any, index: Any, source_index: Any = None) -> None:
+    """target's robots at ``index`` = source's robots at ``source_index`` (default: the same index),
+    for dataclasses of arrays with the robot index last."""
+    taken = index if source_index is None else source_index
+    for f in fields(target):
+        getattr(target, f.name)[..., index] = getattr(source, f.name)[..., taken]
 
 
 def single_robot(record: Any) -> Any:

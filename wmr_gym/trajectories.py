@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from wmr_gym.numerics import Batch, assign_robots, math_for, robot_slice
+from wmr_gym.numerics import Batch, copy_robots, math_for
 from wmr_gym.sampling import UniformDraws, validate_range
 
 COMPONENTS = 3
@@ -180,5 +180,5 @@ def sample(draws: UniformDraws, trajectories: tuple[str, ...], ranges: Reference
     ref = _empty(len(phase))
     for k, name in enumerate(trajectories):
         index = np.flatnonzero(choice == k)
-        assign_robots(ref, index, robot_slice(candidates[name], index))
+        copy_robots(ref, candidates[name], index)
     return ref

@@ -10,8 +10,9 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from wmr_gym.env import action_space_for, observation_space_for
-from wmr_gym.numerics import assign_robots, robot_slice
-from wmr_gym.scenarios import EPISODE_DRAWS, WMRConfig, draw_episodes
+from wmr_gym.episode_supply import EpisodeSupply
+from wmr_gym.numerics import robot_slice
+from wmr_gym.scenarios import WMRConfig
 from wmr_gym.simulation import Feedback, advance, as_float32, disturbance_now, feedback, initial_state
 
 
@@ -55,7 +56,7 @@ class WMRSlipVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.single_observation_space = observation_space_for(self.config)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
-        self._generators = [seeding.np_random()[0] for _ in range(self.num_envs)]
+        self._episodes = EpisodeSupply(self.config, [seeding.np_random()[0] for _ in range(self.num_envs)])
         self._ended = np.zeros(self.num_envs, dtype=bool)
         self._state = None
 
@@ -66,9 +67,8 @@ class WMRSlipVectorEnv(VectorEnv):
             seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, (int, np.integer)) else list(seed)
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed must be an int or a list of {self.num_envs} seeds, got {len(seeds)}")
-            self._generators = [seeding.np_random(s)[0] for s in seeds]
-        everyone = np.arange(self.num_envs)
-        start = self._draw(everyone, options)
+            self._episodes = EpisodeSupply(self.config, [seeding.np_random(s)[0] for s in seeds])
+        start = self._episodes.draw(np.arange(self.num_envs), options)
         self._disturbance, self._reference = start.disturbance, start.reference
         self._state = initial_state(self.config, start)
         self._ended[:] = False
@@ -108,18 +108,10 @@ class WMRSlipVectorEnv(VectorEnv):
             self._ended[:] = False
         return observation, reward, terminated, truncated, info
 
-    def _draw(self, index: np.ndarray, options: dict[str, Any] | None):
-        block = np.stack([self._generators[i].random(EPISODE_DRAWS) for i in index])
-        return draw_episodes(self.config, block, options)
-
     def _restart(self, index: np.ndarray) -> Feedback:
         """Start new episodes for the robots at ``index``; what their first state shows."""
-        start = self._draw(index, None)
-        assign_robots(self._disturbance, index, start.disturbance)
-        assign_robots(self._reference, index, start.reference)
-        fresh = initial_state(self.config, start)
-        assign_robots(self._state, index, fresh)
-        return feedback(self.config, fresh, robot_slice(self._reference, index), None)
+        self._episodes.restart(index, self._disturbance, self._reference, self._state)
+        return feedback(self.config, robot_slice(self._state, index), robot_slice(self._reference, index), None)
 
     def _info(self, result: Feedback) -> dict[str, Any]:
         s = self._state
