@@ -61,8 +61,6 @@ SELECTED, LAST = "ppo", "last_model"
 VEC_ENVS = ("native", "dummy")
 VEC_COUNTERPARTS = {RescaledAction: VecRescaledAction, SurvivalBonus: VecSurvivalBonus}
 """Env wrappers the native vector env can apply, and their VecEnv form."""
-TRAINING_ONLY = (SurvivalBonus,)
-"""Reward shaping the evaluation env leaves out: the best model is chosen on the env's own reward."""
 
 
 def parser() -> argparse.ArgumentParser:
@@ -140,7 +138,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
     evaluation = None
     if args.eval_freq:
         eval_seed = EVALUATION_SEEDS + args.seed
-        eval_env = make_env(args.vec_env, min(args.eval_episodes, 10), eval_seed, params, training=False)
+        eval_env = make_env(args.vec_env, min(args.eval_episodes, 10), eval_seed, params)
         eval_env = VecNormalize(eval_env, **{**params.normalize_kwargs, "training": False, "norm_reward": False})
         evaluation = HeldOutEvaluation(eval_env, eval_seed, out, max(args.eval_freq // n_envs, 1), args.eval_episodes, verbose=1)
         best_card = out / f"{BEST_MODEL}.json"
@@ -189,11 +187,11 @@ def train(args: argparse.Namespace, command: str) -> Path:
     return out / f"{SELECTED}.zip"
 
 
-def make_env(kind: str, n_envs: int, seed: int, params: hyperparams.Hyperparameters, training: bool = True) -> VecEnv:
+def make_env(kind: str, n_envs: int, seed: int, params: hyperparams.Hyperparameters) -> VecEnv:
     """``n_envs`` robots, robot i seeded ``seed + i``, with the YAML's env wrappers (VecEnv forms
-    for the native vector env; without the TRAINING_ONLY ones unless ``training``); the caller adds
-    VecNormalize."""
-    wrappers = [(w, kwargs) for w, kwargs in params.wrappers if training or w not in TRAINING_ONLY]
+    for the native vector env); the caller adds VecNormalize. The evaluation env is built the same
+    way, as rl-zoo3 builds it (and as SB3's statistics synchronization requires)."""
+    wrappers = params.wrappers
     if kind == "dummy":
         def wrap(env: gym.Env) -> gym.Env:
             for wrapper, kwargs in wrappers:

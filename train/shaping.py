@@ -9,8 +9,9 @@ every one of 20 held-out episodes diverged after 200k steps (train/README, searc
     r' = r + bonus,   bonus >= 1 + effort_weight  makes every surviving step worth r' >= 0,
 
 removes that incentive; on episodes that run to the time limit (SB3 bootstraps truncations) a
-constant shift leaves the ranking of policies unchanged. Evaluation, the benchmark and the model's
-selection never see the bonus: the evaluation env is built without it.
+constant shift leaves the ranking of policies unchanged. The held-out evaluation during training
+uses the same wrappers (as rl-zoo3 does), so its mean reward is the env's return plus bonus times
+the episode length; the benchmark and ``PPOAgent`` never see the bonus.
 
 ``SurvivalBonus`` wraps a single env (rl-zoo3's ``env_wrapper``), ``VecSurvivalBonus`` an SB3 VecEnv.
 """
