@@ -9,6 +9,7 @@ import sys
 import types
 from pathlib import Path
 
+import gymnasium
 import numpy as np
 import pytest
 
@@ -16,8 +17,9 @@ import baselines
 from wmr_bench import choices
 from wmr_bench.atomic import atomic_write, write_text
 from wmr_bench.cli import main
+from wmr_bench.episodes import Condition, run_condition
 from wmr_bench.ranking import pareto_front, rank
-from wmr_gym.metrics import METRICS
+from wmr_gym.metrics import METRICS, EpisodeTrace, episode_metrics
 from wmr_gym.observation import Obs
 
 
@@ -199,3 +201,28 @@ def test_train_forwards_the_rest_of_the_command_line_to_train_cli(monkeypatch):
     monkeypatch.setitem(sys.modules, "train.cli", fake)  # the real one imports torch
     assert main(["train", "--total-steps", "10", "--seed", "3"]) == 7
     assert seen == [["--total-steps", "10", "--seed", "3"]]
+
+
+def single_env_episode(agent, seed: int, scenario: str = "random") -> dict:
+    """The same episode on the single env, one robot at a time: an independent path to the metrics."""
+    env = gymnasium.make("WMRSlip-v0", scenario=scenario)
+    observation, info = env.reset(seed=seed)
+    samples = [(info["position_error"], info["applied_action"], info["wheel_speeds"])]
+    terminated = truncated = False
+    while not (terminated or truncated):
+        action, _ = agent.predict(observation[None])
+        observation, _, terminated, truncated, info = env.step(action[0])
+        samples.append((info["position_error"], info["applied_action"], info["wheel_speeds"]))
+    error, applied, wheels = (np.array([s[i] for s in samples], dtype=float) for i in range(3))
+    return episode_metrics(EpisodeTrace(error, applied, wheels, 0.01, 1000, bool(terminated)))
+
+
+def test_the_batched_runner_matches_single_env_episodes():
+    episodes = run_condition({"standin": StandIn(), "runaway": Runaway()}, Condition("random"), [7, 8])
+    for episode in (episodes[1], episodes[2]):  # standin on seed 8, runaway on seed 7
+        expected = single_env_episode(StandIn() if episode.agent == "standin" else Runaway(), episode.seed)
+        assert episode.metrics["steps"] == expected["steps"] and episode.metrics["diverged"] == expected["diverged"]
+        for metric in METRICS:
+            assert episode.metrics[metric] == pytest.approx(expected[metric], rel=1e-5, abs=1e-9), metric
+    runaway = episodes[2]
+    assert runaway.metrics["diverged"] and len(runaway.series.t) == runaway.metrics["steps"] + 1  # first episode only
