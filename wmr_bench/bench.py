@@ -152,6 +152,8 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
     stream = stream or sys.stdout
     started = time.perf_counter()
     agents, skipped = build_agents(settings.agents, dt=WMRConfig().dt)
+    if "torch" in sys.modules:  # the ppo agent: its small MLP is ~50x faster single-threaded on a shared 2-core machine
+        sys.modules["torch"].set_num_threads(1)
     conditions = plan(settings)
     episodes = run_episodes(agents, conditions, settings.progress)
     rows = [episode_row(e) for e in episodes]
