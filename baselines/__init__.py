@@ -1,0 +1,77 @@
+"""Classical tracking controllers as policy-like agents (stable-baselines3's predictor protocol).
+
+``make_agent(name, **gains)`` builds one by name from :data:`AGENTS`:
+
+======== ==================================================== =========================
+name     law                                                  module
+======== ==================================================== =========================
+fbtc     flatness-based tracking control, eq. 17-22          :mod:`baselines.fbtc`
+fsmc     flatness sliding mode, boundary layer, eq. 26-38    :mod:`baselines.fsmc`
+fsmc-sign flatness sliding mode with sgn, eq. 26-37          :mod:`baselines.fsmc`
+bsmc     backstepping sliding mode (J. Liu)                  :mod:`baselines.bsmc`
+kanayama Kanayama et al. 1990                                :mod:`baselines.kanayama`
+stsmc    flatness super-twisting sliding mode (Levant)       :mod:`baselines.stsmc`
+ppo      the trained PPO agent (``train.agent``, imported only when built)
+======== ==================================================== =========================
+
+Importing this package imports neither torch nor ``train``.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable
+from typing import Any
+
+from baselines.base import Agent
+from baselines.bsmc import BSMC
+from baselines.fbtc import FBTC
+from baselines.fsmc import FSMC
+from baselines.kanayama import Kanayama
+from baselines.stsmc import STSMC
+
+
+def fsmc_sign(**gains: Any) -> FSMC:
+    """``fsmc-sign``: FSMC with the pure sgn of eq. 37 (boundary layer a_s = 0)."""
+    if "a_s" in gains:
+        raise ValueError("a_s: fsmc-sign is eq. 37 with sgn, its boundary layer is fixed at 0; use 'fsmc' to set a_s")
+    return FSMC(a_s=0.0, **gains)
+
+
+def ppo(**kwargs: Any) -> Any:
+    """``ppo``: the trained agent of ``train.agent`` (imports torch)."""
+    from train.agent import PPOAgent
+
+    return PPOAgent(**kwargs)
+
+
+AGENTS: dict[str, Callable[..., Any]] = {
+    "fbtc": FBTC,
+    "fsmc": FSMC,
+    "fsmc-sign": fsmc_sign,
+    "bsmc": BSMC,
+    "kanayama": Kanayama,
+    "stsmc": STSMC,
+    "ppo": ppo,
+}
+"""Agent name -> factory taking the gains as keyword arguments."""
+
+
+def make_agent(name: str, **gains: Any) -> Any:
+    """The agent ``name`` (a key of :data:`AGENTS`) with ``gains`` overriding its defaults.
+
+    ValueError for an unknown name or a gain the agent does not have.
+    """
+    if name not in AGENTS:
+        raise ValueError(f"unknown agent {name!r}; accepted: {', '.join(AGENTS)}")
+    factory = AGENTS[name]
+    target = FSMC if factory is fsmc_sign else factory
+    parameters = inspect.signature(target).parameters
+    if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values()):
+        unknown = sorted(set(gains) - set(parameters))
+        if unknown:
+            raise ValueError(f"unknown gain(s) {unknown} for agent {name!r}; accepted: {sorted(parameters)}")
+    return factory(**gains)
+
+
+__all__ = ["AGENTS", "Agent", "BSMC", "FBTC", "FSMC", "Kanayama", "STSMC", "make_agent"]

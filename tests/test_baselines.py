@@ -1,0 +1,324 @@
+"""The classical agents (baselines/) against their closed-loop designs, and the predictor protocol.
+
+IAE here is the integral of |e_x| + |e_y| over the 10 s episode, from info["position_error"]
+(``baselines.tuning.Rollout``; checked against a plain single-env loop below).
+"""
+
+import math
+import subprocess
+import sys
+
+import gymnasium
+import numpy as np
+import pytest
+from scipy.linalg import expm
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.evaluation import evaluate_policy
+
+import wmr_gym
+from baselines import AGENTS, make_agent
+from baselines.flatness import V_MIN, invert_b_rob
+from baselines.tuning import rollout
+from wmr_gym.observation import OBS_DIM, Obs
+
+CLASSICAL = [name for name in AGENTS if name != "ppo"]
+DT = 0.01
+OFFSET = np.array([0.1, 0.05])
+OFFSET_START = {"initial_pose": (1.0 + OFFSET[0], OFFSET[1], math.pi / 2), "initial_action": (1.0, 1.0)}
+"""Nominal circle, robot offset by OFFSET with the reference's heading and velocities: e(0) = OFFSET, e'(0) = 0."""
+
+
+class Recorder:
+    """Passes predict through to ``agent`` and keeps every commanded action."""
+
+    def __init__(self, agent):
+        self.agent, self.actions = agent, []
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        action, state = self.agent.predict(observation, state, episode_start, deterministic)
+        self.actions.append(action)
+        return action, state
+
+
+class ModelVelocity:
+    """Feeds ``agent`` the model's velocity error e' = v (cos th, sin th) - p_r' (eq. 1) instead of the measured one."""
+
+    def __init__(self, agent):
+        self.agent = agent
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = np.array(observation, dtype=np.float64)
+        v = obs[:, Obs.APPLIED_SPEED]
+        obs[:, Obs.VELOCITY_ERROR_X] = v * obs[:, Obs.COS_HEADING] - obs[:, Obs.REF_VELOCITY_X]
+        obs[:, Obs.VELOCITY_ERROR_Y] = v * obs[:, Obs.SIN_HEADING] - obs[:, Obs.REF_VELOCITY_Y]
+        return self.agent.predict(obs, state, episode_start, deterministic)
+
+
+def times(run):
+    return np.arange(1, len(run.errors) + 1) * DT
+
+
+def decay_rate(t, error, window):
+    """-slope of log|error| fitted over the samples whose |error| lies in ``window`` (low, high)."""
+    keep = (np.abs(error) > window[0]) & (np.abs(error) < window[1])
+    assert keep.sum() > 20, "too few samples in the fitting window"
+    return -np.polyfit(t[keep], np.log(np.abs(error[keep])), 1)[0]
+
+
+@pytest.fixture(scope="module")
+def paper_runs():
+    return {name: rollout(make_agent(name), scenario="paper") for name in ("fbtc", "fsmc", "fsmc-sign")}
+
+
+# --- registry ---------------------------------------------------------------------------------
+
+
+def test_registry_builds_every_agent_by_name():
+    assert set(AGENTS) == {"fbtc", "fsmc", "fsmc-sign", "bsmc", "kanayama", "stsmc", "ppo"}
+    for name in CLASSICAL:
+        agent = make_agent(name)
+        assert agent.name == name and agent.dt == DT
+
+
+def test_paper_gains_are_the_defaults():
+    fbtc, fsmc = make_agent("fbtc"), make_agent("fsmc")
+    np.testing.assert_array_equal(fbtc.sigma_1, [4.0, 4.0])  # eq. 21: eps^2 with eps = 2
+    np.testing.assert_array_equal(fbtc.sigma_2, [4.0, 4.0])  # 2 m eps with m = 1
+    np.testing.assert_array_equal(fsmc.beta, [5.0, 5.0])
+    np.testing.assert_array_equal(fsmc.kappa, [10.0, 10.0])
+    assert fsmc.a_s == 0.2 and make_agent("fsmc-sign").a_s == 0.0
+    kanayama = make_agent("kanayama", K_y=49.0)
+    assert kanayama.K_th == 14.0  # 2 sqrt(K_y)
+
+
+@pytest.mark.parametrize(
+    ("name", "gains", "message"),
+    [
+        ("lqr", {}, "unknown agent"),
+        ("fsmc", {"kapa_1": 3.0}, "kapa_1"),
+        ("fsmc", {"kappa_1": -1.0}, "kappa_1"),
+        ("fbtc", {"eps_xc": float("nan")}, "eps_xc"),
+        ("stsmc", {"dt": 0.0}, "dt"),
+        ("bsmc", {"delta_2": 0.0}, "delta_2"),
+        ("fsmc-sign", {"a_s": 0.1}, "a_s"),
+    ],
+)
+def test_bad_names_and_gains_raise_value_error_naming_them(name, gains, message):
+    with pytest.raises(ValueError, match=message):
+        make_agent(name, **gains)
+
+
+def test_import_baselines_imports_neither_torch_nor_train():
+    code = "import sys, baselines; assert 'torch' not in sys.modules and 'train' not in sys.modules, sorted(sys.modules)"
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# --- nominal scenario: the closed-loop designs ---------------------------------------------------
+
+
+@pytest.mark.parametrize("name", [name for name in CLASSICAL if name != "fsmc-sign"])
+def test_nominal_start_on_reference_stays_on_it(name):
+    assert rollout(make_agent(name), scenario="nominal").iae()[0] < 1e-3
+
+
+def test_fsmc_sign_on_reference_chatters_in_its_discrete_band_that_shrinks_with_dt():
+    """sgn (eq. 37) switches on round-off, so the start on the reference chatters: per step s moves by
+    kappa dt, so |e| stays below kappa dt / beta (0.02 m); the IAE is proportional to dt, above 1e-3
+    at dt = 10 ms (see the report), so the 1e-3 bound of the others does not apply."""
+    coarse = rollout(make_agent("fsmc-sign"), scenario="nominal")
+    assert np.abs(coarse.errors).max() < 10.0 * DT / 5.0
+    fine = rollout(make_agent("fsmc-sign", dt=DT / 4), scenario="nominal", dt=DT / 4, max_episode_steps=4000)
+    assert fine.iae()[0] < 0.4 * coarse.iae()[0]
+
+
+@pytest.mark.parametrize(("m", "eps"), [(1.0, 2.0), (0.5, 3.0)])
+def test_fbtc_error_has_the_poles_of_eq_19_20(m, eps):
+    """Fit e'' = -sigma_2 e' - sigma_1 e to the measured errors: the fitted characteristic polynomial is
+    eq. 19-20's (coefficients compared, as a double pole's roots are ill-conditioned), and the whole
+    trajectory is the designed one."""
+    run = rollout(make_agent("fbtc", m_x=m, m_y=m, eps_xc=eps, eps_yc=eps), scenario="nominal", options=OFFSET_START)
+    e = run.errors[:300, 0]  # 3 s, both axes, before the error reaches round-off
+    rate = (e[2:] - e[:-2]) / (2 * DT)
+    acceleration = (e[2:] - 2 * e[1:-1] + e[:-2]) / DT**2
+    design = np.column_stack((-rate.ravel(), -e[1:-1].ravel()))
+    (sigma_2, sigma_1), *_ = np.linalg.lstsq(design, acceleration.ravel(), rcond=None)
+    assert (sigma_1, sigma_2) == pytest.approx((eps**2, 2 * m * eps), rel=0.03)
+    # e(t) = first row of exp(A t) (e(0), 0), A the companion matrix of eq. 19-20
+    step = expm(np.array([[0.0, 1.0], [-(eps**2), -2.0 * m * eps]]) * DT)
+    state, predicted = np.array([1.0, 0.0]), []
+    for _ in range(len(run.errors)):
+        state = step @ state
+        predicted.append(state[0])
+    np.testing.assert_allclose(run.errors[:, 0], np.outer(predicted, OFFSET), atol=0.03 * OFFSET.max())
+
+
+@pytest.mark.parametrize(
+    ("name", "gains", "beta"), [("fsmc", {}, 5.0), ("fsmc", {"beta_1": 3.0, "beta_2": 3.0}, 3.0), ("stsmc", {"beta": 5.0}, 5.0)]
+)
+def test_sliding_controllers_decay_at_the_surface_slope_beta(name, gains, beta):
+    """On the surface s = 0 (eq. 28-29) e' = -beta e: once s is reached, |e| decays at the rate beta."""
+    agent = make_agent(name, **gains)
+    run = rollout(agent, scenario="nominal", options=OFFSET_START)
+    for axis in range(2):
+        rate = decay_rate(times(run), run.errors[:, 0, axis], (1e-3 * OFFSET[axis], 0.2 * OFFSET[axis]))
+        assert rate == pytest.approx(beta, rel=0.05)
+
+
+def test_kanayama_follows_its_sampled_linearization():
+    """Small offset on the unit circle (v_r = w_r = 1): the error is that of the error kinematics linearized
+    about zero, x_e' = w_r y_e - dv, y_e' = -w_r x_e + v_r th_e, th_e' = -d omega, under dv = K_x x_e,
+    d omega = v_r (K_y y_e + K_th th_e), held over each step (zero-order hold, exact discretization)."""
+    agent = make_agent("kanayama")
+    small = 0.002  # K_y small = 7 rad/s of turn: inside the wheel limits, where the linearization holds
+    run = rollout(agent, scenario="nominal", options={"initial_pose": (1.0 + small, 0.0, math.pi / 2), "initial_action": (1.0, 1.0)})
+    open_loop = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
+    inputs = np.array([[-1.0, 0.0], [0.0, 0.0], [0.0, -1.0]])
+    gain = np.array([[agent.K_x, 0.0, 0.0], [0.0, agent.K_y, agent.K_th]])
+    augmented = np.zeros((5, 5))
+    augmented[:3, :3], augmented[:3, 3:] = open_loop * DT, inputs * DT
+    hold = expm(augmented)
+    step = hold[:3, :3] + hold[:3, 3:] @ gain
+    state, predicted = np.array([0.0, small, 0.0]), []  # y_e = +small: the reference is to the robot's left
+    for _ in range(len(run.errors)):
+        state = step @ state
+        predicted.append(np.hypot(state[0], state[1]))
+    np.testing.assert_allclose(np.hypot(*run.errors[:, 0].T), predicted, atol=0.03 * small)
+    assert max(abs(np.linalg.eigvals(step))) < 1.0
+
+
+def test_bsmc_lateral_error_decays_at_v_r_squared_on_the_surfaces():
+    """On s_1 = s_2 = 0, y_e' = -v_r^2 y_e / sqrt(1 + v_r^2 y_e^2): rate v_r^2 = 1 on the unit circle."""
+    run = rollout(make_agent("bsmc"), scenario="nominal", options={"initial_pose": (1.2, 0.0, math.pi / 2), "initial_action": (1.0, 1.0)})
+    distance = np.hypot(*run.errors[:, 0].T)
+    assert decay_rate(times(run), distance, (1e-4, 0.03)) == pytest.approx(1.0, rel=0.05)
+
+
+# --- paper scenario (section IV) ----------------------------------------------------------------
+
+
+def test_paper_fsmc_iae_is_ten_times_lower_than_fbtc(paper_runs):
+    assert paper_runs["fsmc"].iae()[0] * 10 < paper_runs["fbtc"].iae()[0]
+
+
+def test_boundary_layer_cuts_chattering(paper_runs):
+    assert paper_runs["fsmc"].total_variation()[0] * 5 < paper_runs["fsmc-sign"].total_variation()[0]
+
+
+def test_measured_velocity_error_is_what_lets_fsmc_see_the_wind(paper_runs):
+    blind = rollout(ModelVelocity(make_agent("fsmc")), scenario="paper")
+    assert blind.iae()[0] > 10 * paper_runs["fsmc"].iae()[0]
+
+
+# --- singularity of B_rob (eq. 14) ---------------------------------------------------------------
+
+
+def test_b_rob_inverse_is_exact_away_from_zero_speed_and_finite_at_it():
+    rng = np.random.default_rng(0)
+    theta, a_x, a_y = rng.uniform(-math.pi, math.pi, 50), rng.normal(size=50), rng.normal(size=50)
+    v = rng.choice([-1.0, 1.0], 50) * rng.uniform(V_MIN, 4.0, 50)
+    u_1, u_2 = invert_b_rob(np.cos(theta), np.sin(theta), v, a_x, a_y, V_MIN)
+    for k in range(50):
+        b_rob = np.array([[math.cos(theta[k]), -v[k] * math.sin(theta[k])], [math.sin(theta[k]), v[k] * math.cos(theta[k])]])  # eq. 14
+        np.testing.assert_allclose(b_rob @ (u_1[k], u_2[k]), (a_x[k], a_y[k]), atol=1e-12)
+    _, omega = invert_b_rob(np.ones(3), np.zeros(3), np.array([0.0, 1e-9, -1e-9]), np.zeros(3), np.ones(3), V_MIN)
+    np.testing.assert_allclose(omega, [1 / V_MIN, 1 / V_MIN, -1 / V_MIN])
+
+
+@pytest.mark.parametrize("name", CLASSICAL)
+@pytest.mark.parametrize("options", [None, {"initial_action": (0.0, 0.0)}], ids=["v-through-zero", "standing-start"])
+def test_paper_scenario_actions_stay_finite(name, options):
+    recorder = Recorder(make_agent(name))
+    run = rollout(recorder, scenario="paper", options=options)
+    assert np.isfinite(np.array(recorder.actions)).all()
+    if name != "kanayama":  # Kanayama's v stays near v_r: only the wind-compensating laws reverse
+        assert (np.diff(np.sign(run.actions[:, 0, 0])) != 0).any(), "applied v never crossed zero: the test lost its point"
+
+
+# --- predictor protocol -----------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def varied_observations():
+    env = gymnasium.make_vec(wmr_gym.ENV_ID, num_envs=8, vectorization_mode="vector_entry_point")
+    obs, _ = env.reset(seed=7)
+    agent, state, observations = make_agent("fsmc"), None, [obs]
+    for _ in range(40):
+        action, state = agent.predict(obs, state)
+        obs, *_ = env.step(action)
+        observations.append(obs)
+    return np.concatenate(observations[::8])
+
+
+@pytest.mark.parametrize("name", CLASSICAL)
+def test_a_batch_gives_the_actions_of_single_calls(name, varied_observations):
+    agent = make_agent(name)
+    n = len(varied_observations)
+    state = None if agent.state_dim == 0 else np.random.default_rng(1).normal(0.0, 5.0, (n, agent.state_dim))
+    actions, states = agent.predict(varied_observations, state)
+    assert actions.shape == (n, 2) and actions.dtype == np.float32
+    for k in range(n):
+        single, single_state = agent.predict(varied_observations[k], None if state is None else state[k : k + 1])
+        assert single.shape == (2,)
+        np.testing.assert_allclose(single, actions[k], rtol=1e-6, atol=1e-6)
+        if state is not None:
+            np.testing.assert_allclose(single_state[0], states[k], rtol=1e-12)
+
+
+@pytest.mark.parametrize("name", CLASSICAL)
+def test_episode_start_resets_the_state(name, varied_observations):
+    agent = make_agent(name)
+    obs = varied_observations[:2]
+    state = None
+    for _ in range(30):
+        _, state = agent.predict(obs, state)
+    if agent.state_dim == 0:
+        assert state is None
+        return
+    assert np.abs(state).min() > 0, "the state never moved: the reset is not tested"
+    kept = state.copy()
+    action, after = agent.predict(obs, state, episode_start=np.array([True, False]))
+    fresh, fresh_state = agent.predict(obs[:1])
+    carried, _ = agent.predict(obs[1:], kept[1:])
+    np.testing.assert_array_equal(state, kept)  # the caller's state is not modified
+    np.testing.assert_array_equal(action[0], fresh[0])
+    np.testing.assert_array_equal(after[0], fresh_state[0])
+    np.testing.assert_array_equal(action[1], carried[0])
+    assert not np.array_equal(carried[0], agent.predict(obs[1:])[0][0]), "state has no effect on the action"
+
+
+@pytest.mark.parametrize(
+    ("observation", "state", "message"),
+    [
+        (np.zeros(OBS_DIM - 1), None, "observation"),
+        (np.full(OBS_DIM, np.nan), None, "finite"),
+        (np.zeros((2, OBS_DIM)), np.zeros((3, 2)), "state"),
+    ],
+)
+def test_bad_inputs_raise_value_error(observation, state, message):
+    with pytest.raises(ValueError, match=message):
+        make_agent("stsmc").predict(observation, state)
+
+
+def test_rollout_iae_matches_a_single_env_loop():
+    """The vector-env rollout helper against gymnasium.make and info['position_error'] summed by hand."""
+    agent = make_agent("stsmc")
+    env = gymnasium.make(wmr_gym.ENV_ID, scenario="paper")
+    obs, _ = env.reset(seed=0)
+    state, done, iae = None, False, 0.0
+    while not done:
+        action, state = agent.predict(obs, state)
+        obs, _, terminated, truncated, info = env.step(action)
+        iae += np.abs(info["position_error"]).sum() * DT
+        done = terminated or truncated
+    assert rollout(agent, scenario="paper").iae()[0] == pytest.approx(iae, rel=1e-6)
+
+
+@pytest.mark.parametrize("name", list(AGENTS))
+def test_evaluate_policy_runs_each_agent_on_an_sb3_vec_env(name):
+    if name == "ppo":
+        agent_module = pytest.importorskip("train.agent")
+        if not agent_module.shipped_model_available():
+            pytest.skip("no shipped PPO model under train/models/ yet")
+    vec_env = make_vec_env(wmr_gym.ENV_ID, n_envs=2, seed=0, env_kwargs={"max_episode_steps": 100})
+    rewards, lengths = evaluate_policy(make_agent(name), vec_env, n_eval_episodes=2, return_episode_rewards=True)
+    assert lengths == [100, 100] and np.isfinite(rewards).all()
