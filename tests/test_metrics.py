@@ -144,3 +144,10 @@ def test_p_avg_is_the_sum_of_its_speed_rate_and_turn_rate_parts():
     rate_part, turn_part = average_power_terms(applied, DT)
     assert rate_part == pytest.approx(4.0) and turn_part == pytest.approx(9.0)
     assert average_power(applied, DT) == pytest.approx(13.0)
+
+
+def test_ci_of_columns_equals_the_ci_of_each_column_with_the_same_resamples():
+    sample = np.random.default_rng(11).exponential(size=(30, 3))
+    mean, low, high = mean_ci(sample)
+    for column in range(3):
+        assert (mean[column], low[column], high[column]) == pytest.approx(mean_ci(sample[:, column]), rel=1e-12)

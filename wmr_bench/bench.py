@@ -109,7 +109,7 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
             "dt": config.dt,
             "horizon_steps": config.max_episode_steps,
             "confidence": 0.95,
-            "ci_method": "percentile bootstrap of the mean, 10000 resamples",
+            "ci_method": "percentile bootstrap of the mean, 4000 resamples (wmr_gym.metrics.mean_ci)",
             "compute_time_us": "agent predict wall time per robot and period, amortised over the batch of the condition's episodes",
         },
         "skipped": list(skipped),

@@ -44,9 +44,9 @@ def pareto_front(points: Sequence[tuple[float, float]]) -> list[bool]:
 def summarise(rows: Sequence[dict[str, Any]], confidence: float = 0.95) -> dict[str, Any]:
     """One agent's entry from its episode rows: n, divergences, each metric's mean and CI."""
     entry: dict[str, Any] = {"agent": rows[0]["agent"], "n": len(rows), "n_diverged": sum(bool(row["diverged"]) for row in rows)}
-    for metric in RANKED:
-        mean, low, high = mean_ci([row[metric] for row in rows], confidence)
-        entry.update({f"{metric}_mean": mean, f"{metric}_ci_low": low, f"{metric}_ci_high": high})
+    mean, low, high = mean_ci([[row[metric] for metric in RANKED] for row in rows], confidence)  # one bootstrap for all
+    for i, metric in enumerate(RANKED):
+        entry.update({f"{metric}_mean": float(mean[i]), f"{metric}_ci_low": float(low[i]), f"{metric}_ci_high": float(high[i])})
     return entry
 
 

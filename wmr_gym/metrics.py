@@ -127,27 +127,34 @@ def episode_metrics(trace: EpisodeTrace) -> dict[str, float | bool | int]:
     }
 
 
-def mean_ci(values, confidence: float = 0.95, resamples: int = 10_000, seed: int = 0) -> tuple[float, float, float]:
+def mean_ci(values, confidence: float = 0.95, resamples: int = 4000, seed: int = 0):
     """(mean, low, high): the sample mean and its percentile-bootstrap confidence interval.
 
-    ``resamples`` resamples of the n values with replacement, from a generator seeded ``seed`` (the
-    interval is reproducible); low and high are the (1 - confidence)/2 and (1 + confidence)/2
-    quantiles of the resampled means. One value gives the point interval (mean, mean): the
-    deterministic scenarios have no spread to estimate.
+    ``values``: n numbers (n,), or n rows of m quantities (n, m) bootstrapped together (the same
+    resampled rows for every column; then mean, low and high are arrays (m,)). ``resamples``
+    resamples of the n rows with replacement, from a generator seeded ``seed`` (the interval is
+    reproducible); low and high are the (1 - confidence)/2 and (1 + confidence)/2 quantiles of the
+    resampled means. One row gives the point interval (mean, mean): the deterministic scenarios have
+    no spread to estimate.
     """
-    sample = np.asarray(values, dtype=np.float64).reshape(-1)
-    if sample.size == 0:
-        raise ValueError("values must hold at least one number, got none")
+    sample = np.asarray(values, dtype=np.float64)
+    columns = sample.ndim == 2
+    if sample.ndim not in (1, 2) or len(sample) == 0:
+        raise ValueError(f"values must be a non-empty sequence (n,) or (n, m), got shape {sample.shape}")
     if not np.isfinite(sample).all():
         raise ValueError("values must be finite; got NaN or inf")
     if not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
     if not isinstance(resamples, int) or resamples < 1:
         raise ValueError(f"resamples must be a positive integer, got {resamples!r}")
-    mean = float(sample.mean())
-    if sample.size == 1:
-        return mean, mean, mean
-    rng = np.random.default_rng(seed)
-    means = sample[rng.integers(0, sample.size, size=(resamples, sample.size))].mean(axis=1)
-    low, high = np.quantile(means, [(1.0 - confidence) / 2.0, (1.0 + confidence) / 2.0])
-    return mean, float(low), float(high)
+    sample = sample if columns else sample[:, None]
+    mean = sample.mean(axis=0)
+    if len(sample) == 1:
+        low = high = mean
+    else:
+        rows = np.random.default_rng(seed).integers(0, len(sample), size=(resamples, len(sample)))
+        means = sample[rows].mean(axis=1)  # (resamples, m)
+        low, high = np.quantile(means, [(1.0 - confidence) / 2.0, (1.0 + confidence) / 2.0], axis=0)
+    if columns:
+        return mean, low.copy(), high.copy()
+    return float(mean[0]), float(low[0]), float(high[0])
