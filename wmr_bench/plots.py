@@ -31,10 +31,10 @@ def colours(agents: Sequence[str]) -> dict[str, Any]:
 
 
 def xy_paths(series: Mapping[str, Series], title: str, path: Path, colour: Mapping[str, Any]) -> Path:
-    figure = Figure(figsize=(6.0, 6.0), dpi=DPI, layout="constrained")
+    figure = Figure(figsize=(7.2, 6.0), dpi=DPI, layout="constrained")
     axes = figure.subplots()
     reference = next(iter(series.values())).reference
-    axes.plot(reference[:, 0], reference[:, 1], "k--", linewidth=1.5, label="reference")
+    axes.plot(reference[:, 0], reference[:, 1], "k--", linewidth=1.2, label="reference", zorder=5)  # on top of good trackers
     for agent, s in series.items():
         axes.plot(s.pose[:, 0], s.pose[:, 1], color=colour[agent], linewidth=1.2, label=agent)
         axes.plot(s.pose[0, 0], s.pose[0, 1], "o", color=colour[agent], markersize=4)
@@ -46,7 +46,7 @@ def xy_paths(series: Mapping[str, Series], title: str, path: Path, colour: Mappi
     axes.set_ylabel("y [m]")
     axes.set_title(title)
     axes.grid(alpha=0.3)
-    axes.legend(loc="upper right", fontsize=8)
+    axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     return save_figure(figure, path, bbox_inches="tight")
 
 
