@@ -91,7 +91,8 @@ def metric_bars(ranking: Mapping[str, Sequence[dict[str, Any]]], conditions: Seq
         below = mean - np.array([entry[f"{metric}_ci_low"] for entry in entries])
         above = np.array([entry[f"{metric}_ci_high"] for entry in entries]) - mean
         names = [entry["agent"] for entry in entries]
-        axes.bar(names, mean, yerr=np.stack((below, above)), capsize=3, color=[colour[name] for name in names])
+        deterministic = all(entry["n"] == 1 for entry in entries)  # one episode each: no interval to draw
+        axes.bar(names, mean, yerr=None if deterministic else np.stack((below, above)), capsize=3, color=[colour[name] for name in names])
         axes.set_yscale("log")
         axes.set_title(condition)
         axes.tick_params(axis="x", rotation=45)
