@@ -164,13 +164,14 @@ def test_sliding_controllers_decay_at_the_surface_slope_beta(name, gains, beta):
         assert rate == pytest.approx(beta, rel=0.05)
 
 
-def test_kanayama_follows_its_sampled_linearization():
+@pytest.mark.parametrize(("pose", "robot_error"), [((1.002, 0.0), (0.0, 0.002)), ((1.0, -0.002), (0.002, 0.0))], ids=["lateral", "behind"])
+def test_kanayama_follows_its_sampled_linearization(pose, robot_error):
     """Small offset on the unit circle (v_r = w_r = 1): the error is that of the error kinematics linearized
     about zero, x_e' = w_r y_e - dv, y_e' = -w_r x_e + v_r th_e, th_e' = -d omega, under dv = K_x x_e,
-    d omega = v_r (K_y y_e + K_th th_e), held over each step (zero-order hold, exact discretization)."""
+    d omega = v_r (K_y y_e + K_th th_e), held over each step (zero-order hold, exact discretization).
+    The offset (2 mm, K_y 2 mm = 7 rad/s of turn) keeps the wheels inside their limits."""
     agent = make_agent("kanayama")
-    small = 0.002  # K_y small = 7 rad/s of turn: inside the wheel limits, where the linearization holds
-    run = rollout(agent, scenario="nominal", options={"initial_pose": (1.0 + small, 0.0, math.pi / 2), "initial_action": (1.0, 1.0)})
+    run = rollout(agent, scenario="nominal", options={"initial_pose": (*pose, math.pi / 2), "initial_action": (1.0, 1.0)})
     open_loop = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
     inputs = np.array([[-1.0, 0.0], [0.0, 0.0], [0.0, -1.0]])
     gain = np.array([[agent.K_x, 0.0, 0.0], [0.0, agent.K_y, agent.K_th]])
@@ -178,12 +179,42 @@ def test_kanayama_follows_its_sampled_linearization():
     augmented[:3, :3], augmented[:3, 3:] = open_loop * DT, inputs * DT
     hold = expm(augmented)
     step = hold[:3, :3] + hold[:3, 3:] @ gain
-    state, predicted = np.array([0.0, small, 0.0]), []  # y_e = +small: the reference is to the robot's left
+    state, predicted = np.array([*robot_error, 0.0]), []
     for _ in range(len(run.errors)):
         state = step @ state
         predicted.append(np.hypot(state[0], state[1]))
-    np.testing.assert_allclose(np.hypot(*run.errors[:, 0].T), predicted, atol=0.03 * small)
+    np.testing.assert_allclose(np.hypot(*run.errors[:, 0].T), predicted, atol=0.03 * 0.002)
     assert max(abs(np.linalg.eigvals(step))) < 1.0
+
+
+def test_bsmc_law_realizes_its_reaching_law():
+    """The Lyapunov argument, checked pointwise: at random states, the commanded (v, omega) put into the
+    robot-frame error kinematics (written out here) give s_1' and s_2' equal to the reaching law."""
+    agent = make_agent("bsmc")
+    rng = np.random.default_rng(5)
+    n = 200
+    obs = np.zeros((n, OBS_DIM))
+    heading_error = rng.uniform(-1.2, 1.2, n)
+    ref_velocity, ref_acceleration = rng.normal(0.0, 1.0, (n, 2)), rng.normal(0.0, 1.0, (n, 2))
+    obs[:, Obs.REF_VELOCITY_X], obs[:, Obs.REF_VELOCITY_Y] = ref_velocity.T
+    obs[:, Obs.REF_ACCELERATION_X], obs[:, Obs.REF_ACCELERATION_Y] = ref_acceleration.T
+    obs[:, Obs.ROBOT_ERROR_X], obs[:, Obs.ROBOT_ERROR_Y] = rng.uniform(-0.3, 0.3, (2, n))
+    obs[:, Obs.SIN_HEADING_ERROR], obs[:, Obs.COS_HEADING_ERROR] = np.sin(heading_error), np.cos(heading_error)
+    action, _ = agent.predict(obs)
+    v, omega = action[:, 0].astype(float), action[:, 1].astype(float)
+    x_e, y_e = obs[:, Obs.ROBOT_ERROR_X], obs[:, Obs.ROBOT_ERROR_Y]
+    v_r = np.hypot(*ref_velocity.T)
+    w_r = (ref_velocity[:, 0] * ref_acceleration[:, 1] - ref_velocity[:, 1] * ref_acceleration[:, 0]) / v_r**2
+    v_r_rate = (ref_velocity * ref_acceleration).sum(axis=1) / v_r
+    x_e_rate = omega * y_e - v + v_r * np.cos(heading_error)
+    y_e_rate = -omega * x_e + v_r * np.sin(heading_error)
+    theta_e_rate = w_r - omega
+    s_1, s_2 = x_e, heading_error + np.arctan(v_r * y_e)
+    s_2_rate = theta_e_rate + (v_r_rate * y_e + v_r * y_e_rate) / (1.0 + (v_r * y_e) ** 2)
+    valid = 1.0 + v_r / (1.0 + (v_r * y_e) ** 2) * x_e > 0.2  # away from the divisor guard
+    assert valid.sum() > 150
+    np.testing.assert_allclose(x_e_rate, -agent.k_1 * s_1 / (np.abs(s_1) + agent.delta_1), atol=1e-4 * agent.k_1)
+    np.testing.assert_allclose(s_2_rate[valid], (-agent.k_2 * s_2 / (np.abs(s_2) + agent.delta_2))[valid], atol=1e-4 * agent.k_2)
 
 
 def test_bsmc_lateral_error_decays_at_v_r_squared_on_the_surfaces():
