@@ -37,11 +37,12 @@ baselines.tuning --sweep bsmc --seeds 8`` (grid k_1, k_2 in 4, 8, 16, 32; delta_
 0.05, 0.1, 0.2; 8 random robots seeded 1000..1007, ranked by the environment's mean return).
 The textbook's k = 6, delta = 0.02 is unstable at dt = 10 ms: near s = 0 the reaching law is
 s' = -(k / delta) s, and explicit sampling needs k dt / delta < 2 (here 3), so it chatters even
-on the reference; the defaults have k dt / delta = 1.6. The grid is flat (mean IAE 5.38 to 5.49 m s
-for all stable sets): what limits BSMC is not its gains but its virtual control. On the surfaces
-theta_e = -atan(v_r y_e) can steer the lateral error at no more than v_r, so a cross wind faster
-than the reference (most of the random scenario's, and the paper's 3 m/s against 1 m/s) is not
-rejected: the law is a kinematic one, faithful to its source, and it is that weak under wind.
+on the reference; the defaults have k dt / delta = 1.6. The grid is flat (mean IAE 5.38 to 6.03
+m s over the 81 sets with k dt / delta < 2): what limits BSMC is not its gains but its virtual
+control. On the surfaces (x_e = 0, theta_e = -atan(v_r y_e)) y_e' = v_r sin(theta_e) can undo at
+most v_r of lateral drift, so a cross wind faster than the reference is not rejected: the random
+scenario blows up to 4.5 m/s against references of 0.5 to 1.5 m/s, the paper's 3 m/s per axis
+against 1 m/s. The law is kinematic, faithful to its source, and that weak under wind.
 """
 
 from __future__ import annotations
