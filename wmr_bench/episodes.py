@@ -82,7 +82,7 @@ def run_condition(
     n = len(names) * count
     env = gymnasium.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", scenario=condition.scenario,
                              difficulty=condition.difficulty)  # fmt: skip
-    horizon, dt = env.config.max_episode_steps, env.config.dt
+    horizon, dt = env.unwrapped.config.max_episode_steps, env.unwrapped.config.dt
     observation, info = env.reset(seed=[seeds[j] for _ in names for j in range(count)])
     record = {key: [info[key]] for key in ("position_error", "applied_action", "wheel_speeds", "pose", "ref", "t")}
     states: list[Any] = [None] * len(names)
