@@ -20,7 +20,7 @@ gain up to the sampling limits the grid stops at: K_x dt = 1 makes the x_e loop 
 it is unstable), and v_r sqrt(K_y) dt = 0.9 at the fastest reference (1.5 m/s). The price is
 effort: P_avg 3790 on the paper scenario (its commands hit the wheel limits); K_x = 60,
 K_y = 2500 gives return -82 (IAE 0.30) at P_avg 424, K_x = 40, K_y = 900 return -116 at 199.
-Not valid for another dt: scale K_x by 0.01 / dt and K_y by (0.01 / dt)^2.
+For a control period dt longer than 10 ms scale K_x by 0.01 / dt and K_y by (0.01 / dt)^2.
 """
 
 from __future__ import annotations
