@@ -128,8 +128,12 @@ def test_reward_is_bounded_and_tracks_the_error():
     env.reset()
     rewards = [env.step(np.array([-3.0, 5.0]))[1] for _ in range(200)]
     weight = env.config.reward.effort_weight
-    assert all(-1.0 - weight <= r <= 0.0 for r in rewards)
+    assert all(0.0 <= r <= 1.0 + weight for r in rewards)
     assert rewards[-1] < rewards[0] - 0.5  # driving away is punished
+    assert rewards[-1] < 0.2  # far off, little reward is left: surviving is never worse than diverging
+    env.reset()
+    on_reference = env.step(np.array([1.0, 1.0]))[1]
+    assert on_reference > rewards[-1] + 0.5
 
 
 def test_terminates_when_the_error_exceeds_the_bound():

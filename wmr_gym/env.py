@@ -76,10 +76,11 @@ class WMRSlipEnv(gym.Env):
 
     ## Rewards
 
-    r = -tanh((|e_1| + |e_2|) / error_scale) - effort_weight tanh((v'^2 + omega^2) / effort_scale),
-    with v' = (v_k - v_{k-1}) / dt of the applied speed: the integrands of IAE and P_avg (eq. 42),
-    bounded in [-1 - effort_weight, 0]. Defaults error_scale = 0.5 m, effort_weight = 0.05,
-    effort_scale = 10 (``reward={...}`` to change).
+    r = [1 - tanh((|e_1| + |e_2|) / error_scale)] + effort_weight [1 - tanh((v'^2 + omega^2) / effort_scale)],
+    with v' = (v_k - v_{k-1}) / dt of the applied speed: falling with the integrands of IAE and P_avg
+    (eq. 42), bounded in [0, 1 + effort_weight]. Never negative, so diverging early (termination)
+    only forfeits reward. Defaults error_scale = 0.5 m, effort_weight = 0.05, effort_scale = 10
+    (``reward={...}`` to change).
 
     ## Starting State
 

@@ -10,11 +10,13 @@ from wmr_gym.numerics import Batch, math_for
 
 @dataclass(frozen=True)
 class RewardWeights:
-    """r = -tanh((|e_1| + |e_2|) / error_scale) - effort_weight tanh((v'^2 + omega^2) / effort_scale).
+    """r = [1 - tanh((|e_1| + |e_2|) / error_scale)] + effort_weight [1 - tanh((v'^2 + omega^2) / effort_scale)].
 
-    The first term is the integrand of IAE (eq. 42) for errors small against error_scale [m], and
-    saturates beyond; the second is the integrand of P_avg (eq. 42, second part, u = (v', omega))
-    against effort_scale [(m/s^2)^2 + (rad/s)^2]. So r lies in [-1 - effort_weight, 0].
+    The first term falls with the integrand of IAE (eq. 42), linearly for errors small against
+    error_scale [m], and saturates beyond; the second falls with the integrand of P_avg (eq. 42,
+    second part, u = (v', omega)) against effort_scale [(m/s^2)^2 + (rad/s)^2]. So r lies in
+    [0, 1 + effort_weight]: never negative, so that ending an episode early by diverging (which
+    forfeits the rest of the episode's rewards) is never worth more than tracking badly.
     """
 
     error_scale: float = 0.5
@@ -33,4 +35,4 @@ class RewardWeights:
         xp = math_for(error_x)
         tracking = xp.tanh((xp.abs(error_x) + xp.abs(error_y)) / self.error_scale)
         effort = xp.tanh((v_rate * v_rate + omega * omega) / self.effort_scale)
-        return -tracking - self.effort_weight * effort
+        return (1.0 - tracking) + self.effort_weight * (1.0 - effort)
