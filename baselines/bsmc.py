@@ -32,12 +32,12 @@ Guards: theta_e is wrapped to (-pi, pi] (it comes from atan2); 1 + Q x_e vanishe
 1 / Q ahead of the reference (x_e = -1/Q), so the divisor is floored at ``DIVISOR_MIN``, beyond
 which the law no longer cancels s_2' exactly but keeps omega's sign and finite size.
 
-Defaults k_1 = 8 m/s, k_2 = 32 rad/s, delta_1 = 0.05 m, delta_2 = 0.2 rad, by ``python -m
-baselines.tuning --sweep bsmc --seeds 8`` (grid k_1, k_2 in 4, 8, 16, 32; delta_1, delta_2 in
-0.05, 0.1, 0.2; 8 random robots seeded 1000..1007, ranked by the environment's mean return).
+Defaults k_1 = 16 m/s, k_2 = 32 rad/s, delta_1 = 0.1 m, delta_2 = 0.2 rad, by ``python -m
+baselines.tuning --sweep bsmc --seeds 32`` (grid k_1, k_2 in 4, 8, 16, 32; delta_1, delta_2 in
+0.05, 0.1, 0.2; 32 random robots seeded 1000..1031, ranked by the environment's mean return).
 The textbook's k = 6, delta = 0.02 is unstable at dt = 10 ms: near s = 0 the reaching law is
 s' = -(k / delta) s, and explicit sampling needs k dt / delta < 2 (here 3), so it chatters even
-on the reference; the defaults have k dt / delta = 1.6. The grid is flat (mean IAE 5.38 to 6.03
+on the reference; the defaults have k dt / delta = 1.6. The grid is flat (mean IAE 6.42 to 7.51
 m s over the 81 sets with k dt / delta < 2): what limits BSMC is not its gains but its virtual
 control. On the surfaces (x_e = 0, theta_e = -atan(v_r y_e)) y_e' = v_r sin(theta_e) can undo at
 most v_r of lateral drift, so a cross wind faster than the reference is not rejected: the random
@@ -62,7 +62,7 @@ class BSMC(Agent):
 
     name = "bsmc"
 
-    def __init__(self, k_1: float = 8.0, k_2: float = 32.0, delta_1: float = 0.05, delta_2: float = 0.2, dt: float = 0.01) -> None:
+    def __init__(self, k_1: float = 16.0, k_2: float = 32.0, delta_1: float = 0.1, delta_2: float = 0.2, dt: float = 0.01) -> None:
         super().__init__(dt)
         self.k_1, self.k_2 = check_gain("k_1", k_1), check_gain("k_2", k_2)
         self.delta_1, self.delta_2 = check_gain("delta_1", delta_1), check_gain("delta_2", delta_2)

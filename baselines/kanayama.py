@@ -13,13 +13,16 @@ critically damped, a double pole at -v_r sqrt(K_y); x_e decays at the rate K_x. 
 knows nothing of slip or wind; it rejects them only through its gains.
 
 Defaults K_x = 100 1/s, K_y = 3600 1/m^2 (K_th = 120 1/m), by ``python -m baselines.tuning --sweep
-kanayama --seeds 8`` (grid K_x 10, 20, 40, 60, 100; K_y 64, 256, 900, 1600, 2500, 3600; 8 random
-robots seeded 1000..1007, ranked by the environment's mean return): mean IAE 0.24 m s (return
--68), against 1.85 (return -358) at Kanayama's own 10 and 64 (0.16 1/cm). Tracking improves with
+kanayama --seeds 32`` (grid K_x 10, 20, 40, 60, 100; K_y 64, 256, 900, 1600, 2500, 3600; 32 random
+robots seeded 1000..1031, ranked by the environment's mean return): mean IAE 0.33 m s (return
+968), against 2.08 (return 653) at Kanayama's own 10 and 64 (0.16 1/cm). Tracking improves with
 gain up to the sampling limits the grid stops at: K_x dt = 1 makes the x_e loop deadbeat (beyond 2
 it is unstable), and v_r sqrt(K_y) dt = 0.9 at the fastest reference (1.5 m/s). The price is
-effort: P_avg 3790 on the paper scenario (its commands hit the wheel limits); K_x = 60,
-K_y = 2500 gives return -82 (IAE 0.30) at P_avg 424, K_x = 40, K_y = 900 return -116 at 199.
+effort: P_avg 3790 on the paper scenario (its commands hit the wheel limits); K_x = 100,
+K_y = 2500 comes close (return 966, IAE 0.30, paper P_avg 3140), K_x = 60, K_y = 2500 gives
+return 953 (IAE 0.41) at a paper P_avg of 424. At these gains a few random episodes (standing
+starts, large heading offsets) cost much more than the rest: over seeds 0..19 the mean IAE is
+0.70 m s, the median 0.33.
 For a control period dt longer than 10 ms scale K_x by 0.01 / dt and K_y by (0.01 / dt)^2.
 """
 
