@@ -164,6 +164,16 @@ def test_sliding_controllers_decay_at_the_surface_slope_beta(name, gains, beta):
         assert rate == pytest.approx(beta, rel=0.05)
 
 
+def test_fsmc_sign_decays_at_beta_into_its_chattering_band():
+    """A 1 m offset: after reaching s = 0 the error decays at the rate beta (the chattering perturbs the
+    fit, hence 10%) until it enters the band |e| < kappa dt / beta it then stays in."""
+    start = {"initial_pose": (2.0, 0.5, math.pi / 2), "initial_action": (1.0, 1.0)}
+    run = rollout(make_agent("fsmc-sign"), scenario="nominal", options=start)
+    for axis in range(2):
+        assert decay_rate(times(run), run.errors[:, 0, axis], (0.02, 0.2)) == pytest.approx(5.0, rel=0.1)
+    assert np.abs(run.errors[300:, 0]).max() < 10.0 * DT / 5.0
+
+
 @pytest.mark.parametrize(("pose", "robot_error"), [((1.002, 0.0), (0.0, 0.002)), ((1.0, -0.002), (0.002, 0.0))], ids=["lateral", "behind"])
 def test_kanayama_follows_its_sampled_linearization(pose, robot_error):
     """Small offset on the unit circle (v_r = w_r = 1): the error is that of the error kinematics linearized
