@@ -7,7 +7,8 @@ the given scenario; ``--sweep NAME`` runs that agent's grid instead.
 
 Figures of one 10 s episode (the step's errors and applied actions from ``info``, k = 1..N):
 
-- IAE = sum_k (|e_x,k| + |e_y,k|) dt, eq. 42 summed over both axes [m s];
+- IAE = sum_k (|e_x,k| + |e_y,k|) dt, eq. 42 summed over both axes [m s] (right-endpoint sum; the
+  benchmark's ``wmr_gym.metrics`` uses the trapezoid, a difference of dt (|e_N| - |e_0|) / 2);
 - P_avg = mean_k ((v_k - v_{k-1}) / dt)^2 + omega_k^2, eq. 42 with u = (v', omega) as in the reward;
 - TV = sum_k |v_k - v_{k-1}| + |omega_k - omega_{k-1}|, total variation of the applied commands, a
   chattering measure.
@@ -120,8 +121,8 @@ def sweep(name: str, seeds: int, scenario: str = "random") -> list[tuple[float, 
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m baselines.tuning", description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=20, help="robots (seeds 0..n-1) of the scenario")
+    parser = argparse.ArgumentParser(prog="python -m baselines.tuning", description="Figures of the classical agents, or a gain sweep.")
+    parser.add_argument("--seeds", type=int, default=20, help="robots of the scenario: seeds 0..n-1, or TUNING_SEED.. for --sweep")
     parser.add_argument("--scenario", default="random", choices=wmr_gym.SCENARIOS)
     parser.add_argument("--sweep", choices=sorted(SWEEPS), help="run this agent's gain grid")
     args = parser.parse_args(argv)
