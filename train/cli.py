@@ -75,7 +75,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--n-envs", type=int, default=None, help="parallel robots (default: YAML n_envs)")
     p.add_argument("--out", type=Path, default=Path("runs/ppo"), help="run directory")
     p.add_argument("--resume", type=Path, default=None, help="model .zip to continue (_vecnormalize.pkl beside it), keeping its step count")
-    p.add_argument("--eval-freq", type=int, default=50_000, help="env steps between held-out evaluations (0: none, keep the last model)")
+    p.add_argument("--eval-freq", type=int, default=100_000, help="env steps between held-out evaluations (0: none, keep the last model)")
     p.add_argument("--eval-episodes", type=int, default=20, help="held-out episodes per evaluation")
     p.add_argument("--checkpoint-freq", type=int, default=250_000, help="env steps between checkpoints (0: none)")
     p.add_argument("--vec-env", choices=VEC_ENVS, default="native", help="native: wmr_gym's vector env; dummy: SB3 DummyVecEnv")
@@ -138,7 +138,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
     evaluation = None
     if args.eval_freq:
         eval_seed = EVALUATION_SEEDS + args.seed
-        eval_env = make_env(args.vec_env, min(args.eval_episodes, 10), eval_seed, params)
+        eval_env = make_env(args.vec_env, min(args.eval_episodes, 20), eval_seed, params)
         eval_env = VecNormalize(eval_env, **{**params.normalize_kwargs, "training": False, "norm_reward": False})
         evaluation = HeldOutEvaluation(eval_env, eval_seed, out, max(args.eval_freq // n_envs, 1), args.eval_episodes, verbose=1)
         best_card = out / f"{BEST_MODEL}.json"

@@ -1,7 +1,23 @@
-# PPO hyperparameters for WMRSlip-v0 in rl-baselines3-zoo's format (provisional, search below).
+# PPO hyperparameters for WMRSlip-v0, rl-baselines3-zoo format. Both commands read this entry:
+#   wmr train                      (train.cli; see `wmr train --help`)
+#   python -m rl_zoo3.train --algo ppo --env WMRSlip-v0 --gym-packages wmr_gym --conf-file train/ppo.yml
+#
+# Search (2026-12-14, seed 0, IAE = mean over 20 held-out random-scenario episodes, deterministic
+# policy; FSMC scores 0.14 and FBTC 4.3 on the same episodes):
+#   plain env reward, 8 envs x 256 steps, gamma 0.99, 200k steps: every episode diverged (IAE 2.8):
+#     the reward is <= 0 and divergence ends the episode without penalty, so PPO learned to diverge.
+#   + no termination (max_position_error 1000): IAE 13 at 300k (reward saturates far away).
+#   + survival bonus 1 (train.shaping): no divergence, IAE 1.1 at 300k.
+#   + actions scaled to 3 m/s, 10 rad/s and log_std_init -1: slower, IAE 12.9 at 300k.
+#   + error_scale 0.2: IAE 9.5 at 400k (3 of 20 diverged).
+#   32 envs x 128 steps, batch 1024 (one update per 4096 steps, ~12-15k steps/s here):
+#     gamma 0.99: IAE 2.3 at 800k; gamma 0.98: IAE 0.26 at 800k, 0.064 at 3M (paper 0.090).
+#     effort_weight 0.1, effort_scale 1000 (bonus 1.1): IAE 0.18 at 3M, P_avg no lower.
+#     SEARCH_RESULTS_PLACEHOLDER
+# Winner: below. The survival bonus must be at least 1 + effort_weight (every surviving step >= 0).
 WMRSlip-v0:
-  n_envs: 8
-  n_timesteps: !!float 2e6
+  n_envs: 32
+  n_timesteps: !!float 12e6
   policy: 'MlpPolicy'
   normalize: "dict(norm_obs=True, norm_reward=True)"
   env_wrapper:
@@ -15,12 +31,12 @@ WMRSlip-v0:
       error_scale: 0.5
       effort_weight: 0.05
       effort_scale: 10.0
-  n_steps: 256
-  batch_size: 256
-  gamma: 0.99
+  n_steps: 128
+  batch_size: 1024
+  gamma: 0.98
   gae_lambda: 0.95
   n_epochs: 10
   ent_coef: 0.0
-  learning_rate: !!float 3e-4
+  learning_rate: lin_3e-4
   clip_range: 0.2
   policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=0.0)"
