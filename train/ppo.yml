@@ -13,8 +13,13 @@
 #   32 envs x 128 steps, batch 1024 (one update per 4096 steps, ~12-15k steps/s here):
 #     gamma 0.99: IAE 2.3 at 800k; gamma 0.98: IAE 0.26 at 800k, 0.064 at 3M (paper 0.090).
 #     effort_weight 0.1, effort_scale 1000 (bonus 1.1): IAE 0.18 at 3M, P_avg no lower.
-#     SEARCH_RESULTS_PLACEHOLDER
-# Winner: below. The survival bonus must be at least 1 + effort_weight (every surviving step >= 0).
+#     effort_weight 0.3, effort_scale 300 (bonus 1.3): IAE 0.20 at 3M, P_avg 287 (vs 753): effort
+#       down 2.6x, tracking 3x worse; the issue's bar is IAE, so the default weights stay.
+#     learning_rate lin_3e-4: IAE 0.145 at 3M (constant: 0.064). Seed 1 (constant): IAE 0.30 at 3M,
+#       so seeds matter as much as these settings at 3M steps.
+#     net 128x128 (constant lr): IAE 0.22, 0.12, 0.105, 0.085 at 0.75/1.5/2.25/3M, steadily down.
+# Winner: below: 32 envs x 128 steps, gamma 0.98, 128x128, constant lr 3e-4, the default reward weights,
+# survival bonus 1, 12M steps (about 20 min here). The survival bonus must be at least 1 + effort_weight (every surviving step >= 0).
 WMRSlip-v0:
   n_envs: 32
   n_timesteps: !!float 12e6
@@ -37,6 +42,6 @@ WMRSlip-v0:
   gae_lambda: 0.95
   n_epochs: 10
   ent_coef: 0.0
-  learning_rate: lin_3e-4
+  learning_rate: !!float 3e-4
   clip_range: 0.2
-  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=0.0)"
+  policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), log_std_init=0.0)"
