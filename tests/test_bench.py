@@ -226,3 +226,12 @@ def test_the_batched_runner_matches_single_env_episodes():
             assert episode.metrics[metric] == pytest.approx(expected[metric], rel=1e-5, abs=1e-9), metric
     runaway = episodes[2]
     assert runaway.metrics["diverged"] and len(runaway.series.t) == runaway.metrics["steps"] + 1  # first episode only
+
+
+def test_perfect_tracking_of_the_nominal_circle_scores_p_avg_one_and_no_error():
+    """On the nominal scenario the exact law keeps v = 1 m/s, omega = 1 rad/s: P_avg = 0 + 1^2 (eq. 42)."""
+    (episode,) = run_condition({"standin": StandIn()}, Condition("nominal"), [None])
+    m = episode.metrics
+    assert m["p_avg"] == pytest.approx(1.0, abs=1e-6)
+    assert m["iae"] < 1e-6 and m["chattering"] < 1e-3 and not m["diverged"]
+    assert m["wheel_effort"] == pytest.approx(((1.0 + 0.15) ** 2 + (1.0 - 0.15) ** 2) / 2 / 0.1**2, rel=1e-6)  # eq. 2-3 inverted
