@@ -20,7 +20,7 @@ from train.cli import main
 from wmr_gym.observation import Obs
 
 STEPS = 2048
-FAST = ["--n-envs", "2", "--eval-freq", "1024", "--eval-episodes", "2", "--checkpoint-freq", "1024", "--no-progress-bar"]
+FAST = ["--n-envs", "8", "--eval-freq", "1024", "--eval-episodes", "2", "--checkpoint-freq", "1024", "--no-progress-bar"]
 
 
 @pytest.fixture(scope="module")
@@ -168,3 +168,39 @@ def test_shipped_model_loads_when_present() -> None:
     agent = PPOAgent()
     action, _ = agent.predict(np.zeros((4, len(Obs)), dtype=np.float32))
     assert action.shape == (4, 2) and np.isfinite(action).all()
+
+
+def test_native_and_dummy_vec_envs_see_the_same_shaped_episodes() -> None:
+    """The VecEnv forms of the YAML's wrappers act as the single-env forms (rescaled actions, bonus)."""
+    from train.cli import make_env
+    from wmr_gym.sb3 import make_sb3_vec_env
+
+    params = hyperparams.load()
+    native, dummy = make_env("native", 3, 11, params), make_env("dummy", 3, 11, params)
+    plain = make_sb3_vec_env(3, seed=11, **params.env_kwargs)
+    first = native.reset()
+    assert np.allclose(first, dummy.reset(), atol=1e-6) and np.allclose(first, plain.reset(), atol=1e-6)
+    (rescale, rescale_kwargs), (shaping, shaping_kwargs) = params.wrappers
+    assert (rescale, shaping) == (RescaledAction, __import__("train.shaping").shaping.SurvivalBonus)
+    scale = action_scale(plain.action_space, **rescale_kwargs)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        action = rng.uniform(-0.3, 0.3, size=(3, 2)).astype(np.float32)
+        (obs_n, reward_n, done_n, _), (obs_d, reward_d, done_d, _) = native.step(action), dummy.step(action)
+        obs_p, reward_p, _, _ = plain.step(to_env_units(action, scale))
+        assert np.allclose(obs_n, obs_d, atol=1e-5) and np.allclose(reward_n, reward_d, atol=1e-5)
+        assert np.allclose(obs_n, obs_p, atol=1e-6) and np.allclose(reward_n, reward_p + shaping_kwargs["bonus"], atol=1e-6)
+        assert not done_n.any() and not done_d.any()
+
+
+def test_survival_bonus_is_checked() -> None:
+    from train.shaping import SurvivalBonus
+
+    env = SurvivalBonus(gym.make(wmr_gym.ENV_ID), bonus=2.0)
+    env.reset(seed=0)
+    plain = gym.make(wmr_gym.ENV_ID)
+    plain.reset(seed=0)
+    for _ in range(3):
+        assert env.step(np.array([0.5, 0.1]))[1] == pytest.approx(plain.step(np.array([0.5, 0.1]))[1] + 2.0)
+    with pytest.raises(ValueError, match="bonus"):
+        SurvivalBonus(gym.make(wmr_gym.ENV_ID), bonus=-1.0)

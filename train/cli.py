@@ -146,6 +146,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
             evaluation.best_mean_reward = json.loads(best_card.read_text()).get("evaluation", {}).get("mean_reward", -np.inf)
         callbacks.append(evaluation)
 
+    commit = git_commit(Path(__file__).parent)  # the code that trains, not what is committed meanwhile
     began = time.perf_counter()
     model.learn(total_steps - start_steps, callback=callbacks, reset_num_timesteps=False, progress_bar=not args.no_progress_bar)
     wall_time = time.perf_counter() - began
@@ -169,7 +170,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
         "hyperparameters": params.raw,
         "conf_file": str(args.conf_file),
         "libraries": library_versions(),
-        "git_commit": git_commit(Path(__file__).parent),
+        "git_commit": commit,
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
     save_model(model, out / f"{LAST}.zip")

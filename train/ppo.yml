@@ -7,19 +7,22 @@
 #   plain env reward, 8 envs x 256 steps, gamma 0.99, 200k steps: every episode diverged (IAE 2.8):
 #     the reward is <= 0 and divergence ends the episode without penalty, so PPO learned to diverge.
 #   + no termination (max_position_error 1000): IAE 13 at 300k (reward saturates far away).
-#   + survival bonus 1 (train.shaping): no divergence, IAE 1.1 at 300k.
+#   + survival bonus 1 (train.shaping): no divergence, IAE 1.1 at 300k. (The env's reward was then
+#     made non-negative, r_new = r_old + 1 + effort_weight, a constant shift; the runs from here on
+#     marked * used it, with the bonus on top.)
 #   + actions scaled to 3 m/s, 10 rad/s and log_std_init -1: slower, IAE 12.9 at 300k.
 #   + error_scale 0.2: IAE 9.5 at 400k (3 of 20 diverged).
 #   32 envs x 128 steps, batch 1024 (one update per 4096 steps, ~12-15k steps/s here):
 #     gamma 0.99: IAE 2.3 at 800k; gamma 0.98: IAE 0.26 at 800k, 0.064 at 3M (paper 0.090).
 #     effort_weight 0.1, effort_scale 1000 (bonus 1.1): IAE 0.18 at 3M, P_avg no lower.
-#     effort_weight 0.3, effort_scale 300 (bonus 1.3): IAE 0.20 at 3M, P_avg 287 (vs 753): effort
+#     * effort_weight 0.3, effort_scale 300 (bonus 1.3): IAE 0.20 at 3M, P_avg 287 (vs 753): effort
 #       down 2.6x, tracking 3x worse; the issue's bar is IAE, so the default weights stay.
-#     learning_rate lin_3e-4: IAE 0.145 at 3M (constant: 0.064). Seed 1 (constant): IAE 0.30 at 3M,
+#     * learning_rate lin_3e-4: IAE 0.145 at 3M (constant: 0.064). Seed 1 (constant): IAE 0.30 at 3M,
 #       so seeds matter as much as these settings at 3M steps.
-#     net 128x128 (constant lr): IAE 0.22, 0.12, 0.105, 0.085 at 0.75/1.5/2.25/3M, steadily down.
-# Winner: below: 32 envs x 128 steps, gamma 0.98, 128x128, constant lr 3e-4, the default reward weights,
-# survival bonus 1, 12M steps (about 20 min here). The survival bonus must be at least 1 + effort_weight (every surviving step >= 0).
+#     * net 128x128 (constant lr): IAE 0.22, 0.12, 0.105, 0.085 at 0.75/1.5/2.25/3M, steadily down.
+# Winner: below: 32 envs x 128 steps, gamma 0.98, 128x128, constant lr 3e-4, the default reward
+# weights, survival bonus 1, 12M steps (about 20 min here). The bonus must be at least
+# 1 + effort_weight, so that every surviving step is worth >= 0.
 WMRSlip-v0:
   n_envs: 32
   n_timesteps: !!float 12e6

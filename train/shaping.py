@@ -1,17 +1,21 @@
 """Training-only reward shaping: a constant survival bonus per step.
 
-WMRSlip-v0's reward is never positive (r in [-1 - effort_weight, 0]) and the episode terminates
-without penalty when the robot is more than ``max_position_error`` from its reference. So ending an
-episode early is worth more than tracking badly, and PPO learns exactly that: with the plain reward,
-every one of 20 held-out episodes diverged after 200k steps (train/README, search). Adding a constant
-``bonus`` to every step,
+Why it exists: WMRSlip-v0's reward was first never positive (r in [-1 - effort_weight, 0]) while
+the episode terminates without penalty when the robot is more than ``max_position_error`` from its
+reference, so ending an episode early was worth more than tracking badly, and PPO learned exactly
+that: with the plain reward every one of 20 held-out episodes diverged after 200k steps (search in
+``train/ppo.yml``). A constant ``bonus`` on every step,
 
-    r' = r + bonus,   bonus >= 1 + effort_weight  makes every surviving step worth r' >= 0,
+    r' = r + bonus,
 
-removes that incentive; on episodes that run to the time limit (SB3 bootstraps truncations) a
-constant shift leaves the ranking of policies unchanged. The held-out evaluation during training
-uses the same wrappers (as rl-zoo3 does), so its mean reward is the env's return plus bonus times
-the episode length; the benchmark and ``PPOAgent`` never see the bonus.
+with bonus >= 1 + effort_weight made every surviving step worth r' >= 0. The env's reward is now
+non-negative itself (r in [0, 1 + effort_weight], ``wmr_gym.reward``), so the bonus is a plain
+constant shift: on episodes that run to the time limit (SB3 bootstraps truncations) it leaves the
+ranking of policies unchanged. The shipped model was trained with bonus 1 and the YAML keeps it,
+so that its card's command reproduces it.
+
+SB3's episode statistics and the held-out evaluation read the monitors, which sit below this
+wrapper: they report the env's own reward. ``PPOAgent`` and the benchmark never see the bonus.
 
 ``SurvivalBonus`` wraps a single env (rl-zoo3's ``env_wrapper``), ``VecSurvivalBonus`` an SB3 VecEnv.
 """
