@@ -204,3 +204,18 @@ def test_survival_bonus_is_checked() -> None:
         assert env.step(np.array([0.5, 0.1]))[1] == pytest.approx(plain.step(np.array([0.5, 0.1]))[1] + 2.0)
     with pytest.raises(ValueError, match="bonus"):
         SurvivalBonus(gym.make(wmr_gym.ENV_ID), bonus=-1.0)
+
+
+def test_fixed_seeds_make_training_reproducible(run: Path, tmp_path: Path) -> None:
+    """The card's command reproduces the model: same seed, same weights; another seed, others."""
+    import torch
+    from stable_baselines3 import PPO
+
+    weights = {}
+    for seed in (0, 1):
+        out = tmp_path / f"seed{seed}"
+        assert main(["--total-steps", str(STEPS), "--out", str(out), "--seed", str(seed), *FAST]) == 0
+        weights[seed] = PPO.load(out / "last_model.zip").policy.state_dict()
+    reference = PPO.load(run / "last_model.zip").policy.state_dict()
+    assert all(torch.equal(reference[k], weights[0][k]) for k in reference)
+    assert not all(torch.equal(reference[k], weights[1][k]) for k in reference)

@@ -13,7 +13,11 @@ The run directory (``--out``) receives
 Seeds: the training robots are seeded ``TRAINING_SEEDS + seed + i`` and the evaluation robots
 ``EVALUATION_SEEDS + seed + i`` (i < number of envs), far from the small seeds a benchmark draws,
 so evaluation and benchmark episodes are held out from training. ``--resume`` loads a model (and its
-statistics) and continues its step count up to ``--total-steps``.
+statistics) and continues its step count up to ``--total-steps``. Training is deterministic for a
+given seed on CPU with ``--threads 1``: a card's command rebuilds its model bit for bit.
+
+To ship a run's model: copy ``ppo.zip``, ``ppo_vecnormalize.pkl`` and ``ppo.json`` into
+``train/models/`` (``PPOAgent``'s default).
 """
 
 from __future__ import annotations
