@@ -67,18 +67,25 @@ VEC_COUNTERPARTS = {RescaledAction: VecRescaledAction, SurvivalBonus: VecSurviva
 """Env wrappers the native vector env can apply, and their VecEnv form."""
 
 
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows defaults, except None ones (their help says where the value comes from)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        return action.help if action.default is None else super()._get_help_string(action)
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="wmr train",
         description="Train PPO (stable-baselines3) on WMRSlip-v0 with the hyperparameters of an rl-zoo3 YAML file.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=_HelpFormatter,
     )
     p.add_argument("--conf-file", type=Path, default=hyperparams.DEFAULT_FILE, help="rl-zoo3 YAML (entry WMRSlip-v0)")
     p.add_argument("--total-steps", type=int, help="env steps in all, a resumed model's included (default: YAML n_timesteps)")
     p.add_argument("--seed", type=int, default=0, help="seed of torch, numpy, the training and the evaluation robots")
     p.add_argument("--n-envs", type=int, default=None, help="parallel robots (default: YAML n_envs)")
     p.add_argument("--out", type=Path, default=Path("runs/ppo"), help="run directory")
-    p.add_argument("--resume", type=Path, default=None, help="model .zip to continue (_vecnormalize.pkl beside it), keeping its step count")
+    p.add_argument("--resume", type=Path, default=None, help="model .zip to continue, keeping its step count (default: a new model)")
     p.add_argument("--eval-freq", type=int, default=100_000, help="env steps between held-out evaluations (0: none, keep the last model)")
     p.add_argument("--eval-episodes", type=int, default=20, help="held-out episodes per evaluation")
     p.add_argument("--checkpoint-freq", type=int, default=250_000, help="env steps between checkpoints (0: none)")
