@@ -5,16 +5,10 @@ defaults of BSMC, Kanayama and STSMC (their module docstrings give the grids and
 at its default gains, the figures below on the paper scenario and the mean IAE over the seeds of
 the given scenario; ``--sweep NAME`` runs that agent's grid instead.
 
-Figures of one 10 s episode (the step's errors and applied actions from ``info``, k = 1..N):
-
-- IAE = sum_k (|e_x,k| + |e_y,k|) dt, eq. 42 summed over both axes [m s] (right-endpoint sum; the
-  benchmark's ``wmr_gym.metrics`` uses the trapezoid, a difference of dt (|e_N| - |e_0|) / 2);
-- P_avg = mean_k ((v_k - v_{k-1}) / dt)^2 + omega_k^2, eq. 42 with u = (v', omega) as in the reward;
-- TV = sum_k |v_k - v_{k-1}| + |omega_k - omega_{k-1}|, total variation of the applied commands, a
-  chattering measure.
-
-An episode that terminates (|e| > max_position_error) stops counting there and is flagged; the sweep
-ranks any gain set with a terminated episode last.
+Figures of one 10 s episode are the benchmark's own, :func:`wmr_gym.metrics.episode_metrics`: IAE
+(eq. 42, x plus y) [m s], P_avg (eq. 42, u = (v', omega)), and the chattering index (mean absolute
+change of the applied commands per second), with its divergence rule; plus the episode's return,
+the environment's rewards summed. The sweep ranks any gain set with a terminated episode last.
 """
 
 from __future__ import annotations
@@ -30,6 +24,7 @@ import numpy as np
 
 import wmr_gym
 from baselines import AGENTS, make_agent
+from wmr_gym.metrics import EpisodeTrace, episode_metrics
 
 CLASSICAL = tuple(name for name in AGENTS if name != "ppo")
 TUNING_SEED = 1000
@@ -45,34 +40,44 @@ SWEEPS: dict[str, dict[str, tuple[float, ...]]] = {
 
 @dataclass
 class Rollout:
-    """One episode per robot: errors (N, n, 2) [m] after each step, applied actions (N + 1, n, 2)
-    (reset's first, then each step's), rewards (N, n), counted (N, n) True until the episode's end,
-    terminated (n,)."""
+    """One episode per robot: errors (N, n, 2) [m] after each step (the reset's in initial_error
+    (n, 2)), applied actions and wheel speeds (N + 1, n, 2) (reset's first, then each step's),
+    rewards (N, n), counted (N, n) True until the episode's end, terminated (n,), horizon N."""
 
     dt: float
+    initial_error: np.ndarray
     errors: np.ndarray
     rewards: np.ndarray
     actions: np.ndarray
+    wheel_speeds: np.ndarray
     counted: np.ndarray
     terminated: np.ndarray
 
+    def metrics(self) -> list[dict[str, Any]]:
+        """Each robot's :func:`wmr_gym.metrics.episode_metrics`."""
+        errors = np.concatenate((self.initial_error[None], self.errors))
+        found = []
+        for robot, steps in enumerate(self.counted.sum(axis=0)):
+            trace = EpisodeTrace(errors[: steps + 1, robot], self.actions[: steps + 1, robot], self.wheel_speeds[: steps + 1, robot],
+                                 self.dt, len(self.errors), bool(self.terminated[robot]))  # fmt: skip
+            found.append(episode_metrics(trace))
+        return found
+
+    def figure(self, name: str) -> np.ndarray:
+        """(n,) one metric of every robot, e.g. ``"iae"``, ``"p_avg"``, ``"chattering"``."""
+        return np.array([m[name] for m in self.metrics()])
+
     def iae(self) -> np.ndarray:
         """(n,) IAE of e_x plus IAE of e_y (eq. 42) [m s]."""
-        return (np.abs(self.errors).sum(axis=2) * self.counted).sum(axis=0) * self.dt
+        return self.figure("iae")
+
+    def p_avg(self) -> np.ndarray:
+        """(n,) P_avg (eq. 42, u = (v', omega))."""
+        return self.figure("p_avg")
 
     def episode_return(self) -> np.ndarray:
         """(n,) the environment's rewards summed over the episode."""
         return (self.rewards * self.counted).sum(axis=0)
-
-    def p_avg(self) -> np.ndarray:
-        """(n,) mean of v'^2 + omega^2 over the counted steps (eq. 42)."""
-        v_rate = np.diff(self.actions[:, :, 0], axis=0) / self.dt
-        power = v_rate**2 + self.actions[1:, :, 1] ** 2
-        return (power * self.counted).sum(axis=0) / self.counted.sum(axis=0)
-
-    def total_variation(self) -> np.ndarray:
-        """(n,) sum over counted steps of |dv| + |d omega| of the applied commands."""
-        return (np.abs(np.diff(self.actions, axis=0)).sum(axis=2) * self.counted).sum(axis=0)
 
 
 def rollout(agent: Any, num_envs: int = 1, seed: int = 0, options: dict[str, Any] | None = None, **env_kwargs: Any) -> Rollout:
@@ -80,7 +85,9 @@ def rollout(agent: Any, num_envs: int = 1, seed: int = 0, options: dict[str, Any
     env = gymnasium.make_vec(wmr_gym.ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point", **env_kwargs)
     steps = env.unwrapped.config.max_episode_steps
     obs, info = env.reset(seed=seed, options=options)
+    initial_error = info["position_error"]
     errors, rewards, actions = np.zeros((steps, num_envs, 2)), np.zeros((steps, num_envs)), [info["applied_action"]]
+    wheel_speeds = [info["wheel_speeds"]]
     counted = np.zeros((steps, num_envs), dtype=bool)
     running = np.ones(num_envs, dtype=bool)
     terminated_any = np.zeros(num_envs, dtype=bool)
@@ -90,11 +97,13 @@ def rollout(agent: Any, num_envs: int = 1, seed: int = 0, options: dict[str, Any
         obs, rewards[k], terminated, truncated, info = env.step(action)
         errors[k], counted[k] = info["position_error"], running
         actions.append(info["applied_action"])
+        wheel_speeds.append(info["wheel_speeds"])
         terminated_any |= terminated & running
         running &= ~(terminated | truncated)
         episode_start = terminated | truncated
     env.close()
-    return Rollout(env.unwrapped.config.dt, errors, rewards, np.stack(actions), counted, terminated_any)
+    dt = env.unwrapped.config.dt
+    return Rollout(dt, initial_error, errors, rewards, np.stack(actions), np.stack(wheel_speeds), counted, terminated_any)
 
 
 def sweep(name: str, seeds: int, scenario: str = "random") -> list[tuple[float, float, float, float, float, dict[str, float]]]:
@@ -131,13 +140,14 @@ def main(argv: list[str] | None = None) -> int:
         for score, mean, power, paper_iae, paper_power, gains in sweep(args.sweep, args.seeds, args.scenario):
             print(f"{score:9.2f} {mean:12.4f} {power:9.2f} {paper_iae:9.4f} {paper_power:9.2f}  {gains}")
         return 0
-    print(f"{'agent':10s} {'paper IAE':>10s} {'P_avg':>10s} {'TV':>10s} {args.scenario + ' IAE':>12s} {'return':>9s} {'terminated':>10s}")
+    header = f"{'agent':10s} {'paper IAE':>10s} {'P_avg':>10s} {'chattering':>10s} {args.scenario + ' IAE':>12s}"
+    print(f"{header} {'return':>9s} {'terminated':>10s}")
     for name in CLASSICAL:
         agent = make_agent(name)
         paper = rollout(agent, scenario="paper")
         many = rollout(agent, num_envs=args.seeds, seed=0, scenario=args.scenario)
         print(
-            f"{name:10s} {paper.iae()[0]:10.4f} {paper.p_avg()[0]:10.3f} {paper.total_variation()[0]:10.2f} "
+            f"{name:10s} {paper.iae()[0]:10.4f} {paper.p_avg()[0]:10.3f} {paper.figure('chattering')[0]:10.2f} "
             f"{many.iae().mean():12.4f} {many.episode_return().mean():9.2f} {int(many.terminated.sum()):10d}"
         )
     return 0

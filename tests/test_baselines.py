@@ -1,7 +1,8 @@
 """The classical agents (baselines/) against their closed-loop designs, and the predictor protocol.
 
-IAE here is the integral of |e_x| + |e_y| over the 10 s episode, from info["position_error"]
-(``baselines.tuning.Rollout``; checked against a plain single-env loop below).
+IAE here is the benchmark's (``wmr_gym.metrics``): the trapezoidal integral of |e_x| + |e_y| over the
+10 s episode, from info["position_error"] (``baselines.tuning.Rollout``; checked against a plain
+single-env loop below).
 """
 
 import math
@@ -242,7 +243,7 @@ def test_paper_fsmc_iae_is_ten_times_lower_than_fbtc(paper_runs):
 
 
 def test_boundary_layer_cuts_chattering(paper_runs):
-    assert paper_runs["fsmc"].total_variation()[0] * 5 < paper_runs["fsmc-sign"].total_variation()[0]
+    assert paper_runs["fsmc"].figure("chattering")[0] * 5 < paper_runs["fsmc-sign"].figure("chattering")[0]
 
 
 def test_measured_velocity_error_is_what_lets_fsmc_see_the_wind(paper_runs):
@@ -344,12 +345,13 @@ def test_rollout_iae_matches_a_single_env_loop():
     """The vector-env rollout helper against gymnasium.make and info['position_error'] summed by hand."""
     agent = make_agent("stsmc")
     env = gymnasium.make(wmr_gym.ENV_ID, scenario="paper")
-    obs, _ = env.reset(seed=0)
+    obs, info = env.reset(seed=0)
     state, done, iae = None, False, 0.0
     while not done:
+        before = np.abs(info["position_error"]).sum()
         action, state = agent.predict(obs, state)
         obs, _, terminated, truncated, info = env.step(action)
-        iae += np.abs(info["position_error"]).sum() * DT
+        iae += (before + np.abs(info["position_error"]).sum()) / 2 * DT  # trapezoid
         done = terminated or truncated
     assert rollout(agent, scenario="paper").iae()[0] == pytest.approx(iae, rel=1e-6)
 
