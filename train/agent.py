@@ -44,7 +44,7 @@ class PPOAgent:
     def __init__(self, model_path: str | Path | None = None, dt: float = 0.01, device: str = "cpu") -> None:
         path = SHIPPED_MODEL if model_path is None else Path(model_path)
         if not path.is_file():
-            raise ModelFileError(f"PPO model file {path} is missing; train one with `wmr train` (see train/README or the card's command)")
+            raise ModelFileError(f"PPO model file {path} is missing; train one with `wmr train` (see `wmr train --help`)")
         self.card = read_card(path)
         self.model_path = path
         trained_dt = self.card.get("env_kwargs", {}).get("dt", 0.01)
