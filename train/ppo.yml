@@ -2,7 +2,7 @@
 #   wmr train                      (train.cli; see `wmr train --help`)
 #   python -m rl_zoo3.train --algo ppo --env WMRSlip-v0 --gym-packages wmr_gym --conf-file train/ppo.yml
 #
-# Search (2026-12-14, seed 0, IAE = mean over 20 held-out random-scenario episodes, deterministic
+# Search (2026-12-14, seed 0, IAE = mean over 20 held-out random-scenario episodes, seeds 10000+, deterministic
 # policy; FSMC scores 0.14 and FBTC 4.3 on the same episodes):
 #   plain env reward, 8 envs x 256 steps, gamma 0.99, 200k steps: every episode diverged (IAE 2.8):
 #     the reward is <= 0 and divergence ends the episode without penalty, so PPO learned to diverge.
@@ -21,8 +21,15 @@
 #       so seeds matter as much as these settings at 3M steps.
 #     * net 128x128 (constant lr): IAE 0.22, 0.12, 0.105, 0.085 at 0.75/1.5/2.25/3M, steadily down.
 # Winner: below: 32 envs x 128 steps, gamma 0.98, 128x128, constant lr 3e-4, the default reward
-# weights, survival bonus 1, 12M steps (about 20 min here). The bonus must be at least
-# 1 + effort_weight, so that every surviving step is worth >= 0.
+# weights, survival bonus 1, 12M steps (21 min here). The bonus must be at least 1 + effort_weight
+# when the env reward is <= 0; with today's non-negative env reward it is a constant shift.
+# Shipped model (train/models/ppo.json: best held-out evaluation, at 11.3M steps), wmr bench on 100
+# held-out random episodes: IAE 0.041 [0.038, 0.044] vs FSMC 0.170, FBTC 5.08; P_avg 319 vs 16;
+# chattering 73 vs 16 1/s. Learning curve (IAE, 20 episodes): 0.14 at 1M, 0.084 at 2M, 0.063 at
+# 5M, 0.049 at 9M, 0.045 at 12M.
+# * The same at 12M with effort_weight 0.3, effort_scale 300: IAE 0.099 at its best evaluation
+#   (2.7M), then effort falls and error rises: at 12M IAE 0.20 (above FSMC's 0.17), P_avg 56,
+#   chattering 24 1/s. Not shipped: IAE is the quality bar.
 WMRSlip-v0:
   n_envs: 32
   n_timesteps: !!float 12e6
