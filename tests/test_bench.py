@@ -19,6 +19,7 @@ from wmr_bench.atomic import atomic_write, write_text
 from wmr_bench.cli import main
 from wmr_bench.episodes import Condition, run_condition
 from wmr_bench.ranking import pareto_front, rank
+from wmr_gym import WMRConfig
 from wmr_gym.metrics import METRICS, EpisodeTrace, episode_metrics
 from wmr_gym.observation import Obs
 
@@ -43,12 +44,17 @@ class StandIn:
 
 
 class Runaway(StandIn):
-    """Drives straight off at full speed: diverges (|e| > 5 m) well before the horizon."""
+    """Drives away from the reference at full speed, steering along e = p - p_r: diverges (|e| above
+    the termination bound) well before the horizon, whatever the angular slip."""
 
     name = "runaway"
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        return np.tile(np.float32([6.0, 0.0]), (len(observation), 1)), state
+        obs = np.atleast_2d(observation)
+        c, s = obs[:, Obs.COS_HEADING], obs[:, Obs.SIN_HEADING]
+        e_x, e_y = obs[:, Obs.ERROR_X], obs[:, Obs.ERROR_Y]
+        away = np.arctan2(c * e_y - s * e_x, c * e_x + s * e_y)  # from the heading to e's direction
+        return np.stack((np.full(len(obs), 6.0), 20.0 * away), axis=1).astype(np.float32), state
 
 
 @pytest.fixture
@@ -102,12 +108,13 @@ def test_the_ranking_follows_from_the_episode_rows(stand_ins, tmp_path):
 
 
 def test_a_diverged_episode_is_flagged_and_holds_its_error_to_the_horizon(stand_ins, tmp_path):
+    bound = WMRConfig().max_position_error
     rows = [row for row in tiny_bench(tmp_path)["episodes"] if row["agent"] == "runaway"]
     for row in rows:
         assert row["diverged"] and row["steps"] < 1000
-        assert 5.0 < row["max_error"] < 5.2  # ends the period it crossed 5 m (at most ~0.1 m travel per period)
-        # at least the held 5 m error over the rest of the 10 s horizon
-        assert row["iae"] >= 5.0 * (1000 - row["steps"]) * 0.01
+        assert bound < row["max_error"] < bound + 0.2  # ends the period it crossed the bound (at most ~0.1 m travel per period)
+        # at least the held error at the bound over the rest of the 10 s horizon
+        assert row["iae"] >= bound * (1000 - row["steps"]) * 0.01
     tracked = [row for row in tiny_bench(tmp_path)["episodes"] if row["agent"] == "standin"]
     assert not any(row["diverged"] for row in tracked) and all(row["steps"] == 1000 for row in tracked)
 

@@ -91,7 +91,8 @@ class WMRSlipEnv(gym.Env):
 
     ## Episode End
 
-    Termination when |p - p_r| > ``max_position_error`` (5 m: diverged). Truncation after
+    Termination when |p - p_r| > ``max_position_error`` (10 m: diverged; loose enough that every
+    classical baseline finishes the paper scenario). Truncation after
     ``max_episode_steps`` steps (1000, 10 s at dt = 0.01 s; the registration's TimeLimit agrees).
 
     ## Arguments
@@ -99,7 +100,7 @@ class WMRSlipEnv(gym.Env):
     ``gymnasium.make("WMRSlip-v0", **kwargs)`` with any field of ``wmr_gym.WMRConfig``:
     scenario ("random" | "paper" | "nominal", default "random"), difficulty (1.0), trajectories
     (("circle", "figure8", "random_smooth")), dt (0.01), max_episode_steps (1000), r (0.1),
-    b (0.15), wheel_speed_limit (60.0), max_position_error (5.0), initial_position_offset (0.2),
+    b (0.15), wheel_speed_limit (60.0), max_position_error (10.0), initial_position_offset (0.2),
     initial_heading_offset (pi/6), standing_start_probability (0.25), disturbance_ranges,
     reference_ranges, reward (dicts of those dataclasses' fields), and render_mode
     ("rgb_array" | "human"). ``reset(options=...)`` overrides per episode: scenario, difficulty,

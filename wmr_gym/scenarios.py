@@ -46,9 +46,11 @@ class WMRConfig:
     1 = paper level, > 1 beyond. trajectories: reference shapes the random scenario draws from.
     dt [s]: control period, action held over it. max_episode_steps: truncation. r, b [m],
     wheel_speed_limit [rad/s]: see RobotGeometry. max_position_error [m]: termination bound on
-    |p - p_r|. initial_position_offset [m], initial_heading_offset [rad]: the random start's offset
-    from the reference, uniform in a disk and in [-h, h]. standing_start_probability: chance the
-    random start has v = omega = 0 instead of the reference's own velocities.
+    |p - p_r|; 10 m lets every classical baseline finish the paper scenario (BSMC, which cannot
+    reject a cross wind faster than the reference, strays 5.8 m from it before coming back).
+    initial_position_offset [m], initial_heading_offset [rad]: the random start's offset from the
+    reference, uniform in a disk and in [-h, h]. standing_start_probability: chance the random
+    start has v = omega = 0 instead of the reference's own velocities.
     """
 
     scenario: str = "random"
@@ -59,7 +61,7 @@ class WMRConfig:
     r: float = 0.1
     b: float = 0.15
     wheel_speed_limit: float = 60.0
-    max_position_error: float = 5.0
+    max_position_error: float = 10.0
     initial_position_offset: float = 0.2
     initial_heading_offset: float = math.pi / 6
     standing_start_probability: float = 0.25
