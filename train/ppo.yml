@@ -42,6 +42,7 @@ WMRSlip-v0:
     - train.shaping.SurvivalBonus:
         bonus: 1.0
   env_kwargs:
+    max_position_error: 5.0  # the env's default when the shipped model was trained (now 10 m)
     reward:
       error_scale: 0.5
       effort_weight: 0.05
