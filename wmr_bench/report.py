@@ -7,6 +7,8 @@ import io
 from collections.abc import Collection, Sequence
 from typing import Any
 
+from wmr_gym import WMRConfig
+
 COLUMNS = (
     ("iae", "IAE [m s]"),
     ("p_avg", "P_avg"),
@@ -121,7 +123,7 @@ def markdown_report(results: dict[str, Any], main: Sequence[str], sweep: dict[fl
         "Metrics (definitions and formulas: `wmr_gym/metrics.py`): IAE = IAE_x + IAE_y (eq. 42, trapezoidal), "
         "P_avg = mean of v'^2 + omega^2 (eq. 42, u = (v', omega) of eq. 12), wheel = mean squared wheel speed, "
         "chatter = mean absolute change of the applied (v, omega) per second, max|e|, RMS½ = RMS position error over "
-        "the last half; a diverged episode (|e| > 5 m) holds its last error to the horizon.",
+        f"the last half; a diverged episode (|e| > {WMRConfig().max_position_error:g} m) holds its last error to the horizon.",
         "",
     ]
     for note in results.get("skipped", []):
