@@ -17,20 +17,10 @@ itself holds only gains, so one agent can drive any number of environments at on
 
 from __future__ import annotations
 
-import math
-from typing import Any
-
 import numpy as np
 
 from wmr_gym.observation import OBS_DIM
-
-
-def check_gain(name: str, value: Any, *, positive: bool = True) -> float:
-    """``value`` as a float; ValueError naming ``name`` unless it is finite and > 0 (>= 0 if not positive)."""
-    ok = isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or (value <= 0 if positive else value < 0):
-        raise ValueError(f"{name} must be a {'positive' if positive else 'non-negative'} finite number, got {value!r}")
-    return float(value)
+from wmr_gym.validation import check_number
 
 
 class Agent:
@@ -44,7 +34,7 @@ class Agent:
     state_dim: int = 0
 
     def __init__(self, dt: float = 0.01) -> None:
-        self.dt = check_gain("dt", dt)
+        self.dt = check_number("dt", dt)
 
     def act(self, obs: np.ndarray, state: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """(v, omega, next state) for float64 observations (n, OBS_DIM) and state (n, state_dim)."""

@@ -38,8 +38,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from baselines.base import Agent, check_gain
+from baselines.base import Agent
 from wmr_gym.observation import Obs
+from wmr_gym.validation import check_number
 
 V_MIN = 0.5
 """Default floor [m/s] on |v| in the division of eq. 15 (see the module docstring)."""
@@ -60,7 +61,7 @@ class FlatnessAgent(Agent):
 
     def __init__(self, dt: float = 0.01, v_min: float = V_MIN) -> None:
         super().__init__(dt)
-        self.v_min = check_gain("v_min", v_min)
+        self.v_min = check_number("v_min", v_min)
 
     def flat_acceleration(
         self, error: np.ndarray, error_rate: np.ndarray, ref_acceleration: np.ndarray, state: np.ndarray | None

@@ -22,17 +22,11 @@ wrapper: they report the env's own reward. ``PPOAgent`` and the benchmark never 
 
 from __future__ import annotations
 
-import math
-
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
-
-def checked_bonus(bonus: float) -> float:
-    if not isinstance(bonus, (int, float)) or not math.isfinite(bonus) or bonus < 0:
-        raise ValueError(f"bonus must be a non-negative finite number, got {bonus!r}")
-    return float(bonus)
+from wmr_gym.validation import check_number
 
 
 class SurvivalBonus(gym.RewardWrapper):
@@ -40,7 +34,7 @@ class SurvivalBonus(gym.RewardWrapper):
 
     def __init__(self, env: gym.Env, bonus: float = 1.0) -> None:
         super().__init__(env)
-        self.bonus = checked_bonus(bonus)
+        self.bonus = check_number("bonus", bonus, positive=False)
 
     def reward(self, reward: float) -> float:
         return reward + self.bonus
@@ -51,7 +45,7 @@ class VecSurvivalBonus(VecEnvWrapper):
 
     def __init__(self, venv: VecEnv, bonus: float = 1.0) -> None:
         super().__init__(venv)
-        self.bonus = checked_bonus(bonus)
+        self.bonus = check_number("bonus", bonus, positive=False)
 
     def reset(self) -> np.ndarray:
         return self.venv.reset()

@@ -14,14 +14,14 @@ them (a tuple of K floats, or an array (K, N)), so ``field[k]`` is component k e
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from wmr_gym.numerics import Batch, math_for
-from wmr_gym.sampling import UniformDraws, validate_range
+from wmr_gym.sampling import UniformDraws
+from wmr_gym.validation import check_number, check_range
 
 WIND_COMPONENTS = 2
 """K, the number of sinusoids in every wind (unused ones have zero amplitude)."""
@@ -115,10 +115,8 @@ class DisturbanceRanges:
 
     def __post_init__(self) -> None:
         for name in ("max_slip_ratio", "max_angular_slip", "max_wind_speed"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be a non-negative finite number, got {value!r}")
-        validate_range("wind_frequency", self.wind_frequency)
+            check_number(name, getattr(self, name), positive=False)
+        check_range("wind_frequency", self.wind_frequency)
 
 
 SAMPLE_DRAWS = 3 + 4 * WIND_COMPONENTS

@@ -7,12 +7,12 @@ No Gymnasium here. Units: metres, seconds, radians; wheel speeds in rad/s.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from functools import cached_property
 
 from wmr_gym.disturbances import Disturbance
 from wmr_gym.numerics import Batch, math_for
+from wmr_gym.validation import check_number
 
 
 @dataclass(frozen=True)
@@ -30,9 +30,7 @@ class RobotGeometry:
 
     def __post_init__(self) -> None:
         for name in ("r", "b", "wheel_speed_limit"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-                raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+            check_number(name, getattr(self, name))
 
     @cached_property
     def max_speed(self) -> float:

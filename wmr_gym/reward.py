@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from wmr_gym.numerics import Batch, math_for
+from wmr_gym.validation import check_number
 
 
 @dataclass(frozen=True)
@@ -25,11 +25,8 @@ class RewardWeights:
 
     def __post_init__(self) -> None:
         for name in ("error_scale", "effort_scale"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-                raise ValueError(f"reward {name} must be a positive finite number, got {value!r}")
-        if not isinstance(self.effort_weight, (int, float)) or not math.isfinite(self.effort_weight) or self.effort_weight < 0:
-            raise ValueError(f"reward effort_weight must be a non-negative finite number, got {self.effort_weight!r}")
+            check_number(f"reward {name}", getattr(self, name))
+        check_number("reward effort_weight", self.effort_weight, positive=False)
 
     def __call__(self, error_x: Batch, error_y: Batch, v_rate: Batch, omega: Batch) -> Batch:
         xp = math_for(error_x)

@@ -8,8 +8,6 @@ many robots costs one generator call each, not dozens.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 
@@ -31,12 +29,3 @@ class UniformDraws:
         values = low + (high - low) * columns
         return values[:, 0] if components is None else values.T
 
-
-def validate_range(name: str, bounds: tuple[float, float]) -> None:
-    """Raise a ValueError naming ``name`` unless bounds is (low, high) with 0 < low <= high < inf."""
-    try:
-        low, high = (float(b) for b in bounds)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a pair (low, high), got {bounds!r}") from None
-    if not (0 < low <= high < math.inf):
-        raise ValueError(f"{name} must be a range 0 < low <= high < inf, got {bounds!r}")

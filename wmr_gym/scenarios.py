@@ -27,6 +27,7 @@ from wmr_gym.dynamics import RobotGeometry
 from wmr_gym.reward import RewardWeights
 from wmr_gym.sampling import UniformDraws
 from wmr_gym.trajectories import TRAJECTORIES, Reference, ReferenceRanges
+from wmr_gym.validation import check_number
 
 SCENARIOS = ("random", "paper", "nominal")
 
@@ -94,9 +95,9 @@ class WMRConfig:
         for name in self.trajectories:
             _check_choice("trajectories", name, TRAJECTORIES)
         for name in ("dt", "max_position_error"):
-            _check_number(name, getattr(self, name), positive=True)
+            check_number(name, getattr(self, name), positive=True)
         for name in ("difficulty", "initial_position_offset", "initial_heading_offset"):
-            _check_number(name, getattr(self, name), positive=False)
+            check_number(name, getattr(self, name), positive=False)
         if not isinstance(self.max_episode_steps, int) or self.max_episode_steps < 1:
             raise ValueError(f"max_episode_steps must be a positive integer, got {self.max_episode_steps!r}")
         if not 0.0 <= self.standing_start_probability <= 1.0:
@@ -112,11 +113,6 @@ def _check_choice(name: str, value: Any, choices: tuple[str, ...]) -> None:
     if value not in choices:
         raise ValueError(f"unknown {name} {value!r}; accepted: {', '.join(choices)}")
 
-
-def _check_number(name: str, value: Any, *, positive: bool) -> None:
-    ok = isinstance(value, (int, float)) and math.isfinite(value) and (value > 0 if positive else value >= 0)
-    if not ok:
-        raise ValueError(f"{name} must be a {'positive' if positive else 'non-negative'} finite number, got {value!r}")
 
 
 @dataclass

@@ -18,7 +18,8 @@ from typing import Any
 import numpy as np
 
 from wmr_gym.numerics import Batch, copy_robots, math_for
-from wmr_gym.sampling import UniformDraws, validate_range
+from wmr_gym.sampling import UniformDraws
+from wmr_gym.validation import check_range
 
 COMPONENTS = 3
 """J, the number of sinusoids per axis."""
@@ -137,7 +138,7 @@ class ReferenceRanges:
 
     def __post_init__(self) -> None:
         for name in ("speed", "circle_radius", "figure8_size", "figure8_rate", "wiggle_frequency"):
-            validate_range(name, getattr(self, name))
+            check_range(name, getattr(self, name))
         if not 0 <= self.wiggle_share < 1 / np.sqrt(2):
             raise ValueError(f"wiggle_share must be in [0, 1/sqrt(2)), got {self.wiggle_share!r}")
 
