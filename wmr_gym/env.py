@@ -122,6 +122,7 @@ class WMRSlipEnv(gym.Env):
         self.observation_space = observation_space_for(self.config)
         self._state = None
         self._renderer = None
+        self._trail: list[tuple[float, float]] = []  # the travelled path, kept only when rendering
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
@@ -131,6 +132,8 @@ class WMRSlipEnv(gym.Env):
         self._reference = single_robot(start.reference).without_idle_components()
         self._state = single_robot(initial_state(self.config, start))
         result = feedback(self.config, self._state, self._reference, None)
+        if self.render_mode is not None:
+            self._trail = [(self._state.x, self._state.y)]
         if self._renderer is not None:
             self._renderer.reset(self._reference, self.config)
         return as_float32(result.terms), self._info(result)
@@ -142,8 +145,10 @@ class WMRSlipEnv(gym.Env):
         previous_v = self._state.v
         self._state = advance(self.config, self._state, self._disturbance, v_cmd, omega_cmd)
         result = feedback(self.config, self._state, self._reference, previous_v)
-        if self.render_mode == "human":
-            self.render()
+        if self.render_mode is not None:
+            self._trail.append((self._state.x, self._state.y))
+            if self.render_mode == "human":
+                self.render()
         return as_float32(result.terms), result.reward, result.terminated, result.truncated, self._info(result)
 
     def _info(self, result: Feedback) -> dict[str, Any]:
@@ -172,7 +177,7 @@ class WMRSlipEnv(gym.Env):
 
             self._renderer = Renderer(self.render_mode)
             self._renderer.reset(self._reference, self.config)
-        return self._renderer.draw(self._state, self._disturbance)
+        return self._renderer.draw(self._state, self._disturbance, self._trail)
 
     def close(self) -> None:
         if self._renderer is not None:

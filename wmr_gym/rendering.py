@@ -32,19 +32,17 @@ class Renderer:
             self._pyplot = plt
         self._mode = mode
         self._axes = self._figure.add_subplot()
-        self._path: list[tuple[float, float]] = []
 
     def reset(self, reference: Reference, config: WMRConfig) -> None:
         t = np.linspace(0.0, config.max_episode_steps * config.dt, 400)
         self._reference_path = np.array([reference.evaluate(float(ti))[:2] for ti in t])
         self._reference = reference
-        self._path = []
 
-    def draw(self, state: Any, disturbance: Disturbance) -> np.ndarray | None:
+    def draw(self, state: Any, disturbance: Disturbance, trail: list[tuple[float, float]]) -> np.ndarray | None:
+        """The scene at ``state``, with the travelled ``trail`` of (x, y) since the reset."""
         ax = self._axes
         ax.clear()
-        self._path.append((state.x, state.y))
-        path = np.array(self._path)
+        path = np.array(trail)
         ax.plot(*self._reference_path.T, "k--", lw=1, label="reference")
         ax.plot(*path.T, "C0", lw=1.5, label="robot")
         ref_x, ref_y = self._reference.evaluate(state.t)[:2]
