@@ -242,3 +242,21 @@ def test_perfect_tracking_of_the_nominal_circle_scores_p_avg_one_and_no_error():
     assert m["p_avg"] == pytest.approx(1.0, abs=1e-6)
     assert m["iae"] < 1e-6 and m["chattering"] < 1e-3 and not m["diverged"]
     assert m["wheel_effort"] == pytest.approx(((1.0 + 0.15) ** 2 + (1.0 - 0.15) ** 2) / 2 / 0.1**2, rel=1e-6)  # eq. 2-3 inverted
+
+
+def test_ppo_model_option_benchmarks_another_model_and_refuses_a_missing_one(tmp_path, capsys):
+    from train.agent import SHIPPED_MODEL
+    from train.card import card_path, statistics_path
+
+    copy = tmp_path / "mine" / "model.zip"
+    copy.parent.mkdir()
+    for where in (lambda path: path, statistics_path, card_path):  # the model, its statistics and its card
+        where(copy).write_bytes(where(SHIPPED_MODEL).read_bytes())
+    argv = ["bench", "--agents", "ppo", "--ppo-model", str(copy), "--scenarios", "paper", "--json-only", "--no-progress"]
+    assert main([*argv, "--out", str(tmp_path / "out")]) == 0
+    results = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert results["settings"]["ppo_model"] == str(copy)
+    assert [row["agent"] for row in results["episodes"]] == ["ppo"]
+    missing = ["bench", "--agents", "ppo", "--ppo-model", str(tmp_path / "nothing.zip"), "--no-progress", "--out", str(tmp_path)]
+    assert _status(lambda: main(missing)) == 2
+    assert "nothing.zip" in capsys.readouterr().err

@@ -39,6 +39,7 @@ class BenchSettings:
     """What ``wmr bench`` runs and writes; ``agents=None`` is every registered agent."""
 
     agents: list[str] | None = None
+    ppo_model: Path | None = None
     scenarios: Sequence[str] = DEFAULT_SCENARIOS
     episodes: int = DEFAULT_EPISODES
     seed: int = DEFAULT_SEED
@@ -102,6 +103,7 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
         "settings": {
             "command": settings.command,
             "agents": list(agents),
+            "ppo_model": None if settings.ppo_model is None else str(settings.ppo_model),  # None: the shipped model
             "scenarios": list(settings.scenarios),
             "episodes": settings.episodes,
             "seeds": settings.seeds,
@@ -151,7 +153,7 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
     """Run, rank, write the outputs under ``settings.out`` and print the ranking; returns results.json's content."""
     stream = stream or sys.stdout
     started = time.perf_counter()
-    agents, skipped = build_agents(settings.agents, dt=WMRConfig().dt)
+    agents, skipped = build_agents(settings.agents, dt=WMRConfig().dt, ppo_model=settings.ppo_model)
     if "torch" in sys.modules:  # the ppo agent: its small MLP is ~50x faster single-threaded on a shared 2-core machine
         sys.modules["torch"].set_num_threads(1)
     conditions = plan(settings)

@@ -7,6 +7,7 @@ the command line prints it and exits with status 2.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from wmr_gym import SCENARIOS
@@ -41,12 +42,12 @@ def check_scenarios(names: Sequence[str]) -> list[str]:
     return list(names)
 
 
-def build_agents(names: Sequence[str] | None, dt: float) -> tuple[dict[str, Any], list[str]]:
+def build_agents(names: Sequence[str] | None, dt: float, ppo_model: Path | None = None) -> tuple[dict[str, Any], list[str]]:
     """Agents by name, built by ``baselines.make_agent(name, dt=dt)``, and the notes of those skipped.
 
-    ``names=None`` means every registered agent; ``ppo`` is then included only when its shipped
-    model is present (``train.agent.shipped_model_available``), else skipped with a note. Naming
-    ``ppo`` explicitly without a usable model is a UsageError.
+    ``names=None`` means every registered agent; ``ppo`` is then included only when its model is
+    present (``ppo_model``, default the shipped one: ``train.agent.shipped_model_available``), else
+    skipped with a note. Naming ``ppo`` explicitly without a usable model is a UsageError.
     """
     import baselines
     from train.card import ModelFileError  # no torch
@@ -57,13 +58,14 @@ def build_agents(names: Sequence[str] | None, dt: float) -> tuple[dict[str, Any]
         raise UsageError(f"unknown agent {unknown[0]!r}; valid choices: {', '.join(valid)}")
     chosen = list(names) if names is not None else list(valid)
     skipped = []
-    if names is None and PPO in chosen and not _ppo_model_present():
+    if names is None and PPO in chosen and not (ppo_model.is_file() if ppo_model is not None else _ppo_model_present()):
         chosen.remove(PPO)
-        skipped.append(f"agent {PPO!r}: no shipped model (train one with `wmr train`)")
+        skipped.append(f"agent {PPO!r}: no model {'at ' + str(ppo_model) if ppo_model else 'shipped'} (train one with `wmr train`)")
     agents = {}
     for name in chosen:
+        extra = {"model_path": ppo_model} if name == PPO and ppo_model is not None else {}
         try:
-            agents[name] = baselines.make_agent(name, dt=dt)
+            agents[name] = baselines.make_agent(name, dt=dt, **extra)
         except ModelFileError as error:
             others = [other for other in valid if other != PPO]
             raise UsageError(f"agent {PPO!r} is not available ({_one_line(error)}); valid choices: {', '.join(others)}") from None

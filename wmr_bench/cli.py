@@ -41,6 +41,7 @@ def parser() -> Parser:
         "difficulty sweep), rank them by mean IAE with 95% CIs and the IAE-effort Pareto front, and write "
         "results.json, results.csv, report.md and PNG plots."))  # fmt: skip
     bench.add_argument("--agents", help="comma-separated agent names (default: every registered agent with its model present)")
+    bench.add_argument("--ppo-model", type=Path, help="the ppo agent's model .zip (default: the shipped train/models/ppo.zip)")
     bench.add_argument("--scenarios", default=",".join(DEFAULT_SCENARIOS), help="comma-separated scenarios (default: %(default)s)")
     bench.add_argument("--episodes", type=int, default=DEFAULT_EPISODES,
                        help="held-out random-scenario seeds, per sweep level too (default: %(default)s)")  # fmt: skip
@@ -72,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "bench":
             settings = BenchSettings(
                 agents=None if args.agents is None else split_names(args.agents, "--agents"),
+                ppo_model=args.ppo_model,
                 scenarios=check_scenarios(split_names(args.scenarios, "--scenarios")),
                 episodes=args.episodes,
                 seed=args.seed,
