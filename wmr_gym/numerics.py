@@ -25,10 +25,7 @@ class ScalarMath:
     cos = staticmethod(math.cos)
     sin = staticmethod(math.sin)
     tanh = staticmethod(math.tanh)
-    atan = staticmethod(math.atan)
-    atan2 = staticmethod(math.atan2)
     hypot = staticmethod(math.hypot)
-    sqrt = staticmethod(math.sqrt)
     abs = staticmethod(abs)
 
     @staticmethod
@@ -41,10 +38,6 @@ class ScalarMath:
         return low if x < low else high if x > high else x
 
     @staticmethod
-    def sign(x: float) -> float:
-        return 1.0 if x > 0.0 else -1.0 if x < 0.0 else 0.0
-
-    @staticmethod
     def where(condition: bool, a: float, b: float) -> float:
         return a if condition else b
 
@@ -55,13 +48,9 @@ class ArrayMath:
     cos = np.cos
     sin = np.sin
     tanh = np.tanh
-    atan = np.arctan
-    atan2 = np.arctan2
     hypot = np.hypot
-    sqrt = np.sqrt
     abs = np.abs
     clip = np.clip
-    sign = np.sign
     where = np.where
 
     @staticmethod
