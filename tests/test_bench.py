@@ -15,11 +15,11 @@ import pytest
 
 import baselines
 from wmr_bench import choices
-from wmr_bench.atomic import atomic_write, write_text
 from wmr_bench.cli import main
 from wmr_bench.episodes import Condition, run_condition
 from wmr_bench.ranking import pareto_front, rank
 from wmr_gym import WMRConfig
+from wmr_gym.atomic import atomic_write, write_text
 from wmr_gym.metrics import METRICS, EpisodeTrace, episode_metrics
 from wmr_gym.observation import Obs
 

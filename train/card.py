@@ -15,15 +15,13 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
 import platform
 import re
 import subprocess
-import tempfile
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from wmr_gym.atomic import replace_atomically
 from wmr_gym.observation import Obs
 from wmr_gym.scenarios import WMRConfig
 
@@ -85,24 +83,10 @@ def git_commit(directory: str | Path) -> str:
     return commit + ("+dirty" if dirty else "")
 
 
-def write_atomically(path: str | Path, write: Callable[[Path], None]) -> None:
-    """Call ``write(temporary_path)``, then move the file onto ``path`` (no half-written file)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(handle)
-    try:
-        write(Path(temporary))
-        os.chmod(temporary, 0o644)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
-
 
 def write_card(model_path: str | Path, card: dict[str, Any]) -> None:
     text = json.dumps({"card_version": CARD_VERSION, **card}, indent=2, sort_keys=False, default=repr) + "\n"
-    write_atomically(card_path(model_path), lambda temporary: temporary.write_text(text))
+    replace_atomically(card_path(model_path), lambda temporary: temporary.write_text(text))
 
 
 def read_card(model_path: str | Path) -> dict[str, Any]:

@@ -53,11 +53,11 @@ from train.card import (
     library_versions,
     read_card,
     statistics_path,
-    write_atomically,
     write_card,
 )
 from train.evaluation import BEST_MODEL, HeldOutEvaluation, save_model
 from train.shaping import SurvivalBonus, VecSurvivalBonus
+from wmr_gym.atomic import replace_atomically
 
 TRAINING_SEEDS = 2_000_000
 EVALUATION_SEEDS = 1_000_000
@@ -194,7 +194,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
             selected = BEST_MODEL
     for name in (Path(f"{selected}.zip"), statistics_path(Path(f"{selected}.zip")), card_path(Path(f"{selected}.zip"))):
         copy = out / name.name.replace(selected, SELECTED, 1)
-        write_atomically(copy, lambda temporary, name=name: shutil.copyfile(out / name, temporary))
+        replace_atomically(copy, lambda temporary, name=name: shutil.copyfile(out / name, temporary))
     print(f"wmr train: {model.num_timesteps} steps in {wall_time:.0f} s; selected {selected} -> {out / (SELECTED + '.zip')}")
     return out / f"{SELECTED}.zip"
 

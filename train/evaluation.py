@@ -9,17 +9,18 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecEnv
 
-from train.card import statistics_path, write_atomically
+from train.card import statistics_path
+from wmr_gym.atomic import replace_atomically
 
 BEST_MODEL = "best_model"
 
 
 def save_model(model: BaseAlgorithm, model_path: Path) -> None:
     """Write ``model`` and its training env's VecNormalize statistics, each file atomically."""
-    write_atomically(model_path, lambda temporary: model.save(temporary))
+    replace_atomically(model_path, lambda temporary: model.save(temporary))
     statistics = model.get_vec_normalize_env()
     if statistics is not None:
-        write_atomically(statistics_path(model_path), lambda temporary: statistics.save(str(temporary)))
+        replace_atomically(statistics_path(model_path), lambda temporary: statistics.save(str(temporary)))
 
 
 class SaveBest(BaseCallback):

@@ -17,11 +17,11 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from wmr_bench import provenance, report
-from wmr_bench.atomic import write_text
 from wmr_bench.choices import build_agents
 from wmr_bench.episodes import Condition, Episode, run_condition
 from wmr_bench.ranking import episode_row
 from wmr_gym import ENV_ID, WMRConfig
+from wmr_gym.atomic import write_text
 from wmr_gym.metrics import average_power_terms
 
 TABLE_I = {"fbtc": ("FBTC", 3.2127, 0.75), "bsmc": ("BSMC", 0.08, 1.1266), "fsmc": ("FMSMC", 0.0427, 0.035)}

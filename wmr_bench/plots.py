@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from wmr_bench.atomic import save_figure
 from wmr_bench.episodes import Series
+from wmr_gym.atomic import save_figure
 
 DPI = 110
 PATH_MARGIN = 1.5

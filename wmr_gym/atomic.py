@@ -1,7 +1,8 @@
 """Files written whole or not at all: a temporary file in the target's folder, then os.replace.
 
 An interrupted run (Ctrl-C, a crash, a full disk) leaves the previous file intact and no
-half-written file behind; os.replace is atomic on POSIX and Windows within one filesystem.
+half-written file behind; os.replace is atomic on POSIX and Windows within one filesystem. The
+benchmark's results and the training's models and cards are all written through here.
 """
 
 from __future__ import annotations
@@ -13,26 +14,39 @@ from pathlib import Path
 from typing import IO, Any
 
 
-def atomic_write(path: str | os.PathLike, write: Callable[[IO[Any]], None], *, binary: bool = False) -> Path:
-    """Call ``write(file)`` on a temporary file next to ``path``, then move it onto ``path``.
+def replace_atomically(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:
+    """Call ``write(temporary_path)`` for a temporary file next to ``path`` (its name ends in
+    ``.tmp``), flush it to disk, then move it onto ``path``.
 
     If ``write`` raises (or the process is interrupted), the temporary file is removed and ``path``
     keeps its previous content. Returns ``path``.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    descriptor, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    descriptor, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(descriptor)
+    temporary = Path(name)
     try:
         os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual permissions
-        with os.fdopen(descriptor, "wb" if binary else "w", **({} if binary else {"encoding": "utf-8", "newline": ""})) as file:
-            write(file)
-            file.flush()
+        write(temporary)
+        with open(temporary, "rb") as file:
             os.fsync(file.fileno())
         os.replace(temporary, path)
     except BaseException:
-        Path(temporary).unlink(missing_ok=True)
+        temporary.unlink(missing_ok=True)
         raise
     return path
+
+
+def atomic_write(path: str | os.PathLike, write: Callable[[IO[Any]], None], *, binary: bool = False) -> Path:
+    """Call ``write(file)`` on an open temporary file next to ``path``, then move it onto ``path``
+    (:func:`replace_atomically`). Returns ``path``."""
+
+    def to_file(temporary: Path) -> None:
+        with open(temporary, "wb" if binary else "w", **({} if binary else {"encoding": "utf-8", "newline": ""})) as file:
+            write(file)
+
+    return replace_atomically(path, to_file)
 
 
 def write_text(path: str | os.PathLike, text: str) -> Path:
