@@ -17,7 +17,6 @@ import hashlib
 import json
 import platform
 import re
-import subprocess
 from pathlib import Path
 from typing import Any
 
@@ -69,18 +68,6 @@ def library_versions() -> dict[str, str]:
         versions[name] = getattr(module, "__version__", "unknown")
     return versions
 
-
-def git_commit(directory: str | Path) -> str:
-    """HEAD's hash, with ``+dirty`` if tracked files differ from it; ``unknown`` outside git."""
-    def git(*args: str) -> str:
-        return subprocess.run(["git", *args], cwd=directory, capture_output=True, text=True, check=True, timeout=10).stdout.strip()
-
-    try:
-        commit = git("rev-parse", "HEAD")
-        dirty = git("status", "--porcelain", "--untracked-files=no")
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return commit + ("+dirty" if dirty else "")
 
 
 

@@ -48,7 +48,6 @@ from train.card import (
     ModelFileError,
     card_path,
     fingerprint,
-    git_commit,
     layout,
     library_versions,
     read_card,
@@ -58,6 +57,7 @@ from train.card import (
 from train.evaluation import BEST_MODEL, HeldOutEvaluation, save_model
 from train.shaping import SurvivalBonus, VecSurvivalBonus
 from wmr_gym.atomic import replace_atomically
+from wmr_gym.provenance import git_commit
 
 TRAINING_SEEDS = 2_000_000
 EVALUATION_SEEDS = 1_000_000
@@ -157,7 +157,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
             evaluation.best_mean_reward = json.loads(best_card.read_text()).get("evaluation", {}).get("mean_reward", -np.inf)
         callbacks.append(evaluation)
 
-    commit = git_commit(Path(__file__).parent)  # the code that trains, not what is committed meanwhile
+    commit = git_commit(Path(__file__).parent) or "unknown"  # the code that trains, not what is committed meanwhile
     began = time.perf_counter()
     model.learn(total_steps - start_steps, callback=callbacks, reset_num_timesteps=False, progress_bar=not args.no_progress_bar)
     wall_time = time.perf_counter() - began

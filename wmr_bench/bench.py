@@ -19,11 +19,11 @@ from typing import Any, TextIO
 
 from tqdm import tqdm
 
-from wmr_bench import provenance, report
+from wmr_bench import report
 from wmr_bench.choices import DEFAULT_SCENARIOS, UsageError, build_agents
 from wmr_bench.episodes import Condition, Episode, run_condition
 from wmr_bench.ranking import episode_row, rank
-from wmr_gym import ENV_ID, WMRConfig
+from wmr_gym import ENV_ID, WMRConfig, provenance
 from wmr_gym.atomic import write_text
 
 SCHEMA = 1

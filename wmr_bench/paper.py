@@ -16,11 +16,11 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, TextIO
 
-from wmr_bench import provenance, report
+from wmr_bench import report
 from wmr_bench.choices import build_agents
 from wmr_bench.episodes import Condition, Episode, run_condition
 from wmr_bench.ranking import episode_row
-from wmr_gym import ENV_ID, WMRConfig
+from wmr_gym import ENV_ID, WMRConfig, provenance
 from wmr_gym.atomic import write_text
 from wmr_gym.metrics import average_power_terms
 

@@ -21,7 +21,7 @@ def versions() -> dict[str, str | None]:
             found[package] = metadata.version(package)
         except metadata.PackageNotFoundError:
             found[package] = None
-    found["git_commit"] = _git_commit()
+    found["git_commit"] = git_commit()
     return found
 
 
@@ -44,9 +44,10 @@ def _cpu_model() -> str | None:
     return None
 
 
-def _git_commit() -> str | None:
-    """HEAD of the source checkout (with ``+dirty`` if it has local changes), or None outside git."""
-    source = Path(__file__).resolve().parent.parent
+def git_commit(source: str | os.PathLike | None = None) -> str | None:
+    """HEAD of the checkout holding ``source`` (default: this package's), with ``+dirty`` if its
+    tracked files have local changes; None outside git."""
+    source = Path(__file__).resolve().parent.parent if source is None else source
     try:
         head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=source, capture_output=True, text=True, timeout=5, check=True)
         status = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=source, capture_output=True,
