@@ -5,38 +5,42 @@
 ============== ========================================================= =================================
 name           law                                                       module
 ============== ========================================================= =================================
-fbtc           flatness-based tracking control, eq. 17-22                :mod:`baselines.fbtc`
-fsmc           flatness sliding mode, boundary layer, eq. 26-38          :mod:`baselines.fsmc`
-fsmc-sign      flatness sliding mode with sgn, eq. 26-37                 :mod:`baselines.fsmc`
-bsmc           backstepping sliding mode on the flat outputs (J. Liu)    :mod:`baselines.bsmc`
-bsmc-kinematic backstepping sliding mode in robot-frame errors (J. Liu)  :mod:`baselines.bsmc_kinematic`
-kanayama       Kanayama et al. 1990                                      :mod:`baselines.kanayama`
-stsmc          flatness super-twisting sliding mode (Levant)             :mod:`baselines.stsmc`
-ppo            the shipped PPO model (``train.agent.LearnedAgent``, imported only when built)
+fbtc           flatness-based tracking control, eq. 17-22                :mod:`wmr_baselines.fbtc`
+fsmc           flatness sliding mode, boundary layer, eq. 26-38          :mod:`wmr_baselines.fsmc`
+fsmc-sign      flatness sliding mode with sgn, eq. 26-37                 :mod:`wmr_baselines.fsmc`
+bsmc           backstepping sliding mode on the flat outputs (J. Liu)    :mod:`wmr_baselines.bsmc`
+bsmc-kinematic backstepping sliding mode in robot-frame errors (J. Liu)  :mod:`wmr_baselines.bsmc_kinematic`
+kanayama       Kanayama et al. 1990                                      :mod:`wmr_baselines.kanayama`
+stsmc          flatness super-twisting sliding mode (Levant)             :mod:`wmr_baselines.stsmc`
+ppo            the shipped PPO model (``wmr_train.agent.LearnedAgent``, imported only when built)
 residual-stsmc learned residual over STSMC, effort-aware (``train/residual_stsmc.yml``, the same)
 ============== ========================================================= =================================
 
-Every classical agent also has tuned gains, found by ``wmr tune NAME`` (:mod:`baselines.tuning`)
-and shipped in ``baselines/tuned/`` with their card (:mod:`baselines.tuned`): ``make_agent("fsmc-tuned")``
+Every classical agent also has tuned gains, found by ``wmr tune NAME`` (:mod:`wmr_baselines.tuning`)
+and shipped in ``baselines/tuned/`` with their card (:mod:`wmr_baselines.tuned`): ``make_agent("fsmc-tuned")``
 is FSMC with the gains tuned for mean IAE, ``make_agent("fsmc-tuned-lam0.001")`` a point of its
 tuned IAE-effort front (objective IAE + 0.001 P_avg).
 
-Importing this package imports neither torch nor ``train``.
+Importing this package imports neither torch nor ``wmr_train``.
 """
 
 from __future__ import annotations
+
+if __name__ != "wmr_baselines":  # this folder found under its own name, e.g. from a checkout's root (README, "Import names")
+    raise ImportError(f"wmr-gym's controllers are imported as wmr_baselines since 0.2 (the folder keeps its name): "
+                      f"replace 'import {__name__}' by 'import wmr_baselines'")
 
 import inspect
 from collections.abc import Callable
 from typing import Any
 
-from baselines.base import Agent
-from baselines.bsmc import BSMC
-from baselines.bsmc_kinematic import KinematicBSMC
-from baselines.fbtc import FBTC
-from baselines.fsmc import FSMC
-from baselines.kanayama import Kanayama
-from baselines.stsmc import STSMC
+from wmr_baselines.base import Agent
+from wmr_baselines.bsmc import BSMC
+from wmr_baselines.bsmc_kinematic import KinematicBSMC
+from wmr_baselines.fbtc import FBTC
+from wmr_baselines.fsmc import FSMC
+from wmr_baselines.kanayama import Kanayama
+from wmr_baselines.stsmc import STSMC
 
 
 def fsmc_sign(**gains: Any) -> FSMC:
@@ -51,8 +55,8 @@ fsmc_sign.__signature__ = inspect.signature(FSMC).replace(  # type: ignore[attr-
 
 
 def ppo(**kwargs: Any) -> Any:
-    """``ppo``: the shipped PPO model, or any stored model by ``model_path=`` (``train.agent.LearnedAgent``; imports torch)."""
-    from train.agent import LearnedAgent
+    """``ppo``: the shipped PPO model, or any stored model by ``model_path=`` (``wmr_train.agent.LearnedAgent``; imports torch)."""
+    from wmr_train.agent import LearnedAgent
 
     return LearnedAgent(**kwargs)
 
@@ -60,7 +64,7 @@ def ppo(**kwargs: Any) -> Any:
 def residual_stsmc(model_path: Any = None, **kwargs: Any) -> Any:
     """``residual-stsmc``: a stored model acting through a residual over STSMC (default the shipped
     ``train/models/residual-stsmc/``); a model with another action map is refused."""
-    from train.agent import RESIDUAL_STSMC_MODEL, LearnedAgent
+    from wmr_train.agent import RESIDUAL_STSMC_MODEL, LearnedAgent
 
     model = RESIDUAL_STSMC_MODEL if model_path is None else model_path
     return LearnedAgent(model, name="residual-stsmc", expected_action_map={"kind": "residual", "base": "stsmc"}, **kwargs)
@@ -98,7 +102,7 @@ def gain_defaults(name: str) -> dict[str, float | None]:
 
 
 def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
-    """The agent ``name`` (a key of :data:`AGENTS`, or a tuned name of :func:`baselines.tuned.tuned_agents`)
+    """The agent ``name`` (a key of :data:`AGENTS`, or a tuned name of :func:`wmr_baselines.tuned.tuned_agents`)
     with ``gains`` overriding its defaults.
 
     :param env: the WMRSlip env (single or vector, wrapped or not) the agent will act in: the agent
@@ -116,7 +120,7 @@ def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
             raise ValueError(f"dt {gains['dt']!r} differs from the env's control period {config.dt} s; give one of them")
         gains["dt"] = config.dt
     if name not in AGENTS:
-        from baselines.tuned import tuned_agents
+        from wmr_baselines.tuned import tuned_agents
 
         tuned = tuned_agents()
         if name not in tuned:

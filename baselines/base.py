@@ -45,8 +45,8 @@ class Agent:
 
     Inputs are checked before any law runs: an observation (or state) that is not real numbers of the
     right shape, or holds a NaN or inf, raises; a finite one is saturated at +-OBSERVATION_LIMIT.
-    Every law floors its divisors (``baselines.flatness.V_MIN``, ``baselines.robot_frame.V_REF_MIN``,
-    ``baselines.bsmc.DIVISOR_MIN``) and bounds its gains by GAIN_LIMIT, so its intermediates stay
+    Every law floors its divisors (``wmr_baselines.flatness.V_MIN``, ``wmr_baselines.robot_frame.V_REF_MIN``,
+    ``wmr_baselines.bsmc.DIVISOR_MIN``) and bounds its gains by GAIN_LIMIT, so its intermediates stay
     finite, and the command is saturated at +-COMMAND_LIMIT: a finite observation never yields a
     NaN or infinite action.
     """

@@ -2,7 +2,7 @@
 
 The paper compares FSMC against a "BSMC" whose law and gains it never gives (section IV). This is
 the second of our two stand-ins, the one that sees the disturbance (the first, ``bsmc-kinematic``,
-sees only the pose: :mod:`baselines.bsmc_kinematic`). It gets exactly what FSMC gets: the measured
+sees only the pose: :mod:`wmr_baselines.bsmc_kinematic`). It gets exactly what FSMC gets: the measured
 velocity error e' (eq. 23's x', y', slip and wind included, minus p_r') and the reference's p_r''.
 
 Source: the basic backstepping sliding-mode controller of J. Liu's textbooks (J. Liu, X. Wang,
@@ -29,7 +29,7 @@ only through c = c_1 + k_1, and with the boundary layer of eq. 38 in place of sg
 This is FSMC's sliding variable (eq. 26-27 with beta_FSMC = c) and FSMC's equivalent control; the
 laws differ in the reaching law: FSMC's s' = -kappa Sat(s / a_s) (eq. 30, 38), a constant rate,
 against Liu's sigma' = -h sigma - h beta Sat(sigma / phi), a constant plus a proportional rate.
-B_rob^-1, the dynamic extension and the v = 0 guard are FSMC's (:mod:`baselines.flatness`).
+B_rob^-1, the dynamic extension and the v = 0 guard are FSMC's (:mod:`wmr_baselines.flatness`).
 
 Lyapunov argument. With the realized e'' = a - p_r'' + Delta, sigma' = -h sigma - h beta Sat + Delta
 and e' = sigma - c e, so
@@ -64,14 +64,14 @@ the layer's H = 65 1/s and the proportional term take over: sigma leaves the lay
 paper's periods, and the ultimate bound |e| <= D / (c H) = 7.7 mm at D = 25 m/s^2 (the 99th
 percentile) matches the measured max |e| of 6.3 mm after the first second. bsmc-kinematic's
 virtual control, by contrast, caps the lateral speed it can command at v_r, so it cannot reject
-the paper's wind at any gain (:mod:`baselines.bsmc_kinematic`).
+the paper's wind at any gain (:mod:`wmr_baselines.bsmc_kinematic`).
 
 Defaults c = 50 1/s, h = 40 1/s, beta = 0.25 m/s (h beta = 10 m/s^2), phi = 0.4 m/s (H = 65 1/s),
 by the grid ``wmr tune bsmc --sampler grid --objective return --episodes 32`` (32 random robots seeded 1000..1031,
 ranked by the environment's mean return as the other sweeps). A first grid (c 5, 10, 20, 30, 50;
 h 2, 5, 10, 20; beta 0.5, 1, 2, 4; phi 0.05, 0.1, 0.2) put its best on its edge (c = 50, h = 20,
 beta = 0.5, phi = 0.2: return 1025.53, mean IAE 0.0187 m s), so the grid was moved to the one in
-``baselines.tuning.GRIDS`` (c 10, 20, 30, 50, 70, 100; h 5, 10, 20, 40; beta 0.25, 0.5, 1, 2;
+``wmr_baselines.tuning.GRIDS`` (c 10, 20, 30, 50, 70, 100; h 5, 10, 20, 40; beta 0.25, 0.5, 1, 2;
 phi 0.1, 0.2, 0.4). Its top set, c = 70, h = 40, beta = 0.25, phi = 0.4 (return 1026.16, IAE
 0.0153), chatters on the paper scenario (P_avg 10656: c dt = 0.7 is near the sampling limit and
 the loop feeds its own Delta, median 20 m/s^2 there), so the default is the second (return
@@ -87,9 +87,9 @@ P_avg 63.5 (fsmc 48.7), and 0.116 m s over the tuning robots (fsmc 0.138).
 
 from __future__ import annotations
 
-from baselines.base import check_gain
-from baselines.flatness import V_MIN, FlatnessAgent
-from baselines.fsmc import boundary_layer, sliding_surface
+from wmr_baselines.base import check_gain
+from wmr_baselines.flatness import V_MIN, FlatnessAgent
+from wmr_baselines.fsmc import boundary_layer, sliding_surface
 
 
 class BSMC(FlatnessAgent):

@@ -2,12 +2,12 @@
 
 The paper compares against a "BSMC" without giving its law. This module is the first of our two
 stand-ins, the disturbance-blind one (the other, ``bsmc``, sees the measured ground velocity:
-:mod:`baselines.bsmc`): the backstepping sliding-mode tracking law of J. Liu's sliding-mode
+:mod:`wmr_baselines.bsmc`): the backstepping sliding-mode tracking law of J. Liu's sliding-mode
 textbook (J. Liu, X. Wang, "Advanced Sliding Mode Control for Mechanical Systems", Springer 2012,
 ch. on mobile robots) and of "Backstepping and Novel Sliding Mode Trajectory Tracking Controller
 for Wheeled Mobile Robots" (Mathematics, 2024).
 
-Robot-frame error kinematics without uncertainty (x_e, y_e, theta_e: :mod:`baselines.robot_frame`):
+Robot-frame error kinematics without uncertainty (x_e, y_e, theta_e: :mod:`wmr_baselines.robot_frame`):
 
     x_e' = omega y_e - v + v_r cos(theta_e),   y_e' = -omega x_e + v_r sin(theta_e),   theta_e' = w_r - omega
 
@@ -51,9 +51,8 @@ the pose, never the measured ground velocity that FSMC and ``bsmc`` use.
 from __future__ import annotations
 
 import numpy as np
-
-from baselines.base import Agent, check_gain
-from baselines.robot_frame import robot_frame
+from wmr_baselines.base import Agent, check_gain
+from wmr_baselines.robot_frame import robot_frame
 
 DIVISOR_MIN = 0.1
 """Floor on 1 + Q x_e in the omega law."""

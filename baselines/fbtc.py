@@ -10,15 +10,14 @@ with the gains of eq. 21 placing both poles of each Brunovsky chain (eq. 16) by 
 
 so without uncertainty each error obeys e'' + 2 m eps_c e' + eps_c^2 e = 0. The paper's gains
 (section IV) are the defaults: m_x = m_y = 1, eps_xc = eps_yc = 2 (a double pole at -2 rad/s).
-B_rob^-1, the dynamic extension and the v = 0 guard: :mod:`baselines.flatness`.
+B_rob^-1, the dynamic extension and the v = 0 guard: :mod:`wmr_baselines.flatness`.
 """
 
 from __future__ import annotations
 
 import numpy as np
-
-from baselines.base import check_gain
-from baselines.flatness import V_MIN, FlatnessAgent
+from wmr_baselines.base import check_gain
+from wmr_baselines.flatness import V_MIN, FlatnessAgent
 
 
 class FBTC(FlatnessAgent):

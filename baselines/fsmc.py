@@ -17,15 +17,14 @@ V_s = s^2 / 2: V_s' = s (Delta - kappa sgn s) < 0 when |Delta| < kappa).
 
 Paper's gains (section IV) as defaults: beta_1 = beta_2 = 5 [1/s], kappa_1 = kappa_2 = 10 [m/s^2],
 a_s = 0.2 [m/s]. B_rob^-1, the dynamic extension, the v = 0 guard and why e' is the *measured*
-velocity error: :mod:`baselines.flatness`.
+velocity error: :mod:`wmr_baselines.flatness`.
 """
 
 from __future__ import annotations
 
 import numpy as np
-
-from baselines.base import check_gain
-from baselines.flatness import V_MIN, FlatnessAgent
+from wmr_baselines.base import check_gain
+from wmr_baselines.flatness import V_MIN, FlatnessAgent
 
 
 def sliding_surface(error: np.ndarray, error_rate: np.ndarray, beta: np.ndarray) -> np.ndarray:

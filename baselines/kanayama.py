@@ -2,7 +2,7 @@
 stable tracking control method for an autonomous mobile robot", IEEE ICRA 1990).
 
 With the robot-frame errors (x_e, y_e, theta_e) and reference motion (v_r, w_r) of
-:mod:`baselines.robot_frame`:
+:mod:`wmr_baselines.robot_frame`:
 
     v     = v_r cos(theta_e) + K_x x_e
     omega = w_r + v_r (K_y y_e + K_th sin(theta_e)),   K_th = 2 sqrt(K_y)
@@ -31,9 +31,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from baselines.base import Agent, check_gain
-from baselines.robot_frame import robot_frame
+from wmr_baselines.base import Agent, check_gain
+from wmr_baselines.robot_frame import robot_frame
 
 
 class Kanayama(Agent):

@@ -37,10 +37,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from baselines.base import check_gain
-from baselines.flatness import V_MIN, FlatnessAgent
-from baselines.fsmc import sliding_surface
+from wmr_baselines.base import check_gain
+from wmr_baselines.flatness import V_MIN, FlatnessAgent
+from wmr_baselines.fsmc import sliding_surface
 
 
 class STSMC(FlatnessAgent):

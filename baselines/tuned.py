@@ -11,10 +11,10 @@ Names: ``<agent>-tuned`` for the gains tuned for mean IAE, ``<agent>-tuned-lam<l
 point of the tuned front with objective mean(IAE + lambda P_avg) (:func:`tuned_name`).
 
 Loading (:func:`read_tuned`) refuses, with a ValueError naming the field, a file of another format,
-an agent that is not a classical agent of :data:`baselines.AGENTS`, a gain the agent does not have or
+an agent that is not a classical agent of :data:`wmr_baselines.AGENTS`, a gain the agent does not have or
 a value that is not a finite number, and an environment fingerprint (``card.env.fingerprint``)
 other than the one the current code computes from the card's ``env_kwargs``
-(:func:`train.card.fingerprint`: every ``WMRConfig`` field and the observation layout): gains tuned
+(:func:`wmr_train.card.fingerprint`: every ``WMRConfig`` field and the observation layout): gains tuned
 on another environment are not the gains of this one. The shipped files live in ``baselines/tuned/``
 (:data:`TUNED_DIR`), one per name.
 """
@@ -62,8 +62,8 @@ def _field(document: dict[str, Any], dotted: str, path: Path) -> Any:
 
 def check_tuned(document: Any, path: Path) -> TunedGains:
     """The checks of :func:`read_tuned` on a parsed document."""
-    from baselines import CLASSICAL, gain_defaults
-    from train.card import fingerprint  # no torch
+    from wmr_baselines import CLASSICAL, gain_defaults
+    from wmr_train.card import fingerprint  # no torch
 
     if not isinstance(document, dict):
         raise ValueError(f"tuned-gains file {path}: expected a JSON object, got {type(document).__name__}")

@@ -23,7 +23,7 @@ enqueued as a trial, so ``trials`` is the grid's size).
 Trials run on an engine (:mod:`wmr_bench.engine`: local or remote Ray, or this process), as many at
 a time as it has slots; the study lives in an Optuna journal file, so ``resume=True`` continues a
 killed study: finished trials are kept, a trial that was running is marked failed and its gains are
-asked again. The result is a tuned-gains file per lambda (:mod:`baselines.tuned`) with its card.
+asked again. The result is a tuned-gains file per lambda (:mod:`wmr_baselines.tuned`) with its card.
 """
 
 from __future__ import annotations
@@ -41,10 +41,10 @@ from typing import Any, Protocol
 
 import gymnasium
 import numpy as np
+from wmr_baselines import CLASSICAL, gain_defaults, make_agent
+from wmr_baselines.tuned import FORMAT, VERSION, tuned_name
 
 import wmr_gym
-from baselines import CLASSICAL, gain_defaults, make_agent
-from baselines.tuned import FORMAT, VERSION, tuned_name
 from wmr_gym.atomic import write_text
 from wmr_gym.metrics import EpisodeTrace, episode_metrics
 
@@ -379,8 +379,8 @@ def tune(settings: TuneSettings, engine: Engine, progress: Callable[[str], None]
     """Run every objective's study of ``settings`` on ``engine``; write, for the ``iae`` objective, each lambda's
     tuned-gains file ``<out>/<agent>/<name>.json``. Returns the documents (with ``path``)."""
     from optuna.trial import TrialState
+    from wmr_train.card import fingerprint  # no torch
 
-    from train.card import fingerprint  # no torch
     from wmr_gym import provenance
 
     directory = settings.directory

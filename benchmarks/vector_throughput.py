@@ -21,11 +21,11 @@ import tracemalloc
 import gymnasium as gym
 import numpy as np
 import torch
+import wmr_baselines
 from gymnasium.envs.classic_control.cartpole import CartPoleVectorEnv
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 
-import baselines
 import wmr_gym  # noqa: F401
 from wmr_gym.sb3 import make_sb3_vec_env
 from wmr_gym.vector_env import WMRSlipVectorEnv
@@ -63,9 +63,9 @@ def agent_cost(n: int, seconds: float) -> None:
     print(f"\n2. batched predict at N = {n}: microseconds per robot per step")
     env = WMRSlipVectorEnv(num_envs=n)
     obs, _ = env.reset(seed=0)
-    names = [name for name in baselines.AGENTS if name != "ppo"]
+    names = [name for name in wmr_baselines.AGENTS if name != "ppo"]
     try:
-        from train.agent import shipped_model_available
+        from wmr_train.agent import shipped_model_available
 
         if shipped_model_available():
             names.append("ppo")
@@ -73,7 +73,7 @@ def agent_cost(n: int, seconds: float) -> None:
         pass
     starts = np.zeros(n, dtype=bool)
     for name in names:
-        agent = baselines.make_agent(name)
+        agent = wmr_baselines.make_agent(name)
         state = None
         calls, start = 0, time.perf_counter()
         while time.perf_counter() - start < seconds:

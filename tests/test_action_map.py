@@ -1,4 +1,4 @@
-"""train.action_map: the residual over a base agent and the acceleration command, in single and vector
+"""wmr_train.action_map: the residual over a base agent and the acceleration command, in single and vector
 envs, their card entries, and their refusal when a model's map is not the one asked for."""
 
 from __future__ import annotations
@@ -10,10 +10,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
-
-import wmr_gym
-from baselines import make_agent
-from train.action_map import (
+from wmr_baselines import make_agent
+from wmr_train.action_map import (
     AccelerationAction,
     AccelerationMap,
     ResidualAction,
@@ -21,9 +19,11 @@ from train.action_map import (
     VecResidualAction,
     from_description,
 )
-from train.agent import LearnedAgent
-from train.card import ModelFileError
-from train.cli import main
+from wmr_train.agent import LearnedAgent
+from wmr_train.card import ModelFileError
+from wmr_train.cli import main
+
+import wmr_gym
 from wmr_gym import SCENARIOS
 from wmr_gym.metrics import average_power_terms
 from wmr_gym.observation import Obs
@@ -117,9 +117,9 @@ def conf(tmp_path: Path, wrapper: dict, extra: dict | None = None) -> Path:
 
 
 LEARNERS = {
-    "residual": ({"train.action_map.ResidualAction": {"base": "stsmc", "bound": [0.2, 2.0], "observe_base": True}}, "ppo", None),
-    "acceleration": ({"train.action_map.AccelerationAction": {"max_acceleration": 10.0, "max_turn_rate": 10.0}}, "ppo", None),
-    "caps": ({"train.action_scaling.RescaledAction": {}}, "caps-ppo", {"caps_temporal": 0.1, "caps_spatial": 0.1, "caps_sigma": 0.05}),
+    "residual": ({"wmr_train.action_map.ResidualAction": {"base": "stsmc", "bound": [0.2, 2.0], "observe_base": True}}, "ppo", None),
+    "acceleration": ({"wmr_train.action_map.AccelerationAction": {"max_acceleration": 10.0, "max_turn_rate": 10.0}}, "ppo", None),
+    "caps": ({"wmr_train.action_scaling.RescaledAction": {}}, "caps-ppo", {"caps_temporal": 0.1, "caps_spatial": 0.1, "caps_sigma": 0.05}),
 }
 
 
@@ -145,7 +145,7 @@ def test_each_new_learner_trains_and_its_model_acts_finite_everywhere(learner: s
 
 
 def test_a_card_with_another_base_bound_or_mode_is_refused(tmp_path: Path) -> None:
-    wrapper = {"train.action_map.ResidualAction": {"base": "stsmc", "bound": [0.2, 2.0]}}
+    wrapper = {"wmr_train.action_map.ResidualAction": {"base": "stsmc", "bound": [0.2, 2.0]}}
     out = tmp_path / "run"
     assert main(["--conf-file", str(conf(tmp_path, wrapper)), "--total-steps", "512", "--out", str(out), *FAST]) == 0
     model = out / "ppo"
@@ -162,6 +162,6 @@ def test_a_card_with_another_base_bound_or_mode_is_refused(tmp_path: Path) -> No
     with pytest.raises(ModelFileError, match="fingerprint"):
         LearnedAgent(model)
     # resuming into an env with another base is refused
-    other = conf(tmp_path, {"train.action_map.ResidualAction": {"base": "fsmc", "bound": [0.2, 2.0]}})
+    other = conf(tmp_path, {"wmr_train.action_map.ResidualAction": {"base": "fsmc", "bound": [0.2, 2.0]}})
     resume = ["--resume", str(out / "last_model")]
     assert main(["--conf-file", str(other), "--total-steps", "1024", "--out", str(out), *resume, *FAST]) == 2

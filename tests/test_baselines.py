@@ -1,7 +1,7 @@
 """The classical agents (baselines/) against their closed-loop designs, and the predictor protocol.
 
 IAE here is the benchmark's (``wmr_gym.metrics``): the trapezoidal integral of |e_x| + |e_y| over the
-10 s episode, from info["position_error"] (``baselines.tuning.Rollout``; checked against a plain
+10 s episode, from info["position_error"] (``wmr_baselines.tuning.Rollout``; checked against a plain
 single-env loop below).
 """
 
@@ -15,11 +15,11 @@ import pytest
 from scipy.linalg import expm
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
+from wmr_baselines import AGENTS, FSMC, make_agent
+from wmr_baselines.flatness import V_MIN, invert_b_rob
+from wmr_baselines.tuning import rollout
 
 import wmr_gym
-from baselines import AGENTS, FSMC, make_agent
-from baselines.flatness import V_MIN, invert_b_rob
-from baselines.tuning import rollout
 from wmr_gym.observation import OBS_DIM, Obs
 
 CLASSICAL = [name for name in AGENTS if name not in ("ppo", "residual-stsmc")]
@@ -110,8 +110,8 @@ def test_bad_names_and_gains_raise_value_error_naming_them(name, gains, message)
         make_agent(name, **gains)
 
 
-def test_import_baselines_imports_neither_torch_nor_train():
-    code = "import sys, baselines; assert 'torch' not in sys.modules and 'train' not in sys.modules, sorted(sys.modules)"
+def test_import_wmr_baselines_imports_neither_torch_nor_wmr_train():
+    code = "import sys, wmr_baselines; assert 'torch' not in sys.modules and 'wmr_train' not in sys.modules, sorted(sys.modules)"
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
@@ -415,8 +415,8 @@ def test_bad_inputs_raise_value_error(observation, state, message):
 @pytest.mark.parametrize("magnitude", [1e-300, 1e10, 1e150, 1e300, np.finfo(np.float64).max])
 def test_extreme_finite_observations_give_finite_actions(name, magnitude):
     """Every entry at +-magnitude (signs varied), the trigonometric ones at +-1: the saturations of
-    baselines.base keep each law finite, and the command within COMMAND_LIMIT."""
-    from baselines.base import COMMAND_LIMIT
+    wmr_baselines.base keep each law finite, and the command within COMMAND_LIMIT."""
+    from wmr_baselines.base import COMMAND_LIMIT
 
     signs = np.where(np.random.default_rng(0).random((64, OBS_DIM)) < 0.5, -1.0, 1.0)
     observation = signs * magnitude
@@ -458,7 +458,7 @@ def test_rollout_iae_matches_a_single_env_loop():
 @pytest.mark.parametrize("name", list(AGENTS))
 def test_evaluate_policy_runs_each_agent_on_an_sb3_vec_env(name):
     if name == "ppo":
-        agent_module = pytest.importorskip("train.agent")
+        agent_module = pytest.importorskip("wmr_train.agent")
         if not agent_module.shipped_model_available():
             pytest.skip("no shipped PPO model under train/models/ yet")
     vec_env = make_vec_env(wmr_gym.ENV_ID, n_envs=2, seed=0, env_kwargs={"max_episode_steps": 100})

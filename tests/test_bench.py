@@ -18,8 +18,8 @@ from pathlib import Path
 import gymnasium
 import numpy as np
 import pytest
+import wmr_baselines
 
-import baselines
 from wmr_bench import bench, choices
 from wmr_bench.cli import main
 from wmr_bench.episodes import Condition, run_condition
@@ -66,8 +66,8 @@ class Runaway(StandIn):
 
 @pytest.fixture
 def stand_ins(monkeypatch):
-    monkeypatch.setitem(baselines.AGENTS, "standin", StandIn)
-    monkeypatch.setitem(baselines.AGENTS, "runaway", Runaway)
+    monkeypatch.setitem(wmr_baselines.AGENTS, "standin", StandIn)
+    monkeypatch.setitem(wmr_baselines.AGENTS, "runaway", Runaway)
 
 
 def tiny_bench(out: Path) -> dict:
@@ -292,15 +292,15 @@ def _creatable(folder: Path) -> bool:
 
 SLOW_BENCH = """
 import sys, time
-import baselines
-from baselines.fbtc import FBTC
+import wmr_baselines
+from wmr_baselines.fbtc import FBTC
 
 class Slow(FBTC):  # 10 ms a period: a paper episode takes 10 s
     def predict(self, *args, **kwargs):
         time.sleep(0.01)
         return super().predict(*args, **kwargs)
 
-baselines.AGENTS["slow"] = Slow
+wmr_baselines.AGENTS["slow"] = Slow
 from wmr_bench.cli import main
 sys.exit(main())
 """
@@ -326,7 +326,7 @@ def test_sigint_ends_with_one_line_and_leaves_the_output_alone(tmp_path):
 
 
 def test_ppo_without_a_model_exits_2_and_is_skipped_by_default(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr("train.agent.SHIPPED_MODEL", tmp_path / "missing" / "ppo")
+    monkeypatch.setattr("wmr_train.agent.SHIPPED_MODEL", tmp_path / "missing" / "ppo")
     assert _status(lambda: main(["bench", "--agents", "ppo", "--out", str(tmp_path), "--no-progress"])) == 2
     error = capsys.readouterr().err.strip()
     assert len(error.splitlines()) == 1 and "ppo" in error and "fbtc" in error
@@ -353,9 +353,9 @@ def test_deterministic_scenarios_run_one_episode_with_a_null_seed(stand_ins, tmp
 
 def test_train_forwards_the_rest_of_the_command_line_to_train_cli(monkeypatch):
     seen = []
-    fake = types.ModuleType("train.cli")
+    fake = types.ModuleType("wmr_train.cli")
     fake.main = lambda argv: seen.append(argv) or 7
-    monkeypatch.setitem(sys.modules, "train.cli", fake)  # the real one imports torch
+    monkeypatch.setitem(sys.modules, "wmr_train.cli", fake)  # the real one imports torch
     assert main(["train", "--total-steps", "10", "--seed", "3"]) == 7
     assert seen == [["--total-steps", "10", "--seed", "3"]]
 
@@ -397,7 +397,7 @@ def test_perfect_tracking_of_the_nominal_circle_scores_p_avg_one_and_no_error():
 def test_model_option_ranks_stored_models_by_name_and_refuses_bad_ones_before_running(tmp_path, capsys):
     import shutil
 
-    from train.agent import SHIPPED_MODEL
+    from wmr_train.agent import SHIPPED_MODEL
 
     copy = tmp_path / "mine"
     shutil.copytree(SHIPPED_MODEL, copy)
@@ -472,7 +472,7 @@ def test_series_are_kept_for_the_first_seeds_only_and_copied_out_of_the_chunk():
 def test_several_runs_of_one_learned_agent_are_ranked_together_and_per_training_seed(tmp_path):
     import shutil
 
-    from train.agent import SHIPPED_MODEL
+    from wmr_train.agent import SHIPPED_MODEL
 
     for seed in (0, 1):  # a wmr train --seeds folder: one run directory per seed, its selected model in ppo/
         shutil.copytree(SHIPPED_MODEL, tmp_path / "seeds" / f"seed_{seed}" / "ppo")

@@ -1,4 +1,4 @@
-"""train.caps: the CAPS terms on known inputs, and their effect inside PPO's gradient steps."""
+"""wmr_train.caps: the CAPS terms on known inputs, and their effect inside PPO's gradient steps."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import pytest
 import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
+from wmr_train.action_scaling import VecRescaledAction
+from wmr_train.caps import CAPSPPO, caps_terms
 
-from train.action_scaling import VecRescaledAction
-from train.caps import CAPSPPO, caps_terms
 from wmr_gym.sb3 import make_sb3_vec_env
 
 

@@ -62,7 +62,7 @@ def single_digest(scenario: str, seed: int, **kwargs) -> str:
 
 def closed_loop_digest(scenario: str, seed: int, **kwargs) -> str:
     """FSMC in the loop for a whole episode: the states a tracking controller visits."""
-    from baselines import make_agent
+    from wmr_baselines import make_agent
 
     env, agent = gym.make("WMRSlip-v0", scenario=scenario, **kwargs), make_agent("fsmc")
     digest = hashlib.sha256()

@@ -312,7 +312,7 @@ at 8c8797a, before every input was checked at the door: valid input must give th
 
 
 def single_fingerprint(kwargs, seeds, options=None):
-    from baselines import make_agent
+    from wmr_baselines import make_agent
 
     digest, agent, env = hashlib.sha256(), make_agent("stsmc"), WMRSlipEnv(**kwargs)
     for seed in seeds:

@@ -16,12 +16,12 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from wmr_baselines import make_agent
+from wmr_train.agent import SHIPPED_MODEL, LearnedAgent
+from wmr_train.card import ModelFileError
+from wmr_train.model_store import CARD, read_model, sha256
 
 import wmr_gym
-from baselines import make_agent
-from train.agent import SHIPPED_MODEL, LearnedAgent
-from train.card import ModelFileError
-from train.model_store import CARD, read_model, sha256
 from wmr_bench.cli import main as wmr
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -131,7 +131,7 @@ def test_a_card_naming_code_outside_the_libraries_is_refused(tmp_path: Path) -> 
 
 def test_the_converted_shipped_model_scores_as_before_the_conversion() -> None:
     """IAE on the paper scenario, measured with the pickled model before conversion: 0.06660699143341761."""
-    from baselines.tuning import rollout
+    from wmr_baselines.tuning import rollout
 
     assert rollout(make_agent("ppo"), scenario="paper").iae()[0] == pytest.approx(0.06660699143341761, rel=1e-9)
     card = read_model(SHIPPED_MODEL).card
@@ -141,8 +141,7 @@ def test_the_converted_shipped_model_scores_as_before_the_conversion() -> None:
 
 def test_plain_sb3_evaluation_through_the_documented_route_matches_the_agent() -> None:
     from stable_baselines3.common.evaluation import evaluate_policy
-
-    from train.sb3_export import load_for_sb3
+    from wmr_train.sb3_export import load_for_sb3
 
     model, venv = load_for_sb3(SHIPPED_MODEL, n_envs=2, seed=100_000)
     returns, lengths = evaluate_policy(model, venv, n_eval_episodes=2, return_episode_rewards=True)
@@ -193,7 +192,7 @@ def test_plain_sb3_models_of_any_algorithm_are_imported_and_act_as_they_did(tmp_
         action, state = agent.predict(observations, state=state, episode_start=start)
         assert np.allclose(action, expected, atol=1e-6)
         start = np.zeros(3, dtype=bool)
-    assert importlib.import_module("train.model_store").ALGORITHMS[algo].startswith(module)
+    assert importlib.import_module("wmr_train.model_store").ALGORITHMS[algo].startswith(module)
 
 
 def test_an_imported_sac_model_is_ranked_by_the_benchmark(tmp_path: Path) -> None:
@@ -211,8 +210,8 @@ def test_an_rl_zoo3_run_from_our_yaml_is_imported_and_ranked(tmp_path: Path) -> 
     pytest.importorskip("rl_zoo3")
     conf = tmp_path / "tiny.yml"
     entry = {"n_envs": 4, "n_timesteps": 1024, "policy": "MlpPolicy", "normalize": "dict(norm_obs=True, norm_reward=True)",
-             "env_wrapper": [{"train.action_scaling.RescaledAction": {"max_speed": 3.0, "max_turn_rate": 20.0}},
-                             {"train.shaping.SurvivalBonus": {"bonus": 1.0}}],
+             "env_wrapper": [{"wmr_train.action_scaling.RescaledAction": {"max_speed": 3.0, "max_turn_rate": 20.0}},
+                             {"wmr_train.shaping.SurvivalBonus": {"bonus": 1.0}}],
              "env_kwargs": {"max_position_error": 5.0}, "n_steps": 64, "batch_size": 128}  # fmt: skip
     conf.write_text(json.dumps({"WMRSlip-v0": entry}))  # JSON is YAML
     command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "WMRSlip-v0", "--gym-packages", "wmr_gym",

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from wmr_train.card import fingerprint
 
-from train.card import fingerprint
 from wmr_gym.reward import RewardWeights
 
 

@@ -1,4 +1,4 @@
-"""wmr train --seeds (train.seeds): seed lists, each seed's own command and run directory, resume. Serial engine here;
+"""wmr train --seeds (wmr_train.seeds): seed lists, each seed's own command and run directory, resume. Serial engine here;
 the same through Ray on a two-node cluster is in tests/test_ray_cluster.py."""
 
 from __future__ import annotations
@@ -8,10 +8,9 @@ import shutil
 from pathlib import Path
 
 import pytest
-
-from train.cli import main
-from train.model_store import CARD, read_model
-from train.seeds import SUMMARY, parse_seeds, seed_argv, seed_state
+from wmr_train.cli import main
+from wmr_train.model_store import CARD, read_model
+from wmr_train.seeds import SUMMARY, parse_seeds, seed_argv, seed_state
 
 TINY = ["--total-steps", "512", "--n-envs", "4", "--eval-freq", "0", "--checkpoint-freq", "256", "--no-progress-bar"]
 

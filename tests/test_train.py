@@ -10,14 +10,14 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
+from wmr_train import hyperparams
+from wmr_train.action_scaling import RescaledAction, action_scale, to_env_units
+from wmr_train.agent import LearnedAgent, shipped_model_available
+from wmr_train.card import ModelFileError, fingerprint
+from wmr_train.cli import main
+from wmr_train.model_store import CARD, read_model, sha256
 
 import wmr_gym
-from train import hyperparams
-from train.action_scaling import RescaledAction, action_scale, to_env_units
-from train.agent import LearnedAgent, shipped_model_available
-from train.card import ModelFileError, fingerprint
-from train.cli import main
-from train.model_store import CARD, read_model, sha256
 from wmr_gym.observation import Obs
 
 STEPS = 2048
@@ -199,7 +199,8 @@ def test_shipped_model_loads_when_present() -> None:
 
 def test_native_and_dummy_vec_envs_see_the_same_shaped_episodes() -> None:
     """The VecEnv forms of the YAML's wrappers act as the single-env forms (rescaled actions, bonus)."""
-    from train.cli import make_env
+    from wmr_train.cli import make_env
+
     from wmr_gym.sb3 import make_sb3_vec_env
 
     params = hyperparams.load()
@@ -208,7 +209,7 @@ def test_native_and_dummy_vec_envs_see_the_same_shaped_episodes() -> None:
     first = native.reset()
     assert np.allclose(first, dummy.reset(), atol=1e-6) and np.allclose(first, plain.reset(), atol=1e-6)
     (rescale, rescale_kwargs), (shaping, shaping_kwargs) = params.wrappers
-    assert (rescale, shaping) == (RescaledAction, __import__("train.shaping").shaping.SurvivalBonus)
+    assert (rescale, shaping) == (RescaledAction, __import__("wmr_train.shaping").shaping.SurvivalBonus)
     scale = action_scale(plain.action_space, **rescale_kwargs)
     rng = np.random.default_rng(0)
     for _ in range(20):
@@ -221,7 +222,7 @@ def test_native_and_dummy_vec_envs_see_the_same_shaped_episodes() -> None:
 
 
 def test_survival_bonus_is_checked() -> None:
-    from train.shaping import SurvivalBonus
+    from wmr_train.shaping import SurvivalBonus
 
     env = SurvivalBonus(gym.make(wmr_gym.ENV_ID), bonus=2.0)
     env.reset(seed=0)

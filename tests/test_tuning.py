@@ -1,4 +1,4 @@
-"""The tuner (baselines.tuning) and the tuned-gains files (baselines.tuned), without Ray (the serial engine).
+"""The tuner (wmr_baselines.tuning) and the tuned-gains files (wmr_baselines.tuned), without Ray (the serial engine).
 
 Ray's own tests, on a two-node cluster, are in tests/test_ray_cluster.py.
 """
@@ -8,11 +8,11 @@ import json
 import math
 
 import pytest
+import wmr_baselines
+from wmr_baselines import CLASSICAL, make_agent
+from wmr_baselines.tuned import TUNED_DIR, read_tuned, shipped_names, tuned_agents, tuned_name
+from wmr_baselines.tuning import GRIDS, TUNING_SEED, Objective, TuneSettings, evaluate_gains, open_study, run_study, search_space, tune
 
-import baselines
-from baselines import CLASSICAL, make_agent
-from baselines.tuned import TUNED_DIR, read_tuned, shipped_names, tuned_agents, tuned_name
-from baselines.tuning import GRIDS, TUNING_SEED, Objective, TuneSettings, evaluate_gains, open_study, run_study, search_space, tune
 from wmr_bench.engine import SerialEngine
 
 
@@ -79,7 +79,7 @@ def test_the_search_space_spans_a_decade_each_side_of_every_positive_default():
     for name in CLASSICAL:
         space = search_space(name)
         for gain, distribution in space.items():
-            default = baselines.gain_defaults(name)[gain]
+            default = wmr_baselines.gain_defaults(name)[gain]
             assert distribution.log and math.isclose(distribution.low * 10, default) and math.isclose(distribution.high, 10 * default)
     assert "a_s" not in search_space("fsmc-sign") and "a_s" in search_space("fsmc")
     assert "k_1" not in search_space("stsmc")  # derived from the disturbance rate bound by default
@@ -87,7 +87,7 @@ def test_the_search_space_spans_a_decade_each_side_of_every_positive_default():
 
 def test_a_trial_scores_the_iae_of_its_robots_from_the_tuning_seed():
     result = evaluate_gains({"m_x": 1.0}, agent="fbtc", episodes=2, objective=Objective("iae", lam=0.5))
-    from baselines.tuning import rollout
+    from wmr_baselines.tuning import rollout
 
     run = rollout(make_agent("fbtc"), num_envs=2, seed=TUNING_SEED)
     assert math.isclose(result["iae"], run.iae().mean()) and math.isclose(result["p_avg"], run.p_avg().mean())
@@ -113,8 +113,8 @@ def test_tune_writes_gains_with_their_card_that_make_agent_loads(tmp_path, monke
     assert card["seeds"]["first"] == TUNING_SEED and card["command"] == "wmr tune fbtc (test)"
     assert card["versions"]["optuna"] and card["env"]["fingerprint"]
     assert document["result"]["defaults_value"] >= document["result"]["value"]  # the defaults were trial 0
-    monkeypatch.setattr("baselines.tuned.TUNED_DIR", tmp_path / "fbtc")
-    monkeypatch.setattr("baselines.tuned.tuned_agents", functools.partial(tuned_agents, tmp_path / "fbtc"))
+    monkeypatch.setattr("wmr_baselines.tuned.TUNED_DIR", tmp_path / "fbtc")
+    monkeypatch.setattr("wmr_baselines.tuned.tuned_agents", functools.partial(tuned_agents, tmp_path / "fbtc"))
     agent = make_agent("fbtc-tuned")
     assert agent.eps_xc == document["gains"]["eps_xc"]
     assert make_agent("fbtc-tuned-lam0.01").m_x == documents[1]["gains"]["m_x"]

@@ -1,7 +1,7 @@
-"""``python -m train``: the same as ``wmr train``."""
+"""``python -m wmr_train``: the same as ``wmr train``."""
 
 import sys
 
-from train.cli import main
+from wmr_train.cli import main
 
 sys.exit(main())

@@ -6,7 +6,7 @@ Two maps, each usable by any stable-baselines3 algorithm through an env wrapper 
 env), and by the trained agent, which rebuilds the map from its card (:func:`from_description`):
 
 - **Residual** over a classical agent (``ResidualMap``): (v, omega) = base(obs) + bound * a, with
-  a clipped to [-1, 1]^2, the base any ``baselines.make_agent`` name with optional gains, the
+  a clipped to [-1, 1]^2, the base any ``wmr_baselines.make_agent`` name with optional gains, the
   bound [m/s, rad/s] per axis. A zero policy acts exactly as the base. The base sees the raw
   observation and keeps its own state (STSMC's integral term), reset at each episode's start.
   With ``observe_base`` the policy also sees the base's command: its input is the observation
@@ -22,7 +22,7 @@ env), and by the trained agent, which rebuilds the map from its card (:func:`fro
 A map turns a raw observation batch into the policy's input and a context (``prepare``, which
 advances the base agent's state) and the policy's action into the env's command (``command``).
 A map's ``describe()`` is plain JSON; the model card records it and the fingerprint hashes it
-(:func:`train.card.fingerprint`), so a model is never run through another map than its own.
+(:func:`wmr_train.card.fingerprint`), so a model is never run through another map than its own.
 """
 
 from __future__ import annotations
@@ -33,8 +33,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+from wmr_train.action_scaling import NORMALIZED_ACTION_SPACE
 
-from train.action_scaling import NORMALIZED_ACTION_SPACE
 from wmr_gym.observation import Obs
 from wmr_gym.validation import check_number
 
@@ -47,7 +47,7 @@ class ResidualMap:
 
     def __init__(self, base: str, bound: Any, base_gains: dict[str, Any] | None = None, observe_base: bool = False,
                  dt: float = 0.01) -> None:  # fmt: skip
-        from baselines import make_agent
+        from wmr_baselines import make_agent
 
         if not isinstance(observe_base, bool):
             raise ValueError(f"residual observe_base must be true or false, got {observe_base!r}")
@@ -55,7 +55,7 @@ class ResidualMap:
         self.extra_observations = 2 if observe_base else 0
 
         if not isinstance(base, str):
-            raise ValueError(f"residual base must be an agent name (baselines.make_agent), got {base!r}")
+            raise ValueError(f"residual base must be an agent name (wmr_baselines.make_agent), got {base!r}")
         if np.shape(bound) != (2,):
             raise ValueError(f"residual bound must be 2 numbers (v [m/s], omega [rad/s]), got {bound!r}")
         self.bound = np.array([check_number("residual bound", float(b), positive=False) for b in bound])
@@ -207,7 +207,7 @@ def _dt(env_or_venv: Any) -> float:
 
 
 class ResidualAction(MappedAction):
-    """``MappedAction`` with a :class:`ResidualMap` (YAML: ``train.action_map.ResidualAction: {base, bound}``)."""
+    """``MappedAction`` with a :class:`ResidualMap` (YAML: ``wmr_train.action_map.ResidualAction: {base, bound}``)."""
 
     def __init__(self, env: gym.Env, base: str, bound: Any, base_gains: dict[str, Any] | None = None, observe_base: bool = False) -> None:
         super().__init__(env, ResidualMap(base, bound, base_gains, observe_base, dt=_dt(env)))
@@ -219,7 +219,7 @@ class VecResidualAction(VecMappedAction):
 
 
 class AccelerationAction(MappedAction):
-    """``MappedAction`` with an :class:`AccelerationMap` (YAML: ``train.action_map.AccelerationAction``)."""
+    """``MappedAction`` with an :class:`AccelerationMap` (YAML: ``wmr_train.action_map.AccelerationAction``)."""
 
     def __init__(self, env: gym.Env, max_acceleration: float = 10.0, max_turn_rate: float = 40.0) -> None:
         super().__init__(env, AccelerationMap(max_acceleration, max_turn_rate, dt=_dt(env)))

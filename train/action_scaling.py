@@ -12,7 +12,7 @@ clipping and wheel limits afterwards. The map is symmetric (the env's box is), s
 still.
 
 ``RescaledAction`` wraps a single env (usable as rl-zoo3's ``env_wrapper``); ``VecRescaledAction``
-wraps an SB3 VecEnv (the native vector env adapter); ``train.agent.LearnedAgent`` applies the same map.
+wraps an SB3 VecEnv (the native vector env adapter); ``wmr_train.agent.LearnedAgent`` applies the same map.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Trained policies as agents of the benchmark (``baselines.make_agent("ppo")``, ``wmr bench --model``).
+"""Trained policies as agents of the benchmark (``wmr_baselines.make_agent("ppo")``, ``wmr bench --model``).
 
 ``LearnedAgent`` satisfies stable-baselines3's predictor protocol on *raw* env observations: it
 applies the observation statistics stored with the model, runs the policy, and maps its actions to
@@ -8,14 +8,14 @@ applies the observation statistics stored with the model, runs the policy, and m
 kind         env action
 ============ =================================================================================
 ``identity`` the policy's action as it is (a policy trained on the env's own action box)
-``rescale``  ``scale * clip(a, -1, 1)`` (:mod:`train.action_scaling`, the YAML's RescaledAction)
-``residual`` a base agent's command plus ``bound * clip(a, -1, 1)`` (:mod:`train.action_map`);
+``rescale``  ``scale * clip(a, -1, 1)`` (:mod:`wmr_train.action_scaling`, the YAML's RescaledAction)
+``residual`` a base agent's command plus ``bound * clip(a, -1, 1)`` (:mod:`wmr_train.action_map`);
              the base's state is carried, and the policy may also see the base's command
-``acceleration`` u = (v', omega) commanded, v integrated by eq. 12 (:mod:`train.action_map`)
+``acceleration`` u = (v', omega) commanded, v integrated by eq. 12 (:mod:`wmr_train.action_map`)
 ============ =================================================================================
 
-Any algorithm of :data:`train.model_store.ALGORITHMS` loads the same way; a recurrent policy's
-state is passed through. The model directory is read by :func:`train.model_store.read_model`,
+Any algorithm of :data:`wmr_train.model_store.ALGORITHMS` loads the same way; a recurrent policy's
+state is passed through. The model directory is read by :func:`wmr_train.model_store.read_model`,
 which runs no code from it. Importing this module is cheap (no torch).
 """
 
@@ -26,8 +26,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from wmr_train.card import ModelFileError
 
-from train.card import ModelFileError
 from wmr_gym.observation import OBS_DIM, checked_observations
 
 SHIPPED_MODEL = Path(__file__).with_name("models") / "ppo"
@@ -37,14 +37,14 @@ RESIDUAL_STSMC_MODEL = SHIPPED_MODEL.with_name("residual-stsmc")
 def shipped_model_available(name: str = "ppo") -> bool:
     """Whether the shipped model's card of the registered learned agent ``name`` (``ppo``,
     ``residual-stsmc``) is present (its files are checked when it is loaded)."""
-    from train.model_store import CARD
+    from wmr_train.model_store import CARD
 
     return ({"ppo": SHIPPED_MODEL, "residual-stsmc": RESIDUAL_STSMC_MODEL}[name] / CARD).is_file()
 
 
 def action_map(card: dict[str, Any]) -> Any:
     """The card's map from policy actions (n, 2) to env actions (n, 2) float32; ModelFileError if unknown."""
-    from train.action_scaling import to_env_units
+    from wmr_train.action_scaling import to_env_units
 
     spec = card.get("action_map")
     kind = spec.get("kind") if isinstance(spec, dict) else None
@@ -59,7 +59,7 @@ def action_map(card: dict[str, Any]) -> Any:
 
 
 def observation_map(card: dict[str, Any], model: Path, dt: float, expected: dict[str, Any] | None) -> Any:
-    """The card's ``train.action_map`` map (residual, acceleration), which also shapes the policy's
+    """The card's ``wmr_train.action_map`` map (residual, acceleration), which also shapes the policy's
     input, or None for a plain action map; ModelFileError if the card's map lacks an entry of
     ``expected`` (for instance ``{"kind": "residual", "base": "stsmc"}``) or is malformed."""
     spec = card.get("action_map")
@@ -67,7 +67,7 @@ def observation_map(card: dict[str, Any], model: Path, dt: float, expected: dict
     if mismatched:
         raise ModelFileError(f"model {model} acts through action map {spec}, not the expected {expected}: it was trained "
                              f"for another action mode or base agent; use its own agent or retrain")  # fmt: skip
-    from train.action_map import MAPS, from_description
+    from wmr_train.action_map import MAPS, from_description
 
     if not isinstance(spec, dict) or spec.get("kind") not in MAPS:
         return None
@@ -80,7 +80,7 @@ def observation_map(card: dict[str, Any], model: Path, dt: float, expected: dict
 class LearnedAgent:
     """A stored policy acting on raw WMRSlip-v0 observations.
 
-    :param model_path: a model directory (:mod:`train.model_store`); default: the shipped PPO
+    :param model_path: a model directory (:mod:`wmr_train.model_store`); default: the shipped PPO
         ``train/models/ppo/``.
     :param dt: the env's control period [s]; must equal the one the model was trained with.
     :param device: torch device.
@@ -94,7 +94,7 @@ class LearnedAgent:
 
     def __init__(self, model_path: str | Path | None = None, dt: float = 0.01, device: str = "cpu", name: str = "ppo",
                  expected_action_map: dict[str, Any] | None = None) -> None:  # fmt: skip
-        from train.model_store import read_model
+        from wmr_train.model_store import read_model
 
         self.name = name
         self.model_path = SHIPPED_MODEL if model_path is None else Path(model_path)

@@ -1,6 +1,6 @@
 """A trained model's card: what made it, and what it expects of the environment.
 
-The card (``card.json`` of a model directory, :mod:`train.model_store`) records the exact command,
+The card (``card.json`` of a model directory, :mod:`wmr_train.model_store`) records the exact command,
 seed, total steps, wall time, library versions and git commit, and a fingerprint: a SHA-256 of the
 environment configuration the model was trained on (every ``WMRConfig`` field, recomputed by the
 current code from the card's env kwargs, so a changed default or a new field changes it) and of the
@@ -38,7 +38,7 @@ NEUTRAL_DEFAULTS = {("reward", "effort_shape"): "tanh"}
 """Config fields added after models were shipped, at the default that reproduces the behaviour
 before them: hashed only when they differ from it, so an older model keeps its fingerprint."""
 HASHED_ACTION_MAPS = ("residual", "acceleration")
-"""Action map kinds (:mod:`train.action_map`) the fingerprint covers: what the policy's action and
+"""Action map kinds (:mod:`wmr_train.action_map`) the fingerprint covers: what the policy's action and
 input mean (the base agent and its gains, the bound, the command's units)."""
 
 
@@ -66,6 +66,19 @@ def library_versions() -> dict[str, str]:
         module = __import__(name)
         versions[name] = getattr(module, "__version__", "unknown")
     return versions
+
+
+RENAMED_PACKAGES = {"train.": "wmr_train.", "baselines.": "wmr_baselines."}
+"""Import names before 0.2 (the folder's name) and the installed names since (README, "Import names")."""
+
+
+def current_name(qualified_name: str) -> str:
+    """``qualified_name`` with a pre-0.2 package prefix (``train.shaping.X``) replaced by its installed name
+    (``wmr_train.shaping.X``), so cards and YAML files written before the rename keep working."""
+    for old, new in RENAMED_PACKAGES.items():
+        if qualified_name.startswith(old):
+            return new + qualified_name[len(old):]
+    return qualified_name
 
 
 def check_card(card: dict[str, Any], model: str) -> None:

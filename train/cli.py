@@ -1,6 +1,6 @@
-"""``wmr train`` / ``python -m train``: train PPO on WMRSlip-v0 from the hyperparameter YAML.
+"""``wmr train`` / ``python -m wmr_train``: train PPO on WMRSlip-v0 from the hyperparameter YAML.
 
-The run directory (``--out``) receives, each model a directory of data (:mod:`train.model_store`:
+The run directory (``--out``) receives, each model a directory of data (:mod:`wmr_train.model_store`:
 its card, policy and optimizer tensors, and observation statistics, with the card's SHA-256 of each)
 
 - ``ppo/``: the selected model (the best held-out evaluation when evaluating, else the last);
@@ -38,15 +38,15 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
+from wmr_train import hyperparams
+from wmr_train.action_map import VEC_FORMS, action_map_of
+from wmr_train.action_scaling import RescaledAction, VecRescaledAction
+from wmr_train.card import CARD_VERSION, ModelFileError, fingerprint, layout, library_versions
+from wmr_train.evaluation import BEST_MODEL, Checkpoints, HeldOutEvaluation
+from wmr_train.model_store import POLICY, read_model, rewrite_card, save_model
+from wmr_train.shaping import SurvivalBonus, VecSurvivalBonus
 
 import wmr_gym
-from train import hyperparams
-from train.action_map import VEC_FORMS, action_map_of
-from train.action_scaling import RescaledAction, VecRescaledAction
-from train.card import CARD_VERSION, ModelFileError, fingerprint, layout, library_versions
-from train.evaluation import BEST_MODEL, Checkpoints, HeldOutEvaluation
-from train.model_store import POLICY, read_model, rewrite_card, save_model
-from train.shaping import SurvivalBonus, VecSurvivalBonus
 from wmr_gym.atomic import replace_directory_atomically
 from wmr_gym.provenance import git_commit
 
@@ -74,7 +74,9 @@ def parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--conf-file", type=Path, default=hyperparams.DEFAULT_FILE, help="rl-zoo3 YAML (entry WMRSlip-v0)")
     p.add_argument("--total-steps", type=int, help="env steps in all, a resumed model's included (default: YAML n_timesteps)")
-    p.add_argument("--algo", choices=ALGORITHMS, default="ppo", help="ppo, or caps-ppo: PPO with the CAPS smoothness terms (train.caps)")
+    p.add_argument(
+        "--algo", choices=ALGORITHMS, default="ppo", help="ppo, or caps-ppo: PPO with the CAPS smoothness terms (wmr_train.caps)"
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of torch, numpy, the training and the evaluation robots")
     p.add_argument("--n-envs", type=int, default=None, help="parallel robots (default: YAML n_envs)")
     p.add_argument("--out", type=Path, default=Path("runs/ppo"), help="run directory")
@@ -87,7 +89,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--device", default="cpu", help="torch device")
     p.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
     p.add_argument("--verbose", action="store_true", help="print SB3's training tables")
-    seeds = p.add_argument_group("several seeds (train.seeds): one run directory OUT/seed_<s> each, run as Ray tasks")
+    seeds = p.add_argument_group("several seeds (wmr_train.seeds): one run directory OUT/seed_<s> each, run as Ray tasks")
     seeds.add_argument("--seeds", help="train these seeds, e.g. 0-4 or 0,2,7; --resume DIR then continues the killed multi-seed run in DIR")
     seeds.add_argument("--ray-address", help="an existing Ray cluster, HOST:PORT or 'auto' (default: a local Ray instance)")
     seeds.add_argument("--num-cpus", type=int, help="CPUs of the local Ray instance, so seeds at a time (default: every CPU)")
@@ -100,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         if args.seeds is not None:
-            from train.seeds import train_seeds
+            from wmr_train.seeds import train_seeds
 
             return train_seeds(args, argv)
         if args.ray_address is not None or args.num_cpus is not None or args.serial:
@@ -237,7 +239,7 @@ def _action_scale(env: VecEnv) -> np.ndarray:
 
 def _algorithm(name: str) -> type[PPO]:
     if name == "caps-ppo":
-        from train.caps import CAPSPPO
+        from wmr_train.caps import CAPSPPO
 
         return CAPSPPO
     return PPO
@@ -245,7 +247,7 @@ def _algorithm(name: str) -> type[PPO]:
 
 def _resume(model: PPO, directory: Path, action_map: dict[str, Any]) -> dict[str, Any]:
     """Load a stored model's weights, optimizer state, statistics and step count into ``model``
-    (built from the YAML); returns its card. Nothing is unpickled (:mod:`train.model_store`).
+    (built from the YAML); returns its card. Nothing is unpickled (:mod:`wmr_train.model_store`).
     The model must be of ``model``'s algorithm and act through the YAML's ``action_map``."""
     stored = read_model(directory)
     if stored.card["algorithm"] != type(model).__name__:

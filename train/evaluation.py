@@ -1,5 +1,5 @@
 """During training: periodic evaluation on held-out episodes keeping the best model, and checkpoints,
-each stored as a model directory (:mod:`train.model_store`) with its card."""
+each stored as a model directory (:mod:`wmr_train.model_store`) with its card."""
 
 from __future__ import annotations
 
@@ -8,8 +8,7 @@ from typing import Any
 
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecEnv
-
-from train.model_store import save_model
+from wmr_train.model_store import save_model
 
 BEST_MODEL = "best_model"
 

@@ -29,6 +29,7 @@ from typing import Any
 import yaml
 from stable_baselines3.common.utils import LinearSchedule
 from torch import nn
+from wmr_train.card import current_name
 
 DEFAULT_FILE = Path(__file__).with_name("ppo.yml")
 UNSUPPORTED = ("frame_stack", "callback", "vec_env_wrapper", "noise_type", "noise_std", "monitor_kwargs", "replay_buffer_class")
@@ -118,7 +119,7 @@ def _wrappers(value: Any) -> list[tuple[type, dict[str, Any]]]:
             name, kwargs = next(iter(item.items()))
         else:
             name, kwargs = item, {}
-        module, _, attribute = str(name).rpartition(".")
+        module, _, attribute = current_name(str(name)).rpartition(".")
         try:
             wrapper = getattr(importlib.import_module(module), attribute)
         except (ImportError, AttributeError, ValueError):

@@ -3,14 +3,14 @@
 SB3 stores a model as a zip whose ``data`` entry holds cloudpickled objects, and VecNormalize's
 statistics as a pickle: reading either runs whatever code the file holds. This command is the one
 place that reads them, and only when the user says the files are trusted (``--trusted``); what it
-writes (:mod:`train.model_store`) is tensors and JSON, loadable anywhere without that risk.
+writes (:mod:`wmr_train.model_store`) is tensors and JSON, loadable anywhere without that risk.
 
 Sources:
 
 - an **rl-zoo3 run folder** (``logs/<algo>/<env id>_<n>/``): the model ``best_model.zip`` (or
   ``<env id>.zip`` with ``--which last``), ``<env id>/vecnormalize.pkl``, the hyperparameters of
   ``<env id>/config.yml`` (env kwargs, env wrappers) and the algorithm of ``<env id>/args.yml``;
-- an **SB3 zip** of any algorithm of :data:`train.model_store.ALGORITHMS` (``--algo``), with its
+- an **SB3 zip** of any algorithm of :data:`wmr_train.model_store.ALGORITHMS` (``--algo``), with its
   VecNormalize file (``--vecnormalize``; ``<name>_vecnormalize.pkl`` beside the zip by default) and
   the env kwargs it was trained with (``--env-kwargs``); a card ``<name>.json`` beside the zip
   written by an earlier ``wmr train`` supplies all of these and is carried over.
@@ -32,15 +32,14 @@ from typing import Any
 
 import numpy as np
 import yaml
-
-from train.card import CARD_VERSION, ModelFileError, fingerprint, layout, library_versions
-from train.model_store import ALGORITHMS, Normalization, algorithm_class, sha256, write_model
+from wmr_train.card import CARD_VERSION, ModelFileError, fingerprint, layout, library_versions
+from wmr_train.model_store import ALGORITHMS, Normalization, algorithm_class, sha256, write_model
 
 RISK = ("--trusted: SB3 zips and VecNormalize .pkl files are Python pickles; reading one runs any code it holds, with your "
         "permissions. Pass it only for files you made yourself or whose source you trust as you would trust a program.")  # fmt: skip
-INFERENCE_ONLY_WRAPPERS = ("train.shaping.SurvivalBonus",)
+INFERENCE_ONLY_WRAPPERS = ("wmr_train.shaping.SurvivalBonus",)
 """Env wrappers of a YAML that change only the reward, not what the policy sees or does."""
-RESCALE_WRAPPER = "train.action_scaling.RescaledAction"
+RESCALE_WRAPPER = "wmr_train.action_scaling.RescaledAction"
 
 
 class ZooConfigLoader(yaml.SafeLoader):
@@ -145,8 +144,7 @@ def _zoo_action_scale(wrappers: Any) -> list[float] | None:
         name, kwargs = next(iter(item.items())) if isinstance(item, dict) else (item, {})
         if name == RESCALE_WRAPPER:
             from gymnasium import make
-
-            from train.action_scaling import action_scale
+            from wmr_train.action_scaling import action_scale
 
             scale = action_scale(make("WMRSlip-v0").action_space, **(kwargs or {})).tolist()
         elif name not in INFERENCE_ONLY_WRAPPERS:

@@ -5,7 +5,7 @@ A model is a directory:
 =================== ==========================================================================
 file                what it holds, and how it is read
 =================== ==========================================================================
-``card.json``       plain JSON (:mod:`train.card`): what made the model, the environment it
+``card.json``       plain JSON (:mod:`wmr_train.card`): what made the model, the environment it
                     expects, the algorithm and policy by name with JSON constructor arguments,
                     the action map, and the SHA-256 of every other file (``files``)
 ``policy.pt``       the policy's ``state_dict``: tensors only, ``torch.load(weights_only=True)``
@@ -16,7 +16,7 @@ file                what it holds, and how it is read
 Reading checks the card (format, fingerprint) and then the SHA-256 of each file the card names
 *before* the file is parsed; a file the card does not name is never read. Nothing is unpickled:
 SB3's own ``.zip`` (cloudpickled ``data``) and VecNormalize's ``.pkl`` are refused here and can be
-converted, explicitly trusted, by ``wmr import-model`` (:mod:`train.importing`). Classes named in a
+converted, explicitly trusted, by ``wmr import-model`` (:mod:`wmr_train.importing`). Classes named in a
 card (the policy, its activation, optimizer and feature extractor, the algorithm) are imported only
 from torch, stable-baselines3, sb3-contrib and this project, so a card cannot name arbitrary code.
 
@@ -36,20 +36,20 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from wmr_train.card import ModelFileError, check_card, current_name
 
-from train.card import ModelFileError, check_card
 from wmr_gym.atomic import replace_directory_atomically
 from wmr_gym.observation import OBS_DIM
 
 FORMAT = "wmr-model/1"
 CARD, POLICY, OPTIMIZER, NORMALIZATION = "card.json", "policy.pt", "optimizer.pt", "normalization.json"
-TRUSTED_MODULES = ("torch.nn.", "torch.optim.", "stable_baselines3.", "sb3_contrib.", "train.")
+TRUSTED_MODULES = ("torch.nn.", "torch.optim.", "stable_baselines3.", "sb3_contrib.", "wmr_train.")
 """Module prefixes a card may name classes from: libraries and this project, never a model's own code."""
 ALGORITHMS = {
     "PPO": "stable_baselines3.PPO", "A2C": "stable_baselines3.A2C", "SAC": "stable_baselines3.SAC",
     "TD3": "stable_baselines3.TD3", "DDPG": "stable_baselines3.DDPG",
     "RecurrentPPO": "sb3_contrib.RecurrentPPO", "TQC": "sb3_contrib.TQC", "TRPO": "sb3_contrib.TRPO",
-    "CAPSPPO": "train.caps.CAPSPPO",
+    "CAPSPPO": "wmr_train.caps.CAPSPPO",
 }  # fmt: skip
 """Algorithms a card may name (continuous actions), by class name."""
 _NOT_STORED = ("lr_schedule",)
@@ -67,6 +67,8 @@ def sha256(path: Path) -> str:
 
 def trusted_class(qualified_name: Any, what: str) -> type:
     """The class ``module.Name`` if its module is one of :data:`TRUSTED_MODULES`; ModelFileError otherwise."""
+    if isinstance(qualified_name, str):
+        qualified_name = current_name(qualified_name)
     if not isinstance(qualified_name, str) or not qualified_name.startswith(TRUSTED_MODULES):
         raise ModelFileError(f"{what} {qualified_name!r} is not a class of torch, stable-baselines3, sb3-contrib or wmr-gym; refused")
     module, _, name = qualified_name.rpartition(".")
@@ -252,7 +254,7 @@ class StoredModel:
 
     def normalization(self, observation_dim: int = OBS_DIM) -> Normalization | None:
         """The observation statistics, of ``observation_dim`` entries (the policy's input: more than
-        the env's when the action map adds the base agent's command, ``train.action_map``)."""
+        the env's when the action map adds the base agent's command, ``wmr_train.action_map``)."""
         if NORMALIZATION not in self.card["files"]:
             return None
         try:
@@ -270,7 +272,7 @@ def refuse_pickled(path: Path) -> None:
 
 
 def read_model(directory: str | Path) -> StoredModel:
-    """The model at ``directory``, its card checked (:func:`train.card.check_card`) and every file's
+    """The model at ``directory``, its card checked (:func:`wmr_train.card.check_card`) and every file's
     SHA-256 matching the card before anything else is read; ModelFileError otherwise."""
     directory = Path(directory)
     refuse_pickled(directory)

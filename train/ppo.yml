@@ -1,5 +1,5 @@
 # PPO hyperparameters for WMRSlip-v0, rl-baselines3-zoo format. Both commands read this entry:
-#   wmr train                      (train.cli; see `wmr train --help`)
+#   wmr train                      (wmr_train.cli; see `wmr train --help`)
 #   python -m rl_zoo3.train --algo ppo --env WMRSlip-v0 --gym-packages wmr_gym --conf-file train/ppo.yml
 #
 # Search (2026-12-14, seed 0, IAE = mean over 20 held-out random-scenario episodes, seeds 10000+, deterministic
@@ -7,7 +7,7 @@
 #   plain env reward, 8 envs x 256 steps, gamma 0.99, 200k steps: every episode diverged (IAE 2.8):
 #     the reward is <= 0 and divergence ends the episode without penalty, so PPO learned to diverge.
 #   + no termination (max_position_error 1000): IAE 13 at 300k (reward saturates far away).
-#   + survival bonus 1 (train.shaping): no divergence, IAE 1.1 at 300k. (The env's reward was then
+#   + survival bonus 1 (wmr_train.shaping): no divergence, IAE 1.1 at 300k. (The env's reward was then
 #     made non-negative, r_new = r_old + 1 + effort_weight, a constant shift; the runs from here on
 #     marked * used it, with the bonus on top.)
 #   + actions scaled to 3 m/s, 10 rad/s and log_std_init -1: slower, IAE 12.9 at 300k.
@@ -36,10 +36,10 @@ WMRSlip-v0:
   policy: 'MlpPolicy'
   normalize: "dict(norm_obs=True, norm_reward=True)"
   env_wrapper:
-    - train.action_scaling.RescaledAction:
+    - wmr_train.action_scaling.RescaledAction:
         max_speed: 6.0
         max_turn_rate: 40.0
-    - train.shaping.SurvivalBonus:
+    - wmr_train.shaping.SurvivalBonus:
         bonus: 1.0
   env_kwargs:
     max_position_error: 5.0  # the env's default when the shipped model was trained (now 10 m)

@@ -32,7 +32,7 @@ WMRSlip-v0:
   policy: 'MlpPolicy'
   normalize: "dict(norm_obs=True, norm_reward=True)"
   env_wrapper:
-    - train.action_map.ResidualAction:
+    - wmr_train.action_map.ResidualAction:
         base: stsmc
         base_gains: {beta: 5.0, disturbance_rate_bound: 20.0}
         bound: [0.1, 2.0]

@@ -6,8 +6,8 @@ env it reads the wrong scale and commands a sixth of the speed it means, silentl
 model comes with its env::
 
     from stable_baselines3.common.evaluation import evaluate_policy
-    from train.agent import SHIPPED_MODEL
-    from train.sb3_export import load_for_sb3
+    from wmr_train.agent import SHIPPED_MODEL
+    from wmr_train.sb3_export import load_for_sb3
 
     model, venv = load_for_sb3(SHIPPED_MODEL, n_envs=4, seed=100_000)
     mean_return, std_return = evaluate_policy(model, venv, n_eval_episodes=8)
@@ -23,15 +23,15 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from train.card import ModelFileError
-from train.model_store import read_model
+from wmr_train.card import ModelFileError
+from wmr_train.model_store import read_model
 
 
 def load_for_sb3(directory: str | Path, n_envs: int = 1, seed: int | None = None, device: str = "cpu") -> tuple[Any, Any]:
     """(SB3 algorithm, SB3 VecEnv) for the stored model at ``directory``; robot i seeded ``seed + i``."""
     from stable_baselines3.common.vec_env import VecNormalize
+    from wmr_train.action_scaling import VecRescaledAction
 
-    from train.action_scaling import VecRescaledAction
     from wmr_gym.sb3 import make_sb3_vec_env
 
     stored = read_model(directory)

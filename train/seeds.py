@@ -25,7 +25,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from train import hyperparams
+from wmr_train import hyperparams
+
 from wmr_gym.atomic import write_text
 
 SUMMARY = "seeds.json"
@@ -65,7 +66,7 @@ def seed_argv(argv: list[str], seed: int, out: Path) -> list[str]:
 def seed_state(run: Path, total_steps: int) -> tuple[str, Path | None]:
     """("done", None) when ``run/ppo`` has ``total_steps``; ("checkpoint", its directory) for the latest checkpoint;
     ("new", None) otherwise."""
-    from train.model_store import CARD
+    from wmr_train.model_store import CARD
 
     card = run / "ppo" / CARD
     if card.is_file() and json.loads(card.read_text()).get("total_steps", 0) >= total_steps:
@@ -79,7 +80,7 @@ def seed_state(run: Path, total_steps: int) -> tuple[str, Path | None]:
 
 def train_one(argv: list[str]) -> dict[str, Any]:
     """One seed's ``wmr train`` (a Ray task); its exit status and wall time."""
-    from train.cli import main
+    from wmr_train.cli import main
 
     began = time.perf_counter()
     status = main(argv)

@@ -5,7 +5,7 @@ seeds seed, seed + 1, ..., and the difficulty sweep reruns those seeds at each l
 ``difficulty`` knob (level 1 is ``random`` itself). With ``--stressors`` each chosen stressor of
 ``wmr_gym.stressors`` is swept alone over :data:`STRESSOR_LEVELS` on the same seeds of ``random``
 (level 0 is ``random`` itself; each episode draws its stressor in [0, level]). Without ``--agents``, beside each classical agent
-runs its shipped tuned gains (``<agent>-tuned``, :mod:`baselines.tuned`) on the scenarios themselves
+runs its shipped tuned gains (``<agent>-tuned``, :mod:`wmr_baselines.tuned`) on the scenarios themselves
 (not the sweep's other levels), so paper and tuned gains are ranked side by side at little cost;
 with ``--agents`` exactly the named agents run (``fsmc-tuned`` is a name like any other). On the ``random``
 scenario the rliable statistics across training seeds (:mod:`wmr_bench.statistics`) are added.
@@ -33,8 +33,8 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from tqdm import tqdm
+from wmr_baselines import LEARNED
 
-from baselines import LEARNED
 from wmr_bench import report
 from wmr_bench.choices import DEFAULT_SCENARIOS, Runs, UsageError, build_agents, check_result_set_folder, training_seed, tuned_companions
 from wmr_bench.episodes import Condition, Episode, run_condition

@@ -15,12 +15,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from baselines import LEARNED
+from wmr_baselines import LEARNED
+
 from wmr_gym import SCENARIOS
 
 DEFAULT_SCENARIOS = ("paper", "nominal", "random")
 PPO = "ppo"
-"""Registered agents that need a shipped model (``train.agent.shipped_model_available``)."""
+"""Registered agents that need a shipped model (``wmr_train.agent.shipped_model_available``)."""
 
 
 class UsageError(ValueError):
@@ -36,17 +37,17 @@ def split_names(text: str, option: str) -> list[str]:
 
 
 def registered_agents() -> tuple[str, ...]:
-    """Every agent name of ``baselines.AGENTS``, in registry order, then the shipped tuned names (``baselines.tuned``)."""
-    import baselines
-    from baselines.tuned import shipped_names
+    """Every agent name of ``wmr_baselines.AGENTS``, in registry order, then the shipped tuned names (``wmr_baselines.tuned``)."""
+    import wmr_baselines
+    from wmr_baselines.tuned import shipped_names
 
-    return (*baselines.AGENTS, *shipped_names())
+    return (*wmr_baselines.AGENTS, *shipped_names())
 
 
 def tuned_companions(names: Sequence[str]) -> list[str]:
     """The shipped ``<agent>-tuned`` name (gains tuned for mean IAE) of each classical agent in ``names``, in order."""
-    from baselines import CLASSICAL
-    from baselines.tuned import shipped_names, tuned_name
+    from wmr_baselines import CLASSICAL
+    from wmr_baselines.tuned import shipped_names, tuned_name
 
     shipped = set(shipped_names())
     return [tuned_name(name) for name in names if name in CLASSICAL and tuned_name(name) in shipped and tuned_name(name) not in names]
@@ -75,7 +76,7 @@ class Runs:
 def model_directories(path: Path) -> list[Path]:
     """The stored models a ``--model`` path names: a model directory (``card.json`` inside), a ``wmr train`` run
     directory (its selected ``ppo/``), or a folder of run or model directories (``wmr train --seeds``: each seed's)."""
-    from train.model_store import CARD
+    from wmr_train.model_store import CARD
 
     for candidate in (path, path / "ppo"):
         if (candidate / CARD).is_file():
@@ -143,17 +144,17 @@ def check_result_set_folder(path: Path, own: Any, option: str = "--out") -> Path
 
 
 def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] | None = None) -> tuple[dict[str, Any], list[str]]:
-    """Agents by name, built by ``baselines.make_agent(name, dt=dt)``, plus the learned ``models``
-    (name -> stored model directory, or several: :func:`model_directories` of each; ``train.agent.LearnedAgent``,
+    """Agents by name, built by ``wmr_baselines.make_agent(name, dt=dt)``, plus the learned ``models``
+    (name -> stored model directory, or several: :func:`model_directories` of each; ``wmr_train.agent.LearnedAgent``,
     a :class:`Runs` of them for several), and the notes of those skipped.
 
-    ``names=None`` means every agent of ``baselines.AGENTS``; ``ppo`` is then included only when its shipped
+    ``names=None`` means every agent of ``wmr_baselines.AGENTS``; ``ppo`` is then included only when its shipped
     model is present, else skipped with a note. Naming ``ppo`` explicitly without a usable model,
     a model that is missing or not a stored model directory, or a model named like a classical
     agent is a UsageError, raised before any episode runs.
     """
-    import baselines
-    from train.card import ModelFileError  # no torch
+    import wmr_baselines
+    from wmr_train.card import ModelFileError  # no torch
 
     models = {name: [model for path in ([paths] if isinstance(paths, (str, Path)) else paths) for model in model_directories(Path(path))]
               for name, paths in (models or {}).items()}  # fmt: skip
@@ -164,7 +165,7 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
     clashing = [name for name in models if name in valid and name not in LEARNED]
     if clashing:
         raise UsageError(f"--model {clashing[0]}=...: {clashing[0]!r} is a classical agent's name; choose another")
-    chosen = list(names) if names is not None else list(baselines.AGENTS)
+    chosen = list(names) if names is not None else list(wmr_baselines.AGENTS)
     chosen += [name for name in models if name not in chosen]
     skipped = []
     for name in LEARNED:
@@ -175,14 +176,14 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
     for name in chosen:
         try:
             if name in models:
-                from train.agent import LearnedAgent
+                from wmr_train.agent import LearnedAgent
 
                 runs = [LearnedAgent(path, dt=dt, name=name) for path in models[name]]
                 agents[name] = runs[0] if len(runs) == 1 else Runs(runs)
                 if len(runs) > 1:
                     agents[name].labelled(name)  # distinct training seeds, checked before any episode
             else:
-                agents[name] = baselines.make_agent(name, dt=dt)
+                agents[name] = wmr_baselines.make_agent(name, dt=dt)
         except ValueError as error:
             if not isinstance(error, ModelFileError) and name not in models:
                 raise UsageError(f"agent {name!r}: {_one_line(error)}") from None
@@ -195,7 +196,7 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
 
 
 def _shipped_model_present(name: str) -> bool:
-    from train.agent import shipped_model_available  # looks for files only; imports no torch
+    from wmr_train.agent import shipped_model_available  # looks for files only; imports no torch
 
     return shipped_model_available(name)
 

@@ -1,5 +1,5 @@
-"""The ``wmr`` command: ``wmr bench``, ``wmr paper``, ``wmr tune``, ``wmr train ...`` (forwarded to ``train.cli``)
-and ``wmr import-model ...`` (forwarded to ``train.importing``).
+"""The ``wmr`` command: ``wmr bench``, ``wmr paper``, ``wmr tune``, ``wmr train ...`` (forwarded to ``wmr_train.cli``)
+and ``wmr import-model ...`` (forwarded to ``wmr_train.importing``).
 
 Exit status: 0 on success, 2 on bad input (an unknown agent or scenario, ``ppo`` without a model,
 a model that is not a stored model directory, a malformed option, an output folder that is a file,
@@ -73,8 +73,9 @@ def add_engine_arguments(command: argparse.ArgumentParser, default: str = "local
 
 
 def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
-    from baselines import CLASSICAL
-    from baselines.tuning import TuneSettings, tune
+    from wmr_baselines import CLASSICAL
+    from wmr_baselines.tuning import TuneSettings, tune
+
     from wmr_bench.engine import make_engine
 
     names = list(CLASSICAL) if args.names == "all" else split_names(args.names, "NAMES")
@@ -156,7 +157,7 @@ def parser() -> Parser:
         "for mean IAE or, with --lambdas, mean IAE + lambda P_avg per lambda (a tuned front); trials run as Ray tasks. "
         "Writes OUT/AGENT/AGENT-tuned[-lamL].json with its card (budget, seeds, objective, command, versions, env "
         "fingerprint); copy them into baselines/tuned/ to ship them."))  # fmt: skip
-    tune.add_argument("names", help="comma-separated classical agents, or 'all' (every classical agent of baselines.AGENTS)")
+    tune.add_argument("names", help="comma-separated classical agents, or 'all' (every classical agent of wmr_baselines.AGENTS)")
     tune.add_argument("--trials", type=int, default=200, help="completed trials per study (default: %(default)s)")
     tune.add_argument("--episodes", type=int, default=32, help="training robots per trial (default: %(default)s)")
     tune.add_argument("--env-steps", type=int, help="cap on env steps per study (default: trials x episodes x horizon)")
@@ -168,7 +169,7 @@ def parser() -> Parser:
     tune.add_argument("--resume", action="store_true", help="continue the studies in OUT (a killed run): finished trials are kept")
     add_engine_arguments(tune)
     tune.add_argument("--verbose", action="store_true", help="print every trial")
-    commands.add_parser("train", help="train PPO (arguments forwarded to train.cli; see `wmr train --help`)", add_help=False)
+    commands.add_parser("train", help="train PPO (arguments forwarded to wmr_train.cli; see `wmr train --help`)", add_help=False)
     commands.add_parser("pareto", help="learned agents over effort weights on the IAE-P_avg plane (see `wmr pareto --help`)",
                         add_help=False)  # fmt: skip
     commands.add_parser("import-model", help="convert a trusted SB3 zip or rl-zoo3 run into a model directory of data only "
@@ -179,11 +180,11 @@ def parser() -> Parser:
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "train":
-        from train.cli import main as train_main  # lazy: torch is imported only for training
+        from wmr_train.cli import main as train_main  # lazy: torch is imported only for training
 
         return int(train_main(argv[1:]) or 0)
     if argv and argv[0] == "import-model":
-        from train.importing import main as import_main
+        from wmr_train.importing import main as import_main
 
         return int(import_main(argv[1:]) or 0)
     if argv and argv[0] == "pareto":

@@ -58,9 +58,8 @@ def wall_seconds(run: Path, steps: Sequence[int]) -> np.ndarray:
 def evaluate(runs: Sequence[Path], seeds: list[int]) -> dict[str, Any]:
     """Every checkpoint's and each reference agent's ranking entry on ``seeds``."""
     import torch
-
-    from baselines import make_agent
-    from train.agent import LearnedAgent
+    from wmr_baselines import make_agent
+    from wmr_train.agent import LearnedAgent
 
     torch.set_num_threads(1)
     references = list(REFERENCES)

@@ -33,8 +33,9 @@ from wmr_gym.atomic import write_text
 from wmr_gym.metrics import average_power_terms
 
 BSMC_LAWS = {
-    "bsmc": "backstepping sliding mode on the flat outputs, measured ground velocity (J. Liu's basic BSMC; baselines.bsmc)",
-    "bsmc-kinematic": "kinematic backstepping sliding mode in robot-frame errors, pose only (J. Liu's WMR law; baselines.bsmc_kinematic)",
+    "bsmc": "backstepping sliding mode on the flat outputs, measured ground velocity (J. Liu's basic BSMC; wmr_baselines.bsmc)",
+    "bsmc-kinematic": "kinematic backstepping sliding mode in robot-frame errors, pose only "
+    "(J. Liu's WMR law; wmr_baselines.bsmc_kinematic)",
 }
 """Our stand-ins for the paper's BSMC, whose law is unknown: agent -> what it is."""
 TABLE_I = {"fbtc": ("FBTC", 3.2127, 0.75), **{law: ("BSMC", 0.08, 1.1266) for law in BSMC_LAWS}, "fsmc": ("FMSMC", 0.0427, 0.035)}
@@ -61,7 +62,7 @@ def assumptions(config: WMRConfig, v_min: float) -> list[str]:
         "rate (finite difference) of the applied forward speed and omega the applied turn rate after the wheel limits, "
         "N = every control period; the paper writes only u^2(k).",
         f"The v = 0 guard: B_rob (eq. 14) is singular at v = 0 and the 3 m/s wind drives the commanded v through zero; the "
-        f"flatness laws divide by sign(v) max(|v|, v_min) with v_min = {v_min:g} m/s (baselines.flatness).",
+        f"flatness laws divide by sign(v) max(|v|, v_min) with v_min = {v_min:g} m/s (wmr_baselines.flatness).",
         "The double use of kappa_1: the slip ratio kappa_1 = 0.3 of eq. 24 (k_t = k_s = 0.3, v_t = k_t v, v_s = k_s v) and the "
         "switching gains kappa_1 = kappa_2 = 10 of eq. 35-37 are taken as distinct parameters; omega_s = 2 rad/s constant "
         "(eq. 39), not kappa_1 v as eq. 24 would give.",
@@ -112,7 +113,7 @@ def claims(metrics: dict[str, dict[str, Any]]) -> list[Claim]:
 def tuned_metrics(metrics: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]] | None:
     """The metrics of the tuned variants under their agents' names (``fsmc`` -> ``fsmc-tuned``'s), or None
     unless every agent of Table I (and the sgn law) has one."""
-    from baselines.tuned import tuned_name
+    from wmr_baselines.tuned import tuned_name
 
     agents = [*TABLE_I, SIGN_LAW]
     if not all(tuned_name(agent) in metrics for agent in agents):
@@ -158,7 +159,7 @@ def differences(metrics: dict[str, dict[str, Any]]) -> list[str]:
 
 def run_paper(out: Path, plots: bool = True, stream: TextIO | None = None) -> dict[str, Any]:
     """Run, write paper.md, paper.json (and the plots) under ``out``, print the table and the claims."""
-    import baselines.flatness
+    import wmr_baselines.flatness
 
     stream = stream or sys.stdout
     config = WMRConfig()
@@ -172,7 +173,7 @@ def run_paper(out: Path, plots: bool = True, stream: TextIO | None = None) -> di
     tuned = tuned_metrics(metrics)
     tuned_rows = table_rows(tuned)[1] if tuned is not None else []
     changes = claim_changes(checked, claims(tuned)) if tuned is not None else []
-    listed = assumptions(config, baselines.flatness.V_MIN)
+    listed = assumptions(config, wmr_baselines.flatness.V_MIN)
     notes = differences(metrics)
     figures = write_figures(out, episodes) if plots else []
     document = {

@@ -77,8 +77,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def train_weight(args: argparse.Namespace, weight: float) -> Path:
     """The selected model of the run at effort weight ``weight``, trained unless already there."""
-    from train.cli import main as train_main
-    from train.model_store import CARD
+    from wmr_train.cli import main as train_main
+    from wmr_train.model_store import CARD
 
     run = args.out / f"{SWEPT}={weight:g}"
     model = run / "ppo"
@@ -104,11 +104,10 @@ def train_weight(args: argparse.Namespace, weight: float) -> Path:
 def compare(models: dict[str, Path], seeds: list[int]) -> list[dict[str, Any]]:
     """Ranking entries (mean and CI of every metric) of the registered agents and ``models`` on ``seeds``."""
     import torch
-
-    from train.agent import LearnedAgent
+    from wmr_train.agent import LearnedAgent
 
     torch.set_num_threads(1)
-    from baselines import make_agent
+    from wmr_baselines import make_agent
 
     agents, _ = build_agents(None, dt=0.01)
     for name, path in models.items():

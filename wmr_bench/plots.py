@@ -29,7 +29,7 @@ PATH_MARGIN = 1.5
 
 def colours(agents: Sequence[str]) -> dict[str, Any]:
     """One colour per agent, the same in every figure of a run; a tuned variant (``fsmc-tuned``) takes its agent's."""
-    from baselines.tuned import SUFFIX
+    from wmr_baselines.tuned import SUFFIX
 
     palette = [f"C{i}" for i in range(10)]
     bases = [agent for agent in agents if SUFFIX not in agent or agent.split(SUFFIX)[0] not in agents]
@@ -134,7 +134,7 @@ def metric_against_level(ranking: Mapping[str, Sequence[dict[str, Any]]], sweep:
 def performance_profiles(statistics: Mapping[str, Any], title: str, path: Path, colour: Mapping[str, Any]) -> Path:
     """rliable's score distributions (:mod:`wmr_bench.statistics`): fraction of runs x episodes with IAE < tau
     against tau (log), a line per agent, the learned agents' 95% bootstrap band shaded and their lines thicker."""
-    from baselines.tuned import SUFFIX
+    from wmr_baselines.tuned import SUFFIX
 
     figure = Figure(figsize=(7.5, 4.8), dpi=DPI, layout="constrained")
     axes = figure.subplots()

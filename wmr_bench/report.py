@@ -113,7 +113,7 @@ def sweep_cells(ranking: dict[str, list[dict[str, Any]]], sweep: dict[float, str
 def tuned_cells(entries: Sequence[dict[str, Any]], tuned: Collection[str]) -> tuple[list[str], list[list[str]]]:
     """Each classical agent with a tuned variant in ``entries`` (one condition's ranking): IAE and P_avg with the
     default (paper) gains and with the tuned gains, the IAE ratio tuned / default, and both ranks."""
-    from baselines.tuned import tuned_name
+    from wmr_baselines.tuned import tuned_name
 
     by_agent = {entry["agent"]: entry for entry in entries}
     header = ["agent", "IAE default gains", "IAE tuned", "tuned/default", "P_avg default", "P_avg tuned", "rank default", "rank tuned"]
