@@ -101,6 +101,15 @@ def gain_defaults(name: str) -> dict[str, float | None]:
     return {key: p.default for key, p in parameters(name).items() if key not in SETTINGS}
 
 
+def check_agent_period(name: str, agent: Any, dt: float) -> None:
+    """ValueError if ``agent`` (any agent with a ``dt``: classical or learned) assumes a control period other
+    than the env's ``dt``: its law would integrate and differentiate with the wrong period, silently."""
+    assumed = getattr(agent, "dt", None)
+    if assumed is not None and assumed != dt:
+        raise ValueError(f"agent {name!r} assumes a control period of {assumed} s but the env's is {dt} s; "
+                         f"build it for the env: make_agent({name!r}, env=env)")  # fmt: skip
+
+
 def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
     """The agent ``name`` (a key of :data:`AGENTS`, or a tuned name of :func:`wmr_baselines.tuned.tuned_agents`)
     with ``gains`` overriding its defaults.

@@ -51,6 +51,7 @@ the pose, never the measured ground velocity that FSMC and ``bsmc`` use.
 from __future__ import annotations
 
 import numpy as np
+
 from wmr_baselines.base import Agent, check_gain
 from wmr_baselines.robot_frame import robot_frame
 

@@ -16,6 +16,7 @@ B_rob^-1, the dynamic extension and the v = 0 guard: :mod:`wmr_baselines.flatnes
 from __future__ import annotations
 
 import numpy as np
+
 from wmr_baselines.base import check_gain
 from wmr_baselines.flatness import V_MIN, FlatnessAgent
 

@@ -40,8 +40,8 @@ Decisions where the paper is silent:
 from __future__ import annotations
 
 import numpy as np
-from wmr_baselines.base import Agent
 
+from wmr_baselines.base import Agent
 from wmr_gym.observation import Obs
 from wmr_gym.validation import check_real
 

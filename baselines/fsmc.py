@@ -23,6 +23,7 @@ velocity error: :mod:`wmr_baselines.flatness`.
 from __future__ import annotations
 
 import numpy as np
+
 from wmr_baselines.base import check_gain
 from wmr_baselines.flatness import V_MIN, FlatnessAgent
 

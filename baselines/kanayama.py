@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from wmr_baselines.base import Agent, check_gain
 from wmr_baselines.robot_frame import robot_frame
 

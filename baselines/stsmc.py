@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from wmr_baselines.base import check_gain
 from wmr_baselines.flatness import V_MIN, FlatnessAgent
 from wmr_baselines.fsmc import sliding_surface

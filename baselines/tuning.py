@@ -41,10 +41,10 @@ from typing import Any, Protocol
 
 import gymnasium
 import numpy as np
-from wmr_baselines import CLASSICAL, gain_defaults, make_agent
-from wmr_baselines.tuned import FORMAT, VERSION, tuned_name
 
 import wmr_gym
+from wmr_baselines import CLASSICAL, check_agent_period, gain_defaults, make_agent
+from wmr_baselines.tuned import FORMAT, VERSION, tuned_name
 from wmr_gym.atomic import write_text
 from wmr_gym.metrics import EpisodeTrace, episode_metrics
 
@@ -119,6 +119,7 @@ def rollout(agent: Any, num_envs: int = 1, seed: int = 0, options: dict[str, Any
     """Run ``agent`` for one episode on each of ``num_envs`` robots (robot i seeded seed + i) of the native vector env."""
     env = gymnasium.make_vec(wmr_gym.ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point", **env_kwargs)
     steps = env.unwrapped.config.max_episode_steps
+    check_agent_period(getattr(agent, "name", type(agent).__name__), agent, env.unwrapped.config.dt)
     obs, info = env.reset(seed=seed, options=options)
     initial_error = info["position_error"]
     errors, rewards, actions = np.zeros((steps, num_envs, 2)), np.zeros((steps, num_envs)), [info["applied_action"]]
@@ -379,9 +380,9 @@ def tune(settings: TuneSettings, engine: Engine, progress: Callable[[str], None]
     """Run every objective's study of ``settings`` on ``engine``; write, for the ``iae`` objective, each lambda's
     tuned-gains file ``<out>/<agent>/<name>.json``. Returns the documents (with ``path``)."""
     from optuna.trial import TrialState
-    from wmr_train.card import fingerprint  # no torch
 
     from wmr_gym import provenance
+    from wmr_train.card import fingerprint  # no torch
 
     directory = settings.directory
     storage = directory / "study.journal"

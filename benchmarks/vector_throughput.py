@@ -21,11 +21,11 @@ import tracemalloc
 import gymnasium as gym
 import numpy as np
 import torch
-import wmr_baselines
 from gymnasium.envs.classic_control.cartpole import CartPoleVectorEnv
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 
+import wmr_baselines
 import wmr_gym  # noqa: F401
 from wmr_gym.sb3 import make_sb3_vec_env
 from wmr_gym.vector_env import WMRSlipVectorEnv

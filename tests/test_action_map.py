@@ -10,7 +10,13 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
+
+import wmr_gym
 from wmr_baselines import make_agent
+from wmr_gym import SCENARIOS
+from wmr_gym.metrics import average_power_terms
+from wmr_gym.observation import Obs
+from wmr_gym.sb3 import make_sb3_vec_env
 from wmr_train.action_map import (
     AccelerationAction,
     AccelerationMap,
@@ -22,12 +28,6 @@ from wmr_train.action_map import (
 from wmr_train.agent import LearnedAgent
 from wmr_train.card import ModelFileError
 from wmr_train.cli import main
-
-import wmr_gym
-from wmr_gym import SCENARIOS
-from wmr_gym.metrics import average_power_terms
-from wmr_gym.observation import Obs
-from wmr_gym.sb3 import make_sb3_vec_env
 
 FAST = ["--n-envs", "4", "--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar"]
 

@@ -15,11 +15,11 @@ import pytest
 from scipy.linalg import expm
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
+
+import wmr_gym
 from wmr_baselines import AGENTS, FSMC, make_agent
 from wmr_baselines.flatness import V_MIN, invert_b_rob
 from wmr_baselines.tuning import rollout
-
-import wmr_gym
 from wmr_gym.observation import OBS_DIM, Obs
 
 CLASSICAL = [name for name in AGENTS if name not in ("ppo", "residual-stsmc")]
@@ -485,3 +485,14 @@ def test_an_agent_built_for_an_env_takes_its_period():
         make_agent("fsmc", env=env, dt=0.01)
     with pytest.raises(ValueError, match="env must be a WMRSlip-v0 environment"):
         make_agent("fsmc", env=gymnasium.make("Pendulum-v1"))
+
+
+def test_the_benchmark_and_the_tuning_rollouts_refuse_an_agent_with_another_period():
+    from wmr_baselines.tuning import rollout
+    from wmr_bench.episodes import Condition, run_condition
+
+    with pytest.raises(ValueError, match=r"agent 'fsmc' assumes a control period of 0.01 s but the env's is 0.02 s"):
+        rollout(FSMC(), scenario="paper", dt=0.02)
+    assert rollout(FSMC(dt=0.02), scenario="paper", dt=0.02, max_episode_steps=5).env_steps == 5
+    with pytest.raises(ValueError, match=r"agent 'slow' assumes a control period of 0.02 s but the env's is 0.01 s"):
+        run_condition({"fsmc": FSMC(), "slow": FSMC(dt=0.02)}, Condition("nominal"), [None])

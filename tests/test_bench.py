@@ -18,8 +18,8 @@ from pathlib import Path
 import gymnasium
 import numpy as np
 import pytest
-import wmr_baselines
 
+import wmr_baselines
 from wmr_bench import bench, choices
 from wmr_bench.cli import main
 from wmr_bench.episodes import Condition, run_condition

@@ -7,10 +7,10 @@ import pytest
 import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
-from wmr_train.action_scaling import VecRescaledAction
-from wmr_train.caps import CAPSPPO, caps_terms
 
 from wmr_gym.sb3 import make_sb3_vec_env
+from wmr_train.action_scaling import VecRescaledAction
+from wmr_train.caps import CAPSPPO, caps_terms
 
 
 def test_caps_terms_on_a_linear_policy() -> None:

@@ -26,8 +26,8 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from wmr_baselines import AGENTS, LEARNED, make_agent
 
+from wmr_baselines import AGENTS, LEARNED, make_agent
 from wmr_gym import OBS_DIM, SCENARIOS
 from wmr_gym.env import WMRSlipEnv
 from wmr_gym.trajectories import TRAJECTORIES

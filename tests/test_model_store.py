@@ -16,13 +16,13 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+
+import wmr_gym
 from wmr_baselines import make_agent
+from wmr_bench.cli import main as wmr
 from wmr_train.agent import SHIPPED_MODEL, LearnedAgent
 from wmr_train.card import ModelFileError
 from wmr_train.model_store import CARD, read_model, sha256
-
-import wmr_gym
-from wmr_bench.cli import main as wmr
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -141,6 +141,7 @@ def test_the_converted_shipped_model_scores_as_before_the_conversion() -> None:
 
 def test_plain_sb3_evaluation_through_the_documented_route_matches_the_agent() -> None:
     from stable_baselines3.common.evaluation import evaluate_policy
+
     from wmr_train.sb3_export import load_for_sb3
 
     model, venv = load_for_sb3(SHIPPED_MODEL, n_envs=2, seed=100_000)

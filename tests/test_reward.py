@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 import pytest
-from wmr_train.card import fingerprint
 
 from wmr_gym.reward import RewardWeights
+from wmr_train.card import fingerprint
 
 
 def test_each_effort_shape_against_its_formula() -> None:

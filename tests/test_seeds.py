@@ -8,6 +8,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+
 from wmr_train.cli import main
 from wmr_train.model_store import CARD, read_model
 from wmr_train.seeds import SUMMARY, parse_seeds, seed_argv, seed_state

@@ -10,15 +10,15 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
+
+import wmr_gym
+from wmr_gym.observation import Obs
 from wmr_train import hyperparams
 from wmr_train.action_scaling import RescaledAction, action_scale, to_env_units
 from wmr_train.agent import LearnedAgent, shipped_model_available
 from wmr_train.card import ModelFileError, fingerprint
 from wmr_train.cli import main
 from wmr_train.model_store import CARD, read_model, sha256
-
-import wmr_gym
-from wmr_gym.observation import Obs
 
 STEPS = 2048
 FAST = ["--n-envs", "8", "--eval-freq", "1024", "--eval-episodes", "2", "--checkpoint-freq", "1024", "--no-progress-bar"]
@@ -199,9 +199,8 @@ def test_shipped_model_loads_when_present() -> None:
 
 def test_native_and_dummy_vec_envs_see_the_same_shaped_episodes() -> None:
     """The VecEnv forms of the YAML's wrappers act as the single-env forms (rescaled actions, bonus)."""
-    from wmr_train.cli import make_env
-
     from wmr_gym.sb3 import make_sb3_vec_env
+    from wmr_train.cli import make_env
 
     params = hyperparams.load()
     native, dummy = make_env("native", 3, 11, params), make_env("dummy", 3, 11, params)

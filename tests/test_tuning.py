@@ -8,11 +8,11 @@ import json
 import math
 
 import pytest
+
 import wmr_baselines
 from wmr_baselines import CLASSICAL, make_agent
 from wmr_baselines.tuned import TUNED_DIR, read_tuned, shipped_names, tuned_agents, tuned_name
 from wmr_baselines.tuning import GRIDS, TUNING_SEED, Objective, TuneSettings, evaluate_gains, open_study, run_study, search_space, tune
-
 from wmr_bench.engine import SerialEngine
 
 

@@ -26,9 +26,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from wmr_train.card import ModelFileError
 
 from wmr_gym.observation import OBS_DIM, checked_observations
+from wmr_train.card import ModelFileError
 
 SHIPPED_MODEL = Path(__file__).with_name("models") / "ppo"
 RESIDUAL_STSMC_MODEL = SHIPPED_MODEL.with_name("residual-stsmc")

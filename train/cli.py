@@ -38,6 +38,10 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
+
+import wmr_gym
+from wmr_gym.atomic import replace_directory_atomically
+from wmr_gym.provenance import git_commit
 from wmr_train import hyperparams
 from wmr_train.action_map import VEC_FORMS, action_map_of
 from wmr_train.action_scaling import RescaledAction, VecRescaledAction
@@ -45,10 +49,6 @@ from wmr_train.card import CARD_VERSION, ModelFileError, fingerprint, layout, li
 from wmr_train.evaluation import BEST_MODEL, Checkpoints, HeldOutEvaluation
 from wmr_train.model_store import POLICY, read_model, rewrite_card, save_model
 from wmr_train.shaping import SurvivalBonus, VecSurvivalBonus
-
-import wmr_gym
-from wmr_gym.atomic import replace_directory_atomically
-from wmr_gym.provenance import git_commit
 
 TRAINING_SEEDS = 2_000_000
 EVALUATION_SEEDS = 1_000_000

@@ -8,6 +8,7 @@ from typing import Any
 
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecEnv
+
 from wmr_train.model_store import save_model
 
 BEST_MODEL = "best_model"

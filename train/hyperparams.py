@@ -29,6 +29,7 @@ from typing import Any
 import yaml
 from stable_baselines3.common.utils import LinearSchedule
 from torch import nn
+
 from wmr_train.card import current_name
 
 DEFAULT_FILE = Path(__file__).with_name("ppo.yml")

@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+
 from wmr_train.card import CARD_VERSION, ModelFileError, fingerprint, layout, library_versions
 from wmr_train.model_store import ALGORITHMS, Normalization, algorithm_class, sha256, write_model
 
@@ -144,6 +145,7 @@ def _zoo_action_scale(wrappers: Any) -> list[float] | None:
         name, kwargs = next(iter(item.items())) if isinstance(item, dict) else (item, {})
         if name == RESCALE_WRAPPER:
             from gymnasium import make
+
             from wmr_train.action_scaling import action_scale
 
             scale = action_scale(make("WMRSlip-v0").action_space, **(kwargs or {})).tolist()

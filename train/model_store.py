@@ -36,10 +36,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from wmr_train.card import ModelFileError, check_card, current_name
 
 from wmr_gym.atomic import replace_directory_atomically
 from wmr_gym.observation import OBS_DIM
+from wmr_train.card import ModelFileError, check_card, current_name
 
 FORMAT = "wmr-model/1"
 CARD, POLICY, OPTIMIZER, NORMALIZATION = "card.json", "policy.pt", "optimizer.pt", "normalization.json"

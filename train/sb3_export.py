@@ -30,9 +30,9 @@ from wmr_train.model_store import read_model
 def load_for_sb3(directory: str | Path, n_envs: int = 1, seed: int | None = None, device: str = "cpu") -> tuple[Any, Any]:
     """(SB3 algorithm, SB3 VecEnv) for the stored model at ``directory``; robot i seeded ``seed + i``."""
     from stable_baselines3.common.vec_env import VecNormalize
-    from wmr_train.action_scaling import VecRescaledAction
 
     from wmr_gym.sb3 import make_sb3_vec_env
+    from wmr_train.action_scaling import VecRescaledAction
 
     stored = read_model(directory)
     venv = make_sb3_vec_env(n_envs, seed=seed, **stored.card["env_kwargs"])

@@ -25,9 +25,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from wmr_train import hyperparams
-
 from wmr_gym.atomic import write_text
+from wmr_train import hyperparams
 
 SUMMARY = "seeds.json"
 _CHECKPOINT = re.compile(r"^ppo_(\d+)_steps$")

@@ -33,8 +33,8 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from tqdm import tqdm
-from wmr_baselines import LEARNED
 
+from wmr_baselines import LEARNED
 from wmr_bench import report
 from wmr_bench.choices import DEFAULT_SCENARIOS, Runs, UsageError, build_agents, check_result_set_folder, training_seed, tuned_companions
 from wmr_bench.episodes import Condition, Episode, run_condition

@@ -16,7 +16,6 @@ from pathlib import Path
 from typing import Any
 
 from wmr_baselines import LEARNED
-
 from wmr_gym import SCENARIOS
 
 DEFAULT_SCENARIOS = ("paper", "nominal", "random")

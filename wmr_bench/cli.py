@@ -75,7 +75,6 @@ def add_engine_arguments(command: argparse.ArgumentParser, default: str = "local
 def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
     from wmr_baselines import CLASSICAL
     from wmr_baselines.tuning import TuneSettings, tune
-
     from wmr_bench.engine import make_engine
 
     names = list(CLASSICAL) if args.names == "all" else split_names(args.names, "NAMES")

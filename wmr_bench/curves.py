@@ -58,6 +58,7 @@ def wall_seconds(run: Path, steps: Sequence[int]) -> np.ndarray:
 def evaluate(runs: Sequence[Path], seeds: list[int]) -> dict[str, Any]:
     """Every checkpoint's and each reference agent's ranking entry on ``seeds``."""
     import torch
+
     from wmr_baselines import make_agent
     from wmr_train.agent import LearnedAgent
 

@@ -25,6 +25,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
+from wmr_baselines import check_agent_period
 from wmr_gym import ENV_ID
 from wmr_gym.metrics import EpisodeTrace, episode_metrics
 
@@ -134,6 +135,8 @@ def _run_chunk(agents: Mapping[str, Any], condition: Condition, seeds: Sequence[
     n = len(names) * count
     env = gymnasium.make_vec(condition.env_id, num_envs=n, vectorization_mode="vector_entry_point", **condition.env_kwargs)
     horizon, dt = env.unwrapped.config.max_episode_steps, env.unwrapped.config.dt
+    for name, agent in agents.items():
+        check_agent_period(name, agent, dt)
     observation, info = env.reset(seed=[seeds[j] for _ in names for j in range(count)])
     series_rows = np.array([a * count + j for a in range(len(names)) for j in range(kept)], dtype=int)
     record = {key: np.empty((n, horizon + 1, *info[key].shape[1:])) for key in METRIC_INPUTS}

@@ -104,6 +104,7 @@ def train_weight(args: argparse.Namespace, weight: float) -> Path:
 def compare(models: dict[str, Path], seeds: list[int]) -> list[dict[str, Any]]:
     """Ranking entries (mean and CI of every metric) of the registered agents and ``models`` on ``seeds``."""
     import torch
+
     from wmr_train.agent import LearnedAgent
 
     torch.set_num_threads(1)
