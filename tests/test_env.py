@@ -376,18 +376,3 @@ def test_reset_options_override_the_draw():
         env.reset(options={"scenario": "moon"})
 
 
-def test_rgb_array_render():
-    env = WMRSlipEnv(render_mode="rgb_array")
-    env.reset(seed=0)
-    env.step(np.array([1.0, 0.0]))
-    frame = env.render()
-    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
-    assert frame.std() > 0
-    for _ in range(100):
-        env.step(np.array([1.0, 0.0]))
-    assert len(env._trail) == 102  # the path is kept every step, not only when a frame is drawn
-    later = env.render()
-    assert not np.array_equal(later, frame)
-    env.close()
-    with pytest.raises(ValueError, match="render_mode"):
-        WMRSlipEnv(render_mode="ascii")

@@ -12,9 +12,10 @@ import pytest
 import yaml
 
 import wmr_gym
+from wmr_gym.actions import to_physical
 from wmr_gym.observation import Obs
 from wmr_train import hyperparams
-from wmr_train.action_scaling import RescaledAction, action_scale, to_env_units
+from wmr_train.action_scaling import RescaledAction, action_scale
 from wmr_train.agent import LearnedAgent, shipped_model_available
 from wmr_train.card import ModelFileError, fingerprint
 from wmr_train.cli import main
@@ -85,7 +86,7 @@ def test_loaded_agent_acts_in_env_units_on_raw_observations(run: Path) -> None:
     normalized = reference.normalize_obs(batch)
     assert np.array_equal(agent.normalization.normalize(batch), normalized)
     raw_policy, _ = agent.policy.predict(normalized, deterministic=True)
-    assert np.allclose(actions, to_env_units(raw_policy, np.array(agent.card["action_map"]["scale"])), atol=1e-6)
+    assert np.allclose(actions, to_physical(raw_policy, np.array(agent.card["action_map"]["scale"])), atol=1e-6)
     for _ in range(5):
         observation, _, terminated, truncated, _ = env.step(agent.predict(observation)[0])
         assert np.isfinite(observation).all()
@@ -108,6 +109,7 @@ def test_changed_env_defaults_change_the_fingerprint() -> None:
     assert fingerprint({}) != fingerprint({"reward": {"error_scale": 0.3}})
     assert fingerprint({}) == fingerprint({"latency": 0, "actuator_lag": 0.0})  # stressors off: the env of before them
     assert fingerprint({}) != fingerprint({"latency": 1}) != fingerprint({"position_noise": 0.01})
+    assert fingerprint({}) == fingerprint({"action_scale": "physical"}) != fingerprint({"action_scale": "normalized"})
 
 
 def test_missing_changed_or_corrupt_files_give_a_clear_error(run: Path, tmp_path: Path) -> None:
@@ -214,7 +216,7 @@ def test_native_and_dummy_vec_envs_see_the_same_shaped_episodes() -> None:
     for _ in range(20):
         action = rng.uniform(-0.3, 0.3, size=(3, 2)).astype(np.float32)
         (obs_n, reward_n, done_n, _), (obs_d, reward_d, done_d, _) = native.step(action), dummy.step(action)
-        obs_p, reward_p, _, _ = plain.step(to_env_units(action, scale))
+        obs_p, reward_p, _, _ = plain.step(to_physical(action, scale))
         assert np.allclose(obs_n, obs_d, atol=1e-5) and np.allclose(reward_n, reward_d, atol=1e-5)
         assert np.allclose(obs_n, obs_p, atol=1e-6) and np.allclose(reward_n, reward_p + shaping_kwargs["bonus"], atol=1e-6)
         assert not done_n.any() and not done_d.any()
@@ -252,3 +254,28 @@ def test_training_runs_with_the_default_progress_bar(tmp_path: Path, capsys) -> 
     argv = ["--total-steps", "256", "--n-envs", "2", "--eval-freq", "0", "--checkpoint-freq", "0", "--out", str(tmp_path)]
     assert main(argv) == 0
     assert (tmp_path / "ppo" / "card.json").is_file()
+
+
+def test_training_on_the_env_normalized_actions_equals_the_rescaling_wrapper(run: Path, tmp_path: Path) -> None:
+    """``env_kwargs: {action_scale: normalized}`` in place of RescaledAction at the env's bounds trains the same
+    weights bit for bit (one map, wmr_gym.actions.to_physical), and the card's action map is the same rescale."""
+    import torch
+
+    entry = yaml.safe_load(hyperparams.DEFAULT_FILE.read_text())
+    entry[wmr_gym.ENV_ID]["env_wrapper"] = [w for w in entry[wmr_gym.ENV_ID]["env_wrapper"] if "RescaledAction" not in next(iter(w))]
+    entry[wmr_gym.ENV_ID]["env_kwargs"]["action_scale"] = "normalized"
+    conf = tmp_path / "normalized.yml"
+    conf.write_text(yaml.safe_dump(entry))
+    out = tmp_path / "run"
+    assert main(["--conf-file", str(conf), "--total-steps", str(STEPS), "--out", str(out), *FAST]) == 0
+    weights = torch.load(out / "last_model" / "policy.pt", weights_only=True)
+    reference = torch.load(run / "last_model" / "policy.pt", weights_only=True)
+    assert all(torch.equal(reference[k], weights[k]) for k in reference)
+    card = read_model(out / "ppo").card
+    assert card["action_map"] == {"kind": "rescale", "scale": [6.0, 40.0]}
+    assert card["fingerprint"] != fingerprint({}) and card["fingerprint"] == fingerprint(card["env_kwargs"])
+    agent = LearnedAgent(model_path=out / "ppo")  # acts in physical units on the benchmark's env
+    assert agent.predict(np.zeros(len(Obs), dtype=np.float32))[0].shape == (2,)
+    entry[wmr_gym.ENV_ID]["env_wrapper"].insert(0, {"wmr_train.action_scaling.RescaledAction": {}})
+    conf.write_text(yaml.safe_dump(entry))
+    assert main(["--conf-file", str(conf), "--total-steps", "256", "--out", str(tmp_path / "twice"), *FAST]) == 2  # rescaled twice

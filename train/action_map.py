@@ -34,9 +34,9 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
+from wmr_gym.actions import NORMALIZED_ACTION_SPACE
 from wmr_gym.observation import Obs
 from wmr_gym.validation import check_number
-from wmr_train.action_scaling import NORMALIZED_ACTION_SPACE
 
 
 class ResidualMap:

@@ -1,4 +1,4 @@
-"""The policy's normalized action box [-1, 1]^2 and its map to the env's units (v [m/s], omega [rad/s]).
+"""Rescaling wrappers: a policy on [-1, 1]^2 acting on a physical WMRSlip-v0 env (v [m/s], omega [rad/s]).
 
 PPO's Gaussian policy starts at mean 0 with unit-scale noise and SB3 clips its samples to the
 action space, so the policy is given the box [-1, 1]^2 and the wrapper rescales linearly,
@@ -9,7 +9,9 @@ with ``max_speed`` and ``max_turn_rate`` defaulting to the env's own bounds (r *
 and r * wheel_speed_limit / b: 6 m/s and 40 rad/s). Smaller values give the policy a finer
 resolution of the commands it needs and tamer initial exploration; the env still applies its own
 clipping and wheel limits afterwards. The map is symmetric (the env's box is), so a = 0 is standing
-still.
+still. It is the env's own (:func:`wmr_gym.actions.to_physical`): at the env's bounds these wrappers
+act exactly as the env built with ``action_scale="normalized"``, which needs no wrapper; they remain
+for a scale below the bounds and for the configurations and model cards that name them.
 
 ``RescaledAction`` wraps a single env (usable as rl-zoo3's ``env_wrapper``); ``VecRescaledAction``
 wraps an SB3 VecEnv (the native vector env adapter); ``wmr_train.agent.LearnedAgent`` applies the same map.
@@ -25,7 +27,7 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
-NORMALIZED_ACTION_SPACE = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+from wmr_gym.actions import NORMALIZED_ACTION_SPACE, to_physical
 
 
 def action_scale(env_action_space: spaces.Box, max_speed: float | None = None, max_turn_rate: float | None = None) -> np.ndarray:
@@ -46,11 +48,6 @@ def action_scale(env_action_space: spaces.Box, max_speed: float | None = None, m
     return scale
 
 
-def to_env_units(normalized_action: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """(..., 2) actions in [-1, 1] (clipped there first) -> (v, omega) in env units, float32."""
-    return (np.clip(normalized_action, -1.0, 1.0) * scale).astype(np.float32)
-
-
 class RescaledAction(gym.ActionWrapper):
     """A WMRSlip-v0 env acting from [-1, 1]^2; see the module docstring for the map."""
 
@@ -60,7 +57,7 @@ class RescaledAction(gym.ActionWrapper):
         self.action_space = NORMALIZED_ACTION_SPACE
 
     def action(self, action: Any) -> np.ndarray:
-        return to_env_units(np.asarray(action, dtype=np.float64), self.scale)
+        return to_physical(np.asarray(action, dtype=np.float64), self.scale)
 
 
 class VecRescaledAction(VecEnvWrapper):
@@ -71,7 +68,7 @@ class VecRescaledAction(VecEnvWrapper):
         super().__init__(venv, action_space=NORMALIZED_ACTION_SPACE)
 
     def step_async(self, actions: np.ndarray) -> None:
-        self.venv.step_async(to_env_units(np.asarray(actions, dtype=np.float64), self.scale))
+        self.venv.step_async(to_physical(np.asarray(actions, dtype=np.float64), self.scale))
 
     def step_wait(self):
         return self.venv.step_wait()

@@ -8,7 +8,8 @@ applies the observation statistics stored with the model, runs the policy, and m
 kind         env action
 ============ =================================================================================
 ``identity`` the policy's action as it is (a policy trained on the env's own action box)
-``rescale``  ``scale * clip(a, -1, 1)`` (:mod:`wmr_train.action_scaling`, the YAML's RescaledAction)
+``rescale``  ``scale * clip(a, -1, 1)`` (:func:`wmr_gym.actions.to_physical`: the YAML's RescaledAction, or an env
+             trained with ``action_scale="normalized"``, whose scale is the env's bounds)
 ``residual`` a base agent's command plus ``bound * clip(a, -1, 1)`` (:mod:`wmr_train.action_map`);
              the base's state is carried, and the policy may also see the base's command
 ``acceleration`` u = (v', omega) commanded, v integrated by eq. 12 (:mod:`wmr_train.action_map`)
@@ -44,7 +45,7 @@ def shipped_model_available(name: str = "ppo") -> bool:
 
 def action_map(card: dict[str, Any]) -> Any:
     """The card's map from policy actions (n, 2) to env actions (n, 2) float32; ModelFileError if unknown."""
-    from wmr_train.action_scaling import to_env_units
+    from wmr_gym.actions import to_physical
 
     spec = card.get("action_map")
     kind = spec.get("kind") if isinstance(spec, dict) else None
@@ -54,7 +55,7 @@ def action_map(card: dict[str, Any]) -> Any:
         scale = np.asarray(spec.get("scale"), dtype=np.float64)
         if scale.shape != (2,) or not (np.isfinite(scale).all() and (scale > 0).all()):
             raise ModelFileError(f"action_map scale must be two positive numbers, got {spec.get('scale')!r}")
-        return lambda action: to_env_units(action, scale)
+        return lambda action: to_physical(action, scale)
     raise ModelFileError(f"action_map {spec!r} is not one of: identity, rescale (with a scale), residual, acceleration")
 
 

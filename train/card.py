@@ -34,9 +34,10 @@ def layout() -> list[str]:
     return [entry.name for entry in sorted(Obs, key=int)]
 
 
-NEUTRAL_DEFAULTS = {("reward", "effort_shape"): "tanh"}
-"""Config fields added after models were shipped, at the default that reproduces the behaviour
-before them: hashed only when they differ from it, so an older model keeps its fingerprint."""
+NEUTRAL_DEFAULTS = {("reward", "effort_shape"): "tanh", ("action_scale",): "physical"}
+"""Config fields (their path in the config) added after models were shipped, at the default that
+reproduces the behaviour before them: hashed only when they differ from it, so an older model keeps
+its fingerprint."""
 HASHED_ACTION_MAPS = ("residual", "acceleration")
 """Action map kinds (:mod:`wmr_train.action_map`) the fingerprint covers: what the policy's action and
 input mean (the base agent and its gains, the bound, the command's units)."""
@@ -48,9 +49,12 @@ def fingerprint(env_kwargs: dict[str, Any], action_map: dict[str, Any] | None = 
     agent, the acceleration command)."""
     built = WMRConfig.from_kwargs(**dict(env_kwargs))
     config = dataclasses.asdict(built)
-    for (group, name), neutral in NEUTRAL_DEFAULTS.items():
-        if config[group][name] == neutral:
-            del config[group][name]
+    for (*groups, name), neutral in NEUTRAL_DEFAULTS.items():
+        parent = config
+        for group in groups:
+            parent = parent[group]
+        if parent[name] == neutral:
+            del parent[name]
     if not built.stressors.active:
         del config["stressors"]
     hashed: dict[str, Any] = {"config": config, "observation": layout()}

@@ -41,7 +41,9 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 import wmr_gym
 from wmr_gym.atomic import replace_directory_atomically
+from wmr_gym.env import action_scale_of
 from wmr_gym.provenance import git_commit
+from wmr_gym.scenarios import WMRConfig
 from wmr_train import hyperparams
 from wmr_train.action_map import VEC_FORMS, action_map_of
 from wmr_train.action_scaling import RescaledAction, VecRescaledAction
@@ -134,7 +136,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
 
     env = make_env(args.vec_env, n_envs, TRAINING_SEEDS + args.seed, params)
     mapped = action_map_of(env)
-    action_map = {"kind": "rescale", "scale": [float(s) for s in _action_scale(env)]} if mapped is None else mapped.describe()
+    action_map = {"kind": "rescale", "scale": [float(s) for s in _action_scale(env, params)]} if mapped is None else mapped.describe()
     env = VecNormalize(env, **params.normalize_kwargs)
     try:
         model = _algorithm(args.algo)(env=env, seed=args.seed, device=args.device, verbose=int(args.verbose), **params.ppo_kwargs)
@@ -226,8 +228,14 @@ def make_env(kind: str, n_envs: int, seed: int, params: hyperparams.Hyperparamet
     return venv
 
 
-def _action_scale(env: VecEnv) -> np.ndarray:
-    """The (max_speed, max_turn_rate) the policy's [-1, 1] actions are multiplied by."""
+def _action_scale(env: VecEnv, params: hyperparams.Hyperparameters) -> np.ndarray:
+    """The (max_speed, max_turn_rate) the policy's [-1, 1] actions are multiplied by: the YAML's
+    RescaledAction's, or the env's bounds when its ``env_kwargs`` give ``action_scale: normalized``."""
+    scale = action_scale_of(WMRConfig.from_kwargs(**params.env_kwargs))
+    if scale is not None:
+        if any(wrapper is RescaledAction for wrapper, _ in params.wrappers):
+            raise ValueError("env_kwargs action_scale 'normalized' and a RescaledAction env_wrapper would rescale twice; keep one")
+        return scale
     while not isinstance(env, VecRescaledAction):
         if isinstance(env, VecNormalize) or hasattr(env, "venv"):
             env = env.venv

@@ -186,7 +186,7 @@ def _vec_normalize(path: Path) -> Normalization:
 def _action_map(policy_space: Any, env_kwargs: dict[str, Any], given: str | None, configured: Any) -> dict[str, Any]:
     from gymnasium import make
 
-    env_space = make("WMRSlip-v0", **env_kwargs).action_space
+    env_space = make("WMRSlip-v0", **{**env_kwargs, "action_scale": "physical"}).action_space  # what the agent must output
     if given is not None:
         try:
             scale = [float(part) for part in given.split(",")]

@@ -9,22 +9,35 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from wmr_gym.actions import normalized_action_space, physical_action_space, to_physical
+from wmr_gym.bounds import observation_bounds
 from wmr_gym.numerics import single_robot
-from wmr_gym.observation import observation_bounds
-from wmr_gym.scenarios import WMRConfig, check_reset_options, draw_episodes
+from wmr_gym.rendering import Scene, default_render_every, rendered
+from wmr_gym.scenarios import MAX_EPISODE_STEPS_LIMIT, WMRConfig, check_reset_options, draw_episodes
 from wmr_gym.simulation import ANCHOR_PERIOD, Feedback, advance, as_float32, disturbance_now, feedback, initial_state, sinusoids_at
 from wmr_gym.validation import check_choice, check_integer, check_real_array
 
 
 def action_space_for(config: WMRConfig) -> spaces.Box:
-    geometry = config.geometry
-    high = np.array([geometry.max_speed, geometry.max_turn_rate], dtype=np.float32)
-    return spaces.Box(-high, high, dtype=np.float32)
+    """The env's action box: physical, or [-1, 1]^2 with ``action_scale="normalized"`` (:mod:`wmr_gym.actions`)."""
+    return normalized_action_space() if config.action_scale == "normalized" else physical_action_space(config.geometry)
+
+
+def action_scale_of(config: WMRConfig) -> np.ndarray | None:
+    """(max_speed, max_turn_rate) that a normalized action is multiplied by, or None for physical actions."""
+    return physical_action_space(config.geometry).high.astype(np.float64) if config.action_scale == "normalized" else None
 
 
 def observation_space_for(config: WMRConfig) -> spaces.Box:
-    low, high = observation_bounds(config.geometry.max_speed, config.geometry.max_turn_rate)
+    low, high = observation_bounds(config)
     return spaces.Box(low, high, dtype=np.float32)
+
+
+def render_every_for(config: WMRConfig, render_every: Any) -> int:
+    """The checked ``render_every`` argument (None: :func:`wmr_gym.rendering.default_render_every`)."""
+    if render_every is None:
+        return default_render_every(config.dt)
+    return check_integer("render_every", render_every, 1, MAX_EPISODE_STEPS_LIMIT)
 
 
 class WMRSlipEnv(gym.Env):
@@ -53,7 +66,10 @@ class WMRSlipEnv(gym.Env):
     | 0   | forward speed v     | -6.0    | 6.0    | m/s   |
     | 1   | turn rate omega     | -40.0   | 40.0   | rad/s |
 
-    (bounds are r * wheel_speed_limit and r * wheel_speed_limit / b: the defaults shown.)
+    (bounds are r * wheel_speed_limit and r * wheel_speed_limit / b: the defaults shown.) With
+    ``action_scale="normalized"`` the box is [-1, 1]^2 and a maps linearly onto the one above,
+    (v, omega) = clip(a, -1, 1) * (max_speed, max_turn_rate) (:mod:`wmr_gym.actions`); the applied
+    values in ``info`` and the observation stay physical.
 
     ## Observation Space
 
@@ -61,17 +77,21 @@ class WMRSlipEnv(gym.Env):
     No absolute position and no disturbance value: the task is translation invariant, and the
     disturbance is what the controller must reject.
 
-    | Num | Observation                                  | Min  | Max  | Unit  |
-    |-----|----------------------------------------------|------|------|-------|
-    | 0-1 | position error e = p - p_r (world)           | -Inf | Inf  | m     |
-    | 2-3 | velocity error e' = p' - p_r', p' measured   | -Inf | Inf  | m/s   |
-    | 4-5 | cos(theta), sin(theta)                       | -1   | 1    |       |
-    | 6-7 | reference velocity p_r'                      | -Inf | Inf  | m/s   |
-    | 8-9 | reference acceleration p_r''                 | -Inf | Inf  | m/s^2 |
-    | 10  | applied v over the last step                 | -6   | 6    | m/s   |
-    | 11  | applied omega over the last step             | -40  | 40   | rad/s |
-    | 12-13 | robot-frame error (x_e, y_e) = R(th)^T (p_r - p) | -Inf | Inf | m |
-    | 14-15 | sin, cos of th_e = atan2(y_r', x_r') - theta  | -1   | 1    |       |
+    | Num | Observation                                  | Min    | Max   | Unit  |
+    |-----|----------------------------------------------|--------|-------|-------|
+    | 0-1 | position error e = p - p_r (world)           | -11.9  | 11.9  | m     |
+    | 2-3 | velocity error e' = p' - p_r', p' measured   | -136.3 | 136.3 | m/s   |
+    | 4-5 | cos(theta), sin(theta)                       | -1     | 1     |       |
+    | 6-7 | reference velocity p_r'                      | -2.1   | 2.1   | m/s   |
+    | 8-9 | reference acceleration p_r''                 | -4.5   | 4.5   | m/s^2 |
+    | 10  | applied v over the last step                 | -6     | 6     | m/s   |
+    | 11  | applied omega over the last step             | -40    | 40    | rad/s |
+    | 12-13 | robot-frame error (x_e, y_e) = R(th)^T (p_r - p) | -16.9 | 16.9 | m |
+    | 14-15 | sin, cos of th_e = atan2(y_r', x_r') - theta  | -1     | 1     |       |
+
+    The bounds (defaults shown) are suprema over every episode the arguments and reset options
+    allow (:mod:`wmr_gym.bounds`); the world-frame error is clipped at its bound, which no
+    observation within an episode reaches.
 
     The measured velocity p' is the robot's true x', y' of eq. 23 at the observation's time. With
     the stressors below on, position, heading and p' carry measurement noise and the applied
@@ -132,7 +152,9 @@ class WMRSlipEnv(gym.Env):
     | disturbance_ranges         | ``DisturbanceRanges()``                  | a dict of its fields (below)     |
     | reference_ranges           | ``ReferenceRanges()``                    | a dict of its fields (below)     |
     | reward                     | ``RewardWeights()``                      | a dict of its fields             |
+    | action_scale               | "physical"                               | "physical", "normalized"         |
     | render_mode                | None                                     | "rgb_array", "human"             |
+    | render_every               | round(1 / (25 dt)), at least 1 (4)       | integer in [1, 10^7]             |
 
     disturbance_ranges: max_slip_ratio [0, 1], max_angular_slip [0, 10] rad/s, max_wind_speed
     [0, 50] m/s, wind_frequency a range within [0.001, 100] rad/s. reference_ranges: speed within
@@ -167,24 +189,35 @@ class WMRSlipEnv(gym.Env):
 
     ``WMRSlipRealistic-v0`` is this env with all of them on (``wmr_gym.REALISTIC_STRESSORS``).
 
+    ## Rendering
+
+    ``rgb_array``: a (384, 512, 3) uint8 frame of the reference, the robot's last 1000 positions,
+    the robot, the wind and slip velocities, the time and the episode's slip, on metre axes
+    (:mod:`wmr_gym.rendering`); ``human``: the same in a matplotlib window. ``metadata["render_fps"]``
+    is 1 / dt, one frame per control period, so ``RecordVideo`` files play in real time; a new
+    picture is drawn every ``render_every`` periods and the last one returned in between.
+
     ## Version History
 
     * v0: initial version; the stressor arguments were added later, off by default, leaving
-      the default episodes unchanged.
+      the default episodes unchanged; then ``action_scale`` (default physical, unchanged), finite
+      observation bounds (the error clip changes no observation of an episode), ``render_every``
+      and ``render_fps`` = 1 / dt.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}  # per env: 1 / dt
 
-    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+    def __init__(self, render_mode: str | None = None, render_every: int | None = None, **kwargs: Any) -> None:
         self.config = WMRConfig.from_kwargs(**kwargs)
         if render_mode is not None:
             check_choice("render_mode", render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": 1.0 / self.config.dt}  # one frame per control period: real time
         self.action_space = action_space_for(self.config)
+        self._action_scale = action_scale_of(self.config)
         self.observation_space = observation_space_for(self.config)
         self._state = None
-        self._renderer = None
-        self._trail: list[tuple[float, float]] = []  # the travelled path, kept only when rendering
+        self._scene = None if render_mode is None else Scene(render_mode, self.config, render_every_for(self.config, render_every))
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         options = check_reset_options(self.config, options)  # before the generator moves
@@ -197,22 +230,22 @@ class WMRSlipEnv(gym.Env):
         state = single_robot(initial_state(self.config, start))
         self._state = replace(state, **sinusoids_at(self.config, self._reference, self._disturbance, state.t))
         result = feedback(self.config, self._state, self._reference, None, self._stressors)
-        if self.render_mode is not None:
-            self._trail = [(self._state.x, self._state.y)]
-        if self._renderer is not None:
-            self._renderer.reset(self._reference, self.config)
+        if self._scene is not None:
+            self._scene.start(self._reference, self._disturbance, self._state.x, self._state.y)
         return as_float32(result.terms), self._info(result)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
         if self._state is None:
             raise RuntimeError("call reset() before step()")
         v_cmd, omega_cmd = _checked_action(action)
+        if self._action_scale is not None:
+            v_cmd, omega_cmd = (float(u) for u in to_physical(np.array((v_cmd, omega_cmd)), self._action_scale))
         previous_v = self._state.v
         anchor = (self._state.steps + 1) % ANCHOR_PERIOD == 0
         self._state = advance(self.config, self._state, self._disturbance, self._reference, self._stressors, v_cmd, omega_cmd, anchor)
         result = feedback(self.config, self._state, self._reference, previous_v, self._stressors)
-        if self.render_mode is not None:
-            self._trail.append((self._state.x, self._state.y))
+        if self._scene is not None:
+            self._scene.moved(self._state.x, self._state.y)
             if self.render_mode == "human":
                 self.render()
         return as_float32(result.terms), result.reward, result.terminated, result.truncated, self._info(result)
@@ -233,22 +266,11 @@ class WMRSlipEnv(gym.Env):
         }
 
     def render(self) -> np.ndarray | None:
-        if self.render_mode is None:
-            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
-            return None
-        if self._state is None:
-            raise RuntimeError("call reset() before render()")
-        if self._renderer is None:
-            from wmr_gym.rendering import Renderer
-
-            self._renderer = Renderer(self.render_mode)
-            self._renderer.reset(self._reference, self.config)
-        return self._renderer.draw(self._state, self._disturbance, self._trail)
+        return rendered(self._scene, self._state)
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        if self._scene is not None:
+            self._scene.close()
 
 
 def make_env(**kwargs: Any) -> WMRSlipEnv:

@@ -59,16 +59,6 @@ def checked_observations(observation: object) -> tuple[np.ndarray, bool]:
     return np.clip(batch, -OBSERVATION_LIMIT, OBSERVATION_LIMIT), single
 
 
-def observation_bounds(max_speed: float, max_turn_rate: float) -> tuple[np.ndarray, np.ndarray]:
-    """(low, high) of the observation Box: unbounded but for the trigonometric and applied entries."""
-    high = np.full(OBS_DIM, np.inf, dtype=np.float32)
-    for unit in (Obs.COS_HEADING, Obs.SIN_HEADING, Obs.SIN_HEADING_ERROR, Obs.COS_HEADING_ERROR):
-        high[unit] = 1.0
-    high[Obs.APPLIED_SPEED] = max_speed
-    high[Obs.APPLIED_TURN_RATE] = max_turn_rate
-    return -high, high
-
-
 def observation_terms(
     error_x: Batch,
     error_y: Batch,

@@ -22,6 +22,8 @@ from typing import Any
 import numpy as np
 
 from wmr_gym import disturbances, stressors, trajectories
+from wmr_gym.actions import ACTION_SCALES
+from wmr_gym.bounds import ObservationLimits, observation_limits
 from wmr_gym.disturbances import ANGULAR_SLIP_LIMIT, MAX_DIFFICULTY, SLIP_RATIO_LIMIT, Disturbance, DisturbanceRanges
 from wmr_gym.dynamics import RobotGeometry
 from wmr_gym.reward import RewardWeights
@@ -75,6 +77,8 @@ class WMRConfig:
     :class:`~wmr_gym.stressors.StressorLevels`, all off by default; the environment takes each as an
     argument of its own (position_noise [m], heading_noise [rad], velocity_noise [m/s], latency
     [control periods], actuator_lag [s], model_mismatch [-]), or all as ``stressors={...}``.
+    action_scale: ``"physical"`` (v [m/s], omega [rad/s]) or ``"normalized"`` ([-1, 1]^2 mapped
+    linearly onto the physical box, :mod:`wmr_gym.actions`).
 
     Limits (:data:`LIMITS`; beyond them the physics leaves any robot's scale, and the extremes that
     overflowed float arithmetic are out of reach): difficulty in [0, 10], dt in [1e-4, 1] s,
@@ -99,6 +103,7 @@ class WMRConfig:
     reference_ranges: ReferenceRanges = field(default_factory=ReferenceRanges)
     reward: RewardWeights = field(default_factory=RewardWeights)
     stressors: StressorLevels = field(default_factory=StressorLevels)
+    action_scale: str = "physical"
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> WMRConfig:
@@ -129,6 +134,7 @@ class WMRConfig:
         """Check every field (ValueError naming it and its accepted values) and store numbers as
         Python floats and ints, whatever numeric type they came as (the single env computes on floats)."""
         check_choice("scenario", self.scenario, SCENARIOS)
+        check_choice("action_scale", self.action_scale, ACTION_SCALES)
         if not isinstance(self.trajectories, tuple) or not self.trajectories:
             raise ArgumentTypeError(f"trajectories must be a non-empty sequence of names from {TRAJECTORIES}, got {self.trajectories!r}")
         for name in self.trajectories:
@@ -154,6 +160,11 @@ class WMRConfig:
     @cached_property
     def geometry(self) -> RobotGeometry:
         return RobotGeometry(self.r, self.b, self.wheel_speed_limit)
+
+    @cached_property
+    def observation_limits(self) -> ObservationLimits:
+        """Bounds of the observation entries over every episode of this configuration (:mod:`wmr_gym.bounds`)."""
+        return observation_limits(self)
 
 
 NESTED = {"disturbance_ranges": DisturbanceRanges, "reference_ranges": ReferenceRanges, "reward": RewardWeights,

@@ -158,14 +158,16 @@ def advance(
 def feedback(config: WMRConfig, state: RobotState, reference: Reference, previous_v: Batch | None, stressors: Stressors) -> Feedback:
     """Observation entries, reward and episode end of ``state``; previous_v (the applied speed of the
     step before, None at reset) gives v' for the effort term. The observation is what the sensors
-    measure (:func:`wmr_gym.stressors.measure`); reward, episode end and errors are the true ones."""
+    measure (:func:`wmr_gym.stressors.measure`), its world-frame error clipped at the bound no episode
+    reaches (:mod:`wmr_gym.bounds`); reward, episode end and errors are the true ones."""
     xp = math_for(state.x)
     ref_x, ref_y, ref_vx, ref_vy, ref_ax, ref_ay = reference.at(state.t, state.ref_phasor_x, state.ref_phasor_y)
     error_x, error_y = state.x - ref_x, state.y - ref_y
     seen = measure(config.geometry, config.stressors, stressors, state)
+    limit = config.observation_limits.error  # never reached within an episode (wmr_gym.bounds)
     terms = observation_terms(
-        seen.x - ref_x, seen.y - ref_y, seen.velocity_x - ref_vx, seen.velocity_y - ref_vy, seen.cos_theta, seen.sin_theta,
-        ref_vx, ref_vy, ref_ax, ref_ay, seen.v, seen.omega,
+        xp.clip(seen.x - ref_x, -limit, limit), xp.clip(seen.y - ref_y, -limit, limit), seen.velocity_x - ref_vx,
+        seen.velocity_y - ref_vy, seen.cos_theta, seen.sin_theta, ref_vx, ref_vy, ref_ax, ref_ay, seen.v, seen.omega,
     )  # fmt: skip
     v_rate = 0.0 * state.v if previous_v is None else (state.v - previous_v) / config.dt
     return Feedback(

@@ -9,12 +9,14 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from wmr_gym.env import action_space_for, observation_space_for
+from wmr_gym.actions import to_physical
+from wmr_gym.env import action_scale_of, action_space_for, observation_space_for, render_every_for
 from wmr_gym.episode_supply import EpisodeSupply
-from wmr_gym.numerics import robot_slice
+from wmr_gym.numerics import robot_slice, single_robot
+from wmr_gym.rendering import Scene, rendered
 from wmr_gym.scenarios import WMRConfig, check_reset_options
 from wmr_gym.simulation import ANCHOR_PERIOD, Feedback, advance, as_float32, disturbance_now, feedback, initial_state
-from wmr_gym.validation import ArgumentTypeError, check_integer, check_real_array
+from wmr_gym.validation import ArgumentTypeError, check_choice, check_integer, check_real_array
 
 MAX_NUM_ENVS = 2**20
 """Largest ``num_envs``: about 3 GB of state and stock at 2.7 kB per robot."""
@@ -35,14 +37,18 @@ class WMRSlipVectorEnv(VectorEnv):
     step and returns the last observation in ``info["final_obs"]`` (what stable-baselines3 expects,
     see ``wmr_gym.sb3``).
 
-    Arguments: ``num_envs`` (an integer in [1, 2^20]) and ``autoreset_mode``; every other keyword is
-    the single environment's (``wmr_gym.WMRConfig``, checked as there). ``info`` holds arrays with the robot index first:
-    t, pose, ref, position_error, applied_action, wheel_speeds and disturbance (a dict).
+    Arguments: ``num_envs`` (an integer in [1, 2^20]) and ``autoreset_mode``; ``render_mode``
+    (None, "rgb_array" or "human") and ``render_every`` as the single environment's: the frame shows
+    robot 0 (its episodes one after the other, the others are not drawn); every other keyword is the
+    single environment's (``wmr_gym.WMRConfig``, checked as there, ``action_scale`` included).
+    ``info`` holds arrays with the robot index first: t, pose, ref, position_error, applied_action,
+    wheel_speeds and disturbance (a dict).
     """
 
-    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int = 1, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP, **kwargs: Any) -> None:
+    def __init__(self, num_envs: int = 1, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP, render_mode: str | None = None,
+                 render_every: int | None = None, **kwargs: Any) -> None:  # fmt: skip
         num_envs = check_integer("num_envs", num_envs, 1, MAX_NUM_ENVS)
         modes = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
         try:
@@ -52,10 +58,14 @@ class WMRSlipVectorEnv(VectorEnv):
         if mode not in modes:
             raise ValueError(f"unknown autoreset_mode {autoreset_mode!r}; accepted: {[m.value for m in modes]}")
         self.config = WMRConfig.from_kwargs(**kwargs)
+        if render_mode is not None:
+            check_choice("render_mode", render_mode, self.metadata["render_modes"])
         self.num_envs = int(num_envs)
-        self.metadata = {**self.metadata, "autoreset_mode": mode}
-        self.render_mode = None
+        self.metadata = {**self.metadata, "autoreset_mode": mode, "render_fps": 1.0 / self.config.dt}
+        self.render_mode = render_mode
+        self._scene = None if render_mode is None else Scene(render_mode, self.config, render_every_for(self.config, render_every))
         self.single_action_space = action_space_for(self.config)
+        self._action_scale = action_scale_of(self.config)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.single_observation_space = observation_space_for(self.config)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -77,6 +87,7 @@ class WMRSlipVectorEnv(VectorEnv):
         self._periods = 0
         self._ended[:] = False
         result = feedback(self.config, self._state, self._reference, None, self._stressors)
+        self._follow_first_robot()
         return as_float32(result.terms), self._info(result)
 
     def _seeds(self, seed: Any) -> list[int | None]:
@@ -91,6 +102,8 @@ class WMRSlipVectorEnv(VectorEnv):
         if self._state is None:
             raise RuntimeError("call reset() before step()")
         actions = check_real_array("actions (v, omega per robot)", actions, (self.num_envs, 2))
+        if self._action_scale is not None:
+            actions = to_physical(actions, self._action_scale).astype(np.float64)
         previous_v = self._state.v
         self._periods += 1  # every robot's phasors were anchored at most ANCHOR_PERIOD periods ago (restarts anchor too)
         anchor = self._periods % ANCHOR_PERIOD == 0
@@ -116,7 +129,28 @@ class WMRSlipVectorEnv(VectorEnv):
             info["_final_obs"] = self._ended.copy()
             observation[self._ended] = as_float32(self._restart(np.flatnonzero(self._ended)).terms)
             self._ended[:] = False
+        self._follow_first_robot()
         return observation, reward, terminated, truncated, info
+
+    def _follow_first_robot(self) -> None:
+        """Robot 0's trail for the frames: a new episode of it (step count 0) restarts the scene."""
+        if self._scene is None:
+            return
+        s = self._state
+        if s.steps[0] == 0:
+            self._scene.start(single_robot(self._reference), single_robot(self._disturbance), float(s.x[0]), float(s.y[0]))
+        else:
+            self._scene.moved(float(s.x[0]), float(s.y[0]))
+        if self.render_mode == "human":
+            self.render()
+
+    def render(self) -> np.ndarray | None:
+        """Robot 0's frame (``rgb_array``: (384, 512, 3) uint8), as the single environment draws it."""
+        return rendered(self._scene, None if self._state is None or self._scene is None else single_robot(self._state))
+
+    def close_extras(self, **kwargs: Any) -> None:
+        if self._scene is not None:
+            self._scene.close()
 
     def _restart(self, index: np.ndarray) -> Feedback:
         """Start new episodes for the robots at ``index``; what their first state shows."""
