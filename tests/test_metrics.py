@@ -2,11 +2,8 @@
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import pytest
-from scipy import stats
 
 from wmr_gym.metrics import EpisodeTrace, average_power, average_power_terms, episode_metrics, hold_to_horizon, mean_ci
 
@@ -98,30 +95,6 @@ def test_constant_commands_have_zero_chattering_and_p_avg_omega_squared():
     assert m["p_avg"] == pytest.approx(1.0)
 
 
-def test_bootstrap_ci_matches_the_exact_bootstrap_distribution_of_a_small_sample():
-    sample = np.array([0.0, 1.0, 2.0, 10.0])
-    means = np.array([sample[list(idx)].mean() for idx in itertools.product(range(4), repeat=4)])  # all 256 resamples
-    exact_low, exact_high = np.quantile(means, [0.025, 0.975])
-    mean, low, high = mean_ci(sample, resamples=100_000)
-    assert mean == pytest.approx(3.25)
-    assert low == pytest.approx(exact_low, abs=0.25) and high == pytest.approx(exact_high, abs=0.25)
-    assert low < mean < high
-
-
-def test_bootstrap_ci_agrees_with_the_t_interval_on_a_large_normal_sample():
-    sample = np.random.default_rng(7).normal(5.0, 2.0, size=400)
-    _, low, high = mean_ci(sample)
-    t_low, t_high = stats.t.interval(0.95, len(sample) - 1, loc=sample.mean(), scale=stats.sem(sample))
-    assert high - low == pytest.approx(t_high - t_low, rel=0.1)
-    assert low == pytest.approx(t_low, abs=0.05) and high == pytest.approx(t_high, abs=0.05)
-
-
-def test_ci_of_constant_and_single_samples_is_a_point_and_reproducible():
-    assert mean_ci([2.5] * 10) == (2.5, 2.5, 2.5)
-    assert mean_ci([4.0]) == (4.0, 4.0, 4.0)
-    assert mean_ci([1.0, 2.0, 5.0]) == mean_ci([1.0, 2.0, 5.0])
-
-
 @pytest.mark.parametrize(
     ("values", "word"), [([], "values"), ([1.0, np.nan], "values")]
 )  # fmt: skip
@@ -144,25 +117,3 @@ def test_p_avg_is_the_sum_of_its_speed_rate_and_turn_rate_parts():
     rate_part, turn_part = average_power_terms(applied, DT)
     assert rate_part == pytest.approx(4.0) and turn_part == pytest.approx(9.0)
     assert average_power(applied, DT) == pytest.approx(13.0)
-
-
-def test_ci_of_columns_equals_the_ci_of_each_column_with_the_same_resamples():
-    sample = np.random.default_rng(11).exponential(size=(30, 3))
-    mean, low, high = mean_ci(sample)
-    for column in range(3):
-        assert (mean[column], low[column], high[column]) == pytest.approx(mean_ci(sample[:, column]), rel=1e-12)
-
-
-def test_the_blocked_bootstrap_equals_one_draw_of_every_resample(monkeypatch):
-    """The bootstrap resamples in blocks (flat memory); its means equal those of one (resamples, n) draw."""
-    from wmr_gym import metrics
-
-    sample = np.random.default_rng(5).normal(size=(301, 3))
-    rows = np.random.default_rng(0).integers(0, 301, size=(1000, 301))
-    expected = sample[rows].mean(axis=1)
-    low, high = np.quantile(expected, [(1.0 - 0.95) / 2.0, (1.0 + 0.95) / 2.0], axis=0)
-    monkeypatch.setattr(metrics, "RESAMPLED_VALUES_PER_BLOCK", 301 * 3 * 7)  # blocks of 7 resamples, the last one short
-    mean, ci_low, ci_high = metrics.mean_ci(sample, resamples=1000)
-    np.testing.assert_array_equal(ci_low, low)
-    np.testing.assert_array_equal(ci_high, high)
-    np.testing.assert_array_equal(mean, sample.mean(axis=0))

@@ -22,7 +22,7 @@ so t_f = H dt. The metrics (``episode_metrics``):
 - ``rms_error_last_half``: sqrt(mean of |e(k)|^2 over the samples with t_k >= t_f / 2), the steady
   tracking error [m] (held errors included for a diverged episode).
 
-Confidence intervals (``mean_ci``): percentile bootstrap of the mean over episodes.
+Confidence intervals (``mean_ci``): BCa bootstrap of the mean over episodes (``scipy.stats.bootstrap``).
 """
 
 from __future__ import annotations
@@ -127,32 +127,30 @@ def episode_metrics(trace: EpisodeTrace) -> dict[str, float | bool | int]:
     }
 
 
-RESAMPLED_VALUES_PER_BLOCK = 2**21
-"""Values (16 MB) the bootstrap resamples at once: its memory stays flat in the number of episodes."""
+RESAMPLES = 4000
+"""Bootstrap resamples of :func:`mean_ci` (scipy's default is 9999; 4000 keep the default benchmark's
+ranking, about 80 intervals of 9 metrics, under a second)."""
+RESAMPLED_VALUES_PER_BATCH = 2**21
+"""Values (16 MB) the bootstrap resamples, and its jackknife leaves out, at once (scipy's ``batch``):
+its memory stays flat in the number of episodes."""
 
 
-def _resampled_means(sample: np.ndarray, resamples: int, generator: np.random.Generator) -> np.ndarray:
-    """(resamples, m): the means of ``resamples`` resamples with replacement of the n rows of
-    ``sample`` (n, m), drawn in blocks of resamples. Drawing the (resamples, n) row indices block by
-    block consumes the generator exactly as one draw does, so the means do not depend on the block size."""
-    n, m = sample.shape
-    block = max(1, RESAMPLED_VALUES_PER_BLOCK // (n * m))
-    means = np.empty((resamples, m))
-    for first in range(0, resamples, block):
-        count = min(block, resamples - first)
-        means[first : first + count] = sample[generator.integers(0, n, size=(count, n))].mean(axis=1)
-    return means
-
-
-def mean_ci(values, confidence: float = 0.95, resamples: int = 4000, seed: int = 0):
-    """(mean, low, high): the sample mean and its percentile-bootstrap confidence interval.
+def mean_ci(values, confidence: float = 0.95, resamples: int = RESAMPLES, seed: int = 0):
+    """(mean, low, high): the sample mean and its bias-corrected and accelerated (BCa) bootstrap
+    confidence interval (Efron and Tibshirani 1993, ch. 14), from ``scipy.stats.bootstrap(method="BCa")``.
 
     ``values``: n numbers (n,), or n rows of m quantities (n, m) bootstrapped together (the same
     resampled rows for every column; then mean, low and high are arrays (m,)). ``resamples``
-    resamples of the n rows with replacement, from a generator seeded ``seed`` (the interval is
-    reproducible); low and high are the (1 - confidence)/2 and (1 + confidence)/2 quantiles of the
-    resampled means. One row gives the point interval (mean, mean): the deterministic scenarios have
-    no spread to estimate.
+    resamples of the n rows with replacement, drawn from ``numpy.random.default_rng(seed)`` (the
+    interval is reproducible: the same values and seed give the same interval), in batches of at most
+    :data:`RESAMPLED_VALUES_PER_BATCH` values; BCa's acceleration comes from the n jackknife means,
+    batched alike. BCa corrects the percentile interval for the bias and the skewness of the mean's
+    bootstrap distribution (a skewed metric such as P_avg gets an interval shifted toward its long tail).
+
+    Degenerate samples: BCa is undefined when a column has no spread (n = 1, or all values equal:
+    the jackknife means are all equal, so the acceleration is 0 / 0); such a column's interval is the
+    point (mean, mean), which is exact for the deterministic scenarios (one episode, nothing to estimate).
+    So is a column whose values differ by round-off only, where scipy finds the jackknife degenerate.
     """
     sample = np.asarray(values, dtype=np.float64)
     columns = sample.ndim == 2
@@ -166,11 +164,24 @@ def mean_ci(values, confidence: float = 0.95, resamples: int = 4000, seed: int =
         raise ValueError(f"resamples must be a positive integer, got {resamples!r}")
     sample = sample if columns else sample[:, None]
     mean = sample.mean(axis=0)
-    if len(sample) == 1:
-        low = high = mean
-    else:
-        means = _resampled_means(sample, resamples, np.random.default_rng(seed))  # (resamples, m)
-        low, high = np.quantile(means, [(1.0 - confidence) / 2.0, (1.0 + confidence) / 2.0], axis=0)
+    low, high = mean.copy(), mean.copy()
+    spread = sample.min(axis=0) < sample.max(axis=0)
+    if spread.any():
+        import warnings
+
+        from scipy import stats
+
+        varied = sample[:, spread]
+        n, m = varied.shape
+        with warnings.catch_warnings(), np.errstate(invalid="ignore", divide="ignore"):  # a spread lost to round-off: below
+            warnings.simplefilter("ignore", stats.DegenerateDataWarning)
+            result = stats.bootstrap((varied,), np.mean, n_resamples=resamples, batch=max(1, RESAMPLED_VALUES_PER_BATCH // (n * m)),
+                                     vectorized=True, axis=0, confidence_level=confidence, method="BCa",
+                                     rng=np.random.default_rng(seed))  # fmt: skip
+        bounds = np.array(result.confidence_interval)  # (2, m)
+        lost = ~np.isfinite(bounds).all(axis=0)  # values equal to round-off: the jackknife means coincide
+        bounds[:, lost] = mean[spread][lost]
+        low[spread], high[spread] = bounds
     if columns:
-        return mean, low.copy(), high.copy()
+        return mean, low, high
     return float(mean[0]), float(low[0]), float(high[0])
