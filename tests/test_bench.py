@@ -18,6 +18,7 @@ from pathlib import Path
 import gymnasium
 import numpy as np
 import pytest
+from scipy import stats
 
 import wmr_baselines
 from wmr_bench import bench, choices
@@ -293,6 +294,7 @@ def _creatable(folder: Path) -> bool:
 SLOW_BENCH = """
 import sys, time
 import wmr_baselines
+from scipy import stats
 from wmr_baselines.fbtc import FBTC
 
 class Slow(FBTC):  # 10 ms a period: a paper episode takes 10 s
@@ -443,10 +445,23 @@ def test_a_streamed_run_reproduces_the_rows_and_ranking_of_the_unchunked_runner(
     pairs = [*zip(chunked["episodes"], stored["episodes"], strict=True)]
     for condition, entries in stored["ranking"].items():  # the same agents in the same places
         pairs += zip(chunked["ranking"][condition], entries, strict=True)
+    interval = ("_ci_low", "_ci_high")  # the stored file's are percentile intervals; BCa's are checked below
     for now, before in pairs:
         assert now.keys() - {"stressor", "stressor_level"} == before.keys()  # rows gained the stressor sweep's columns
         for key, value in before.items():
-            assert now[key] == (pytest.approx(value, rel=1e-9, abs=1e-12) if isinstance(value, float) else value), key
+            if not key.endswith(interval):
+                assert now[key] == (pytest.approx(value, rel=1e-9, abs=1e-12) if isinstance(value, float) else value), key
+    for condition, entries in chunked["ranking"].items():  # the intervals: scipy's BCa on each metric's values, computed here
+        for entry in entries:
+            rows = [row for row in chunked["episodes"] if row["condition"] == condition and row["agent"] == entry["agent"]]
+            for metric in ("iae", "p_avg", "max_error", "chattering"):
+                values = np.array([row[metric] for row in rows])
+                expected = (values[0], values[0])  # one deterministic episode: the point interval
+                if len(values) > 1:
+                    bca = stats.bootstrap((values,), np.mean, n_resamples=4000, method="BCa", rng=np.random.default_rng(0))
+                    expected = tuple(bca.confidence_interval)
+                now = (entry[f"{metric}_ci_low"], entry[f"{metric}_ci_high"])
+                assert now == pytest.approx(expected, rel=1e-12, abs=0), (condition, entry["agent"], metric)
 
 
 def test_chunks_hold_at_most_robots_per_chunk_robots_and_the_bar_moves_per_chunk(monkeypatch):
@@ -454,11 +469,20 @@ def test_chunks_hold_at_most_robots_per_chunk_robots_and_the_bar_moves_per_chunk
 
     chunks, done = [], []
     real_chunk = runner._run_chunk
-    monkeypatch.setattr(runner, "_run_chunk", lambda agents, condition, seeds, kept: chunks.append((len(seeds), kept)) or real_chunk(
-        agents, condition, seeds, kept))
+
+    def chunk(agents, condition, seeds, kept, on_done):
+        chunks.append((len(seeds), kept))
+        done.append([])
+        return real_chunk(agents, condition, seeds, kept, done[-1].append)
+
+    monkeypatch.setattr(runner, "_run_chunk", chunk)
     episodes = run_condition({"standin": StandIn(), "runaway": Runaway()}, Condition("random"), list(range(7)), robots_per_chunk=6,
-                             on_done=done.append)  # fmt: skip
-    assert chunks == [(3, 1), (3, 0), (1, 0)] and done == [6, 6, 2]
+                             on_done=lambda count: None)  # fmt: skip
+    assert chunks == [(3, 1), (3, 0), (1, 0)] and [sum(reports) for reports in done] == [6, 6, 2]
+    horizon = WMRConfig().max_episode_steps
+    assert len(done[0]) == horizon // runner.PROGRESS_PERIODS  # during the chunk, and once more at its end
+    assert done[0][:-1] == [6 * k * runner.PROGRESS_PERIODS // horizon - 6 * (k - 1) * runner.PROGRESS_PERIODS // horizon
+                            for k in range(1, len(done[0]))]  # fmt: skip
     assert [(e.agent, e.seed) for e in episodes] == [(a, s) for a in ("standin", "runaway") for s in range(7)]
 
 

@@ -9,7 +9,7 @@ runs its shipped tuned gains (``<agent>-tuned``, :mod:`wmr_baselines.tuned`) on 
 (not the sweep's other levels), so paper and tuned gains are ranked side by side at little cost;
 with ``--agents`` exactly the named agents run (``fsmc-tuned`` is a name like any other). On the ``random``
 scenario the rliable statistics across training seeds (:mod:`wmr_bench.statistics`) are added.
-Outputs, written as one set: the PNG plots,
+Outputs, written as one set: the plots (each as PNG, PDF and SVG),
 results.csv, report.md and results.json go into a new folder beside the output folder, which then
 replaces it whole (``wmr_gym.atomic.replace_directory_atomically``), so the output folder holds the
 complete previous set or the complete new one, whenever the run is stopped.
@@ -40,8 +40,9 @@ from wmr_bench.choices import DEFAULT_SCENARIOS, Runs, UsageError, build_agents,
 from wmr_bench.episodes import Condition, Episode, run_condition
 from wmr_bench.ranking import episode_row, rank, rank_per_seed
 from wmr_gym import ENV_ID, REALISTIC_ENV_ID, WMRConfig, provenance
-from wmr_gym.atomic import replace_directory_atomically, write_text
+from wmr_gym.atomic import FIGURE_FORMATS, replace_directory_atomically, write_text
 from wmr_gym.disturbances import MAX_DIFFICULTY
+from wmr_gym.metrics import RESAMPLES
 from wmr_gym.stressors import STRESSOR_ARGUMENTS
 
 SCHEMA = 2
@@ -191,7 +192,8 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
             "dt": config.dt,
             "horizon_steps": config.max_episode_steps,
             "confidence": 0.95,
-            "ci_method": "percentile bootstrap of the mean, 4000 resamples (wmr_gym.metrics.mean_ci)",
+            "ci_method": f"BCa bootstrap of the mean (scipy.stats.bootstrap), {RESAMPLES} resamples from numpy.random.default_rng(0) "
+                         "(wmr_gym.metrics.mean_ci); a single episode or equal values: the point (mean, mean)",
             "compute_time_us": "agent predict wall time per robot and period, amortised over the batch of the condition's episodes",
             "tuned": list(tuned),
             "learned": list(learned),
@@ -206,12 +208,10 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
 
 
 def write_figures(out: Path, episodes: Sequence[Episode], ranking: dict[str, Any], main: Sequence[str], sweep: dict[float, str],
-                  agents: Sequence[str], statistics: dict[str, Any],
-                  stressor_sweeps: dict[str, dict[float, str]]) -> list[tuple[str, str]]:  # fmt: skip
-    """Every PNG of the run; returns (file name, caption) pairs for report.md."""
+                  statistics: dict[str, Any], stressor_sweeps: dict[str, dict[float, str]]) -> list[tuple[str, str]]:  # fmt: skip
+    """Every figure of the run (PNG, with its PDF and SVG beside); returns (PNG file name, caption) pairs for report.md."""
     from wmr_bench import plots
 
-    colour = plots.colours(agents)
     figures = []
     for condition in main:
         series = {e.agent: e.series for e in episodes if e.condition.name == condition and e.series is not None}
@@ -223,27 +223,27 @@ def write_figures(out: Path, episodes: Sequence[Episode], ranking: dict[str, Any
             ("position_error", plots.error_over_time, f"Position error over time ({label})"),
         ):
             name = f"{kind}_{condition}.png"
-            draw(series, caption, out / name, colour)
+            draw(series, caption, out / name)
             figures.append((name, caption))
     for metric, label in (("iae", "IAE [m s]"), ("p_avg", "P_avg")):
-        name = f"{metric}_bars.png"
-        plots.metric_bars(ranking, main, metric, label, out / name, colour)
-        figures.append((name, f"{label} per agent, mean and 95% CI"))
+        name = f"{metric}_per_agent.png"
+        plots.metric_dots(ranking, main, metric, label, out / name)
+        figures.append((name, f"{label} per agent and scenario: mean (dot) and 95% BCa CI (whiskers) where there are several episodes"))
     for condition, entry in statistics.items():
         name = f"performance_profile_{condition}.png"
         caption = f"Performance profiles ({condition}): fraction of episodes (x training seeds) with IAE below tau; learned agents' band"
-        plots.performance_profiles(entry, caption, out / name, colour)
+        plots.performance_profiles(entry, caption, out / name)
         figures.append((name, caption))
     if len(sweep) > 1:
-        plots.iae_vs_difficulty(ranking, sweep, out / "iae_vs_difficulty.png", colour)
-        figures.append(("iae_vs_difficulty.png", "IAE against the difficulty knob (random scenario), mean and 95% CI"))
+        plots.iae_vs_difficulty(ranking, sweep, out / "iae_vs_difficulty.png")
+        figures.append(("iae_vs_difficulty.png", "IAE against the difficulty knob (random scenario), mean and 95% BCa CI"))
     for stressor, levels in stressor_sweeps.items():
         for metric, label in (("iae", "IAE [m s]"), ("p_avg", "P_avg")):
             name = f"{metric}_vs_{stressor}.png"
             title = f"{label.split()[0]} against {stressor}, random scenario"
             level_label = f"{stressor} [{STRESSOR_UNITS[stressor]}] (each episode draws it in [0, level])"
-            plots.metric_against_level(ranking, levels, metric, label, level_label, title, out / name, colour)
-            figures.append((name, f"{label} against {stressor} alone (random scenario), mean and 95% CI"))
+            plots.metric_against_level(ranking, levels, metric, label, level_label, title, out / name)
+            figures.append((name, f"{label} against {stressor} alone (random scenario), mean and 95% BCa CI"))
     return figures
 
 
@@ -288,9 +288,9 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
 
     def write_set(folder: Path) -> None:
         if not settings.json_only:
-            figures = write_figures(folder, episodes, results["ranking"], main, sweep, list(agents), results["statistics"],
+            figures = write_figures(folder, episodes, results["ranking"], main, sweep, results["statistics"],
                                     stressor_sweeps) if settings.plots else []  # fmt: skip
-            written.extend(name for name, _ in figures)
+            written.extend(str(Path(name).with_suffix(f".{kind}")) for name, _ in figures for kind in FIGURE_FORMATS)
             results["elapsed_s"] = time.perf_counter() - started
             written.append(write_text(folder / "results.csv", report.episodes_csv(rows)).name)
             written.append(write_text(folder / "report.md", report.markdown_report(results, main, sweep, figures, stressor_sweeps)).name)
@@ -310,11 +310,9 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
             header, table = report.statistics_cells(statistics)
             print(f"\n== {report.statistics_title(statistics)}\n{report.text_table(header, table)}", file=stream)
     if len(sweep) > 1:
-        header, table = report.sweep_cells(results["ranking"], sweep)
-        print(f"\n== IAE against difficulty (random scenario)\n{report.text_table(header, table)}", file=stream)
+        print("\n" + report.terminal_sweep(results["ranking"], sweep, "d", "IAE against difficulty (random scenario)"), file=stream)
     for stressor, levels in stressor_sweeps.items():
-        header, table = report.sweep_cells(results["ranking"], levels, stressor)
-        print(f"\n== IAE against {stressor} [{STRESSOR_UNITS[stressor]}] (random scenario)\n{report.text_table(header, table)}",
-              file=stream)  # fmt: skip
+        title = f"IAE against {stressor} [{STRESSOR_UNITS[stressor]}] (random scenario)"
+        print("\n" + report.terminal_sweep(results["ranking"], levels, stressor, title), file=stream)
     print(f"\nwrote {len(written)} files to {out}/ in {results['elapsed_s']:.1f} s", file=stream)
     return results

@@ -3,7 +3,7 @@
 Each run directory of ``wmr train`` holds checkpoints every ``--checkpoint-freq`` steps and its
 progress log. Every checkpoint of every run, FSMC and STSMC run on the same random-scenario
 episodes (default: 20 from seed 1,000,000, the training-time evaluation range, never the
-benchmark's), and the figure shows mean IAE and mean P_avg (eq. 42) with 95 % bootstrap intervals
+benchmark's), and the figure shows mean IAE and mean P_avg (eq. 42) with 95 % BCa bootstrap intervals
 against environment steps and against the training wall time at that step (read from the run's
 ``progress.csv``), with the classical agents as horizontal lines, and the base agent of a residual
 learner at its gains among them (what a zero residual would score). The JSON beside the figure
@@ -94,26 +94,35 @@ def evaluate(runs: Sequence[Path], seeds: list[int]) -> dict[str, Any]:
 
 
 def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
+    """IAE (top) and P_avg (bottom) against steps (left) and wall time (right): each run's checkpoints with their 95 %
+    intervals shaded, the references as horizontal lines, each in its :mod:`wmr_bench.styles` colour (a run by its folder's
+    name); the legend outside the axes."""
     from matplotlib.figure import Figure
 
-    figure = Figure(figsize=(10.0, 7.0), dpi=110, layout="constrained")
+    from wmr_bench.plots import OUTSIDE, interval_label
+    from wmr_bench.styles import agent_order, agent_style
+
+    figure = Figure(figsize=(11.5, 7.0), dpi=110, layout="constrained")
     grid = figure.subplots(2, 2, sharey="row")
+    n = next(iter(result["references"].values()))["n"]
     for row, (metric, label) in enumerate((("iae", "IAE [m s]"), ("p_avg", "P_avg"))):
         for column, (axis, xlabel) in enumerate((("steps", "environment steps"), ("wall_s", "training wall time [s]"))):
             axes = grid[row, column]
-            for i, (run, curve) in enumerate(result["runs"].items()):
+            for run, curve in result["runs"].items():
+                colour = agent_style(Path(run).name).colour
                 x = np.array([p[axis] for p in curve["points"]])
                 mean = np.array([p[f"{metric}_mean"] for p in curve["points"]])
-                axes.plot(x, mean, "o-", color=f"C{i}", markersize=3, label=Path(run).name)
+                axes.plot(x, mean, "o-", color=colour, markersize=3, label=Path(run).name)
                 axes.fill_between(x, [p[f"{metric}_ci_low"] for p in curve["points"]], [p[f"{metric}_ci_high"] for p in curve["points"]],
-                                  color=f"C{i}", alpha=0.15)  # fmt: skip
-            for j, (name, entry) in enumerate(result["references"].items()):
-                axes.axhline(entry[f"{metric}_mean"], color="k", linestyle=("--", ":", "-.")[j % 3], linewidth=1.0, label=name)
+                                  color=colour, alpha=0.15, linewidth=0)  # fmt: skip
+            for name in agent_order(result["references"]):
+                style = agent_style(name)
+                axes.axhline(result["references"][name][f"{metric}_mean"], color=style.colour, linestyle="--", linewidth=1.0, label=name)
             axes.set_yscale("log")
             axes.set_xlabel(xlabel)
             axes.grid(alpha=0.3, which="both")
-        grid[row, 0].set_ylabel(f"{label} (mean, 95% CI)")
-    grid[0, 0].legend(fontsize=7)
+        grid[row, 0].set_ylabel(f"{label}\n{interval_label(n)}")
+    grid[0, 1].legend(**OUTSIDE)
     figure.suptitle(f"Learning curves: {subtitle}", fontsize=10)
     return save_figure(figure, path, bbox_inches="tight")
 

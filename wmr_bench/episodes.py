@@ -42,6 +42,10 @@ METRIC_INPUTS = ("position_error", "applied_action", "wheel_speeds")
 SERIES_INPUTS = ("t", "pose", "ref")
 """The further info entries a kept time series holds."""
 
+PROGRESS_PERIODS = 50
+"""A chunk reports its progress (``on_done``) every this many control periods, so a progress bar moves
+while a chunk runs (a default condition of 100 seeds is one chunk)."""
+
 
 @dataclass(frozen=True)
 class Condition:
@@ -108,7 +112,9 @@ def run_condition(
     :param keep_series: keep the time series of each agent's first ``keep_series`` episodes.
     :param robots_per_chunk: robots per vector env (all agents together; default :data:`ROBOTS_PER_CHUNK`),
         at least one seed per chunk.
-    :param on_done: called with the number of episodes finished after each chunk (for a progress bar).
+    :param on_done: for a progress bar: called with a number of episodes' worth of work done, integers that sum
+        to the episodes run (agents x seeds): during a chunk every :data:`PROGRESS_PERIODS` periods in
+        proportion to the periods stepped, the rest when the chunk ends.
     :return: the episodes, agent-major (agents in the given order, then seeds).
     """
     names = list(agents)
@@ -122,17 +128,18 @@ def run_condition(
     for first in range(0, len(seeds), per_chunk):
         chunk = seeds[first : first + per_chunk]
         kept = max(0, min(keep_series - first, len(chunk)))
-        for episodes, finished in zip(by_agent, _run_chunk(agents, condition, chunk, kept), strict=True):
+        for episodes, finished in zip(by_agent, _run_chunk(agents, condition, chunk, kept, on_done), strict=True):
             episodes += finished
-        if on_done is not None:
-            on_done(len(names) * len(chunk))
     return [episode for episodes in by_agent for episode in episodes]
 
 
-def _run_chunk(agents: Mapping[str, Any], condition: Condition, seeds: Sequence[int | None], kept: int) -> list[list[Episode]]:
-    """Every agent on ``seeds`` in one vector env, keeping the series of the first ``kept`` seeds; per agent, its episodes."""
+def _run_chunk(agents: Mapping[str, Any], condition: Condition, seeds: Sequence[int | None], kept: int,
+               on_done: Callable[[int], None] | None = None) -> list[list[Episode]]:  # fmt: skip
+    """Every agent on ``seeds`` in one vector env, keeping the series of the first ``kept`` seeds; per agent, its
+    episodes. ``on_done``: see :func:`run_condition`."""
     names, count = list(agents), len(seeds)
     n = len(names) * count
+    reported = 0
     env = gymnasium.make_vec(condition.env_id, num_envs=n, vectorization_mode="vector_entry_point", **condition.env_kwargs)
     horizon, dt = env.unwrapped.config.max_episode_steps, env.unwrapped.config.dt
     for name, agent in agents.items():
@@ -170,7 +177,13 @@ def _run_chunk(agents: Mapping[str, Any], condition: Condition, seeds: Sequence[
         ended |= now_ended
         if ended.all():
             break
+        if on_done is not None and step % PROGRESS_PERIODS == 0:
+            worth = n * step // horizon
+            on_done(worth - reported)
+            reported = worth
     env.close()
+    if on_done is not None:
+        on_done(n - reported)
     per_step_us = 1e6 * compute / (step * count)
     episodes: list[list[Episode]] = [[] for _ in names]
     for robot in range(n):

@@ -217,10 +217,9 @@ def write_figures(out: Path, episodes: Sequence[Episode]) -> list[tuple[str, str
     from wmr_bench import plots
 
     series = {e.agent: e.series for e in episodes}
-    colour = plots.colours(list(series))
-    plots.xy_paths(series, "Paper scenario: XY paths (cf. the paper's Fig. 2)", out / "fig2_xy_paths.png", colour)
-    plots.control_signals(series, "Paper scenario: applied v and ω (cf. the paper's Fig. 3)", out / "fig3_control_signals.png", colour)
-    plots.error_over_time(series, "Paper scenario: position error", out / "position_error.png", colour)
+    plots.xy_paths(series, "Paper scenario: XY paths (cf. the paper's Fig. 2)", out / "fig2_xy_paths.png")
+    plots.control_signals(series, "Paper scenario: applied v and ω (cf. the paper's Fig. 3)", out / "fig3_control_signals.png")
+    plots.error_over_time(series, "Paper scenario: position error", out / "position_error.png")
     return [("fig2_xy_paths.png", "XY paths (Fig. 2 style)"), ("fig3_control_signals.png", "Control signals (Fig. 3 style)"),
             ("position_error.png", "Position error over time")]  # fmt: skip
 

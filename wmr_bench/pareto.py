@@ -8,7 +8,7 @@ learned ones whose models are present), and the base agent of each residual mode
 (so the residual's own contribution shows) run on the same random-scenario episodes (default: the
 benchmark's 100 held-out seeds 100000..100099), and ``<out>/pareto.json`` and the plot
 (``--plot``, default ``<out>/pareto.png``) show mean IAE against mean P_avg (eq. 42) with 95 %
-bootstrap intervals on both axes (``wmr_gym.metrics.mean_ci``) and the Pareto front of the means.
+BCa bootstrap intervals on both axes (``wmr_gym.metrics.mean_ci``) and the Pareto front of the means.
 """
 
 from __future__ import annotations
@@ -125,10 +125,15 @@ def compare(models: dict[str, Path], seeds: list[int]) -> list[dict[str, Any]]:
 def draw(entries: list[dict[str, Any]], learned: set[str], path: Path, subtitle: str) -> Path:
     """IAE against P_avg with 95 % intervals on both axes: every agent on log-log axes (left), and a
     linear zoom on the learned points, their bases and the registered agents near them (right), each
-    point there in the legend; the sweep joined in weight order, the front of the means as a staircase."""
+    point there in the legend (outside the axes); the sweep joined in weight order, the front of the means
+    as a staircase. Each agent in its :mod:`wmr_bench.styles` style."""
     from matplotlib.figure import Figure
 
+    from wmr_bench.plots import interval_label
+    from wmr_bench.styles import agent_order, agent_style
+
     figure = Figure(figsize=(13.0, 5.5), dpi=110, layout="constrained")
+    interval = interval_label(entries[0]["n"])
     overview, zoom = figure.subplots(1, 2)
     x_axis, y_axis = PARETO_AXES[1], PARETO_AXES[0]
     registered = set(registered_agents())
@@ -139,29 +144,24 @@ def draw(entries: list[dict[str, Any]], learned: set[str], path: Path, subtitle:
     sweep = sorted((e for e in entries if e["agent"] in learned), key=lambda e: float(e["agent"].split("=", 1)[1]))
     front = sorted((e for e in entries if e["pareto"]), key=lambda e: e[f"{x_axis}_mean"])
     for axes, shown in ((overview, entries), (zoom, zoomed)):
-        for index, entry in enumerate(shown):
-            name = entry["agent"]
+        by_name = {entry["agent"]: entry for entry in shown}
+        for name in agent_order(by_name):
+            entry, style = by_name[name], agent_style(name)
             x, y = entry[f"{x_axis}_mean"], entry[f"{y_axis}_mean"]
             xerr = [[x - entry[f"{x_axis}_ci_low"]], [entry[f"{x_axis}_ci_high"] - x]]
             yerr = [[y - entry[f"{y_axis}_ci_low"]], [entry[f"{y_axis}_ci_high"] - y]]
-            colour = f"C{index % 10}" if axes is zoom else ("C0" if name in learned else "C3")
-            if name in learned:
-                style = dict(marker="o", color=colour, markersize=5)
-            elif name in registered:
-                style = dict(marker="s", color=colour, markersize=6)
-            else:  # a residual's base at its gains
-                style = dict(marker="D", color="0.3", markersize=6)
-            axes.errorbar(x, y, xerr=xerr, yerr=yerr, capsize=2, linewidth=0.8, label=name if axes is zoom else None, **style)
+            axes.errorbar(x, y, xerr=xerr, yerr=yerr, fmt=style.marker, color=style.colour, markerfacecolor=style.face, markersize=5,
+                          capsize=2, linewidth=0.8, label=name if axes is zoom else None)  # fmt: skip
             if axes is overview and name in registered:
                 axes.annotate(name, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
-        axes.plot([e[f"{x_axis}_mean"] for e in sweep], [e[f"{y_axis}_mean"] for e in sweep], "--", color="C0", linewidth=0.8)
+        axes.plot([e[f"{x_axis}_mean"] for e in sweep], [e[f"{y_axis}_mean"] for e in sweep], "--", color="0.4", linewidth=0.8)
         axes.step([e[f"{x_axis}_mean"] for e in front], [e[f"{y_axis}_mean"] for e in front], where="post", color="k", linewidth=1.0,
                   alpha=0.6, label="Pareto front (means)" if axes is zoom else None)  # fmt: skip
-        axes.set_xlabel("P_avg (eq. 42, u = (v', ω)), mean and 95% CI")
+        axes.set_xlabel(f"P_avg (eq. 42, u = (v', ω)), {interval}")
         axes.grid(alpha=0.3, which="both")
     overview.set_xscale("log")
     overview.set_yscale("log")
-    overview.set_ylabel("IAE [m s] (eq. 42), mean and 95% CI")
+    overview.set_ylabel(f"IAE [m s] (eq. 42), {interval}")
     overview.set_title(f"every agent (learned sweep joined by the dashed line)\n{subtitle}", fontsize=9)
     zoom.set_xlim(right=x_reach)
     zoom.set_ylim(0.0, y_reach)

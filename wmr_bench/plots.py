@@ -1,13 +1,20 @@
-"""The benchmark's figures (matplotlib, no display needed), each saved atomically as PNG.
+"""The benchmark's figures (matplotlib, no display needed), each saved atomically as PNG, PDF and SVG
+(``wmr_gym.atomic.save_figure``).
 
-- ``xy_paths``: robot paths against the reference (the paper's Fig. 2).
+- ``xy_paths``: robot paths against the reference (the paper's Fig. 2), beside each agent's |e(t)| (log axis).
 - ``control_signals``: applied v and omega over time (the paper's Fig. 3; chattering shows).
 - ``error_over_time``: |e(t)| per agent.
-- ``metric_bars``: a metric's mean per agent with its 95% CI, one panel per condition.
+- ``metric_dots``: a metric's mean per agent as a dot with its 95 % interval as whiskers (log axis), one
+  panel per condition, the agents in the same rows in every panel.
 - ``performance_profiles``: fraction of episodes with IAE below tau, every agent (rliable's profiles).
 - ``metric_against_level``: an agent's mean metric with its CI against a sweep's levels;
   ``iae_vs_difficulty``: IAE against the env's ``difficulty`` knob (the stressor sweeps use the
   former for IAE and P_avg against each stressor's level).
+
+Every figure draws its agents in :func:`wmr_bench.styles.agent_order` with their
+:func:`wmr_bench.styles.agent_style`, and keeps its legend outside the data (right of the axes).
+An interval is labelled as what it is: over n > 1 episodes the 95 % BCa bootstrap interval of the mean
+(``wmr_gym.metrics.mean_ci``); a single (deterministic) episode has none and says so.
 """
 
 from __future__ import annotations
@@ -20,50 +27,72 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from wmr_bench.episodes import Series
+from wmr_bench.styles import agent_order, agent_style
 from wmr_gym.atomic import save_figure
 
 DPI = 110
-PATH_MARGIN = 1.5
-"""How far [m] beyond the reference's extent the XY axes reach, so a diverging path does not hide the others."""
+PAD = 0.05
+"""Fraction of the drawn extent added on each side of the XY axes, so every path lies inside them."""
+OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0), "borderaxespad": 0.0, "fontsize": 8}
+"""Legend placement: right of the axes, never over the data."""
 
 
-def colours(agents: Sequence[str]) -> dict[str, Any]:
-    """One colour per agent, the same in every figure of a run; a tuned variant (``fsmc-tuned``) takes its agent's."""
-    from wmr_baselines.tuned import SUFFIX
-
-    palette = [f"C{i}" for i in range(10)]
-    bases = [agent for agent in agents if SUFFIX not in agent or agent.split(SUFFIX)[0] not in agents]
-    found = {agent: palette[i % len(palette)] for i, agent in enumerate(bases)}
-    return {agent: found.get(agent, found.get(agent.split(SUFFIX)[0])) for agent in agents}
+def interval_label(n: int) -> str:
+    """What a value with whiskers is, for ``n`` episodes per agent."""
+    return "one deterministic episode, no interval" if n == 1 else f"mean and 95 % BCa CI over {n} episodes"
 
 
-def xy_paths(series: Mapping[str, Series], title: str, path: Path, colour: Mapping[str, Any]) -> Path:
-    figure = Figure(figsize=(7.2, 6.0), dpi=DPI, layout="constrained")
-    axes = figure.subplots()
-    reference = next(iter(series.values())).reference
-    axes.plot(reference[:, 0], reference[:, 1], "k--", linewidth=1.2, label="reference", zorder=5)  # on top of good trackers
-    for agent, s in series.items():
-        axes.plot(s.pose[:, 0], s.pose[:, 1], color=colour[agent], linewidth=1.2, label=agent)
-        axes.plot(s.pose[0, 0], s.pose[0, 1], "o", color=colour[agent], markersize=4)
-    low, high = reference.min(axis=0) - PATH_MARGIN, reference.max(axis=0) + PATH_MARGIN
-    axes.set_xlim(low[0], high[0])
-    axes.set_ylim(low[1], high[1])
-    axes.set_aspect("equal")
-    axes.set_xlabel("x [m]")
-    axes.set_ylabel("y [m]")
-    axes.set_title(title)
-    axes.grid(alpha=0.3)
-    axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+def _line(name: str, **extra: Any) -> dict[str, Any]:
+    style = agent_style(name)
+    return {"color": style.colour, "linestyle": style.linestyle, "label": name, **extra}
+
+
+def _square(arrays: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) corners of the square around every (x, y) point of ``arrays``, padded by :data:`PAD`."""
+    points = np.concatenate(arrays)
+    low, high = points.min(axis=0), points.max(axis=0)
+    half = (0.5 + PAD) * max(float((high - low).max()), 1e-3)
+    centre = (low + high) / 2.0
+    return centre - half, centre + half
+
+
+def xy_paths(series: Mapping[str, Series], title: str, path: Path) -> Path:
+    """Left: every path whole against the reference, the axes reaching every point drawn. Right: each agent's
+    position error |e(t)| on a log axis, where trackers that lie on the reference at full scale separate by decades."""
+    figure = Figure(figsize=(12.0, 5.0), dpi=DPI, layout="constrained")
+    whole, error = figure.subplots(1, 2, width_ratios=(1.0, 1.25))
+    names = agent_order(series)
+    reference = max(series.values(), key=lambda s: len(s.t)).reference  # a diverged episode's series stops early
+    for agent in names:
+        s, style = series[agent], agent_style(agent)
+        whole.plot(s.pose[:, 0], s.pose[:, 1], **_line(agent, linewidth=1.2))
+        whole.plot(s.pose[0, 0], s.pose[0, 1], style.marker, color=style.colour, markerfacecolor=style.face, markersize=4)
+    whole.plot(reference[:, 0], reference[:, 1], color="k", linestyle=(0, (2, 2)), linewidth=1.0, label="reference", zorder=5)
+    low, high = _square([reference, *(series[agent].pose[:, :2] for agent in names)])
+    whole.set_xlim(low[0], high[0])
+    whole.set_ylim(low[1], high[1])
+    whole.set_aspect("equal")
+    whole.set_xlabel("x [m]")
+    whole.set_ylabel("y [m]")
+    whole.set_title("paths (start: marker)", fontsize=9)
+    whole.grid(alpha=0.3)
+    _draw_error(error, series)
+    error.set_title("position error, log scale", fontsize=9)
+    handles, labels = whole.get_legend_handles_labels()
+    error.legend(handles, labels, **OUTSIDE)
+    figure.suptitle(title)
     return save_figure(figure, path, bbox_inches="tight")
 
 
-def control_signals(series: Mapping[str, Series], title: str, path: Path, colour: Mapping[str, Any]) -> Path:
+def control_signals(series: Mapping[str, Series], title: str, path: Path) -> Path:
     """One row per agent, applied v (left) and omega (right) over time, so each agent's chattering shows."""
-    figure = Figure(figsize=(10.0, 1.0 + 1.6 * len(series)), dpi=DPI, layout="constrained")
-    grid = np.atleast_2d(figure.subplots(len(series), 2, sharex=True, squeeze=False))
-    for (speed, turn), (agent, s) in zip(grid, series.items(), strict=True):
-        speed.plot(s.t, s.applied[:, 0], color=colour[agent], linewidth=0.7)
-        turn.plot(s.t, s.applied[:, 1], color=colour[agent], linewidth=0.7)
+    names = agent_order(series)
+    figure = Figure(figsize=(10.0, 1.0 + 1.6 * len(names)), dpi=DPI, layout="constrained")
+    grid = np.atleast_2d(figure.subplots(len(names), 2, sharex=True, squeeze=False))
+    for (speed, turn), agent in zip(grid, names, strict=True):
+        s = series[agent]
+        speed.plot(s.t, s.applied[:, 0], **_line(agent, linewidth=0.7))
+        turn.plot(s.t, s.applied[:, 1], **_line(agent, linewidth=0.7))
         speed.set_ylabel(f"{agent}\nv [m/s]")
         turn.set_ylabel("ω [rad/s]")
         for axes in (speed, turn):
@@ -74,89 +103,97 @@ def control_signals(series: Mapping[str, Series], title: str, path: Path, colour
     return save_figure(figure, path, bbox_inches="tight")
 
 
-def error_over_time(series: Mapping[str, Series], title: str, path: Path, colour: Mapping[str, Any]) -> Path:
-    figure = Figure(figsize=(8.0, 4.0), dpi=DPI, layout="constrained")
-    axes = figure.subplots()
-    for agent, s in series.items():
-        axes.semilogy(s.t, np.maximum(np.hypot(s.error[:, 0], s.error[:, 1]), 1e-6), color=colour[agent], linewidth=1.0, label=agent)
+def _draw_error(axes: Any, series: Mapping[str, Series]) -> None:
+    """|e(t)| of every agent on a log axis (floored at 1 um, where the nominal scenario's trackers sit)."""
+    for agent in agent_order(series):
+        s = series[agent]
+        axes.semilogy(s.t, np.maximum(np.hypot(s.error[:, 0], s.error[:, 1]), 1e-6), **_line(agent, linewidth=1.0))
     axes.set_xlabel("t [s]")
     axes.set_ylabel("|e| = |p - p_r| [m]")
-    axes.set_title(title)
     axes.grid(alpha=0.3, which="both")
-    axes.legend(loc="lower right", fontsize=8, ncol=2)
+
+
+def error_over_time(series: Mapping[str, Series], title: str, path: Path) -> Path:
+    figure = Figure(figsize=(9.0, 4.0), dpi=DPI, layout="constrained")
+    axes = figure.subplots()
+    _draw_error(axes, series)
+    axes.set_title(title)
+    axes.legend(**OUTSIDE)
     return save_figure(figure, path, bbox_inches="tight")
 
 
-def metric_bars(ranking: Mapping[str, Sequence[dict[str, Any]]], conditions: Sequence[str], metric: str, label: str, path: Path,
-                colour: Mapping[str, Any]) -> Path:  # fmt: skip
-    """Bars of the mean with the 95% CI as error bars, log scale (the agents differ by decades)."""
-    figure = Figure(figsize=(4.0 * len(conditions), 4.0), dpi=DPI, layout="constrained")
-    panels = np.atleast_1d(figure.subplots(1, len(conditions)))
+def metric_dots(ranking: Mapping[str, Sequence[dict[str, Any]]], conditions: Sequence[str], metric: str, label: str, path: Path) -> Path:
+    """One panel per condition: each agent's mean ``metric`` as a dot, its 95 % CI as whiskers, on a log axis (the
+    agents differ by decades; a dot's position means what a bar's length on a log axis does not). The agents sit
+    in the same rows of every panel (:func:`agent_order`, top to bottom); a panel of single episodes has no whiskers."""
+    names = agent_order(entry["agent"] for condition in conditions for entry in ranking[condition])
+    row = {name: i for i, name in enumerate(names)}
+    figure = Figure(figsize=(1.6 + 3.4 * len(conditions), 1.2 + 0.28 * len(names)), dpi=DPI, layout="constrained")
+    panels = np.atleast_1d(figure.subplots(1, len(conditions), sharey=True))
     for axes, condition in zip(panels, conditions, strict=True):
         entries = ranking[condition]
-        mean = np.array([entry[f"{metric}_mean"] for entry in entries])
-        below = mean - np.array([entry[f"{metric}_ci_low"] for entry in entries])
-        above = np.array([entry[f"{metric}_ci_high"] for entry in entries]) - mean
-        names = [entry["agent"] for entry in entries]
-        deterministic = all(entry["n"] == 1 for entry in entries)  # one episode each: no interval to draw
-        axes.bar(names, mean, yerr=None if deterministic else np.stack((below, above)), capsize=3, color=[colour[name] for name in names])
-        axes.set_yscale("log")
-        axes.set_title(condition)
-        axes.tick_params(axis="x", rotation=45)
-        axes.grid(alpha=0.3, axis="y")
-    panels[0].set_ylabel(f"{label} (mean, 95% CI)")
+        for entry in entries:
+            style = agent_style(entry["agent"])
+            mean = entry[f"{metric}_mean"]
+            whiskers = None if entry["n"] == 1 else [[mean - entry[f"{metric}_ci_low"]], [entry[f"{metric}_ci_high"] - mean]]
+            axes.errorbar(mean, row[entry["agent"]], xerr=whiskers, fmt=style.marker, color=style.colour,
+                          markerfacecolor=style.face, markersize=5, capsize=2.5, linewidth=1.0)  # fmt: skip
+        axes.set_xscale("log")
+        axes.set_title(condition, fontsize=9)
+        axes.set_xlabel(f"{label}\n{interval_label(entries[0]['n'])}", fontsize=8)
+        axes.grid(alpha=0.3, which="both", axis="x")
+        axes.grid(alpha=0.15, axis="y")
+    panels[0].set_yticks(range(len(names)), names, fontsize=8)
+    panels[0].set_ylim(len(names) - 0.5, -0.5)  # the first agent on top
     return save_figure(figure, path, bbox_inches="tight")
 
 
 def metric_against_level(ranking: Mapping[str, Sequence[dict[str, Any]]], sweep: Mapping[float, str], metric: str, label: str,
-                         level_label: str, title: str, path: Path, colour: Mapping[str, Any]) -> Path:  # fmt: skip
-    """Each agent's mean ``metric`` with its 95% CI (shaded) against a sweep's levels (level -> condition), log scale."""
-    figure = Figure(figsize=(7.0, 4.5), dpi=DPI, layout="constrained")
+                         level_label: str, title: str, path: Path) -> Path:  # fmt: skip
+    """Each agent's mean ``metric`` with its 95 % CI (shaded) against a sweep's levels (level -> condition), log scale."""
+    figure = Figure(figsize=(8.5, 4.5), dpi=DPI, layout="constrained")
     axes = figure.subplots()
     levels = np.array(list(sweep))
-    for agent in colour:
-        entries = [next((e for e in ranking[condition] if e["agent"] == agent), None) for condition in sweep.values()]
-        if any(entry is None for entry in entries):
-            continue
-        mean = np.array([e[f"{metric}_mean"] for e in entries])
-        axes.plot(levels, mean, "o-", color=colour[agent], label=agent)
+    by_condition = {condition: {entry["agent"]: entry for entry in ranking[condition]} for condition in sweep.values()}
+    everywhere = [name for name in agent_order(by_condition[next(iter(sweep.values()))])
+                  if all(name in entries for entries in by_condition.values())]  # fmt: skip
+    for agent in everywhere:
+        entries = [by_condition[condition][agent] for condition in sweep.values()]
+        axes.plot(levels, [e[f"{metric}_mean"] for e in entries], marker=agent_style(agent).marker, markersize=4, **_line(agent))
         axes.fill_between(levels, [e[f"{metric}_ci_low"] for e in entries], [e[f"{metric}_ci_high"] for e in entries],
-                          color=colour[agent], alpha=0.15)  # fmt: skip
+                          color=agent_style(agent).colour, alpha=0.15, linewidth=0)  # fmt: skip
+    n = next(iter(by_condition.values()))[everywhere[0]]["n"] if everywhere else 1
     axes.set_yscale("log")
     axes.set_xlabel(level_label)
-    axes.set_ylabel(f"{label} (mean, 95% CI)")
+    axes.set_ylabel(f"{label}\n{interval_label(n)}")
     axes.set_title(title)
     axes.grid(alpha=0.3)
-    axes.legend(fontsize=8, ncol=2)
+    axes.legend(**OUTSIDE)
     return save_figure(figure, path, bbox_inches="tight")
 
 
-def performance_profiles(statistics: Mapping[str, Any], title: str, path: Path, colour: Mapping[str, Any]) -> Path:
+def performance_profiles(statistics: Mapping[str, Any], title: str, path: Path) -> Path:
     """rliable's score distributions (:mod:`wmr_bench.statistics`): fraction of runs x episodes with IAE < tau
     against tau (log), a line per agent, the learned agents' 95% bootstrap band shaded and their lines thicker."""
-    from wmr_baselines.tuned import SUFFIX
-
-    figure = Figure(figsize=(7.5, 4.8), dpi=DPI, layout="constrained")
+    figure = Figure(figsize=(8.5, 4.8), dpi=DPI, layout="constrained")
     axes = figure.subplots()
     tau = np.array(statistics["tau"])
-    for agent, entry in statistics["agents"].items():
+    for agent in agent_order(statistics["agents"]):
+        entry = statistics["agents"][agent]
         profile = entry["performance_profile"]
-        learned = entry["learned"]
-        axes.plot(tau, profile["fraction"], color=colour.get(agent, "k"), linewidth=2.0 if learned else 1.1,
-                  linestyle="--" if SUFFIX in agent else "-", label=agent)  # fmt: skip
+        axes.plot(tau, profile["fraction"], **_line(agent, linewidth=2.0 if entry["learned"] else 1.1))
         if "ci_low" in profile:
-            axes.fill_between(tau, profile["ci_low"], profile["ci_high"], color=colour.get(agent, "k"), alpha=0.2)
+            axes.fill_between(tau, profile["ci_low"], profile["ci_high"], color=agent_style(agent).colour, alpha=0.2, linewidth=0)
     axes.set_xscale("log")
     axes.set_ylim(-0.02, 1.02)
     axes.set_xlabel("tau: IAE threshold [m s]")
     axes.set_ylabel("fraction of episodes with IAE < tau")
     axes.set_title(title, fontsize=9)
     axes.grid(alpha=0.3, which="both")
-    axes.legend(fontsize=7, ncol=2, loc="lower right")
+    axes.legend(**OUTSIDE)
     return save_figure(figure, path, bbox_inches="tight")
 
 
-def iae_vs_difficulty(ranking: Mapping[str, Sequence[dict[str, Any]]], sweep: Mapping[float, str], path: Path,
-                      colour: Mapping[str, Any]) -> Path:  # fmt: skip
+def iae_vs_difficulty(ranking: Mapping[str, Sequence[dict[str, Any]]], sweep: Mapping[float, str], path: Path) -> Path:
     return metric_against_level(ranking, sweep, "iae", "IAE [m s]", "difficulty (disturbance scale; 1 = paper level)",
-                                "IAE against disturbance level, random scenario", path, colour)  # fmt: skip
+                                "IAE against disturbance level, random scenario", path)  # fmt: skip

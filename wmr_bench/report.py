@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
-from collections.abc import Collection, Sequence
+from collections.abc import Callable, Collection, Sequence
 from typing import Any
 
 from wmr_gym import WMRConfig
@@ -21,15 +21,19 @@ COLUMNS = (
 ALL = tuple(metric for metric, _ in COLUMNS)
 TERMINAL_INTERVALS = ("iae", "p_avg")
 """The terminal shows these metrics' CIs (the table stays readable); report.md shows every CI."""
+TERMINAL_WIDTH = 120
+"""Most characters per line of a printed table (:func:`text_table` splits a wider one)."""
 
 
 RESULT_FILES = ("results.json", "results.csv", "report.md")
-"""The text files of a result set; its plots are PNGs."""
+"""The text files of a result set; its plots are figures of ``wmr_gym.atomic.FIGURE_FORMATS``."""
 
 
 def is_result_file(name: str) -> bool:
-    """Whether a file of this name belongs to a ``wmr bench`` result set (its text files and PNG plots)."""
-    return name in RESULT_FILES or name.endswith(".png")
+    """Whether a file of this name belongs to a ``wmr bench`` result set (its text files and its figures)."""
+    from wmr_gym.atomic import FIGURE_FORMATS
+
+    return name in RESULT_FILES or name.endswith(tuple(f".{kind}" for kind in FIGURE_FORMATS))
 
 
 def number(value: float) -> str:
@@ -60,12 +64,36 @@ def ranking_cells(entries: Sequence[dict[str, Any]], intervals: Collection[str] 
     return header, rows
 
 
-def text_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    """Left-aligned columns separated by two spaces, a rule under the header."""
+def text_table(header: Sequence[str], rows: Sequence[Sequence[str]], keep: int = 1, width: int = TERMINAL_WIDTH) -> str:
+    """Left-aligned columns separated by two spaces, a rule under the header. A table wider than ``width`` is
+    split into consecutive tables of as many columns as fit, each repeating the first ``keep`` columns (the
+    agent's name), separated by a blank line; only a single column wider than ``width`` can exceed it."""
     widths = [max(len(str(cell)) for cell in column) for column in zip(header, *rows, strict=True)]
-    lines = ["  ".join(str(cell).ljust(width) for cell, width in zip(line, widths, strict=True)).rstrip() for line in (header, *rows)]
-    lines.insert(1, "  ".join("-" * width for width in widths))
-    return "\n".join(lines)
+
+    def split(limit: int) -> list[list[int]]:  # greedy: as many columns per table as fit in ``limit``
+        groups: list[list[int]] = []
+        for column in range(keep, len(header)):
+            if groups and sum(widths[c] + 2 for c in groups[-1]) + widths[column] <= limit:
+                groups[-1].append(column)
+            else:
+                groups.append([*range(keep), column])
+        return groups or [list(range(len(header)))]
+
+    def span(group: list[int]) -> int:
+        return sum(widths[c] for c in group) + 2 * (len(group) - 1)
+
+    groups = split(width)
+    while len(groups) > 1:  # narrow the widest table while the count stays the fewest: tables as even as possible
+        tighter = split(max(map(span, groups)) - 1)
+        if len(tighter) != len(groups):
+            break
+        groups = tighter
+    blocks = []
+    for group in groups:
+        lines = ["  ".join(str(line[c]).ljust(widths[c]) for c in group).rstrip() for line in (header, *rows)]
+        lines.insert(1, "  ".join("-" * widths[c] for c in group))
+        blocks.append("\n".join(lines))
+    return "\n\n".join(blocks)
 
 
 def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -80,7 +108,7 @@ def condition_title(condition: str, entries: Sequence[dict[str, Any]]) -> str:
     n = entries[0]["n"]
     if n == 1:
         return f"{condition}: one deterministic episode per agent, sorted by IAE"
-    return f"{condition}: {n} episodes per agent, sorted by mean IAE, 95% bootstrap CI"
+    return f"{condition}: {n} episodes per agent, sorted by mean IAE, 95% BCa bootstrap CI"
 
 
 def terminal_ranking(ranking: dict[str, list[dict[str, Any]]], conditions: Sequence[str]) -> str:
@@ -88,14 +116,20 @@ def terminal_ranking(ranking: dict[str, list[dict[str, Any]]], conditions: Seque
     blocks = []
     for condition in conditions:
         header, rows = ranking_cells(ranking[condition], TERMINAL_INTERVALS)
-        blocks.append(f"== {condition_title(condition, ranking[condition])}\n{text_table(header, rows)}")
+        blocks.append(f"== {condition_title(condition, ranking[condition])}\n{text_table(header, rows, keep=2)}")
     legend = "Pareto *: no other agent has both a lower mean IAE and a lower mean P_avg (IAE-effort front)."
     return "\n\n".join(blocks) + "\n" + legend
 
 
-def sweep_cells(ranking: dict[str, list[dict[str, Any]]], sweep: dict[float, str], knob: str = "d",
-                metric: str = "iae") -> tuple[list[str], list[list[str]]]:  # fmt: skip
-    """``metric``'s mean [CI] (divergences) per agent (rows) and level of the ``knob`` (columns)."""
+def diverged(entry: dict[str, Any]) -> str:
+    """'k/n': an entry's diverged episodes out of its episodes."""
+    return f"{entry['n_diverged']}/{entry['n']}"
+
+
+def sweep_cells(ranking: dict[str, list[dict[str, Any]]], sweep: dict[float, str], knob: str = "d", metric: str = "iae",
+                cell: Callable[[dict[str, Any]], str] | None = None) -> tuple[list[str], list[list[str]]]:  # fmt: skip
+    """One cell per agent (rows) and level of the ``knob`` (columns): ``cell(entry)``, by default ``metric``'s
+    mean [CI] (divergences)."""
     header = ["agent", *(f"{knob} = {level:g}" for level in sweep)]
     by_condition = {condition: {entry["agent"]: entry for entry in ranking[condition]} for condition in sweep.values()}
     order = sweep.get(1.0, next(iter(sweep.values())))  # agents in the order of the default difficulty's ranking
@@ -105,9 +139,20 @@ def sweep_cells(ranking: dict[str, list[dict[str, Any]]], sweep: dict[float, str
         cells = []
         for condition in sweep.values():
             entry = by_condition[condition][agent]
-            cells.append(f"{with_interval(entry, metric)} ({entry['n_diverged']} div.)")
+            cells.append(cell(entry) if cell else f"{with_interval(entry, metric)} ({entry['n_diverged']} div.)")
         rows.append([agent, *cells])
     return header, rows
+
+
+def terminal_sweep(ranking: dict[str, list[dict[str, Any]]], sweep: dict[float, str], knob: str, title: str) -> str:
+    """For the terminal: mean IAE [CI] per agent and level, then, when any episode diverged, the diverged
+    episodes per agent and level (report.md has both in one wider table)."""
+    header, rows = sweep_cells(ranking, sweep, knob, cell=lambda entry: with_interval(entry, "iae"))
+    text = f"== {title}\n{text_table(header, rows)}"
+    if any(entry["n_diverged"] for condition in sweep.values() for entry in ranking[condition]):
+        header, rows = sweep_cells(ranking, sweep, knob, cell=diverged)
+        text += f"\n\n== Diverged episodes, {title}\n{text_table(header, rows)}"
+    return text
 
 
 def tuned_cells(entries: Sequence[dict[str, Any]], tuned: Collection[str]) -> tuple[list[str], list[list[str]]]:
