@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from matplotlib.patches import Rectangle
 
-from wmr_bench import plots, report
+from wmr_bench import curves, pareto, plots, report
 from wmr_bench.episodes import Series
 from wmr_bench.styles import OTHER_PALETTE, REGISTERED_PALETTE, agent_order, agent_style, agent_styles
 from wmr_gym.atomic import FIGURE_FORMATS, save_figure
@@ -17,14 +17,15 @@ from wmr_gym.atomic import FIGURE_FORMATS, save_figure
 
 @pytest.fixture
 def drawn(monkeypatch):
-    """The figures the plots module saves, kept (and still written)."""
+    """The figures the plots, pareto and curves modules save, kept (and still written)."""
     figures = []
 
     def keep(figure, path, **kwargs):
         figures.append(figure)
         return save_figure(figure, path, **kwargs)
 
-    monkeypatch.setattr(plots, "save_figure", keep)
+    for module in (plots, pareto, curves):
+        monkeypatch.setattr(module, "save_figure", keep)
     return figures
 
 
@@ -47,16 +48,16 @@ def test_a_style_depends_on_the_name_alone_and_tuned_variants_share_their_agent_
                                                         "ppo", "residual-stsmc")}) == 9  # fmt: skip
 
 
-def test_every_figure_is_also_written_as_pdf_and_svg_and_the_vector_files_are_reproducible(tmp_path):
+def test_every_figure_is_also_written_as_pdf_and_the_pdf_is_reproducible(tmp_path):
     from matplotlib.figure import Figure
 
     figure = Figure()
     figure.subplots().plot([0, 1], [1, 0])
     assert save_figure(figure, tmp_path / "a.png") == tmp_path / "a.png"
     first = {kind: (tmp_path / f"a.{kind}").read_bytes() for kind in FIGURE_FORMATS}
-    assert first["pdf"].startswith(b"%PDF") and b"<svg" in first["svg"] and first["png"].startswith(b"\x89PNG")
+    assert first["pdf"].startswith(b"%PDF") and first["png"].startswith(b"\x89PNG")
     save_figure(figure, tmp_path / "a.png")
-    assert all((tmp_path / f"a.{kind}").read_bytes() == first[kind] for kind in ("pdf", "svg"))
+    assert (tmp_path / "a.pdf").read_bytes() == first["pdf"]
 
 
 def entry(agent: str, mean: float, n: int) -> dict:
@@ -131,3 +132,26 @@ def test_printed_tables_stay_within_the_terminal_width_and_keep_every_cell():
         assert all(text.count(cell) == 1 for cell in row[2:])
         assert all(line.startswith(f"{row[0]}  {row[1]}") for line in text.splitlines() if row[2][:6] in line or row[-1][:6] in line)
     assert report.text_table(["a", "b"], [["1", "2"]]) == "a  b\n-  -\n1  2"  # a narrow table is one block
+
+
+def test_pareto_and_learning_curves_draw_each_agent_in_its_one_colour(tmp_path, drawn):
+    figures = drawn
+
+    def point(agent, iae, p_avg, front=False):
+        return {"agent": agent, "n": 20, "iae_mean": iae, "iae_ci_low": 0.9 * iae, "iae_ci_high": 1.1 * iae, "p_avg_mean": p_avg,
+                "p_avg_ci_low": 0.9 * p_avg, "p_avg_ci_high": 1.1 * p_avg, "pareto": front}  # fmt: skip
+
+    entries = [point("fsmc", 0.17, 16.0), point("stsmc", 0.03, 22.0, True), point("w=0", 0.08, 15.0, True), point("w=5", 0.09, 15.5)]
+    pareto.draw(entries, {"w=0", "w=5"}, tmp_path / "pareto.png", "test")
+    assert (tmp_path / "pareto.pdf").is_file()
+    zoom = figures[0].axes[1]
+    handles, labels = zoom.get_legend_handles_labels()
+    for handle, label in zip(handles, labels, strict=True):
+        if label in ("fsmc", "stsmc", "w=0", "w=5"):
+            assert handle.lines[0].get_color() == agent_style(label).colour, label
+    assert legend_outside(figures[0], zoom.get_legend())
+    runs = {str(tmp_path / "seed0"): {"points": [point("x", 0.1, 16.0) | {"steps": s, "wall_s": s / 100} for s in (100, 200)]}}
+    curves.draw({"references": {"fsmc": point("fsmc", 0.17, 16.0)}, "runs": runs}, tmp_path / "curves.png", "test")
+    lines = {line.get_label(): line.get_color() for line in figures[1].axes[0].lines}
+    assert lines == {"seed0": agent_style("seed0").colour, "fsmc": agent_style("fsmc").colour}
+    assert (tmp_path / "curves.pdf").is_file()

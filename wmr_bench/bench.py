@@ -9,7 +9,7 @@ runs its shipped tuned gains (``<agent>-tuned``, :mod:`wmr_baselines.tuned`) on 
 (not the sweep's other levels), so paper and tuned gains are ranked side by side at little cost;
 with ``--agents`` exactly the named agents run (``fsmc-tuned`` is a name like any other). On the ``random``
 scenario the rliable statistics across training seeds (:mod:`wmr_bench.statistics`) are added.
-Outputs, written as one set: the plots (each as PNG, PDF and SVG),
+Outputs, written as one set: the plots (each as PNG and PDF),
 results.csv, report.md and results.json go into a new folder beside the output folder, which then
 replaces it whole (``wmr_gym.atomic.replace_directory_atomically``), so the output folder holds the
 complete previous set or the complete new one, whenever the run is stopped.
@@ -209,7 +209,7 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
 
 def write_figures(out: Path, episodes: Sequence[Episode], ranking: dict[str, Any], main: Sequence[str], sweep: dict[float, str],
                   statistics: dict[str, Any], stressor_sweeps: dict[str, dict[float, str]]) -> list[tuple[str, str]]:  # fmt: skip
-    """Every figure of the run (PNG, with its PDF and SVG beside); returns (PNG file name, caption) pairs for report.md."""
+    """Every figure of the run (PNG, with its PDF beside); returns (PNG file name, caption) pairs for report.md."""
     from wmr_bench import plots
 
     figures = []

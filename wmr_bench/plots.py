@@ -1,4 +1,4 @@
-"""The benchmark's figures (matplotlib, no display needed), each saved atomically as PNG, PDF and SVG
+"""The benchmark's figures (matplotlib, no display needed), each saved atomically as PNG and PDF
 (``wmr_gym.atomic.save_figure``).
 
 - ``xy_paths``: robot paths against the reference (the paper's Fig. 2), beside each agent's |e(t)| (log axis).

@@ -59,26 +59,24 @@ def write_text(path: str | os.PathLike, text: str) -> Path:
     return atomic_write(path, lambda file: file.write(text))
 
 
-FIGURE_FORMATS = ("png", "pdf", "svg")
-"""What :func:`save_figure` writes: the raster for screens and Markdown, and two vector files for papers (PDF for
-LaTeX, SVG for the web and editors)."""
-_REPRODUCIBLE = {"pdf": {"metadata": {"CreationDate": None}}, "svg": {"metadata": {"Date": None}}}
-"""No creation date in the vector files (and a fixed SVG id salt), so the same figure gives the same bytes."""
+FIGURE_FORMATS = ("png", "pdf")
+"""What :func:`save_figure` writes: the raster for screens and Markdown, and the vector file for papers (PDF, which
+LaTeX includes as it is; SVG was left out: it would cost another 0.6 times the PNG's time per figure)."""
+_REPRODUCIBLE = {"pdf": {"metadata": {"CreationDate": None}}}
+"""No creation date in the PDF, so the same figure gives the same bytes."""
 
 
 def save_figure(figure: Any, path: str | os.PathLike, **savefig_kwargs: Any) -> Path:
     """Save a matplotlib figure atomically as PNG to ``path`` and in the other :data:`FIGURE_FORMATS` beside it
-    (the same name, suffix ``.pdf``, ``.svg``; any suffix of ``path`` is replaced); returns the PNG's path."""
-    import matplotlib
-
+    (the same name, suffix ``.pdf``; any suffix of ``path`` is replaced); returns the PNG's path."""
     path = Path(path)
-    with matplotlib.rc_context({"svg.hashsalt": "wmr-gym"}):
-        for kind in FIGURE_FORMATS:
-            options = {**savefig_kwargs, **_REPRODUCIBLE.get(kind, {})}
-            def write(file: IO[Any], kind: str = kind, options: dict[str, Any] = options) -> None:
-                figure.savefig(file, format=kind, **options)
+    for kind in FIGURE_FORMATS:
+        options = {**savefig_kwargs, **_REPRODUCIBLE.get(kind, {})}
 
-            atomic_write(path.with_suffix(f".{kind}"), write, binary=True)
+        def write(file: IO[Any], kind: str = kind, options: dict[str, Any] = options) -> None:
+            figure.savefig(file, format=kind, **options)
+
+        atomic_write(path.with_suffix(f".{kind}"), write, binary=True)
     return path.with_suffix(".png")
 
 
