@@ -96,7 +96,7 @@ def test_tiny_bench_writes_results_matching_the_schema(stand_ins, tmp_path, caps
         assert row["iae"] == pytest.approx(row["iae_x"] + row["iae_y"])
     seeds = {agent: [row["seed"] for row in episodes if row["agent"] == agent] for agent in ("standin", "runaway")}
     assert seeds["standin"] == seeds["runaway"] == [100_000, 100_001]  # the same held-out episodes for every agent
-    assert not any((tmp_path / name).exists() for name in ("xy_paths_random.png", "iae_bars.png"))
+    assert not any((tmp_path / name).exists() for name in ("xy_paths_random.png", "iae_per_agent.png", "iae_per_agent.pdf"))
     with open(tmp_path / "results.csv", newline="") as file:
         assert len(list(csv.DictReader(file))) == 4
     assert "## random" in (tmp_path / "report.md").read_text()
