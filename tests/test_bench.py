@@ -547,9 +547,12 @@ def test_stressor_sweeps_run_each_stressor_alone_and_plot_iae_and_p_avg_against_
     for stressor in ("latency", "velocity_noise"):
         for metric in ("iae", "p_avg"):
             assert (tmp_path / f"{metric}_vs_{stressor}.png").stat().st_size > 10_000
+            assert (tmp_path / f"{metric}_vs_{stressor}.pdf").read_bytes().startswith(b"%PDF")
     report = (tmp_path / "report.md").read_text()
     assert "## IAE against latency alone" in report and "## P_avg against velocity_noise alone" in report
-    assert "== IAE against latency [periods]" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    assert "== IAE against latency [periods]" in printed
+    assert max(map(len, printed.splitlines())) <= 120  # every printed table within the terminal width
     default = bench.BenchSettings(out=tmp_path / "default")
     assert not any(condition.stressor for condition, _ in bench.plan(default))  # the default run has no sweep
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import sys
+import textwrap
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -308,7 +309,8 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
     for statistics in results["statistics"].values():
         if statistics["agents"] and any(entry["learned"] for entry in statistics["agents"].values()):
             header, table = report.statistics_cells(statistics)
-            print(f"\n== {report.statistics_title(statistics)}\n{report.text_table(header, table)}", file=stream)
+            title = textwrap.fill(f"== {report.statistics_title(statistics)}", report.TERMINAL_WIDTH, subsequent_indent="   ")
+            print(f"\n{title}\n{report.text_table(header, table)}", file=stream)
     if len(sweep) > 1:
         print("\n" + report.terminal_sweep(results["ranking"], sweep, "d", "IAE against difficulty (random scenario)"), file=stream)
     for stressor, levels in stressor_sweeps.items():
