@@ -235,7 +235,7 @@ def test_kills_at_random_moments_leave_the_previous_set_or_the_new_one_whole(tmp
         (["bench", "--difficulties", "11"], ["--difficulties", "[0, 10]"]),
         (["bench", "--difficulties", "nan"], ["--difficulties"]),
         (["bench", "--difficulties", "0,1e40"], ["--difficulties"]),
-        (["bench", "--episodes", "1001"], ["--episodes", "1000"]),
+        (["bench", "--episodes", "10001"], ["--episodes", "10000"]),
         (["bench", "--seed", "-5"], ["--seed"]),
         (["bench", "--stressors", "latency,nosuch"], ["'nosuch'", "all", "latency", "model_mismatch"]),
         (["bench", "--stressors", "latency", "--scenarios", "paper"], ["--stressors", "random"]),

@@ -48,10 +48,11 @@ from wmr_gym.stressors import STRESSOR_ARGUMENTS
 
 SCHEMA = 2
 DEFAULT_EPISODES = 100
-MAX_EPISODES = 1000
-"""Most held-out episodes per condition: results.json and results.csv hold a row per agent, condition
-and episode (about 1 kB each), and the run time grows with them (about 20 s per 100 episodes of the
-default run here)."""
+MAX_EPISODES = 10_000
+"""Most held-out episodes per condition. The run streams (memory flat in the episodes), but results.json
+and results.csv hold a row per agent, condition and episode (about 1 kB each, also held in memory until
+written): 10,000 episodes of the default 8 agents over its 7 conditions are about 0.6 GB of rows and
+files, and the run time grows with them (about 20 s per 100 episodes of the default run here)."""
 DEFAULT_SEED = 100_000
 """First held-out seed; training draws its episodes from other seeds (see the README)."""
 DEFAULT_DIFFICULTIES = (0.0, 0.5, 1.0, 1.5, 2.0)
