@@ -1,0 +1,43 @@
+"""README snippet policy: every fenced ```python block of README.md runs as written, imports included.
+
+Each block runs alone in a fresh interpreter in an empty folder (so it can rely on nothing of the
+checkout's working directory and writes nothing into it). A block that is not meant to run is
+fenced with another language (``text``, ``shell``, ...); a fence without a language is refused, so
+none is left unclassified by accident. The indented blocks (shell commands) are not run.
+"""
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+FENCE = re.compile(r"^```(?P<language>[^\s`]*)[^\n]*\n(?P<body>.*?)^```[ \t]*$", re.MULTILINE | re.DOTALL)
+NOT_RUN = ("text", "shell", "console", "bash", "yaml", "json", "bibtex")
+"""Fence languages that are shown, not run."""
+TIMEOUT_S = 180  # a snippet takes seconds; the margin is for a loaded 2-core machine
+
+
+def fenced_blocks() -> list[tuple[int, str, str]]:
+    """(line number, language, code) of every fenced block of the README."""
+    text = README.read_text()
+    return [(text.count("\n", 0, m.start()) + 1, m["language"], m["body"]) for m in FENCE.finditer(text)]
+
+
+PYTHON_BLOCKS = [(line, code) for line, language, code in fenced_blocks() if language == "python"]
+
+
+def test_every_fence_names_a_language_and_the_readme_has_python_snippets():
+    unnamed = [(line, language) for line, language, _ in fenced_blocks() if language not in ("python", *NOT_RUN)]
+    assert not unnamed, f"README fences at lines {unnamed}: use ```python (run by this test) or one of {NOT_RUN}"
+    assert len(PYTHON_BLOCKS) >= 3
+
+
+@pytest.mark.parametrize(("line", "code"), PYTHON_BLOCKS, ids=[f"README.md:{line}" for line, _ in PYTHON_BLOCKS])
+def test_python_snippet_runs_as_written(line, code, tmp_path):
+    environment = {**os.environ, "MPLBACKEND": "Agg"}
+    run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=TIMEOUT_S, env=environment)
+    assert run.returncode == 0, f"README.md line {line}: the snippet fails as written:\n{run.stderr[-3000:]}"
