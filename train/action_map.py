@@ -34,7 +34,7 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
-from wmr_gym.actions import NORMALIZED_ACTION_SPACE
+from wmr_gym.actions import normalized_action_space
 from wmr_gym.observation import Obs
 from wmr_gym.validation import check_number
 
@@ -138,7 +138,7 @@ class MappedAction(gym.Wrapper):
         super().__init__(env)
         _check_action_space(env.action_space)
         self.action_map = action_map
-        self.action_space = NORMALIZED_ACTION_SPACE
+        self.action_space = normalized_action_space()
         self.observation_space = policy_observation_space(env.observation_space, env.action_space, action_map)
         self._observation: np.ndarray | None = None
         self._context: Any = None
@@ -171,7 +171,7 @@ class VecMappedAction(VecEnvWrapper):
         _check_action_space(venv.action_space)
         self.action_map = action_map
         super().__init__(venv, observation_space=policy_observation_space(venv.observation_space, venv.action_space, action_map),
-                         action_space=NORMALIZED_ACTION_SPACE)  # fmt: skip
+                         action_space=normalized_action_space())  # fmt: skip
         self._observation: np.ndarray | None = None
         self._context: Any = None
         self._state: Any = None

@@ -27,7 +27,7 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
-from wmr_gym.actions import NORMALIZED_ACTION_SPACE, to_physical
+from wmr_gym.actions import normalized_action_space, to_physical
 
 
 def action_scale(env_action_space: spaces.Box, max_speed: float | None = None, max_turn_rate: float | None = None) -> np.ndarray:
@@ -54,7 +54,7 @@ class RescaledAction(gym.ActionWrapper):
     def __init__(self, env: gym.Env, max_speed: float | None = None, max_turn_rate: float | None = None) -> None:
         super().__init__(env)
         self.scale = action_scale(env.action_space, max_speed, max_turn_rate)
-        self.action_space = NORMALIZED_ACTION_SPACE
+        self.action_space = normalized_action_space()
 
     def action(self, action: Any) -> np.ndarray:
         return to_physical(np.asarray(action, dtype=np.float64), self.scale)
@@ -65,7 +65,7 @@ class VecRescaledAction(VecEnvWrapper):
 
     def __init__(self, venv: VecEnv, max_speed: float | None = None, max_turn_rate: float | None = None) -> None:
         self.scale = action_scale(venv.action_space, max_speed, max_turn_rate)
-        super().__init__(venv, action_space=NORMALIZED_ACTION_SPACE)
+        super().__init__(venv, action_space=normalized_action_space())
 
     def step_async(self, actions: np.ndarray) -> None:
         self.venv.step_async(to_physical(np.asarray(actions, dtype=np.float64), self.scale))

@@ -29,8 +29,6 @@ def normalized_action_space() -> spaces.Box:
     return spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
 
 
-NORMALIZED_ACTION_SPACE = normalized_action_space()
-
 
 def physical_action_space(geometry: RobotGeometry) -> spaces.Box:
     """The box of (v, omega) commands [m/s, rad/s] the wheel limits allow."""
