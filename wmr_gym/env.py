@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from typing import Any
 
@@ -288,5 +289,9 @@ def make_env(**kwargs: Any) -> WMRSlipEnv:
 def _checked_action(action: Any) -> tuple[float, float]:
     """(v, omega) as floats; ValueError for a wrong shape or a non-finite entry, TypeError (also a
     ValueError) for entries that are not real numbers (state untouched)."""
+    if type(action) is np.ndarray and action.shape == (2,) and action.dtype.kind == "f":  # the usual case, checked fast
+        v, omega = action.tolist()
+        if math.isfinite(v) and math.isfinite(omega):
+            return v, omega
     v, omega = check_real_array("action (v, omega)", action, (2,))
     return float(v), float(omega)
