@@ -7,7 +7,7 @@ VENV ?= .venv
 TORCH_SPEC ?= torch==2.13.0
 PY := $(VENV)/bin/python
 
-.PHONY: install test bench paper train lint clean
+.PHONY: install test bench paper train lint clean mutate
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,8 +20,9 @@ install: $(VENV)/.installed
 lint: install
 	$(PY) -m ruff check .
 
+# Line and branch coverage of the four packages ([tool.coverage] in pyproject.toml), printed, no threshold.
 test: lint
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --cov --cov-report=term
 
 bench: install
 	$(VENV)/bin/wmr bench
@@ -32,5 +33,15 @@ paper: install
 train: install
 	$(VENV)/bin/wmr train
 
+# Mutation testing (README, "Development"): too long for CI. A fresh mutmut run over the modules of
+# [tool.mutmut] in pyproject.toml, then mutation/report.md. baselines/ is imported as wmr_baselines and
+# mutmut names modules by path, hence the symlink for the run; one BLAS/torch thread per worker.
+mutate: install
+	$(PY) -m pip install --quiet -e ".[dev,mutation]"
+	rm -rf mutants && mkdir mutants && date +%s > mutants/started
+	ln -sfn baselines wmr_baselines
+	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(VENV)/bin/mutmut run --max-children 2; status=$$?; rm -f wmr_baselines; exit $$status
+	$(PY) -m mutation.report
+
 clean:
-	rm -rf $(VENV) results results-paper .pytest_cache
+	rm -rf $(VENV) results results-paper .pytest_cache mutants

@@ -5,6 +5,7 @@ IAE here is the benchmark's (``wmr_gym.metrics``): the trapezoidal integral of |
 single-env loop below).
 """
 
+import inspect
 import math
 import subprocess
 import sys
@@ -93,6 +94,28 @@ def test_paper_gains_are_the_defaults():
 
 
 @pytest.mark.parametrize(
+    ("name", "defaults"),
+    [
+        ("kanayama", {"K_x": 100.0, "K_y": 3600.0}),
+        ("bsmc", {"c": 50.0, "h": 40.0, "beta": 0.25, "phi": 0.4}),  # its docstring's tuned set
+        ("bsmc-kinematic", {"k_1": 16.0, "k_2": 32.0, "delta_1": 0.1, "delta_2": 0.2}),  # its docstring's grid optimum
+        ("stsmc", {"beta": 30.0, "disturbance_rate_bound": 40.0, "z_max": 5.0}),
+    ],
+)
+def test_the_swept_gains_are_the_defaults_their_docstrings_state(name, defaults):
+    agent = make_agent(name)
+    assert {gain: getattr(agent, gain) for gain in defaults} == defaults
+    assert agent.dt == 0.01 and getattr(agent, "v_min", V_MIN) == V_MIN
+    if name == "stsmc":  # k_1 = 1.5 sqrt(L), k_2 = 1.1 L (Levant's choice for the bound L)
+        assert (agent.k_1, agent.k_2) == pytest.approx((1.5 * math.sqrt(40.0), 44.0), rel=1e-12)
+
+
+def test_an_agents_repr_names_its_law_and_every_gain():
+    agent = make_agent("bsmc-kinematic", k_1=8.0)
+    assert repr(agent) == "KinematicBSMC(dt=0.01, k_1=8.0, k_2=32.0, delta_1=0.1, delta_2=0.2)"
+
+
+@pytest.mark.parametrize(
     ("name", "gains", "message"),
     [
         ("lqr", {}, "unknown agent"),
@@ -108,6 +131,22 @@ def test_paper_gains_are_the_defaults():
 def test_bad_names_and_gains_raise_value_error_naming_them(name, gains, message):
     with pytest.raises(ValueError, match=message):
         make_agent(name, **gains)
+
+
+@pytest.mark.parametrize("name", CLASSICAL)
+def test_every_gain_of_every_agent_is_checked_and_named_and_kept(name):
+    """Each constructor argument: a negative value is refused by a ValueError that begins with its name,
+    and an accepted value is the one the agent keeps (as a float, in the attribute of that name where the
+    law stores it by name)."""
+    law = type(make_agent(name))
+    parameters = [p for p in inspect.signature(law.__init__).parameters if p != "self"]
+    assert parameters, name
+    for parameter in parameters:
+        with pytest.raises(ValueError, match=rf"^{parameter} must be"):
+            law(**{parameter: -1.0})
+        if parameter in vars(law()):
+            value = 0.25 if parameter != "dt" else 0.02
+            assert getattr(law(**{parameter: value}), parameter) == value, parameter
 
 
 def test_import_wmr_baselines_imports_neither_torch_nor_wmr_train():
@@ -164,6 +203,123 @@ def test_sliding_controllers_decay_at_the_surface_slope_beta(name, gains, beta):
     for axis in range(2):
         rate = decay_rate(times(run), run.errors[:, 0, axis], (1e-3 * OFFSET[axis], 0.2 * OFFSET[axis]))
         assert rate == pytest.approx(beta, rel=0.05)
+
+
+def flat_command(obs, a_x, a_y, v_min=V_MIN):
+    """(v, omega) of eq. 12 and 15 written out: u = B_rob^-1 a, v_k = v + u_r1 dt, omega = u_r2."""
+    c, s, v = obs[Obs.COS_HEADING], obs[Obs.SIN_HEADING], obs[Obs.APPLIED_SPEED]
+    guarded = math.copysign(max(abs(v), v_min), 1.0 if v >= 0.0 else -1.0)
+    return v + (c * a_x + s * a_y) * DT, (-s * a_x + c * a_y) / guarded
+
+
+@pytest.mark.parametrize("scale", [0.3, 0.9, 1.5, 4.0, -0.6, -2.5])
+def test_fsmc_saturates_s_over_a_s_outside_the_boundary_layer(scale):
+    """eq. 35-38: a = p_r'' - beta e' - kappa Sat(s / a_s) with Sat(z) = z for |z| <= 1 and sgn(z) beyond; so
+    outside the layer (|s| > a_s) FSMC is the pure sgn law (fsmc-sign) and inside it is linear in s."""
+    beta, kappa, a_s = np.array([5.0, 4.0]), np.array([10.0, 7.0]), 0.2
+    obs = np.zeros(OBS_DIM)
+    obs[[Obs.ERROR_X, Obs.ERROR_Y]] = [0.01, -0.02]
+    obs[[Obs.COS_HEADING, Obs.SIN_HEADING]] = [math.cos(0.7), math.sin(0.7)]
+    obs[[Obs.REF_ACCELERATION_X, Obs.REF_ACCELERATION_Y]] = [-0.8, 0.3]
+    obs[Obs.APPLIED_SPEED] = 1.3
+    s = np.array([scale, -0.5 * scale]) * a_s  # the sliding variables wanted, per axis
+    obs[[Obs.VELOCITY_ERROR_X, Obs.VELOCITY_ERROR_Y]] = s - beta * obs[[Obs.ERROR_X, Obs.ERROR_Y]]  # s = e' + beta e
+    gains = {"beta_1": beta[0], "beta_2": beta[1], "kappa_1": kappa[0], "kappa_2": kappa[1]}
+    saturated = np.clip(s / a_s, -1.0, 1.0)
+    a = obs[[Obs.REF_ACCELERATION_X, Obs.REF_ACCELERATION_Y]] - beta * obs[[Obs.VELOCITY_ERROR_X, Obs.VELOCITY_ERROR_Y]] - kappa * saturated
+    action, _ = FSMC(**gains, a_s=a_s).predict(obs)
+    np.testing.assert_allclose(action, flat_command(obs, *a), rtol=1e-6)
+    outside = np.abs(s) > a_s
+    sign_action, _ = FSMC(**gains, a_s=0.0).predict(obs)
+    assert np.allclose(action, sign_action, rtol=1e-6) == outside.all()
+
+
+def test_stsmc_is_the_super_twisting_law_with_its_integral_clamped():
+    """a = p_r'' - beta e' - k_1 sqrt|s| sgn(s) + z, z_next = clip(z - k_2 sgn(s) dt, +-z_max) (Levant's
+    super-twisting on s = e' + beta e); on the surface s = 0 the integral stops; a state beyond the clamp
+    acts as the clamp, on either side."""
+    agent = make_agent("stsmc")
+    beta, k_1, k_2, z_max = agent.beta, agent.k_1, agent.k_2, agent.z_max
+    obs = np.zeros(OBS_DIM)
+    obs[[Obs.ERROR_X, Obs.ERROR_Y, Obs.VELOCITY_ERROR_X, Obs.VELOCITY_ERROR_Y]] = [0.02, -0.01, 0.1, -0.3]
+    obs[[Obs.COS_HEADING, Obs.SIN_HEADING]] = [math.cos(-0.4), math.sin(-0.4)]
+    obs[[Obs.REF_ACCELERATION_X, Obs.REF_ACCELERATION_Y]] = [0.5, -0.2]
+    obs[Obs.APPLIED_SPEED] = 1.1
+    e, e_rate = obs[[Obs.ERROR_X, Obs.ERROR_Y]], obs[[Obs.VELOCITY_ERROR_X, Obs.VELOCITY_ERROR_Y]]
+    s = e_rate + beta * e  # (0.7, -0.6)
+    z = np.array([0.3, -0.2])
+    a = obs[[Obs.REF_ACCELERATION_X, Obs.REF_ACCELERATION_Y]] - beta * e_rate - k_1 * np.sqrt(np.abs(s)) * np.sign(s) + z
+    action, state = agent.predict(obs, z[None, :])
+    np.testing.assert_allclose(action, flat_command(obs, *a), rtol=1e-6)
+    np.testing.assert_allclose(state[0], z - k_2 * np.sign(s) * DT, rtol=1e-12)
+    _, pushed = agent.predict(obs, np.array([[-z_max + 0.1, z_max - 0.1]]))  # s drives z_x down and z_y up, past the clamp
+    np.testing.assert_array_equal(pushed[0], [-z_max, z_max])
+    on_surface = obs.copy()
+    on_surface[[Obs.ERROR_X, Obs.ERROR_Y, Obs.VELOCITY_ERROR_X, Obs.VELOCITY_ERROR_Y]] = 0.0
+    np.testing.assert_array_equal(agent.predict(on_surface, z[None, :])[1][0], z)
+    beyond = agent.predict(obs, np.array([[1e300, -1e300]]))[0]
+    np.testing.assert_array_equal(beyond, agent.predict(obs, np.array([[z_max, -z_max]]))[0])
+
+
+def test_kanayama_is_kanayama_s_law_on_the_robot_frame_errors():
+    """v = v_r cos(theta_e) + K_x x_e, omega = w_r + v_r (K_y y_e + K_th sin(theta_e)) (Kanayama et al. 1990),
+    with v_r = |p_r'| and w_r = (x_r' y_r'' - y_r' x_r'') / v_r^2 (eq. 10-11)."""
+    obs = np.zeros(OBS_DIM)
+    theta_e = 0.6
+    obs[[Obs.REF_VELOCITY_X, Obs.REF_VELOCITY_Y, Obs.REF_ACCELERATION_X, Obs.REF_ACCELERATION_Y]] = [0.6, 0.8, -0.3, 0.5]
+    obs[[Obs.ROBOT_ERROR_X, Obs.ROBOT_ERROR_Y]] = [0.01, -0.02]
+    obs[[Obs.SIN_HEADING_ERROR, Obs.COS_HEADING_ERROR]] = [math.sin(theta_e), math.cos(theta_e)]
+    agent = make_agent("kanayama", K_x=3.0, K_y=16.0)
+    v_r, w_r = 1.0, (0.6 * 0.5 - 0.8 * -0.3) / 1.0
+    (v, omega), _ = agent.predict(obs)
+    assert v == pytest.approx(v_r * math.cos(theta_e) + 3.0 * 0.01, rel=1e-6)
+    assert omega == pytest.approx(w_r + v_r * (16.0 * -0.02 + 8.0 * math.sin(theta_e)), rel=1e-6)
+
+
+def test_the_initial_state_is_zeros_of_the_state_size_or_none():
+    assert make_agent("stsmc").initial_state(3).tolist() == [[0.0, 0.0]] * 3
+    assert make_agent("fsmc").initial_state(3) is None
+
+
+@pytest.mark.parametrize("a_s", [0.0, 1.0, 2.5])
+def test_on_the_surface_the_switching_term_vanishes_for_any_boundary_layer(a_s):
+    """s = 0 (e = e' = 0): Sat(0) = sgn(0) = 0, so a = p_r'' whatever a_s, the pure sgn law (a_s = 0) included;
+    and for any a_s > 0, |s| < a_s is inside the layer: kappa s / a_s, not kappa sgn(s)."""
+    obs = np.zeros(OBS_DIM)
+    obs[[Obs.COS_HEADING, Obs.SIN_HEADING]] = [math.cos(1.1), math.sin(1.1)]
+    obs[[Obs.REF_ACCELERATION_X, Obs.REF_ACCELERATION_Y]] = [-0.4, 0.9]
+    obs[Obs.APPLIED_SPEED] = 0.8
+    action, _ = FSMC(a_s=a_s).predict(obs)
+    np.testing.assert_allclose(action, flat_command(obs, -0.4, 0.9), rtol=1e-6)
+    if a_s > 0.0:
+        inside = obs.copy()
+        inside[[Obs.VELOCITY_ERROR_X, Obs.VELOCITY_ERROR_Y]] = [0.3 * a_s, -0.5 * a_s]  # s = e' with e = 0
+        a = inside[[Obs.REF_ACCELERATION_X, Obs.REF_ACCELERATION_Y]] - 5.0 * inside[[Obs.VELOCITY_ERROR_X, Obs.VELOCITY_ERROR_Y]] \
+            - 10.0 * np.array([0.3, -0.5])
+        np.testing.assert_allclose(FSMC(a_s=a_s).predict(inside)[0], flat_command(inside, *a), rtol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["fbtc", "fsmc", "stsmc"])
+@pytest.mark.parametrize("v", [1.3, -0.9, 0.2, -0.1, 0.0])
+def test_flatness_laws_divide_by_v_floored_at_v_min_keeping_its_sign(name, v):
+    """eq. 15 with the v = 0 guard: omega = (-sin th a_x + cos th a_y) / (sign(v) max(|v|, v_min)), sign(0) = +1;
+    the flat acceleration a is read back from the agent's own v command (a along the heading: u_r1)."""
+    obs = np.zeros(OBS_DIM)
+    obs[[Obs.ERROR_X, Obs.ERROR_Y, Obs.VELOCITY_ERROR_X, Obs.VELOCITY_ERROR_Y]] = [0.05, -0.03, 0.2, 0.1]
+    obs[[Obs.COS_HEADING, Obs.SIN_HEADING]] = [math.cos(2.0), math.sin(2.0)]
+    obs[[Obs.REF_ACCELERATION_X, Obs.REF_ACCELERATION_Y]] = [0.4, -0.6]
+    obs[Obs.APPLIED_SPEED] = v
+    (v_cmd, omega), _ = make_agent(name).predict(obs)
+    rotated_turn = omega * math.copysign(max(abs(v), V_MIN), 1.0 if v >= 0.0 else -1.0)  # -sin a_x + cos a_y
+    along = (v_cmd - v) / DT  # cos a_x + sin a_y
+    c, s = obs[Obs.COS_HEADING], obs[Obs.SIN_HEADING]
+    a_x, a_y = c * along - s * rotated_turn, s * along + c * rotated_turn
+    obs_near = obs.copy()
+    obs_near[Obs.APPLIED_SPEED] = 2.0  # the same errors at a speed above v_min: the same flat acceleration
+    (v_near, omega_near), _ = make_agent(name).predict(obs_near)
+    assert (v_near - 2.0) / DT == pytest.approx(along, rel=1e-4, abs=1e-4)
+    assert omega_near * 2.0 == pytest.approx(rotated_turn, rel=1e-4, abs=1e-4)
+    assert math.hypot(a_x, a_y) > 0.1
 
 
 def test_fsmc_sign_decays_at_beta_into_its_chattering_band():
@@ -372,13 +528,20 @@ def test_a_batch_gives_the_actions_of_single_calls(name, varied_observations):
 
 @pytest.mark.parametrize("name", CLASSICAL)
 def test_episode_start_resets_the_state(name, varied_observations):
+    """A stateful agent restarts the rows whose episode starts and carries the others; a stateless one
+    (state_dim 0: the observation carries all it needs) returns no state and acts on the observation
+    alone, so episode_start and the calls before change nothing."""
     agent = make_agent(name)
     obs = varied_observations[:2]
     state = None
+    first = agent.predict(obs)[0]
     for _ in range(30):
         _, state = agent.predict(obs, state)
     if agent.state_dim == 0:
-        assert state is None
+        restarted, after = agent.predict(obs, state, episode_start=np.array([True, False]))
+        assert state is None and after is None
+        np.testing.assert_array_equal(restarted, first)
+        assert not np.array_equal(restarted[0], restarted[1]), "both rows act alike: the test cannot tell them apart"
         return
     assert np.abs(state).min() > 0, "the state never moved: the reset is not tested"
     kept = state.copy()

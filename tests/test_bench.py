@@ -28,7 +28,7 @@ from wmr_bench.ranking import pareto_front, rank
 from wmr_bench.results import read_results
 from wmr_gym import REALISTIC_STRESSORS, WMRConfig
 from wmr_gym.atomic import atomic_write, write_text
-from wmr_gym.metrics import METRICS, EpisodeTrace, episode_metrics
+from wmr_gym.metrics import METRICS, EpisodeTrace, episode_metrics, mean_ci
 from wmr_gym.observation import Obs
 
 
@@ -138,6 +138,61 @@ def test_pareto_front_and_ranking_on_hand_made_rows():
     entries = rank(rows)["c"]
     assert [(e["agent"], e["iae_mean"], e["n"], e["pareto"]) for e in entries] == [
         ("b", 1.5, 2, True), ("c", 2.0, 1, False), ("a", 3.0, 1, True)]  # fmt: skip
+
+
+def test_an_episode_row_holds_its_identity_condition_metrics_and_compute_time():
+    from wmr_bench.episodes import Episode
+    from wmr_bench.ranking import episode_row
+
+    condition = Condition("random", difficulty=0.5, stressor="latency", level=2.0)
+    metrics = {metric: float(k) for k, metric in enumerate(METRICS)} | {"diverged": False, "steps": 1000}
+    row = episode_row(Episode("fsmc", condition, 100003, metrics, 7.5, None))
+    assert row == {"agent": "fsmc", "condition": "random@d=0.5+latency=2", "scenario": "random", "difficulty": 0.5,
+                   "stressor": "latency", "stressor_level": 2.0, "seed": 100003, **metrics, "compute_time_us": 7.5}  # fmt: skip
+
+
+def test_per_seed_entries_come_in_seed_order_untagged_last_at_the_confidence_asked():
+    from wmr_bench.ranking import rank_per_seed
+
+    rows = [{"agent": agent, "condition": "k", "diverged": False, "compute_time_us": 1.0, "training_seed": seed,
+             **{metric: value for metric in METRICS}}
+            for agent, seed, value in (("ppo", 2, 1.0), ("ppo", None, 2.0), ("ppo", 0, 3.0), ("ppo", 0, 5.0), ("fsmc", None, 9.0))]
+    entries = rank_per_seed(rows, ["ppo"], confidence=0.5)["k"]["ppo"]  # fmt: skip
+    assert [(e["training_seed"], e["iae_mean"], e["n"]) for e in entries] == [(0, 4.0, 2), (2, 1.0, 1), (None, 2.0, 1)]
+    assert (entries[0]["iae_ci_low"], entries[0]["iae_ci_high"]) == pytest.approx(mean_ci([3.0, 5.0], 0.5)[1:])
+    assert mean_ci([3.0, 5.0], 0.5)[1:] != mean_ci([3.0, 5.0])[1:]
+
+
+def test_a_tie_on_one_axis_is_decided_by_the_other():
+    """p is dominated by q when q is no worse on both axes and better on one: a tie on one axis leaves the
+    other to decide, on either axis; equal points dominate neither each other nor anything else."""
+    assert pareto_front([(1.0, 5.0), (1.0, 3.0)]) == [False, True]  # same IAE, less effort wins
+    assert pareto_front([(4.0, 2.0), (1.0, 2.0)]) == [False, True]  # same effort, less IAE wins
+    assert pareto_front([(1.0, 3.0), (1.0, 3.0), (0.5, 4.0)]) == [True, True, True]
+    assert pareto_front([(2.0, 2.0), (2.0, 2.0), (1.0, 2.0)]) == [False, False, True]
+    assert pareto_front([(3.0, 1.0)]) == [True]
+
+
+def test_ranking_entries_sort_by_mean_iae_then_name_with_each_metrics_mean_and_interval():
+    values = {"b": [2.0, 4.0, 6.0], "a": [4.0, 4.0, 4.0], "c": [1.0, 1.0, 1.5]}
+    rows = [{"agent": agent, "condition": "k", "diverged": k == 0 and agent == "b", "compute_time_us": 2.0 + k,
+             **{metric: value for metric in METRICS}, "p_avg": 10.0 - value + (agent == "b")}
+            for agent, series in values.items() for k, value in enumerate(series)]  # fmt: skip
+    entries = rank(rows + [{**rows[0], "condition": "other"}])["k"]
+    assert [(e["agent"], e["rank"]) for e in entries] == [("c", 1), ("a", 2), ("b", 3)]  # a and b tie at IAE 4: by name
+    b = entries[2]
+    assert (b["n"], b["n_diverged"]) == (3, 1)
+    for metric in (*METRICS, "compute_time_us"):
+        mean, low, high = mean_ci([row[metric] for row in rows if row["agent"] == "b"])
+        assert (b[f"{metric}_mean"], b[f"{metric}_ci_low"], b[f"{metric}_ci_high"]) == pytest.approx((mean, low, high)), metric
+    assert b["compute_time_us_mean"] == pytest.approx(3.0) and b["p_avg_mean"] == pytest.approx(7.0)
+    assert [e["pareto"] for e in entries] == [True, True, False]  # b ties a on IAE and spends more: dominated
+    from wmr_bench.ranking import summarise
+
+    assert summarise(rows[:3]) == summarise(rows[:3], 0.95)  # 95 % intervals by default
+    narrow = rank(rows, confidence=0.5)["k"][2]
+    assert (narrow["iae_ci_low"], narrow["iae_ci_high"]) == pytest.approx(mean_ci([2.0, 4.0, 6.0], 0.5)[1:])
+    assert narrow["iae_ci_high"] - narrow["iae_ci_low"] < b["iae_ci_high"] - b["iae_ci_low"]
 
 
 def test_an_interrupted_write_leaves_the_previous_file_intact(tmp_path):

@@ -107,22 +107,87 @@ def test_random_scenario_draws_all_shapes_and_standing_starts():
     assert shapes == {"circle", "figure8", "random_smooth"}
 
 
-def test_observation_layout_matches_info():
-    env = WMRSlipEnv()
-    env.reset(seed=7)
-    for _ in range(20):
-        obs, _, _, _, info = env.step(np.array([1.2, -0.4]))
-    x, y, theta = info["pose"]
-    np.testing.assert_allclose(obs[[Obs.ERROR_X, Obs.ERROR_Y]], info["pose"][:2] - info["ref"], rtol=1e-6, atol=1e-6)
-    np.testing.assert_allclose(obs[[Obs.COS_HEADING, Obs.SIN_HEADING]], [math.cos(theta), math.sin(theta)], atol=1e-6)
-    np.testing.assert_allclose(obs[[Obs.APPLIED_SPEED, Obs.APPLIED_TURN_RATE]], info["applied_action"], rtol=1e-6)
-    ref_vx, ref_vy = obs[Obs.REF_VELOCITY_X], obs[Obs.REF_VELOCITY_Y]
-    theta_e = math.atan2(ref_vy, ref_vx) - theta
-    assert obs[Obs.SIN_HEADING_ERROR] == pytest.approx(math.sin(theta_e), abs=1e-5)
-    assert obs[Obs.COS_HEADING_ERROR] == pytest.approx(math.cos(theta_e), abs=1e-5)
-    dx, dy = info["ref"][0] - x, info["ref"][1] - y  # Kanayama's robot-frame error
-    assert obs[Obs.ROBOT_ERROR_X] == pytest.approx(math.cos(theta) * dx + math.sin(theta) * dy, abs=1e-5)
-    assert obs[Obs.ROBOT_ERROR_Y] == pytest.approx(-math.sin(theta) * dx + math.cos(theta) * dy, abs=1e-5)
+def ground_velocity_from_info(info):
+    """(x', y') of eq. 23 from what info shows: pose, applied v, slip velocities and wind."""
+    _, _, theta = info["pose"]
+    v = info["applied_action"][0]
+    d = info["disturbance"]
+    along, across = v + d["v_t"], d["v_s"]
+    return (along * math.cos(theta) + across * math.sin(theta) + d["p_x"],
+            along * math.sin(theta) - across * math.cos(theta) + d["p_y"])  # fmt: skip
+
+
+@pytest.mark.parametrize("scenario", ["random", "paper"])
+def test_every_observation_entry_follows_from_info(scenario):
+    """Each of the 16 entries recomputed from info alone: the reference's velocity and acceleration by
+    central differences of info["ref"] (dt = 1 ms), the measured velocity by eq. 23 from the pose, the
+    applied v and the disturbance info reports; on the paper's circle (eq. 40) also by its closed form."""
+    dt = 1e-3
+    env = WMRSlipEnv(scenario=scenario, dt=dt)
+    obs, info = env.reset(seed=7)
+    seen = [(obs, info)]
+    for k in range(60):
+        obs, _, _, _, info = env.step(np.array([1.2 + 0.3 * math.sin(0.2 * k), -0.4 + 0.1 * k / 60]))
+        seen.append((obs, info))
+    checked_entries = set()
+    for k in (1, 25, 59):
+        obs, info = seen[k]
+        before, after = seen[k - 1][1]["ref"], seen[k + 1][1]["ref"]
+        x, y, theta = info["pose"]
+        ref = info["ref"]
+        ref_velocity = (after - before) / (2 * dt)
+        ref_acceleration = (after - 2 * ref + before) / dt**2
+        velocity_x, velocity_y = ground_velocity_from_info(info)
+        ref_vx, ref_vy = ref_velocity
+        theta_e = math.atan2(ref_vy, ref_vx) - theta
+        dx, dy = ref[0] - x, ref[1] - y  # Kanayama's robot-frame error: reference - actual, rotated by -theta
+        expected = {
+            Obs.ERROR_X: x - ref[0],
+            Obs.ERROR_Y: y - ref[1],
+            Obs.VELOCITY_ERROR_X: velocity_x - ref_vx,
+            Obs.VELOCITY_ERROR_Y: velocity_y - ref_vy,
+            Obs.COS_HEADING: math.cos(theta),
+            Obs.SIN_HEADING: math.sin(theta),
+            Obs.REF_VELOCITY_X: ref_vx,
+            Obs.REF_VELOCITY_Y: ref_vy,
+            Obs.REF_ACCELERATION_X: ref_acceleration[0],
+            Obs.REF_ACCELERATION_Y: ref_acceleration[1],
+            Obs.APPLIED_SPEED: info["applied_action"][0],
+            Obs.APPLIED_TURN_RATE: info["applied_action"][1],
+            Obs.ROBOT_ERROR_X: math.cos(theta) * dx + math.sin(theta) * dy,
+            Obs.ROBOT_ERROR_Y: -math.sin(theta) * dx + math.cos(theta) * dy,
+            Obs.SIN_HEADING_ERROR: math.sin(theta_e),
+            Obs.COS_HEADING_ERROR: math.cos(theta_e),
+        }
+        for entry, value in expected.items():
+            assert obs[entry] == pytest.approx(value, rel=1e-4, abs=1e-4), (k, entry.name)
+            checked_entries.add(entry)
+        if scenario == "paper":  # x_r = cos t, y_r = sin t
+            t = info["t"]
+            reference = obs[[Obs.REF_VELOCITY_X, Obs.REF_VELOCITY_Y, Obs.REF_ACCELERATION_X, Obs.REF_ACCELERATION_Y]]
+            np.testing.assert_allclose(reference, [-math.sin(t), math.cos(t), -math.cos(t), -math.sin(t)], atol=1e-6)
+    assert checked_entries == set(Obs)
+    x_and_y = abs(obs[Obs.REF_ACCELERATION_X] - obs[Obs.REF_ACCELERATION_Y]), abs(obs[Obs.VELOCITY_ERROR_X] - obs[Obs.VELOCITY_ERROR_Y])
+    assert min(x_and_y) > 0.01, "x and y entries too alike to tell apart"
+
+
+def test_the_reward_is_its_formula_on_the_errors_and_commands_info_shows():
+    """r = 1 - tanh((|e_1| + |e_2|) / 0.5) + 0.05 (1 - tanh((v'^2 + omega^2) / 10)) at the default weights, with
+    v' = (v_k - v_{k-1}) / dt the rate of the applied forward speed (dt = 20 ms here) and omega the applied turn rate."""
+    dt = 0.02
+    env = WMRSlipEnv(scenario="paper", dt=dt)
+    _, info = env.reset()
+    rates = []
+    for k in range(80):
+        previous_v = info["applied_action"][0]
+        _, reward, _, _, info = env.step(np.array([1.0 + 0.8 * math.sin(0.4 * k), 1.5 * math.cos(0.3 * k)]))
+        e_1, e_2 = info["position_error"]
+        v, omega = info["applied_action"]
+        v_rate = (v - previous_v) / dt
+        rates.append(abs(v_rate))
+        expected = 1.0 - math.tanh((abs(e_1) + abs(e_2)) / 0.5) + 0.05 * (1.0 - math.tanh((v_rate**2 + omega**2) / 10.0))
+        assert reward == pytest.approx(expected, rel=1e-12, abs=1e-14), k
+    assert max(rates) > 10.0, "v' too small for its 1 / dt to matter"
 
 
 def test_reward_is_bounded_and_tracks_the_error():

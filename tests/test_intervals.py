@@ -3,6 +3,7 @@ the t interval, on its degenerate cases, and for flat memory in the number of ep
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 import tracemalloc
@@ -98,3 +99,44 @@ def test_import_wmr_gym_stays_light():
     code = ("import sys, wmr_gym, wmr_gym.metrics; heavy = [m for m in ('scipy', 'torch', 'matplotlib', 'stable_baselines3') "
             "if m in sys.modules]; assert not heavy, heavy")  # fmt: skip
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_the_interval_holds_the_mean_and_shrinks_as_one_over_root_n():
+    """Properties of any valid CI of the mean: low < mean < high, and a width proportional to sigma / sqrt(n)."""
+    generator = np.random.default_rng(3)
+    small, large = generator.exponential(size=100), generator.exponential(size=1600)
+    mean, low, high = mean_ci(small, seed=4)
+    assert mean == pytest.approx(small.mean(), rel=1e-12) and low < mean < high
+    _, large_low, large_high = mean_ci(large, seed=4)
+    ratio = (high - low) / (large_high - large_low)
+    expected = math.sqrt(1600 / 100) * small.std(ddof=1) / large.std(ddof=1)  # 4 sigma_small / sigma_large
+    assert ratio == pytest.approx(expected, rel=0.15)
+
+
+@pytest.mark.parametrize("confidence", [0.9, 0.95])
+def test_the_interval_covers_the_true_mean_at_its_confidence(confidence):
+    """Over 300 samples of 40 draws from N(1, 2^2), the fraction of intervals holding the true mean 1 is
+    the confidence, within what 300 Bernoulli trials allow (3 standard errors) and a bootstrap's
+    small-sample undercoverage (at most 2 points)."""
+    generator = np.random.default_rng(21)
+    hits = 0
+    for _ in range(300):
+        _, low, high = mean_ci(generator.normal(1.0, 2.0, size=40), confidence, resamples=1000)
+        hits += low <= 1.0 <= high
+    spread = 3.0 * math.sqrt(confidence * (1.0 - confidence) / 300)
+    assert confidence - 0.02 - spread <= hits / 300 <= confidence + spread
+
+
+@pytest.mark.parametrize(
+    ("options", "word"),
+    [({"confidence": 0.0}, "confidence"), ({"confidence": 1.0}, "confidence"), ({"confidence": 1.5}, "confidence"),
+     ({"resamples": 0}, "resamples"), ({"resamples": 2.0}, "resamples")],
+)  # fmt: skip
+def test_ci_refuses_a_confidence_outside_0_1_and_a_resample_count_below_one(options, word):
+    with pytest.raises(ValueError, match=word):
+        mean_ci([1.0, 2.0, 4.0], **options)
+
+
+def test_ci_accepts_a_confidence_near_one():
+    _, low, high = mean_ci([1.0, 2.0, 4.0], confidence=0.999)
+    assert 1.0 <= low < high <= 4.0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -65,6 +67,49 @@ def test_diverged_iae_equals_an_independent_integral_of_the_held_errors():
         assert shortened == pytest.approx(_trapezoid(np.abs(held)), rel=1e-12)
 
 
+def test_the_last_half_starts_at_the_sample_at_half_the_horizon():
+    """rms_error_last_half over t_k >= t_f / 2: with H = 4, the samples k = 2, 3, 4; max_error over all."""
+    error = np.array([[9.0, 0.0], [0.0, 5.0], [3.0, 4.0], [0.0, 0.0], [0.0, 0.0]])
+    m = episode_metrics(trace(error, horizon=4))
+    assert m["rms_error_last_half"] == pytest.approx(math.sqrt(25.0 / 3), rel=1e-12)
+    assert m["max_error"] == 9.0
+    odd = episode_metrics(trace(error[:4], horizon=3))  # H = 3: t_k >= 1.5 dt, the samples k = 2, 3
+    assert odd["rms_error_last_half"] == pytest.approx(math.sqrt(25.0 / 2), rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("changes", "word"),
+    [
+        ({"error": np.zeros((1, 2)), "applied": np.zeros((1, 2)), "wheel_speeds": np.zeros((1, 2)), "horizon": 0}, "at least 2 samples"),
+        ({"error": np.zeros((3, 3))}, "error must have shape"),
+        ({"wheel_speeds": np.zeros((3, 2, 1))}, "wheel_speeds must have shape"),
+        ({"applied": np.zeros((4, 2))}, "applied must have shape"),
+        ({"wheel_speeds": np.full((3, 2), np.inf)}, "wheel_speeds must be finite"),
+        ({"dt": 0.0}, "dt"),
+        ({"dt": math.nan}, "dt"),
+        ({"dt": "0.01"}, "dt"),
+        ({"horizon": 1}, "horizon"),
+        ({"horizon": 2.0}, "horizon"),
+    ],
+)
+def test_a_trace_refuses_what_is_not_an_episode(changes, word):
+    fields = {"error": np.zeros((3, 2)), "applied": np.zeros((3, 2)), "wheel_speeds": np.zeros((3, 2)), "dt": DT, "horizon": 2,
+              "terminated": False} | changes  # fmt: skip
+    with pytest.raises(ValueError, match=word):
+        EpisodeTrace(**fields)
+    accepted = EpisodeTrace(**(fields | {"error": np.zeros((3, 2)), "applied": np.zeros((3, 2)), "wheel_speeds": np.zeros((3, 2)),
+                                         "dt": DT, "horizon": 2}))  # fmt: skip
+    assert accepted.steps == 2 and accepted.error.dtype == np.float64
+
+
+def test_holding_to_the_horizon_repeats_the_last_row_and_refuses_a_shorter_horizon():
+    error = np.array([[1.0, 2.0], [3.0, 4.0]])
+    np.testing.assert_array_equal(hold_to_horizon(error, 3), [[1.0, 2.0], [3.0, 4.0], [3.0, 4.0], [3.0, 4.0]])
+    np.testing.assert_array_equal(hold_to_horizon(error, 1), error)
+    with pytest.raises(ValueError, match="horizon"):
+        hold_to_horizon(error, 0)
+
+
 def _trapezoid(magnitude: np.ndarray) -> float:
     """Independent trapezoid: an explicit loop over the periods."""
     total = 0.0
@@ -86,6 +131,14 @@ def test_p_avg_wheel_effort_and_chattering_on_a_known_command_sequence():
     assert m["chattering"] == pytest.approx((n * 0.01 + 2.0) / (n * DT), rel=1e-9)
     explicit = np.mean([((v[k] - v[k - 1]) / DT) ** 2 + omega[k] ** 2 for k in range(1, n + 1)])
     assert m["p_avg"] == pytest.approx(explicit, rel=1e-12)
+
+
+def test_wheel_effort_is_the_mean_square_over_the_periods_run_not_the_row_before_the_episode():
+    """wheel_effort = 1/N sum_{k=1}^N (omega_r(k)^2 + omega_l(k)^2) / 2: row 0 holds the speeds before
+    the episode, which no period of it ran."""
+    wheels = np.array([[50.0, -50.0], [1.0, 2.0], [3.0, -4.0], [0.0, 6.0]])
+    m = episode_metrics(trace(np.zeros((4, 2)), wheels=wheels, horizon=3))
+    assert m["wheel_effort"] == pytest.approx(((1 + 4) + (9 + 16) + (0 + 36)) / 2 / 3, rel=1e-12)
 
 
 def test_constant_commands_have_zero_chattering_and_p_avg_omega_squared():
@@ -117,3 +170,5 @@ def test_p_avg_is_the_sum_of_its_speed_rate_and_turn_rate_parts():
     rate_part, turn_part = average_power_terms(applied, DT)
     assert rate_part == pytest.approx(4.0) and turn_part == pytest.approx(9.0)
     assert average_power(applied, DT) == pytest.approx(13.0)
+    turning = np.array([[1.0, 7.0], [1.0, 3.0], [1.0, 1.0]])  # omega(k) for k = 1, 2: 3 and 1; row 0 is before the episode
+    assert average_power_terms(turning, DT) == (0.0, pytest.approx(5.0))

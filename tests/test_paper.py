@@ -6,6 +6,8 @@ import json
 
 import pytest
 
+from wmr_baselines import make_agent
+from wmr_baselines.tuning import rollout
 from wmr_bench.cli import main
 from wmr_bench.paper import TABLE_I, claims
 
@@ -42,8 +44,18 @@ def test_paper_writes_table_i_beside_ours_with_ratios_and_claims(tmp_path, capsy
         assert (row["paper_name"], row["iae_paper"], row["p_avg_paper"]) == (label, iae, p_avg)
         assert row["iae"] == pytest.approx(row["iae_x"] + row["iae_y"])
         assert row["p_avg"] == pytest.approx(row["v_rate_squared"] + row["omega_squared"])
-    assert [c["verdict"] for c in document["claims"]] == [c.verdict for c in claims({**document["table_i"], **{
-        row["agent"]: row for row in document["episodes"] if row["agent"] == "fsmc-sign"}})]  # fmt: skip
+    # the verdicts against the claims' conditions evaluated here on episodes run apart from `wmr paper`
+    runs = {agent: rollout(make_agent(agent), scenario="paper").metrics()[0] for agent in ("fbtc", "bsmc", "bsmc-kinematic", "fsmc",
+                                                                                          "fsmc-sign")}  # fmt: skip
+    for agent in TABLE_I:
+        for metric in ("iae", "p_avg"):
+            assert document["table_i"][agent][metric] == pytest.approx(runs[agent][metric], rel=1e-9), (agent, metric)
+    expected = []
+    for law in ("bsmc", "bsmc-kinematic"):
+        iae, p_avg = ({agent: runs[agent][metric] for agent in ("fsmc", law, "fbtc")} for metric in ("iae", "p_avg"))
+        expected += [iae["fsmc"] < iae[law] < iae["fbtc"], p_avg["fsmc"] < min(p_avg[law], p_avg["fbtc"])]
+    expected.append(runs["fsmc"]["chattering"] < runs["fsmc-sign"]["chattering"])
+    assert [c["verdict"] for c in document["claims"]] == ["holds" if holds else "does not hold" for holds in expected]
     assert len(document["assumptions"]) >= 7
     printed = capsys.readouterr().out
     assert "3.2127" in printed and "FMSMC" in printed and ("HOLDS" in printed or "DOES NOT HOLD" in printed)
