@@ -276,6 +276,22 @@ def test_kanayama_is_kanayama_s_law_on_the_robot_frame_errors():
     assert omega == pytest.approx(w_r + v_r * (16.0 * -0.02 + 8.0 * math.sin(theta_e)), rel=1e-6)
 
 
+def test_episode_start_may_be_any_array_of_n_flags_and_a_stateless_agent_ignores_a_state():
+    """episode_start as SB3's recurrent policies and VecEnv dones give it: floats, or a column (n, 1); a
+    stateless agent returns None for any state it is handed (the state is opaque to the caller)."""
+    agent = make_agent("stsmc")
+    obs = np.zeros((2, OBS_DIM))
+    obs[:, Obs.APPLIED_SPEED] = 1.0
+    state = np.array([[0.5, -0.5], [1.0, 2.0]])
+    expected = agent.predict(obs, state, episode_start=np.array([True, False]))
+    for flags in (np.array([1.0, 0.0]), np.array([[1.0], [0.0]]), [1, 0]):
+        got = agent.predict(obs, state, episode_start=flags)
+        np.testing.assert_array_equal(got[0], expected[0])
+        np.testing.assert_array_equal(got[1], expected[1])
+    np.testing.assert_array_equal(expected[1][0], [0.0, 0.0])  # row 0 restarted, row 1 carried
+    assert make_agent("fsmc").predict(obs, np.ones((2, 1)))[1] is None
+
+
 def test_the_initial_state_is_zeros_of_the_state_size_or_none():
     assert make_agent("stsmc").initial_state(3).tolist() == [[0.0, 0.0]] * 3
     assert make_agent("fsmc").initial_state(3) is None

@@ -47,6 +47,13 @@ def test_the_fixed_disturbances_are_one_robot_unless_asked_for_more():
     assert [len(d(*n).k_t) for d in (disturbances.paper, disturbances.nominal) for n in ((), (4,))] == [1, 4, 1, 4]
 
 
+def test_a_constant_disturbance_is_one_wind_component_with_its_own_amplitude_per_axis():
+    d = disturbances.constant(2, k_t=0.1, k_s=-0.2, omega_s=0.5, wind=(1.0, -2.0), wind_frequency=1.5)
+    t = np.array([0.0, 0.8])
+    np.testing.assert_allclose(d.wind(t), [np.cos(1.5 * t), -2.0 * np.cos(1.5 * t)], atol=1e-15)
+    np.testing.assert_array_equal([d.k_t, d.k_s, d.omega_s], [[0.1, 0.1], [-0.2, -0.2], [0.5, 0.5]])
+
+
 def test_wind_is_its_sum_of_cosines_for_a_batch_and_for_one_robot():
     d = drawn(6, difficulty=2.0, seed=3)
     t = np.linspace(0.3, 7.0, 6)
