@@ -76,8 +76,9 @@ def change_of(name: str) -> str:
 
 
 def score(mutants: list[Mutant], equivalent: set[str]) -> tuple[int, int, float]:
-    """(detected, counted, detected / counted) with counted = all mutants but the equivalent survivors."""
-    counted = [m for m in mutants if not (m.verdict == "survived" and m.name in equivalent)]
+    """(detected, counted, detected / counted) with counted = the mutants checked but the equivalent survivors
+    (a run stopped early leaves some "not checked": they count neither way, and the report says how many)."""
+    counted = [m for m in mutants if m.verdict != "not checked" and not (m.verdict == "survived" and m.name in equivalent)]
     detected = sum(m.verdict in DETECTED for m in counted)
     return detected, len(counted), detected / len(counted) if counted else float("nan")
 
@@ -88,11 +89,11 @@ def render(mutants: list[Mutant], equivalent: dict[str, dict[str, str]], changes
     lines = ["# Mutation testing report", "",
              f"`make mutate` (mutmut {_version()}), {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
              f"{platform.machine()}, Python {platform.python_version()}"
-             + ("" if elapsed is None else f"; the run took {elapsed / 60:.0f} min") + ".",
+             + ("" if elapsed is None else f"; {elapsed / 60:.0f} min since the run started") + ".",
              "Modules, test selection and settings: `[tool.mutmut]` in pyproject.toml.",
-             "Score = (killed + timeout) / (all mutants - equivalent ones); survivors not listed as equivalent count against it.", "",
-             "| module | mutants | killed | timeout | survived | no tests | equivalent | score |",
-             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+             "Score = (killed + timeout) / (mutants checked - equivalent ones); survivors not listed as equivalent count against it.",
+             "", "| module | mutants | not checked | killed | timeout | survived | no tests | equivalent | score |",
+             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     modules = sorted({m.module for m in mutants})
     for module in [*modules, None]:
         chosen = [m for m in mutants if module is None or m.module == module]
@@ -100,9 +101,9 @@ def render(mutants: list[Mutant], equivalent: dict[str, dict[str, str]], changes
         detected, counted, ratio = score(chosen, valid)
         n_equivalent = sum(m.name in valid and m.verdict == "survived" for m in chosen)
         label = f"`{module}`" if module else "**all**"
-        lines.append(f"| {label} | {len(chosen)} | {counts['killed']} | {counts['timeout']} | {counts['survived']} | "
+        lines.append(f"| {label} | {len(chosen)} | {counts['not checked']} | {counts['killed']} | {counts['timeout']} | {counts['survived']} | "
                      f"{counts['no tests']} | {n_equivalent} | {100 * ratio:.1f} % |")  # fmt: skip
-    other = Counter(m.verdict for m in mutants if m.verdict not in ("killed", "timeout", "survived", "no tests"))
+    other = Counter(m.verdict for m in mutants if m.verdict not in ("killed", "timeout", "survived", "no tests", "not checked"))
     if other:
         lines += ["", "Other verdicts: " + ", ".join(f"{n} {v}" for v, n in sorted(other.items()))]
     left = [m for m in mutants if m.verdict in ("survived", "no tests") and m.name not in valid]

@@ -21,16 +21,17 @@ def test_the_score_counts_timeouts_as_detected_and_leaves_equivalent_survivors_o
     assert score(mutants, set()) == (2, 5, pytest.approx(0.4))
     assert score(mutants, {"m.a__mutmut_3"}) == (2, 4, pytest.approx(0.5))
     assert score(mutants, {"m.a__mutmut_1"}) == (2, 5, pytest.approx(0.4))  # a killed mutant is no equivalent
+    assert score([*mutants, Mutant("m.a__mutmut_6", "m", "not checked")], set()) == (2, 5, pytest.approx(0.4))
 
 
 def test_an_equivalent_entry_whose_change_differs_is_stale_and_excuses_nothing():
     mutants = [Mutant("m.f__mutmut_1", "m", "survived"), Mutant("m.f__mutmut_2", "m", "survived"), Mutant("m.f__mutmut_3", "m", "killed")]
     equivalent = {"m.f__mutmut_1": {"change": "x = 1", "reason": "never read"}, "m.f__mutmut_2": {"change": "y = 2", "reason": "old"}}
     text = render(mutants, equivalent, {"m.f__mutmut_1": "x = 1", "m.f__mutmut_2": "y = 3"}, elapsed=600.0)
-    assert "| `m` | 3 | 1 | 0 | 2 | 0 | 1 | 50.0 % |" in text
+    assert "| `m` | 3 | 0 | 1 | 0 | 2 | 0 | 1 | 50.0 % |" in text
     assert "`m.f__mutmut_1`: `x = 1`: never read" in text
     assert "Stale entries" in text and "- `m.f__mutmut_2`\n" in text
-    assert "## Survivors left (1)" in text and "the run took 10 min" in text
+    assert "## Survivors left (1)" in text and "10 min since the run started" in text
 
 
 def test_results_are_read_per_module_from_mutmut_s_files(tmp_path):

@@ -66,3 +66,15 @@ def test_the_deterministic_scenarios_start_on_the_circle_with_its_velocities(sce
     slip = {"paper": (0.3, 2.0, 3.0), "nominal": (0.0, 0.0, 0.0)}[scenario]
     disturbance = info["disturbance"]
     np.testing.assert_allclose([disturbance["v_t"], disturbance["omega_s"], disturbance["p_x"]], np.tile(slip, (4, 1)).T)
+
+
+def test_a_reset_option_alone_overrides_its_part_of_the_draw():
+    from wmr_gym.env import WMRSlipEnv
+
+    env = WMRSlipEnv(scenario="random")
+    _, info = env.reset(seed=3, options={"difficulty": 0.0})
+    assert all(value == 0.0 for value in info["disturbance"].values())  # difficulty 0: no slip, no wind
+    for shape in ("circle", "figure8"):
+        obs, _ = env.reset(seed=3, options={"trajectory": shape})
+        reference = env.unwrapped._reference
+        assert reference.drift_x == 0.0 and (reference.frequency_y[0] == pytest.approx(2 * reference.frequency_x[0])) == (shape == "figure8")

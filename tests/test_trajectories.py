@@ -123,3 +123,13 @@ def test_one_robot_without_idle_components_follows_the_batch():
         for reference in (single, lean):
             np.testing.assert_allclose(reference.evaluate(float(t[robot])), expected[:, robot], rtol=1e-12, atol=1e-12)
     assert len(one_robot(trajectories.paper(1), 0).without_idle_components().amplitude_x) == 1 < COMPONENTS
+
+
+def test_a_reference_without_any_sinusoid_on_an_axis_keeps_its_drift_alone():
+    line = trajectories.Reference(1.0, -2.0, 0.5, 0.0, (0.0, 0.0, 0.0), (0.3, 0.0, 0.0), (1.0, 1.0, 1.0), (2.0, 1.0, 1.0),
+                                  (0.0, 0.0, 0.0), (0.1, 0.0, 0.0))  # fmt: skip
+    lean = line.without_idle_components()
+    assert (lean.amplitude_x, lean.amplitude_y) == ((), (0.3,))
+    for t in (0.0, 2.5):
+        assert lean.evaluate(t) == pytest.approx(line.evaluate(t), abs=1e-15)
+    assert lean.evaluate(2.0)[0] == pytest.approx(2.0)  # x_r = 1 + 0.5 t
