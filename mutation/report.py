@@ -101,7 +101,8 @@ def render(mutants: list[Mutant], equivalent: dict[str, dict[str, str]], changes
         detected, counted, ratio = score(chosen, valid)
         n_equivalent = sum(m.name in valid and m.verdict == "survived" for m in chosen)
         label = f"`{module}`" if module else "**all**"
-        lines.append(f"| {label} | {len(chosen)} | {counts['not checked']} | {counts['killed']} | {counts['timeout']} | {counts['survived']} | "
+        lines.append(f"| {label} | {len(chosen)} | {counts['not checked']} | {counts['killed']} | {counts['timeout']} | "
+                     f"{counts['survived']} | "
                      f"{counts['no tests']} | {n_equivalent} | {100 * ratio:.1f} % |")  # fmt: skip
     other = Counter(m.verdict for m in mutants if m.verdict not in ("killed", "timeout", "survived", "no tests", "not checked"))
     if other:

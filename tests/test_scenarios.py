@@ -77,4 +77,5 @@ def test_a_reset_option_alone_overrides_its_part_of_the_draw():
     for shape in ("circle", "figure8"):
         obs, _ = env.reset(seed=3, options={"trajectory": shape})
         reference = env.unwrapped._reference
-        assert reference.drift_x == 0.0 and (reference.frequency_y[0] == pytest.approx(2 * reference.frequency_x[0])) == (shape == "figure8")
+        figure8 = reference.frequency_y[0] == pytest.approx(2 * reference.frequency_x[0])
+        assert reference.drift_x == 0.0 and figure8 == (shape == "figure8")
