@@ -171,6 +171,18 @@ def test_every_observation_entry_follows_from_info(scenario):
     assert min(x_and_y) > 0.01, "x and y entries too alike to tell apart"
 
 
+def test_the_heading_error_of_a_reference_at_rest_takes_theta_r_zero():
+    """atan2's convention where p_r' = 0: theta_r = 0, so theta_e = -theta (wmr_gym.observation.observation_terms)."""
+    from wmr_gym.observation import observation_terms
+
+    theta = 0.7
+    terms = observation_terms(0.1, 0.2, 0.0, 0.0, math.cos(theta), math.sin(theta), 0.0, 0.0, 0.0, 0.0, 1.0, 0.0)
+    assert (terms[Obs.SIN_HEADING_ERROR], terms[Obs.COS_HEADING_ERROR]) == pytest.approx((math.sin(-theta), math.cos(-theta)))
+    batch = observation_terms(*(np.array([value, value]) for value in (0.1, 0.2, 0.0, 0.0, math.cos(theta), math.sin(theta))),
+                              np.array([0.0, 3.0]), np.zeros(2), np.zeros(2), np.zeros(2), np.ones(2), np.zeros(2))  # fmt: skip
+    np.testing.assert_allclose(batch[Obs.SIN_HEADING_ERROR], [math.sin(-theta), math.sin(-theta)], atol=1e-15)
+
+
 def test_the_reward_is_its_formula_on_the_errors_and_commands_info_shows():
     """r = 1 - tanh((|e_1| + |e_2|) / 0.5) + 0.05 (1 - tanh((v'^2 + omega^2) / 10)) at the default weights, with
     v' = (v_k - v_{k-1}) / dt the rate of the applied forward speed (dt = 20 ms here) and omega the applied turn rate."""
