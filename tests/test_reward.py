@@ -46,6 +46,15 @@ def test_new_shapes_give_effort_a_gradient_where_agents_live() -> None:
     assert effort_drop("log", 1e4) == pytest.approx((math.log(301.0) - math.log(21.0)) / math.log(10001.0))
 
 
+def test_a_zero_effort_weight_turns_the_effort_term_off_and_a_negative_one_is_refused() -> None:
+    assert RewardWeights(effort_weight=0.0)(0.1, 0.2, 50.0, 3.0) == pytest.approx(1.0 - math.tanh(0.6))
+    with pytest.raises(ValueError, match="^reward effort_weight must be"):
+        RewardWeights(effort_weight=-0.1)
+    for name in ("error_scale", "effort_scale"):
+        with pytest.raises(ValueError, match=f"^reward {name} must be"):
+            RewardWeights(**{name: 0.0})
+
+
 def test_bad_shape_is_refused_by_name() -> None:
     with pytest.raises(ValueError, match="effort_shape"):
         RewardWeights(effort_shape="quadratic")
