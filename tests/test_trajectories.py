@@ -133,3 +133,6 @@ def test_a_reference_without_any_sinusoid_on_an_axis_keeps_its_drift_alone():
     for t in (0.0, 2.5):
         assert lean.evaluate(t) == pytest.approx(line.evaluate(t), abs=1e-15)
     assert lean.evaluate(2.0)[0] == pytest.approx(2.0)  # x_r = 1 + 0.5 t
+    still = trajectories.Reference(1.0, -2.0, 0.5, 0.0, (0.2, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (2.0, 1.0, 1.0),
+                                   (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)).without_idle_components()  # fmt: skip
+    assert (still.amplitude_y, still.evaluate(1.0)[1]) == ((), -2.0)
