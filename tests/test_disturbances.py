@@ -108,6 +108,8 @@ def test_random_draws_are_uniform_over_the_documented_ranges_scaled_by_the_diffi
         assert low <= values.min() and values.max() <= high, name
         assert stats.kstest(values, stats.uniform(low, high - low).cdf).pvalue > 1e-3, name
     assert abs(np.corrcoef(d.k_t, d.k_s)[0, 1]) < 0.1  # independent draws
+    for per_component in (speed, direction):  # each wind component drawn on its own
+        assert abs(np.corrcoef(per_component[0], per_component[1])[0, 1]) < 0.1
     np.testing.assert_array_equal(drawn(5, 0.0).wind(np.ones(5)), np.zeros((2, 5)))  # difficulty 0: no wind
 
 
