@@ -87,9 +87,10 @@ def render(mutants: list[Mutant], equivalent: dict[str, dict[str, str]], changes
     """The report's Markdown."""
     valid = {name for name, entry in equivalent.items() if changes.get(name) == entry["change"]}
     lines = ["# Mutation testing report", "",
-             f"`make mutate` (mutmut {_version()}), {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
+             f"mutmut {_version()} results in mutants/ (`make mutate`, or runs resumed on it), "
+             f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
              f"{platform.machine()}, Python {platform.python_version()}"
-             + ("" if elapsed is None else f"; {elapsed / 60:.0f} min since the run started") + ".",
+             + ("" if elapsed is None else f"; {elapsed / 60:.0f} min since the first run started") + ".",
              "Modules, test selection and settings: `[tool.mutmut]` in pyproject.toml.",
              "Score = (killed + timeout) / (mutants checked - equivalent ones); survivors not listed as equivalent count against it.",
              "", "| module | mutants | not checked | killed | timeout | survived | no tests | equivalent | score |",

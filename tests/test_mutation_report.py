@@ -31,7 +31,7 @@ def test_an_equivalent_entry_whose_change_differs_is_stale_and_excuses_nothing()
     assert "| `m` | 3 | 0 | 1 | 0 | 2 | 0 | 1 | 50.0 % |" in text
     assert "`m.f__mutmut_1`: `x = 1`: never read" in text
     assert "Stale entries" in text and "- `m.f__mutmut_2`\n" in text
-    assert "## Survivors left (1)" in text and "10 min since the run started" in text
+    assert "## Survivors left (1)" in text and "10 min since the first run started" in text
 
 
 def test_results_are_read_per_module_from_mutmut_s_files(tmp_path):
