@@ -14,6 +14,7 @@ as stale instead of excusing another mutant.
 
 from __future__ import annotations
 
+import importlib.metadata
 import json
 import platform
 import subprocess
@@ -83,11 +84,12 @@ def score(mutants: list[Mutant], equivalent: set[str]) -> tuple[int, int, float]
     return detected, len(counted), detected / len(counted) if counted else float("nan")
 
 
-def render(mutants: list[Mutant], equivalent: dict[str, dict[str, str]], changes: dict[str, str], elapsed: float | None) -> str:
+def render(mutants: list[Mutant], equivalent: dict[str, dict[str, str]], changes: dict[str, str], elapsed: float | None,
+           tool: str = "mutmut") -> str:
     """The report's Markdown."""
     valid = {name for name, entry in equivalent.items() if changes.get(name) == entry["change"]}
     lines = ["# Mutation testing report", "",
-             f"mutmut {_version()} results in mutants/ (`make mutate`, or runs resumed on it), "
+             f"{tool} results in mutants/ (`make mutate`, or runs resumed on it), "
              f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
              f"{platform.machine()}, Python {platform.python_version()}"
              + ("" if elapsed is None else f"; {elapsed / 60:.0f} min since the first run started") + ".",
@@ -120,12 +122,6 @@ def render(mutants: list[Mutant], equivalent: dict[str, dict[str, str]], changes
     return "\n".join(lines) + "\n"
 
 
-def _version() -> str:
-    from importlib.metadata import version
-
-    return version("mutmut")
-
-
 def main() -> int:
     mutants = read_mutants()
     if not mutants:
@@ -134,7 +130,7 @@ def main() -> int:
     equivalent = read_equivalent()
     changes = {m.name: change_of(m.name) for m in mutants if m.verdict in ("survived", "no tests")}
     elapsed = time.time() - float(STARTED.read_text()) if STARTED.exists() else None
-    write_text(REPORT, render(mutants, equivalent, changes, elapsed))
+    write_text(REPORT, render(mutants, equivalent, changes, elapsed, f"mutmut {importlib.metadata.version('mutmut')}"))
     detected, counted, ratio = score(mutants, {n for n, e in equivalent.items() if changes.get(n) == e["change"]})
     print(f"mutation score {100 * ratio:.1f} % ({detected} of {counted} detected); report: {REPORT.relative_to(ROOT)}")
     return 0
