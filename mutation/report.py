@@ -24,7 +24,10 @@ from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
-import tomllib
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib
 
 from wmr_gym.atomic import write_text
 
