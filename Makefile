@@ -35,13 +35,13 @@ train: install
 
 # Mutation testing (README, "Development"): too long for CI. A fresh mutmut run over the modules of
 # [tool.mutmut] in pyproject.toml, then mutation/report.md. baselines/ is imported as wmr_baselines and
-# mutmut names modules by path, hence the symlink for the run; one BLAS/torch thread per worker.
+# mutmut names modules by path, hence the symlink for the run and the report (mutmut show); one BLAS/torch thread per worker.
 mutate: install
 	$(PY) -m pip install --quiet -e ".[dev,mutation]"
 	rm -rf mutants && mkdir mutants && date +%s > mutants/started
 	ln -sfn baselines wmr_baselines
-	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(VENV)/bin/mutmut run --max-children 2; status=$$?; rm -f wmr_baselines; exit $$status
-	$(PY) -m mutation.report
+	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(VENV)/bin/mutmut run --max-children 2 && $(PY) -m mutation.report; \
+	  status=$$?; rm -f wmr_baselines; exit $$status
 
 clean:
 	rm -rf $(VENV) results results-paper .pytest_cache mutants

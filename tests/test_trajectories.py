@@ -136,3 +136,24 @@ def test_a_reference_without_any_sinusoid_on_an_axis_keeps_its_drift_alone():
     still = trajectories.Reference(1.0, -2.0, 0.5, 0.0, (0.2, 0.0, 0.0), (0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (2.0, 1.0, 1.0),
                                    (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)).without_idle_components()  # fmt: skip
     assert (still.amplitude_y, still.evaluate(1.0)[1]) == ((), -2.0)
+
+
+def test_phases_and_headings_are_uniform_on_a_full_turn():
+    """Every drawn phase (circle, figure eight, each random-smooth sinusoid) and the random drift's heading are
+    uniform on [0, 2 pi), as sample() and random_smooth() state: a Kolmogorov-Smirnov test at a fixed seed."""
+    from scipy import stats
+
+    ref = drawn(3000, trajectories.TRAJECTORIES, seed=11)
+    random_smooth = ref.drift_x != 0.0
+    figure8 = ~random_smooth & np.isclose(ref.frequency_y[0], 2 * ref.frequency_x[0])
+    circle = ~random_smooth & ~figure8
+    angles = {
+        "circle phase": ref.phase_x[0, circle],
+        "figure8 phase": ref.phase_x[0, figure8] + 0.5 * np.pi,
+        "drift heading": np.arctan2(ref.drift_y[random_smooth], ref.drift_x[random_smooth]) % (2 * np.pi),
+        "wiggle phases x": ref.phase_x[:, random_smooth].ravel(),
+        "wiggle phases y": ref.phase_y[:, random_smooth].ravel(),
+    }
+    for name, angle in angles.items():
+        assert angle.min() >= 0.0 and angle.max() < 2 * np.pi, name
+        assert stats.kstest(angle, stats.uniform(0.0, 2 * np.pi).cdf).pvalue > 1e-3, name
