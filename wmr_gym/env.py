@@ -34,11 +34,18 @@ def observation_space_for(config: WMRConfig) -> spaces.Box:
     return spaces.Box(low, high, dtype=np.float32)
 
 
-def render_every_for(config: WMRConfig, render_every: Any) -> int:
-    """The checked ``render_every`` argument (None: :func:`wmr_gym.rendering.default_render_every`)."""
-    if render_every is None:
-        return default_render_every(config.dt)
-    return check_integer("render_every", render_every, 1, MAX_EPISODE_STEPS_LIMIT)
+RENDER_MODES = ["human", "rgb_array"]
+
+
+def scene_for(config: WMRConfig, render_mode: Any, render_every: Any) -> Scene | None:
+    """The scene an env draws for ``render_mode`` (None: no rendering; else one of :data:`RENDER_MODES`), with
+    the checked ``render_every`` (None: :func:`wmr_gym.rendering.default_render_every`)."""
+    if render_mode is None:
+        return None
+    check_choice("render_mode", render_mode, RENDER_MODES)
+    every = default_render_every(config.dt) if render_every is None else check_integer("render_every", render_every, 1,
+                                                                                        MAX_EPISODE_STEPS_LIMIT)  # fmt: skip
+    return Scene(render_mode, config, every)
 
 
 class WMRSlipEnv(gym.Env):
@@ -206,19 +213,17 @@ class WMRSlipEnv(gym.Env):
       and ``render_fps`` = 1 / dt.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}  # per env: 1 / dt
+    metadata = {"render_modes": RENDER_MODES, "render_fps": 100}  # per env: 1 / dt
 
     def __init__(self, render_mode: str | None = None, render_every: int | None = None, **kwargs: Any) -> None:
         self.config = WMRConfig.from_kwargs(**kwargs)
-        if render_mode is not None:
-            check_choice("render_mode", render_mode, self.metadata["render_modes"])
+        self._scene = scene_for(self.config, render_mode, render_every)
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.config.dt}  # one frame per control period: real time
         self.action_space = action_space_for(self.config)
         self._action_scale = action_scale_of(self.config)
         self.observation_space = observation_space_for(self.config)
         self._state = None
-        self._scene = None if render_mode is None else Scene(render_mode, self.config, render_every_for(self.config, render_every))
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         options = check_reset_options(self.config, options)  # before the generator moves

@@ -10,13 +10,13 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from wmr_gym.actions import to_physical
-from wmr_gym.env import action_scale_of, action_space_for, observation_space_for, render_every_for
+from wmr_gym.env import RENDER_MODES, action_scale_of, action_space_for, observation_space_for, scene_for
 from wmr_gym.episode_supply import EpisodeSupply
 from wmr_gym.numerics import robot_slice, single_robot
-from wmr_gym.rendering import Scene, rendered
+from wmr_gym.rendering import rendered
 from wmr_gym.scenarios import WMRConfig, check_reset_options
 from wmr_gym.simulation import ANCHOR_PERIOD, Feedback, advance, as_float32, disturbance_now, feedback, initial_state
-from wmr_gym.validation import ArgumentTypeError, check_choice, check_integer, check_real_array
+from wmr_gym.validation import ArgumentTypeError, check_integer, check_real_array
 
 MAX_NUM_ENVS = 2**20
 """Largest ``num_envs``: about 3 GB of state and stock at 2.7 kB per robot."""
@@ -45,7 +45,7 @@ class WMRSlipVectorEnv(VectorEnv):
     wheel_speeds and disturbance (a dict).
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100, "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata = {"render_modes": RENDER_MODES, "render_fps": 100, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int = 1, autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP, render_mode: str | None = None,
                  render_every: int | None = None, **kwargs: Any) -> None:  # fmt: skip
@@ -58,12 +58,10 @@ class WMRSlipVectorEnv(VectorEnv):
         if mode not in modes:
             raise ValueError(f"unknown autoreset_mode {autoreset_mode!r}; accepted: {[m.value for m in modes]}")
         self.config = WMRConfig.from_kwargs(**kwargs)
-        if render_mode is not None:
-            check_choice("render_mode", render_mode, self.metadata["render_modes"])
+        self._scene = scene_for(self.config, render_mode, render_every)
         self.num_envs = int(num_envs)
         self.metadata = {**self.metadata, "autoreset_mode": mode, "render_fps": 1.0 / self.config.dt}
         self.render_mode = render_mode
-        self._scene = None if render_mode is None else Scene(render_mode, self.config, render_every_for(self.config, render_every))
         self.single_action_space = action_space_for(self.config)
         self._action_scale = action_scale_of(self.config)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
