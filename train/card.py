@@ -20,6 +20,7 @@ from typing import Any
 
 from wmr_gym.observation import Obs
 from wmr_gym.scenarios import WMRConfig
+from wmr_gym.stressors import StressorLevels
 
 CARD_VERSION = 2
 LIBRARIES = ("numpy", "torch", "stable_baselines3", "gymnasium", "yaml")
@@ -34,7 +35,11 @@ def layout() -> list[str]:
     return [entry.name for entry in sorted(Obs, key=int)]
 
 
-NEUTRAL_DEFAULTS = {("reward", "effort_shape"): "tanh", ("action_scale",): "physical"}
+NEUTRAL_DEFAULTS = {
+    ("reward", "effort_shape"): "tanh",
+    ("action_scale",): "physical",
+    ("stressors",): dataclasses.asdict(StressorLevels()),  # all off
+}
 """Config fields (their path in the config) added after models were shipped, at the default that
 reproduces the behaviour before them: hashed only when they differ from it, so an older model keeps
 its fingerprint."""
@@ -47,16 +52,13 @@ def fingerprint(env_kwargs: dict[str, Any], action_map: dict[str, Any] | None = 
     """SHA-256 of the full env configuration that ``env_kwargs`` gives, of the observation layout,
     and of the action map when it is one of :data:`HASHED_ACTION_MAPS` (a residual over a base
     agent, the acceleration command)."""
-    built = WMRConfig.from_kwargs(**dict(env_kwargs))
-    config = dataclasses.asdict(built)
+    config = dataclasses.asdict(WMRConfig.from_kwargs(**dict(env_kwargs)))
     for (*groups, name), neutral in NEUTRAL_DEFAULTS.items():
         parent = config
         for group in groups:
             parent = parent[group]
         if parent[name] == neutral:
             del parent[name]
-    if not built.stressors.active:
-        del config["stressors"]
     hashed: dict[str, Any] = {"config": config, "observation": layout()}
     if isinstance(action_map, dict) and action_map.get("kind") in HASHED_ACTION_MAPS:
         hashed["action_map"] = action_map
