@@ -22,10 +22,11 @@ on another environment are not the gains of this one. The shipped files live in 
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from wmr_gym.validation import check_number, check_real
 
 FORMAT, VERSION = "wmr-tuned-gains", 1
 TUNED_DIR = Path(__file__).with_name("tuned")
@@ -80,11 +81,8 @@ def check_tuned(document: Any, path: Path) -> TunedGains:
     for key, value in gains.items():
         if key not in known:
             raise ValueError(f"tuned-gains file {path}: field 'gains.{key}' is not a gain of {agent!r} (its gains: {', '.join(known)})")
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ValueError(f"tuned-gains file {path}: field 'gains.{key}' must be a finite number, got {value!r}")
-    lam = _field(document, "objective.lambda", path)
-    if isinstance(lam, bool) or not isinstance(lam, (int, float)) or not lam >= 0.0:
-        raise ValueError(f"tuned-gains file {path}: field 'objective.lambda' must be a non-negative number, got {lam!r}")
+        check_real(f"tuned-gains file {path}: field 'gains.{key}'", value)
+    lam = check_number(f"tuned-gains file {path}: field 'objective.lambda'", _field(document, "objective.lambda", path), positive=False)
     name = _field(document, "name", path)
     if name != tuned_name(agent, float(lam)):
         raise ValueError(f"tuned-gains file {path}: field 'name' is {name!r}; agent {agent!r} with lambda {lam:g} is "

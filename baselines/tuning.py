@@ -47,6 +47,7 @@ from wmr_baselines import CLASSICAL, check_agent_period, gain_defaults, make_age
 from wmr_baselines.tuned import FORMAT, VERSION, tuned_name
 from wmr_gym.atomic import write_text
 from wmr_gym.metrics import EpisodeTrace, episode_metrics
+from wmr_gym.validation import check_choice, check_integer, check_number
 
 TUNING_SEED = 1000
 """Tuning robots are seeded from here, apart from training (2,000,000), its evaluation (1,000,000) and the benchmark (100,000)."""
@@ -164,10 +165,8 @@ class Objective:
     lam: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.kind not in OBJECTIVES:
-            raise ValueError(f"objective must be one of {', '.join(OBJECTIVES)}, got {self.kind!r}")
-        if isinstance(self.lam, bool) or not isinstance(self.lam, (int, float)) or not math.isfinite(self.lam) or self.lam < 0:
-            raise ValueError(f"lambda must be a non-negative finite number, got {self.lam!r}")
+        check_choice("objective", self.kind, OBJECTIVES)
+        check_number("lambda", self.lam, positive=False)
         if self.kind == "return" and self.lam != 0.0:
             raise ValueError("lambda applies to the iae objective only")
 
@@ -225,10 +224,9 @@ class Engine(Protocol):
 
 @dataclass
 class StudyRun:
-    """What :func:`run_study` did: trials evaluated in this call, and env steps they took."""
+    """What :func:`run_study` did: trials evaluated in this call, and the interrupted trials it resumed."""
 
     evaluated: int = 0
-    env_steps: int = 0
     resumed: list[int] = field(default_factory=list)
 
 
@@ -281,11 +279,7 @@ def run_study(study: Any, space: dict[str, Any], evaluate: Callable[[dict[str, f
         study.enqueue_trial(first)
     used = sum(t.user_attrs.get("env_steps", 0) for t in study.get_trials(deepcopy=False))
     pending: dict[Future, Any] = {}
-
-    def complete() -> int:
-        return len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
-
-    finished = complete()
+    finished = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
     while True:
         while len(pending) < engine.slots and finished + len(pending) < trials and \
                 (env_steps is None or used + (len(pending) + 1) * steps_per_trial <= env_steps):  # fmt: skip
@@ -304,7 +298,6 @@ def run_study(study: Any, space: dict[str, Any], evaluate: Callable[[dict[str, f
             study.tell(trial, result["value"])
             used += result.get("env_steps", 0)
             done.evaluated += 1
-            done.env_steps += result.get("env_steps", 0)
             finished += 1
             if on_trial is not None:
                 on_trial(trial)
@@ -330,13 +323,11 @@ class TuneSettings:
     def __post_init__(self) -> None:
         if self.agent not in CLASSICAL:
             raise ValueError(f"agent must be a classical agent ({', '.join(CLASSICAL)}), got {self.agent!r}")
-        for name, value in (("trials", self.trials), ("episodes", self.episodes)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
-        if self.env_steps is not None and (not isinstance(self.env_steps, int) or self.env_steps < 1):
-            raise ValueError(f"env_steps must be a positive integer, got {self.env_steps!r}")
-        if self.sampler not in SAMPLERS:
-            raise ValueError(f"sampler must be one of {', '.join(SAMPLERS)}, got {self.sampler!r}")
+        self.trials = check_integer("trials", self.trials, 1)
+        self.episodes = check_integer("episodes", self.episodes, 1)
+        if self.env_steps is not None:
+            self.env_steps = check_integer("env_steps", self.env_steps, 1)
+        check_choice("sampler", self.sampler, SAMPLERS)
         if self.sampler == "grid":
             if self.agent not in GRIDS:
                 raise ValueError(f"sampler 'grid': agent {self.agent!r} has no grid (grids: {', '.join(GRIDS)})")
@@ -443,7 +434,7 @@ def tune(settings: TuneSettings, engine: Engine, progress: Callable[[str], None]
                 "trials_this_run": run.evaluated,
                 "resumed_trials": run.resumed,
                 "study": {"journal": str(storage), "name": objective.study_name},
-                "versions": {**provenance.versions(), "optuna": _version("optuna")},
+                "versions": {**provenance.versions(), "optuna": provenance.package_version("optuna")},
                 "machine": provenance.machine(),
                 "env": {"env_id": wmr_gym.ENV_ID, "env_kwargs": settings.env_kwargs, "fingerprint": fingerprint(settings.env_kwargs)},
                 "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -455,15 +446,6 @@ def tune(settings: TuneSettings, engine: Engine, progress: Callable[[str], None]
         document["trials"] = completed
         documents.append(document)
     return documents
-
-
-def _version(package: str) -> str | None:
-    from importlib import metadata
-
-    try:
-        return metadata.version(package)
-    except metadata.PackageNotFoundError:
-        return None
 
 
 def _json(document: dict[str, Any]) -> str:

@@ -95,6 +95,15 @@ def test_a_trial_scores_the_iae_of_its_robots_from_the_tuning_seed():
     assert result["env_steps"] == 2000
 
 
+@pytest.mark.parametrize(("settings", "named"), [
+    ({"trials": 0}, "trials"), ({"episodes": 1.5}, "episodes"), ({"env_steps": True}, "env_steps"), ({"sampler": "random"}, "sampler"),
+    ({"objective": "effort"}, "objective"), ({"lambdas": (math.inf,)}, "lambda"), ({"lambdas": (-0.1,)}, "lambda"),
+])  # fmt: skip
+def test_tune_settings_refuse_a_bad_value_naming_it(settings, named):
+    with pytest.raises(ValueError, match=named):
+        TuneSettings(agent="fbtc", **settings)
+
+
 def test_gains_the_env_refuses_score_worst():
     assert evaluate_gains({"beta_1": -1.0}, agent="fsmc", episodes=1, objective=Objective())["value"] == math.inf
 

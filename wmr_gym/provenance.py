@@ -16,13 +16,17 @@ def versions() -> dict[str, str | None]:
     """Python and the installed version of each of :data:`PACKAGES` (None if not installed), read from
     package metadata so that nothing heavy (torch) is imported."""
     found: dict[str, str | None] = {"python": platform.python_version()}
-    for package in PACKAGES:
-        try:
-            found[package] = metadata.version(package)
-        except metadata.PackageNotFoundError:
-            found[package] = None
+    found.update((package, package_version(package)) for package in PACKAGES)
     found["git_commit"] = git_commit()
     return found
+
+
+def package_version(package: str) -> str | None:
+    """The installed version of the distribution ``package``, from its metadata; None if not installed."""
+    try:
+        return metadata.version(package)
+    except metadata.PackageNotFoundError:
+        return None
 
 
 def machine() -> dict[str, str | int | None]:
