@@ -196,7 +196,9 @@ def evaluate_gains(gains: dict[str, float], *, agent: str, episodes: int, object
     """
     worst = -math.inf if objective.kind == "return" else math.inf
     try:
-        run = rollout(make_agent(agent, **gains), num_envs=episodes, seed=first_seed, **(env_kwargs or {}))
+        env_kwargs = env_kwargs or {}
+        run = rollout(make_agent(agent, dt=wmr_gym.WMRConfig.from_kwargs(**env_kwargs).dt, **gains), num_envs=episodes, seed=first_seed,
+                      **env_kwargs)  # fmt: skip
     except ValueError as error:
         return {"value": worst, "error": str(error), "env_steps": 0}
     metrics = run.metrics()

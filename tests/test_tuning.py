@@ -95,6 +95,14 @@ def test_a_trial_scores_the_iae_of_its_robots_from_the_tuning_seed():
     assert result["env_steps"] == 2000
 
 
+def test_a_trial_runs_the_agent_at_its_env_period():
+    from wmr_baselines.tuning import rollout
+
+    result = evaluate_gains({}, agent="fsmc", episodes=1, objective=Objective(), env_kwargs={"dt": 0.02})
+    run = rollout(make_agent("fsmc", dt=0.02), num_envs=1, seed=TUNING_SEED, dt=0.02)
+    assert "error" not in result and result["iae"] == run.iae().mean() and result["env_steps"] == 1000
+
+
 @pytest.mark.parametrize(("settings", "named"), [
     ({"trials": 0}, "trials"), ({"episodes": 1.5}, "episodes"), ({"env_steps": True}, "env_steps"), ({"sampler": "random"}, "sampler"),
     ({"objective": "effort"}, "objective"), ({"lambdas": (math.inf,)}, "lambda"), ({"lambdas": (-0.1,)}, "lambda"),
