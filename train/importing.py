@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from wmr_train.card import CARD_VERSION, ModelFileError, fingerprint, layout, library_versions
+from wmr_train.card import CARD_VERSION, ModelFileError, current_name, fingerprint, layout, library_versions
 from wmr_train.model_store import ALGORITHMS, Normalization, algorithm_class, sha256, write_model
 
 RISK = ("--trusted: SB3 zips and VecNormalize .pkl files are Python pickles; reading one runs any code it holds, with your "
@@ -143,6 +143,7 @@ def _zoo_action_scale(wrappers: Any) -> list[float] | None:
     scale = None
     for item in wrappers if isinstance(wrappers, list) else [wrappers] if wrappers else []:
         name, kwargs = next(iter(item.items())) if isinstance(item, dict) else (item, {})
+        name = current_name(str(name))  # a run from before the 0.2 rename names train.action_scaling...
         if name == RESCALE_WRAPPER:
             from gymnasium import make
 
