@@ -63,12 +63,11 @@ def agent_cost(n: int, seconds: float) -> None:
     print(f"\n2. batched predict at N = {n}: microseconds per robot per step")
     env = WMRSlipVectorEnv(num_envs=n)
     obs, _ = env.reset(seed=0)
-    names = [name for name in wmr_baselines.AGENTS if name != "ppo"]
+    names = list(wmr_baselines.CLASSICAL)
     try:
         from wmr_train.agent import shipped_model_available
 
-        if shipped_model_available():
-            names.append("ppo")
+        names += [name for name in wmr_baselines.LEARNED if shipped_model_available(name)]
     except ImportError:
         pass
     starts = np.zeros(n, dtype=bool)

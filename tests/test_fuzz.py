@@ -27,7 +27,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from wmr_baselines import AGENTS, LEARNED, make_agent
+from wmr_baselines import CLASSICAL, make_agent
 from wmr_gym import OBS_DIM, SCENARIOS
 from wmr_gym.env import WMRSlipEnv
 from wmr_gym.trajectories import TRAJECTORIES
@@ -38,7 +38,6 @@ STEPS = int(os.environ.get("WMR_FUZZ_STEPS", "60"))
 ROBOTS = int(os.environ.get("WMR_FUZZ_ROBOTS", "4"))
 FUZZ = settings(max_examples=EXAMPLES, deadline=None, database=None, suppress_health_check=list(HealthCheck))
 COUNTS: Counter = Counter()
-CLASSICAL = [name for name in AGENTS if name not in LEARNED]
 
 
 def real(low: float, high: float, *, exclude_min: bool = False, exclude_max: bool = False) -> st.SearchStrategy:
@@ -212,8 +211,7 @@ def judge(call, word: str) -> None:
 
 
 def assert_finite_step(env, obs, reward, info) -> None:
-    space = env.observation_space if isinstance(env, WMRSlipEnv) else env.observation_space
-    assert np.isfinite(obs).all() and space.contains(obs), obs
+    assert np.isfinite(obs).all() and env.observation_space.contains(obs), obs
     assert np.isfinite(reward).all(), reward
     for key in ("pose", "ref", "position_error", "applied_action", "wheel_speeds"):
         assert np.isfinite(info[key]).all(), key
