@@ -147,6 +147,14 @@ def test_the_grid_sampler_evaluates_every_grid_point_once(tmp_path, monkeypatch)
     assert document["name"] == "kanayama (return)" and "path" not in document  # the return objective writes no gains file
 
 
+@pytest.fixture(scope="module")
+def tuned_file(tmp_path_factory):
+    """A valid tuned-gains file of a tiny tuning run, made once for the tests that edit copies of it."""
+    out = tmp_path_factory.mktemp("tuned")
+    tiny_tune(out)
+    return out / "fbtc" / "fbtc-tuned.json"
+
+
 def rewrite(path, change):
     document = json.loads(path.read_text())
     change(document)
@@ -164,12 +172,13 @@ def rewrite(path, change):
         (lambda d: d.update(agent="ppo"), "'agent'"),
         (lambda d: d.update(name="fsmc-tuned"), "'name'"),
         (lambda d: d.pop("objective"), "objective.lambda"),
+        (lambda d: d["objective"].update({"lambda": math.inf}), "objective.lambda"),
         (lambda d: d.update(format="pickle"), "'format'"),
     ],
 )
-def test_a_tuned_gains_file_with_a_bad_field_is_refused_naming_the_field(tmp_path, change, field):
-    path = tmp_path / "fbtc" / "fbtc-tuned.json"
-    tiny_tune(tmp_path)
+def test_a_tuned_gains_file_with_a_bad_field_is_refused_naming_the_field(tuned_file, tmp_path, change, field):
+    path = tmp_path / tuned_file.name
+    path.write_bytes(tuned_file.read_bytes())
     read_tuned(path)
     with pytest.raises(ValueError, match=field.replace(".", r"\.")):
         read_tuned(rewrite(path, change))
