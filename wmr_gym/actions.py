@@ -19,6 +19,7 @@ import numpy as np
 from gymnasium import spaces
 
 from wmr_gym.dynamics import RobotGeometry
+from wmr_gym.numerics import ArrayMath
 
 ACTION_SCALES = ("physical", "normalized")
 """Accepted values of the env's ``action_scale`` argument."""
@@ -38,4 +39,4 @@ def physical_action_space(geometry: RobotGeometry) -> spaces.Box:
 
 def to_physical(normalized_action: np.ndarray, scale: np.ndarray) -> np.ndarray:
     """(..., 2) actions in [-1, 1] (clipped there first) -> (v, omega) = action * scale, float32."""
-    return (np.clip(normalized_action, -1.0, 1.0) * scale).astype(np.float32)
+    return (ArrayMath.clip(normalized_action, -1.0, 1.0) * scale).astype(np.float32)

@@ -245,7 +245,7 @@ class WMRSlipEnv(gym.Env):
             raise RuntimeError("call reset() before step()")
         v_cmd, omega_cmd = _checked_action(action)
         if self._action_scale is not None:
-            v_cmd, omega_cmd = (float(u) for u in to_physical(np.array((v_cmd, omega_cmd)), self._action_scale))
+            v_cmd, omega_cmd = to_physical(np.array((v_cmd, omega_cmd)), self._action_scale).tolist()
         previous_v = self._state.v
         anchor = (self._state.steps + 1) % ANCHOR_PERIOD == 0
         self._state = advance(self.config, self._state, self._disturbance, self._reference, self._stressors, v_cmd, omega_cmd, anchor)
