@@ -226,3 +226,22 @@ def test_stressors_are_arguments_one_by_one_or_as_a_dict_not_both():
         gym.make("WMRSlip-v0", latency=2, stressors={"actuator_lag": 0.05})
     with pytest.raises(ValueError, match="nosuch"):
         gym.make("WMRSlip-v0", stressors={"nosuch": 1})
+
+
+@pytest.mark.parametrize(
+    "kwargs", [{"latency": 2}, {"actuator_lag": 0.05}, {"model_mismatch": 0.1}, {"position_noise": 0.02, "velocity_noise": 0.1}]
+)
+def test_a_stressor_group_that_is_off_skips_its_arithmetic_and_changes_nothing(kwargs):
+    """Without noise, measure draws no normals; without latency, lag and mismatch, actuate is the wheel
+    limits alone. Forcing the full paths (zero noise, a lag-free identity actuator) gives the same episodes."""
+    fast, full = (WMRSlipVectorEnv(num_envs=4, **kwargs) for _ in range(2))
+    object.__setattr__(full.config.stressors, "noisy", True)  # the cached properties, overridden
+    object.__setattr__(full.config.stressors, "actuated", True)
+    assert fast.config.stressors.active and not (fast.config.stressors.noisy and fast.config.stressors.actuated)
+    (obs_fast, _), (obs_full, _) = fast.reset(seed=11), full.reset(seed=11)
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        assert np.array_equal(obs_fast, obs_full)
+        actions = 0.3 * rng.uniform(fast.action_space.low, fast.action_space.high)
+        (obs_fast, reward_fast, *_, info_fast), (obs_full, reward_full, *_, info_full) = fast.step(actions), full.step(actions)
+        assert np.array_equal(reward_fast, reward_full) and np.array_equal(info_fast["pose"], info_full["pose"])

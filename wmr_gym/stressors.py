@@ -48,7 +48,7 @@ import numpy as np
 from wmr_gym.dynamics import RobotGeometry, apply_wheel_limits, body_to_wheels, wheels_to_body
 from wmr_gym.numerics import Batch, math_for
 from wmr_gym.sampling import UniformDraws
-from wmr_gym.validation import check_number
+from wmr_gym.validation import check_integer, check_number
 
 NOISE_CHANNELS = 5
 """Measured quantities with noise: x, y, theta, x', y'."""
@@ -71,16 +71,25 @@ class StressorLevels:
     def __post_init__(self) -> None:
         for name in ("position_noise", "heading_noise", "velocity_noise", "actuator_lag"):
             check_number(name, getattr(self, name), positive=False)
-        if not isinstance(self.latency, (int, np.integer)) or isinstance(self.latency, bool) or self.latency < 0:
-            raise ValueError(f"latency must be a non-negative integer number of control periods, got {self.latency!r}")
+        check_integer("latency", self.latency, 0)
         check_number("model_mismatch", self.model_mismatch, positive=False)
         if not self.model_mismatch < 1.0:
             raise ValueError(f"model_mismatch must be a fraction in [0, 1), got {self.model_mismatch!r}")
 
     @cached_property
+    def noisy(self) -> bool:
+        """Whether a measurement noise is on (else :func:`measure` draws no normals)."""
+        return any(level != 0 for level in (self.position_noise, self.heading_noise, self.velocity_noise))
+
+    @cached_property
+    def actuated(self) -> bool:
+        """Whether latency, lag or mismatch is on (else :func:`actuate` is the wheel limits alone)."""
+        return any(level != 0 for level in (self.latency, self.actuator_lag, self.model_mismatch))
+
+    @cached_property
     def active(self) -> bool:
         """Whether any stressor is on (else the environment takes its stressor-free path)."""
-        return any(getattr(self, f.name) != 0 for f in fields(self))
+        return self.noisy or self.actuated
 
 
 STRESSOR_ARGUMENTS = tuple(f.name for f in fields(StressorLevels))
@@ -124,8 +133,7 @@ def sample(draws: UniformDraws, n: int, levels: StressorLevels, dt: float, rando
     mismatch = levels.model_mismatch * (2.0 * u[5:7] - 1.0 if randomized else np.array([[1.0], [-1.0]]) * np.ones((2, n)))
     latency = np.minimum(np.floor(share[3] * (levels.latency + 1)), levels.latency).astype(np.int64)
     tau = levels.actuator_lag * share[4]
-    with np.errstate(divide="ignore"):
-        periods = np.where(tau > 0.0, dt / np.where(tau > 0.0, tau, 1.0), np.inf)  # dt / tau
+    periods = np.where(tau > 0.0, dt / np.where(tau > 0.0, tau, 1.0), np.inf)  # dt / tau
     decay = np.exp(-periods)
     return Stressors(
         position_noise=levels.position_noise * share[0],
@@ -183,8 +191,8 @@ def actuate(geometry: RobotGeometry, levels: StressorLevels, stressors: Stressor
             ) -> Actuation:  # fmt: skip
     """One period's actuation of the (action-box clipped) command, from the actuators' ``state``
     (a ``RobotState``): latency, the nominal wheel map (eq. 2-3 inverted), actuator lag, wheel limits,
-    and the true body velocity (eq. 2-3 with the true r, b). Without stressors: the wheel limits alone."""
-    if not levels.active:
+    and the true body velocity (eq. 2-3 with the true r, b). Without any of those three: the wheel limits alone."""
+    if not levels.actuated:
         v, omega, right, left = apply_wheel_limits(geometry, v_cmd, omega_cmd)
         return Actuation(v, omega, right, left, state.pending_v, state.pending_omega, state.motor_right, state.motor_left)
     xp = math_for(v_cmd)
@@ -218,13 +226,16 @@ class Measurement:
 
 
 def measure(geometry: RobotGeometry, levels: StressorLevels, stressors: Stressors, state: Any) -> Any:
-    """The measurement of ``state`` (a ``RobotState``): the state itself without stressors."""
+    """The measurement of ``state`` (a ``RobotState``): the state itself without stressors; without
+    noise, the state with the heading's trigonometry of theta and the odometry of the wheel speeds."""
     if not levels.active:
         return state
     xp = math_for(state.x)
+    v, omega = wheels_to_body(geometry, state.wheel_right, state.wheel_left)
+    if not levels.noisy:
+        return Measurement(state.x, state.y, xp.cos(state.theta), xp.sin(state.theta), state.velocity_x, state.velocity_y, v, omega)
     n_x, n_y, n_theta, n_vx, n_vy = standard_normals(xp, stressors.noise_key, state.steps)
     theta = state.theta + stressors.heading_noise * n_theta
-    v, omega = wheels_to_body(geometry, state.wheel_right, state.wheel_left)
     return Measurement(
         x=state.x + stressors.position_noise * n_x,
         y=state.y + stressors.position_noise * n_y,
