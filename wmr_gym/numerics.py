@@ -34,7 +34,6 @@ class ScalarMath:
     sin = staticmethod(math.sin)
     tanh = staticmethod(math.tanh)
     hypot = staticmethod(math.hypot)
-    exp = staticmethod(math.exp)
     log = staticmethod(math.log)
     sqrt = staticmethod(math.sqrt)
     abs = staticmethod(abs)
@@ -120,7 +119,6 @@ class ArrayMath:
     cos = np.cos
     sin = np.sin
     tanh = np.tanh
-    exp = np.exp
     log = np.log
     sqrt = np.sqrt
     abs = np.abs

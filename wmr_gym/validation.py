@@ -96,8 +96,8 @@ def check_real_array(name: str, value: Any, shape: tuple[int | None, ...]) -> np
     array = np.asarray(value) if not isinstance(value, np.ndarray) else value
     if array.dtype.kind not in "iuf":
         raise ArgumentTypeError(f"{name} must hold real numbers, got dtype {array.dtype} ({type(value).__name__})")
-    expected = "(" + ", ".join("n" if size is None else str(size) for size in shape) + ("," if len(shape) == 1 else "") + ")"
     if array.ndim != len(shape) or any(size is not None and size != actual for size, actual in zip(shape, array.shape, strict=True)):
+        expected = "(" + ", ".join("n" if size is None else str(size) for size in shape) + ("," if len(shape) == 1 else "") + ")"
         raise ValueError(f"{name} must have shape {expected}, got shape {array.shape}")
     array = array.astype(np.float64, copy=False)
     finite = np.isfinite(array)
