@@ -75,17 +75,21 @@ class Runs:
 def model_directories(path: Path) -> list[Path]:
     """The stored models a ``--model`` path names: a model directory (``card.json`` inside), a ``wmr train`` run
     directory (its selected ``ppo/``), or a folder of run or model directories (``wmr train --seeds``: each seed's)."""
-    from wmr_train.model_store import CARD
-
-    for candidate in (path, path / "ppo"):
-        if (candidate / CARD).is_file():
-            return [candidate]
+    own = _model_in(path)
+    if own is not None:
+        return [own]
     if path.is_dir():
-        found = [model for child in sorted(path.iterdir()) if child.is_dir() for model in model_directories(child)[:1]
-                 if (child / CARD).is_file() or (child / "ppo" / CARD).is_file()]  # fmt: skip
+        found = [model for child in sorted(path.iterdir()) if child.is_dir() and (model := _model_in(child)) is not None]
         if found:
             return found
     return [path]  # not a model: LearnedAgent says why
+
+
+def _model_in(path: Path) -> Path | None:
+    """``path`` if it is a model directory, else its run's selected ``ppo/`` if that is one, else None."""
+    from wmr_train.model_store import CARD
+
+    return next((candidate for candidate in (path, path / "ppo") if (candidate / CARD).is_file()), None)
 
 
 def check_scenarios(names: Sequence[str]) -> list[str]:
