@@ -26,7 +26,6 @@ from wmr_bench.bench import (
     run_bench,
 )
 from wmr_bench.choices import DEFAULT_SCENARIOS, UsageError, check_output_folder, check_scenarios, model_option, split_names
-from wmr_gym.disturbances import MAX_DIFFICULTY
 
 USAGE_ERROR = 2
 INTERRUPTED = 130
@@ -47,14 +46,6 @@ def non_negative_numbers(text: str) -> list[float]:
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
     if not levels or any(not 0.0 <= level < math.inf for level in levels):
         raise argparse.ArgumentTypeError(f"expected finite non-negative numbers, got {text!r}")
-    return levels
-
-
-def difficulties(text: str) -> list[float]:
-    """``--difficulties``: non-negative numbers within the env's difficulty limit."""
-    levels = non_negative_numbers(text)
-    if any(level > MAX_DIFFICULTY for level in levels):
-        raise argparse.ArgumentTypeError(f"expected numbers in [0, {MAX_DIFFICULTY:g}] (the env's difficulty), got {text!r}")
     return levels
 
 
@@ -130,7 +121,7 @@ def parser() -> Parser:
                        help=f"held-out random-scenario seeds, per sweep level too, at most {MAX_EPISODES} "
                             "(default: %(default)s)")  # fmt: skip
     bench.add_argument("--seed", type=int, default=DEFAULT_SEED, help="first held-out seed (default: %(default)s)")
-    bench.add_argument("--difficulties", type=difficulties, default=list(DEFAULT_DIFFICULTIES),
+    bench.add_argument("--difficulties", type=non_negative_numbers, default=list(DEFAULT_DIFFICULTIES),
                        help="levels of the random scenario's difficulty sweep; '1' skips it (default: 0,0.5,1,1.5,2)")  # fmt: skip
     bench.add_argument("--stressors", default="", metavar="NAMES",
                        help="sweep each of these stressors alone on the random scenario's seeds, at the levels of "
