@@ -585,6 +585,12 @@ def test_tuned_companions_run_beside_their_agents_on_the_scenarios_but_not_the_s
                                                               ("standin", "random@d=2")]  # fmt: skip
 
 
+def test_the_stressor_sweep_tables_name_every_stressor_of_the_env():
+    from wmr_gym.stressors import STRESSOR_ARGUMENTS
+
+    assert list(bench.STRESSOR_LEVELS) == list(bench.STRESSOR_UNITS) == list(STRESSOR_ARGUMENTS)
+
+
 def test_stressor_sweeps_run_each_stressor_alone_and_plot_iae_and_p_avg_against_its_level(stand_ins, tmp_path, capsys):
     argv = ["bench", "--agents", "standin", "--scenarios", "random", "--episodes", "2", "--difficulties", "1",
             "--stressors", "latency,velocity_noise", "--no-progress", "--out", str(tmp_path)]  # fmt: skip

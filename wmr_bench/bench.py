@@ -44,7 +44,6 @@ from wmr_gym import ENV_ID, REALISTIC_ENV_ID, WMRConfig, provenance
 from wmr_gym.atomic import FIGURE_FORMATS, replace_directory_atomically, write_text
 from wmr_gym.disturbances import MAX_DIFFICULTY
 from wmr_gym.metrics import RESAMPLES
-from wmr_gym.stressors import STRESSOR_ARGUMENTS
 
 SCHEMA = 2
 DEFAULT_EPISODES = 100
@@ -103,9 +102,9 @@ class BenchSettings:
             raise UsageError(f"--seed must be a non-negative integer, got {self.seed!r}")
         if any(not 0.0 <= level <= MAX_DIFFICULTY for level in self.difficulties):
             raise UsageError(f"--difficulties must be numbers in [0, {MAX_DIFFICULTY:g}], got {list(self.difficulties)}")
-        unknown = [name for name in self.stressors if name not in STRESSOR_ARGUMENTS]
+        unknown = [name for name in self.stressors if name not in STRESSOR_LEVELS]
         if unknown:
-            raise UsageError(f"unknown stressor {unknown[0]!r}; valid choices: all, {', '.join(STRESSOR_ARGUMENTS)}")
+            raise UsageError(f"unknown stressor {unknown[0]!r}; valid choices: all, {', '.join(STRESSOR_LEVELS)}")
         if self.env_id not in ENV_IDS:
             raise UsageError(f"unknown --env {self.env_id!r}; valid choices: {', '.join(ENV_IDS)}")
         if self.stressors and self.env_id != ENV_ID:
