@@ -58,7 +58,7 @@ def ranking_cells(entries: Sequence[dict[str, Any]], intervals: Collection[str] 
     header = ["#", "agent", *(label for _, label in COLUMNS), "diverged", "µs/step", "Pareto"]
     rows = [
         [str(entry["rank"]), entry["agent"], *(cell(entry, metric, metric in intervals) for metric, _ in COLUMNS),
-         f"{entry['n_diverged']}/{entry['n']}", f"{entry['compute_time_us_mean']:.1f}", "*" if entry["pareto"] else ""]
+         diverged(entry), f"{entry['compute_time_us_mean']:.1f}", "*" if entry["pareto"] else ""]
         for entry in entries
     ]  # fmt: skip
     return header, rows
