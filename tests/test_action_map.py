@@ -22,6 +22,7 @@ from wmr_train.action_map import (
     AccelerationMap,
     ResidualAction,
     ResidualMap,
+    VecAccelerationAction,
     VecResidualAction,
     from_description,
 )
@@ -165,3 +166,20 @@ def test_a_card_with_another_base_bound_or_mode_is_refused(tmp_path: Path) -> No
     other = conf(tmp_path, {"wmr_train.action_map.ResidualAction": {"base": "fsmc", "bound": [0.2, 2.0]}})
     resume = ["--resume", str(out / "last_model")]
     assert main(["--conf-file", str(other), "--total-steps", "1024", "--out", str(out), *resume, *FAST]) == 2
+
+
+def test_every_wrapper_refuses_an_env_that_already_takes_normalized_actions() -> None:
+    """The wrappers output physical (v, omega): on action_scale='normalized' the env would scale them again."""
+    from wmr_train.action_scaling import RescaledAction, VecRescaledAction
+
+    single = [lambda env: RescaledAction(env), lambda env: ResidualAction(env, base="stsmc", bound=[0.5, 1.0]), AccelerationAction]
+    vector = [lambda venv: VecRescaledAction(venv), lambda venv: VecResidualAction(venv, base="stsmc", bound=[0.5, 1.0]),
+              VecAccelerationAction]  # fmt: skip
+    for wrap in single:
+        wrap(gym.make(wmr_gym.ENV_ID))  # physical: accepted
+        with pytest.raises(ValueError, match="action_scale"):
+            wrap(gym.make(wmr_gym.ENV_ID, action_scale="normalized"))
+    for wrap in vector:
+        wrap(make_sb3_vec_env(2))
+        with pytest.raises(ValueError, match="action_scale"):
+            wrap(make_sb3_vec_env(2, action_scale="normalized"))

@@ -37,6 +37,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from wmr_gym.actions import normalized_action_space
 from wmr_gym.observation import Obs
 from wmr_gym.validation import check_number
+from wmr_train.action_scaling import physical_config
 
 
 class ResidualMap:
@@ -202,8 +203,7 @@ class VecMappedAction(VecEnvWrapper):
 
 
 def _dt(env_or_venv: Any) -> float:
-    config = env_or_venv.unwrapped.config if isinstance(env_or_venv, gym.Env) else env_or_venv.get_attr("config")[0]
-    return config.dt
+    return physical_config(env_or_venv).dt
 
 
 class ResidualAction(MappedAction):

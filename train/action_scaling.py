@@ -30,6 +30,16 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from wmr_gym.actions import normalized_action_space, to_physical
 
 
+def physical_config(env_or_venv: Any) -> Any:
+    """The WMRSlip config of a single env or an SB3 VecEnv; ValueError unless it takes physical (v, omega)
+    actions, which every wrapper of this package outputs (a normalized env would scale them again)."""
+    config = env_or_venv.unwrapped.config if isinstance(env_or_venv, gym.Env) else env_or_venv.get_attr("config")[0]
+    if config.action_scale != "physical":
+        raise ValueError(f"this wrapper outputs physical (v, omega); build the env with action_scale='physical' (the default), "
+                         f"not {config.action_scale!r}, or drop the wrapper")  # fmt: skip
+    return config
+
+
 def action_scale(env_action_space: spaces.Box, max_speed: float | None = None, max_turn_rate: float | None = None) -> np.ndarray:
     """(max_speed, max_turn_rate) [m/s, rad/s]: each given value, or the env's bound; ValueError if
     a value is not positive and finite or exceeds the env's bound (the env would clip it anyway)."""
@@ -53,6 +63,7 @@ class RescaledAction(gym.ActionWrapper):
 
     def __init__(self, env: gym.Env, max_speed: float | None = None, max_turn_rate: float | None = None) -> None:
         super().__init__(env)
+        physical_config(env)
         self.scale = action_scale(env.action_space, max_speed, max_turn_rate)
         self.action_space = normalized_action_space()
 
@@ -64,6 +75,7 @@ class VecRescaledAction(VecEnvWrapper):
     """An SB3 VecEnv of WMRSlip-v0 robots acting from [-1, 1]^2 (n_envs, 2); same map."""
 
     def __init__(self, venv: VecEnv, max_speed: float | None = None, max_turn_rate: float | None = None) -> None:
+        physical_config(venv)
         self.scale = action_scale(venv.action_space, max_speed, max_turn_rate)
         super().__init__(venv, action_space=normalized_action_space())
 

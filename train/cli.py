@@ -232,9 +232,7 @@ def _action_scale(env: VecEnv, params: hyperparams.Hyperparameters) -> np.ndarra
     """The (max_speed, max_turn_rate) the policy's [-1, 1] actions are multiplied by: the YAML's
     RescaledAction's, or the env's bounds when its ``env_kwargs`` give ``action_scale: normalized``."""
     scale = action_scale_of(WMRConfig.from_kwargs(**params.env_kwargs))
-    if scale is not None:
-        if any(wrapper is RescaledAction for wrapper, _ in params.wrappers):
-            raise ValueError("env_kwargs action_scale 'normalized' and a RescaledAction env_wrapper would rescale twice; keep one")
+    if scale is not None:  # no RescaledAction beside it: the wrapper refuses a normalized env
         return scale
     while not isinstance(env, VecRescaledAction):
         if isinstance(env, VecNormalize) or hasattr(env, "venv"):
