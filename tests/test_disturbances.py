@@ -11,6 +11,7 @@ from scipy import integrate, stats
 
 from wmr_gym import disturbances
 from wmr_gym.disturbances import WIND_COMPONENTS, DisturbanceRanges
+from wmr_gym.numerics import robot_slice, single_robot
 from wmr_gym.sampling import UniformDraws
 
 
@@ -24,13 +25,6 @@ def wind_by_hand(d: disturbances.Disturbance, robot: int, t: float) -> tuple[flo
     phases = [d.wind_frequency[k][robot] * t + d.wind_phase[k][robot] for k in range(WIND_COMPONENTS)]
     return (sum(d.wind_x[k][robot] * math.cos(p) for k, p in enumerate(phases)),
             sum(d.wind_y[k][robot] * math.cos(p) for k, p in enumerate(phases)))  # fmt: skip
-
-
-def one_robot(d: disturbances.Disturbance, robot: int) -> disturbances.Disturbance:
-    """Robot ``robot`` of a batch as the single env holds it: floats and tuples of floats."""
-    per_component = lambda field: tuple(float(field[k][robot]) for k in range(WIND_COMPONENTS))  # noqa: E731
-    return disturbances.Disturbance(float(d.k_t[robot]), float(d.k_s[robot]), float(d.omega_s[robot]), per_component(d.wind_x),
-                                    per_component(d.wind_y), per_component(d.wind_frequency), per_component(d.wind_phase))  # fmt: skip
 
 
 def test_the_paper_wind_is_3_cos_2t_on_both_axes():
@@ -61,7 +55,7 @@ def test_wind_is_its_sum_of_cosines_for_a_batch_and_for_one_robot():
     for robot in range(6):
         expected = wind_by_hand(d, robot, t[robot])
         assert (wind_x[robot], wind_y[robot]) == pytest.approx(expected, abs=1e-12)
-        assert one_robot(d, robot).wind(float(t[robot])) == pytest.approx(expected, abs=1e-12)
+        assert single_robot(robot_slice(d, [robot])).wind(float(t[robot])) == pytest.approx(expected, abs=1e-12)
     assert np.abs(wind_x).max() > 0.5, "too little wind to test"
 
 
@@ -73,7 +67,7 @@ def test_wind_displacement_is_the_integral_of_the_wind():
         for axis, drift in enumerate((drift_x, drift_y)):
             exact, _ = integrate.quad(lambda t, a=axis, r=robot: wind_by_hand(d, r, t)[a], t0[robot], t1[robot], epsabs=1e-13)
             assert drift[robot] == pytest.approx(exact, rel=1e-9, abs=1e-13)
-            single = one_robot(d, robot).wind_displacement(float(t0[robot]), float(t1[robot]))[axis]
+            single = single_robot(robot_slice(d, [robot])).wind_displacement(float(t0[robot]), float(t1[robot]))[axis]
             assert single == pytest.approx(exact, rel=1e-9, abs=1e-13)
 
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from wmr_gym import trajectories
+from wmr_gym.numerics import robot_slice, single_robot
 from wmr_gym.sampling import UniformDraws
 from wmr_gym.trajectories import COMPONENTS, ReferenceRanges
 
@@ -18,12 +19,6 @@ T = np.linspace(0.0, 9.0, 10)
 def batch_of(reference: trajectories.Reference, t: np.ndarray) -> np.ndarray:
     """(6, n) positions, velocities and accelerations of n robots each at its own time."""
     return np.array(reference.evaluate(t))
-
-
-def one_robot(ref: trajectories.Reference, robot: int) -> trajectories.Reference:
-    """Robot ``robot`` of a batch as the single env holds it: floats and tuples of floats."""
-    fields = [getattr(ref, name) for name in trajectories.Reference.__slots__]
-    return trajectories.Reference(*(float(f[robot]) if np.ndim(f) == 1 else tuple(float(v) for v in f[:, robot]) for f in fields))
 
 
 def drawn(n: int, shapes: tuple[str, ...], seed: int = 0, ranges: ReferenceRanges | None = None) -> trajectories.Reference:
@@ -116,13 +111,13 @@ def test_one_robot_without_idle_components_follows_the_batch():
     t = np.linspace(0.5, 8.0, n)
     expected = batch_of(ref, t)
     for robot in range(n):
-        single = one_robot(ref, robot)
+        single = single_robot(robot_slice(ref, [robot]))
         lean = single.without_idle_components()
         kept = sum(a != 0.0 for a in single.amplitude_x) + sum(a != 0.0 for a in single.amplitude_y)
         assert len(lean.amplitude_x) + len(lean.amplitude_y) == kept
         for reference in (single, lean):
             np.testing.assert_allclose(reference.evaluate(float(t[robot])), expected[:, robot], rtol=1e-12, atol=1e-12)
-    assert len(one_robot(trajectories.paper(1), 0).without_idle_components().amplitude_x) == 1 < COMPONENTS
+    assert len(single_robot(robot_slice(trajectories.paper(1), [0])).without_idle_components().amplitude_x) == 1 < COMPONENTS
 
 
 def test_a_reference_without_any_sinusoid_on_an_axis_keeps_its_drift_alone():
