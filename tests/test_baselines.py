@@ -259,6 +259,8 @@ def test_stsmc_is_the_super_twisting_law_with_its_integral_clamped():
     np.testing.assert_array_equal(agent.predict(on_surface, z[None, :])[1][0], z)
     beyond = agent.predict(obs, np.array([[1e300, -1e300]]))[0]
     np.testing.assert_array_equal(beyond, agent.predict(obs, np.array([[z_max, -z_max]]))[0])
+    at_clamp = agent.predict(on_surface, np.full((1, 2), z_max))[0]
+    np.testing.assert_array_equal(agent.predict(on_surface, np.full((1, 2), 1e300))[0], at_clamp)  # s = 0, both beyond on one side
 
 
 def test_kanayama_is_kanayama_s_law_on_the_robot_frame_errors():
@@ -604,13 +606,6 @@ def test_extreme_finite_observations_give_finite_actions(name, magnitude):
     state = None if agent.state_dim == 0 else np.full((64, agent.state_dim), 1e300)
     action, _ = agent.predict(observation, state=state)
     assert np.isfinite(action).all() and np.abs(action).max() <= COMMAND_LIMIT
-
-
-def test_a_state_beyond_the_clamp_acts_as_the_clamp():
-    agent = make_agent("stsmc")
-    obs = np.zeros((1, OBS_DIM))
-    obs[0, Obs.APPLIED_SPEED] = 1.0
-    np.testing.assert_array_equal(agent.predict(obs, np.full((1, 2), 1e300))[0], agent.predict(obs, np.full((1, 2), agent.z_max))[0])
 
 
 @pytest.mark.parametrize("gains", [{"dt": 5.0}, {"dt": True}, {"v_min": 1e-300}, {"beta": 1e40}, {"z_max": 1e300}])
