@@ -302,15 +302,12 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
     for note in skipped:
         print(f"note: {note}; skipped", file=stream)
     print(report.terminal_ranking(results["ranking"], main), file=stream)
-    for condition in main:
-        if tuned and any(entry["agent"] in tuned for entry in results["ranking"][condition]):
-            header, table = report.tuned_cells(results["ranking"][condition], tuned)
-            print(f"\n== Paper (default) gains beside tuned gains, {condition}\n{report.text_table(header, table)}", file=stream)
-    for statistics in results["statistics"].values():
-        if statistics["agents"] and any(entry["learned"] for entry in statistics["agents"].values()):
-            header, table = report.statistics_cells(statistics)
-            title = textwrap.fill(f"== {report.statistics_title(statistics)}", report.TERMINAL_WIDTH, subsequent_indent="   ")
-            print(f"\n{title}\n{report.text_table(header, table)}", file=stream)
+    for condition, header, table in report.tuned_tables(results, main):
+        print(f"\n== Paper (default) gains beside tuned gains, {condition}\n{report.text_table(header, table)}", file=stream)
+    for statistics in report.learned_statistics(results):
+        header, table = report.statistics_cells(statistics)
+        title = textwrap.fill(f"== {report.statistics_title(statistics)}", report.TERMINAL_WIDTH, subsequent_indent="   ")
+        print(f"\n{title}\n{report.text_table(header, table)}", file=stream)
     if len(sweep) > 1:
         print("\n" + report.terminal_sweep(results["ranking"], sweep, "d", "IAE against difficulty (random scenario)"), file=stream)
     for stressor, levels in stressor_sweeps.items():

@@ -173,6 +173,18 @@ def tuned_cells(entries: Sequence[dict[str, Any]], tuned: Collection[str]) -> tu
     return header, rows
 
 
+def tuned_tables(results: dict[str, Any], main: Sequence[str]) -> list[tuple[str, list[str], list[list[str]]]]:
+    """(condition, header, rows) of :func:`tuned_cells` for each of the ``main`` conditions where a tuned agent ranks."""
+    tuned = results["settings"].get("tuned", [])
+    return [(condition, *tuned_cells(results["ranking"][condition], tuned)) for condition in main
+            if tuned and any(entry["agent"] in tuned for entry in results["ranking"][condition])]  # fmt: skip
+
+
+def learned_statistics(results: dict[str, Any]) -> list[dict[str, Any]]:
+    """The conditions' rliable statistics that have a learned agent (the ones :func:`statistics_cells` has rows for)."""
+    return [statistics for statistics in results.get("statistics", {}).values() if any(e["learned"] for e in statistics["agents"].values())]
+
+
 def interval_text(estimate: dict[str, Any]) -> str:
     """'value [low, high]' of a statistics estimate, or the value alone when it has no interval."""
     if estimate.get("ci_low") is None:
@@ -235,17 +247,13 @@ def markdown_report(results: dict[str, Any], main: Sequence[str], sweep: dict[fl
     for condition in main:
         header, rows = ranking_cells(results["ranking"][condition])
         lines += [f"## {condition_title(condition, results['ranking'][condition])}", "", markdown_table(header, rows), ""]
-    tuned = settings.get("tuned", [])
-    for condition in main:
-        if tuned and any(entry["agent"] in tuned for entry in results["ranking"][condition]):
-            header, rows = tuned_cells(results["ranking"][condition], tuned)
-            lines += [f"## Default (paper) gains beside tuned gains, {condition}", "",
-                      "Tuned gains: `wmr tune` (Optuna TPE, mean IAE on training robots seeded from 1000, equal budgets; "
-                      "their cards are in `baselines/tuned/`).", "", markdown_table(header, rows), ""]  # fmt: skip
-    for statistics in results.get("statistics", {}).values():
-        if any(entry["learned"] for entry in statistics["agents"].values()):
-            header, rows = statistics_cells(statistics)
-            lines += [f"## {statistics_title(statistics)}", "", f"Method: {statistics['method']}.", "", markdown_table(header, rows), ""]
+    for condition, header, rows in tuned_tables(results, main):
+        lines += [f"## Default (paper) gains beside tuned gains, {condition}", "",
+                  "Tuned gains: `wmr tune` (Optuna TPE, mean IAE on training robots seeded from 1000, equal budgets; "
+                  "their cards are in `baselines/tuned/`).", "", markdown_table(header, rows), ""]  # fmt: skip
+    for statistics in learned_statistics(results):
+        header, rows = statistics_cells(statistics)
+        lines += [f"## {statistics_title(statistics)}", "", f"Method: {statistics['method']}.", "", markdown_table(header, rows), ""]
     if len(sweep) > 1:
         header, rows = sweep_cells(results["ranking"], sweep)
         lines += ["## IAE against disturbance level (random scenario, `difficulty` knob)", "", markdown_table(header, rows), ""]
