@@ -25,6 +25,16 @@ class ArgumentTypeError(TypeError, ValueError):
     """An argument of the wrong type (a string, None, a bool where a number is expected, ...)."""
 
 
+def is_real(value: Any) -> bool:
+    """Whether ``value`` is a real number by the module's rule (a bool is not)."""
+    return isinstance(value, REALS) and not isinstance(value, (bool, np.bool_))
+
+
+def is_integer(value: Any) -> bool:
+    """Whether ``value`` is an integer by the module's rule (a bool is not)."""
+    return isinstance(value, INTEGERS) and not isinstance(value, (bool, np.bool_))
+
+
 def _describe(low: float, high: float, low_open: bool = False) -> str:
     if low == -math.inf and high == math.inf:
         return ""
@@ -36,7 +46,7 @@ def _describe(low: float, high: float, low_open: bool = False) -> str:
 def check_real(name: str, value: Any, low: float = -math.inf, high: float = math.inf, *, low_open: bool = False) -> float:
     """``value`` as a float if it is a finite real number in [low, high] ((low, high] when
     ``low_open``); ArgumentTypeError for a non-number, ValueError naming ``name`` and the range otherwise."""
-    if not isinstance(value, REALS) or isinstance(value, (bool, np.bool_)):
+    if not is_real(value):
         raise ArgumentTypeError(f"{name} must be a finite number{_describe(low, high, low_open)}, got {type(value).__name__} {value!r}")
     number = float(value)
     if not math.isfinite(number) or number < low or number > high or (low_open and number == low):
@@ -60,7 +70,7 @@ def check_number(name: str, value: Any, *, positive: bool = True, maximum: float
 def check_integer(name: str, value: Any, low: int, high: int | None = None) -> int:
     """``value`` as an int if it is an integer (int or numpy integer, not a bool) in [low, high]."""
     span = f">= {low}" if high is None else f"in [{low}, {high}]"
-    if not isinstance(value, INTEGERS) or isinstance(value, (bool, np.bool_)):
+    if not is_integer(value):
         raise ArgumentTypeError(f"{name} must be an integer {span}, got {type(value).__name__} {value!r}")
     if value < low or (high is not None and value > high):
         raise ValueError(f"{name} must be an integer {span}, got {value!r}")
@@ -73,7 +83,7 @@ def check_range(name: str, bounds: Any, minimum: float = 0.0, maximum: float = m
     span = f"{'0 <' if minimum == 0.0 else f'{minimum:g} <='} low <= high {'< inf' if maximum == math.inf else f'<= {maximum:g}'}"
     if isinstance(bounds, (str, bytes)) or not isinstance(bounds, (Sequence, np.ndarray)) or len(bounds) != 2:
         raise ArgumentTypeError(f"{name} must be a pair (low, high) with {span}, got {bounds!r}")
-    if any(not isinstance(b, REALS) or isinstance(b, (bool, np.bool_)) for b in bounds):
+    if not all(is_real(b) for b in bounds):
         raise ArgumentTypeError(f"{name} must be a pair of numbers (low, high) with {span}, got {bounds!r}")
     low, high = float(bounds[0]), float(bounds[1])
     above_minimum = low > minimum if minimum == 0.0 else low >= minimum

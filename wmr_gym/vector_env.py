@@ -16,7 +16,7 @@ from wmr_gym.numerics import robot_slice, single_robot
 from wmr_gym.rendering import rendered
 from wmr_gym.scenarios import WMRConfig, check_reset_options
 from wmr_gym.simulation import ANCHOR_PERIOD, Feedback, advance, as_float32, disturbance_now, feedback, initial_state
-from wmr_gym.validation import ArgumentTypeError, check_integer, check_real_array
+from wmr_gym.validation import ArgumentTypeError, check_integer, check_real_array, is_integer
 
 MAX_NUM_ENVS = 2**20
 """Largest ``num_envs``: about 3 GB of state and stock at 2.7 kB per robot."""
@@ -90,7 +90,7 @@ class WMRSlipVectorEnv(VectorEnv):
 
     def _seeds(self, seed: Any) -> list[int | None]:
         """The robots' seeds from ``reset(seed=...)``: an integer s (robot i gets s + i) or a list."""
-        if isinstance(seed, (int, np.integer)) and not isinstance(seed, (bool, np.bool_)):
+        if is_integer(seed):
             return [check_integer("seed", seed, 0) + i for i in range(self.num_envs)]
         if not isinstance(seed, (list, tuple, np.ndarray)) or len(seed) != self.num_envs:
             raise ArgumentTypeError(f"seed must be a non-negative integer or a list of {self.num_envs} of them (or None), got {seed!r}")
