@@ -87,10 +87,15 @@ def score(mutants: list[Mutant], equivalent: set[str]) -> tuple[int, int, float]
     return detected, len(counted), detected / len(counted) if counted else float("nan")
 
 
+def valid_equivalents(equivalent: dict[str, dict[str, str]], changes: dict[str, str]) -> set[str]:
+    """The equivalent entries that still hold: their mutant survives with the change they were written for."""
+    return {name for name, entry in equivalent.items() if changes.get(name) == entry["change"]}
+
+
 def render(mutants: list[Mutant], equivalent: dict[str, dict[str, str]], changes: dict[str, str], elapsed: float | None,
            tool: str = "mutmut") -> str:
     """The report's Markdown."""
-    valid = {name for name, entry in equivalent.items() if changes.get(name) == entry["change"]}
+    valid = valid_equivalents(equivalent, changes)
     lines = ["# Mutation testing report", "",
              f"{tool} results in mutants/ (`make mutate`, or runs resumed on it), "
              f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
@@ -134,7 +139,7 @@ def main() -> int:
     changes = {m.name: change_of(m.name) for m in mutants if m.verdict in ("survived", "no tests")}
     elapsed = time.time() - float(STARTED.read_text()) if STARTED.exists() else None
     write_text(REPORT, render(mutants, equivalent, changes, elapsed, f"mutmut {importlib.metadata.version('mutmut')}"))
-    detected, counted, ratio = score(mutants, {n for n, e in equivalent.items() if changes.get(n) == e["change"]})
+    detected, counted, ratio = score(mutants, valid_equivalents(equivalent, changes))
     print(f"mutation score {100 * ratio:.1f} % ({detected} of {counted} detected); report: {REPORT.relative_to(ROOT)}")
     return 0
 
