@@ -3,7 +3,9 @@
 ``tests/data/default_env_digests.json`` holds SHA-256 digests of the observations, rewards,
 episode ends and info arrays of seeded episodes under a fixed open-loop action sequence, for the
 single env in each scenario (with the unseeded next episode, so the generator's stream is covered
-too) and for the vector env through autoresets. They were written by the code of main without any
+too) and for the vector env through autoresets; the ``checks/`` digests (a perturbed STSMC in the loop,
+reset options, short vector episodes) were first written before every input was checked at the door
+(issue 12), so valid input gives the same bits as before the checks. They were written by the code of main without any
 stressor (first at commit 0d3c5b8, and again at 8c8797a, whose phasors changed the round-off: the
 code of main run with this file, ``python tests/test_default_digests.py --write``); every stressor
 at zero must reproduce them bit for bit. Digests of floating-point results are specific to the
@@ -12,6 +14,7 @@ platform's libm: they were written on x86_64 Linux, numpy 2.4.6.
 
 import hashlib
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -20,6 +23,7 @@ import numpy as np
 import pytest
 
 import wmr_gym  # noqa: F401
+from wmr_gym.env import WMRSlipEnv
 from wmr_gym.stressors import STRESSOR_ARGUMENTS
 from wmr_gym.vector_env import WMRSlipVectorEnv
 
@@ -87,11 +91,60 @@ def vector_digest(**kwargs) -> str:
     return digest.hexdigest()
 
 
+def perturbed_stsmc_digest(kwargs: dict, seeds, options: dict | None = None) -> str:
+    """STSMC with a sinusoidal perturbation added, episodes of the given seeds (and reset options): the
+    observations, rewards, ends and poses (the check that argument checks changed no valid episode, issue 12)."""
+    from wmr_baselines import make_agent
+
+    digest, agent, env = hashlib.sha256(), make_agent("stsmc"), WMRSlipEnv(**kwargs)
+    for seed in seeds:
+        obs, info = env.reset(seed=seed, options=options)
+        digest.update(obs.tobytes())
+        digest.update(info["pose"].tobytes())
+        state, start = None, True
+        for k in range(1000):
+            action, state = agent.predict(obs, state=state, episode_start=start)
+            start = False
+            action = action + np.array([0.3 * math.sin(0.1 * k), 0.5 * math.cos(0.07 * k)], dtype=np.float32)
+            obs, reward, terminated, truncated, info = env.step(action)
+            for part in (obs.tobytes(), np.float64(reward).tobytes(), bytes([terminated, truncated]), info["pose"].tobytes()):
+                digest.update(part)
+            if terminated or truncated:
+                break
+    return digest.hexdigest()
+
+
+def smooth_vector_digest(kwargs: dict, seeds) -> str:
+    """The vector env under smooth open-loop commands (``actions_at`` without its spikes) through autoresets."""
+    digest, env = hashlib.sha256(), WMRSlipVectorEnv(num_envs=len(seeds), **kwargs)
+    obs, _ = env.reset(seed=seeds)
+    digest.update(obs.tobytes())
+    i = np.arange(len(seeds))
+    for k in range(1100):
+        obs, reward, terminated, truncated, _ = env.step(np.stack((1.0 + np.sin(0.02 * k + i), 1.5 * np.cos(0.05 * k - i)), axis=1))
+        for part in (obs, reward, terminated, truncated):
+            digest.update(part.tobytes())
+    return digest.hexdigest()
+
+
+CHECKED_OPTIONS = {"trajectory": "figure8", "k_t": 0.1, "k_s": -0.2, "omega_s": 0.5, "initial_pose": (0.1, 0.2, 0.3),
+                   "initial_action": (0.5, 0.1)}  # fmt: skip
+
+
 def all_digests(**kwargs) -> dict[str, str]:
     digests = {f"single/{scenario}/{seed}": single_digest(scenario, seed, **kwargs) for scenario in wmr_gym.SCENARIOS for seed in SEEDS}
     for scenario in ("random", "paper"):
         digests.update({f"fsmc/{scenario}/{seed}": closed_loop_digest(scenario, seed, **kwargs) for seed in SEEDS[:2]})
     digests["vector/random"] = vector_digest(**kwargs)
+    digests.update({
+        "checks/random": perturbed_stsmc_digest(kwargs, range(5)),
+        "checks/random_d2": perturbed_stsmc_digest({"difficulty": 2.0, **kwargs}, [7, 8]),
+        "checks/paper": perturbed_stsmc_digest({"scenario": "paper", **kwargs}, [0]),
+        "checks/nominal": perturbed_stsmc_digest({"scenario": "nominal", **kwargs}, [0]),
+        "checks/options": perturbed_stsmc_digest(kwargs, [3], options=CHECKED_OPTIONS),
+        "checks/vector": smooth_vector_digest(kwargs, [11, 12, 40, 99]),
+        "checks/vector_short": smooth_vector_digest({"max_position_error": 1.5, "max_episode_steps": 300, **kwargs}, [1, 2, 3]),
+    })  # fmt: skip
     return digests
 
 

@@ -1,6 +1,5 @@
 """WMRSlip-v0 as a Gymnasium environment: interface, scenarios, seeding and bad input."""
 
-import hashlib
 import math
 import subprocess
 import sys
@@ -373,67 +372,6 @@ def test_bad_seeds_are_refused_by_name(seed):
     with pytest.raises(ValueError, match="seed"):
         WMRSlipEnv().reset(seed=seed)
     np.testing.assert_array_equal(WMRSlipEnv().reset(seed=np.int64(3))[0], WMRSlipEnv().reset(seed=3)[0])
-
-
-MAIN_FINGERPRINTS = {
-    "random": "24c55a27366d8a1ad9e7a48941a16e09e2561ce2527cb7165f46c0c80613c9ee",
-    "random_d2": "3d46d215a34bda8f8d71b2f7cb74ccacb52bcea43d04ed61eeb054a6c6343552",
-    "paper": "253625a46d2699807c8d3ff7020c06fa97131edd5c064f32a9d7b4bd0a58e311",
-    "nominal": "ff46a72f003b7682ade409dbf7ec1dc79cffd27db3ce1d7033c0fff0398c38af",
-    "options": "2f75dd1680d644cccaa80d66b02f6f50258db37b2ec5bc476da0b15902e410a3",
-    "vector": "11e8bdc14927813f4ba5bb075be6d16004dd4036d13ac1effbb22ad86c77f794",
-    "vector_short": "a3df0fe6a3dd6feb89b1e85014d56501d02413eb49dfb05c65a480342e3748ff",
-}
-"""SHA-256 of these episodes' observations, rewards, ends and poses, computed by the same code on main
-at 8c8797a, before every input was checked at the door: valid input must give the same bits."""
-
-
-def single_fingerprint(kwargs, seeds, options=None):
-    from wmr_baselines import make_agent
-
-    digest, agent, env = hashlib.sha256(), make_agent("stsmc"), WMRSlipEnv(**kwargs)
-    for seed in seeds:
-        obs, info = env.reset(seed=seed, options=options)
-        digest.update(obs.tobytes())
-        digest.update(info["pose"].tobytes())
-        state, start = None, True
-        for k in range(1000):
-            action, state = agent.predict(obs, state=state, episode_start=start)
-            start = False
-            action = action + np.array([0.3 * math.sin(0.1 * k), 0.5 * math.cos(0.07 * k)], dtype=np.float32)
-            obs, reward, terminated, truncated, info = env.step(action)
-            for part in (obs.tobytes(), np.float64(reward).tobytes(), bytes([terminated, truncated]), info["pose"].tobytes()):
-                digest.update(part)
-            if terminated or truncated:
-                break
-    return digest.hexdigest()
-
-
-def vector_fingerprint(kwargs, seeds):
-    digest, env = hashlib.sha256(), WMRSlipVectorEnv(num_envs=len(seeds), **kwargs)
-    obs, _ = env.reset(seed=seeds)
-    digest.update(obs.tobytes())
-    i = np.arange(len(seeds))
-    for k in range(1100):
-        obs, reward, terminated, truncated, _ = env.step(np.stack((1.0 + np.sin(0.02 * k + i), 1.5 * np.cos(0.05 * k - i)), axis=1))
-        for part in (obs, reward, terminated, truncated):
-            digest.update(part.tobytes())
-    return digest.hexdigest()
-
-
-def test_valid_episodes_are_bit_identical_to_main_before_the_checks():
-    options = {"trajectory": "figure8", "k_t": 0.1, "k_s": -0.2, "omega_s": 0.5, "initial_pose": (0.1, 0.2, 0.3),
-               "initial_action": (0.5, 0.1)}  # fmt: skip
-    found = {
-        "random": single_fingerprint({}, range(5)),
-        "random_d2": single_fingerprint({"difficulty": 2.0}, [7, 8]),
-        "paper": single_fingerprint({"scenario": "paper"}, [0]),
-        "nominal": single_fingerprint({"scenario": "nominal"}, [0]),
-        "options": single_fingerprint({}, [3], options=options),
-        "vector": vector_fingerprint({}, [11, 12, 40, 99]),
-        "vector_short": vector_fingerprint({"max_position_error": 1.5, "max_episode_steps": 300}, [1, 2, 3]),
-    }
-    assert found == MAIN_FINGERPRINTS
 
 
 def test_reset_options_override_the_draw():
