@@ -276,15 +276,21 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
     names = [c.name for c, _ in conditions]
     main = [name for name in names if name in settings.scenarios]
     ran = run_episodes(runs, conditions, settings.progress, beside=tuned, main=main, engine=settings.engine)
-    first = {label: label == next(other for other in runs if identity[other][0] == identity[label][0]) for label in runs}
-    episodes = [dataclasses.replace(e, agent=identity[e.agent][0], series=e.series if first[e.agent] else None) for e in ran]
-    rows = [{**episode_row(e), "training_seed": identity[label][1]} for e, label in zip(episodes, (e.agent for e in ran), strict=True)]
+    labels: dict[str, list[str]] = {}  # each agent's run labels, in order
+    for label, (name, _) in identity.items():
+        labels.setdefault(name, []).append(label)
+    episodes, rows = [], []
+    for e in ran:
+        name, seed = identity[e.agent]
+        episode = dataclasses.replace(e, agent=name, series=e.series if e.agent == labels[name][0] else None)  # the first run's plotted
+        episodes.append(episode)
+        rows.append({**episode_row(episode), "training_seed": seed})
     sweep = sweep_of([c for c, _ in conditions])
     stressor_sweeps = stressor_sweeps_of([c for c, _ in conditions])
     out = Path(settings.out)
     results = results_document(settings, list(agents), skipped, rows, elapsed=time.perf_counter() - started, tuned=tuned,
                                learned=learned)  # fmt: skip
-    results["settings"]["runs"] = {name: [label for label in runs if identity[label][0] == name] for name in learned}
+    results["settings"]["runs"] = {name: labels[name] for name in learned}
     written = []
 
     def write_set(folder: Path) -> None:
