@@ -148,7 +148,7 @@ class WMRConfig:
             if not isinstance(getattr(self, name), kind):
                 value = getattr(self, name)
                 raise ArgumentTypeError(f"{name} must be a dict of {kind.__name__}'s fields or a {kind.__name__}, got {value!r}")
-        geometry = RobotGeometry(self.r, self.b, self.wheel_speed_limit)  # validates them
+        geometry = self.geometry  # validates them (RobotGeometry), built once and cached
         for name in ("r", "b", "wheel_speed_limit"):
             object.__setattr__(self, name, getattr(geometry, name))
 
