@@ -191,7 +191,7 @@ def actuate(geometry: RobotGeometry, levels: StressorLevels, stressors: Stressor
             ) -> Actuation:  # fmt: skip
     """One period's actuation of the (action-box clipped) command, from the actuators' ``state``
     (a ``RobotState``): latency, the nominal wheel map (eq. 2-3 inverted), actuator lag, wheel limits,
-    and the true body velocity (eq. 2-3 with the true r, b). Without any of those three: the wheel limits alone."""
+    and the true body velocity (eq. 2-3 with the true r, b). Without latency, lag and mismatch: the wheel limits alone."""
     if not levels.actuated:
         v, omega, right, left = apply_wheel_limits(geometry, v_cmd, omega_cmd)
         return Actuation(v, omega, right, left, state.pending_v, state.pending_omega, state.motor_right, state.motor_left)
