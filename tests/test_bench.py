@@ -477,10 +477,14 @@ def test_model_option_ranks_stored_models_by_name_and_refuses_bad_ones_before_ru
     assert not (tmp_path / "bad").exists()
 
 
+@pytest.mark.regression
 def test_a_streamed_run_reproduces_the_rows_and_ranking_of_the_unchunked_runner(tmp_path, monkeypatch):
     """Chunks of 5 seeds (10 robots) give bit for bit the rows and ranking of one chunk holding every
     seed, and, within round-off, those the runner gave before it streamed and before the env's
-    phasors (tests/data/bench_before_streaming.json, stored from that code)."""
+    phasors (tests/data/bench_before_streaming.json, stored from that code). That file was written on an
+    AVX-512 CPU; its largest deviation, 9.13e-10 relative (fsmc's rms_error_last_half at d = 0.5), comes from
+    the phasors' round-off and moves by 4e-14 between this CPU's SIMD dispatch and the baseline dispatch
+    (AVX2 CPU), so rel 1e-9 holds across CPUs (tests/cross_cpu.py)."""
     from wmr_bench import episodes as runner
 
     argv = ["bench", "--agents", "fsmc,kanayama", "--scenarios", "paper,random", "--episodes", "24", "--difficulties", "0.5,1",

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from cross_cpu import SHIPPED_PPO_PAPER_IAE, SHIPPED_PPO_RTOL
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples").glob("*.py"))
@@ -31,7 +32,12 @@ def check_evaluate_against_baselines(folder: Path, stdout: str) -> None:
     results = json.loads((folder / "results" / "results.json").read_text())
     assert set(results["ranking"]) == {"paper"}
     assert {entry["agent"] for entry in results["ranking"]["paper"]} == {"fbtc", "fsmc", "stsmc", "bsmc", "shipped"}
-    assert "paper: shipped IAE 0.06661 (rank" in stdout and "best baseline bsmc" in stdout, stdout  # README: ppo's paper IAE 0.06660699
+    line = next(line for line in stdout.splitlines() if line.startswith("paper: shipped IAE "))
+    printed = float(line.split("IAE ")[1].split()[0])
+    (shipped,) = (entry for entry in results["ranking"]["paper"] if entry["agent"] == "shipped")
+    assert printed == float(f"{shipped['iae_mean']:.4g}"), line  # the figure printed is the result file's
+    assert printed == pytest.approx(SHIPPED_PPO_PAPER_IAE, rel=SHIPPED_PPO_RTOL), line  # and agrees across CPUs
+    assert "best baseline bsmc" in stdout, stdout
 
 
 def check_record_video(folder: Path, stdout: str) -> None:

@@ -16,6 +16,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from cross_cpu import SHIPPED_PPO_PAPER_IAE, SHIPPED_PPO_RTOL, shipped_ppo_paper_iae
 
 import wmr_gym
 from wmr_baselines import make_agent
@@ -129,11 +130,9 @@ def test_a_card_naming_code_outside_the_libraries_is_refused(tmp_path: Path) -> 
         LearnedAgent(model)
 
 
+@pytest.mark.regression
 def test_the_converted_shipped_model_scores_as_before_the_conversion() -> None:
-    """IAE on the paper scenario, measured with the pickled model before conversion: 0.06660699143341761."""
-    from wmr_baselines.tuning import rollout
-
-    assert rollout(make_agent("ppo"), scenario="paper").iae()[0] == pytest.approx(0.06660699143341761, rel=1e-9)
+    assert shipped_ppo_paper_iae() == pytest.approx(SHIPPED_PPO_PAPER_IAE, rel=SHIPPED_PPO_RTOL)
     card = read_model(SHIPPED_MODEL).card
     assert card["imported"]["files"]["train/models/ppo.zip"] == "9fe4d248523c28ba72b6ca8092e03514f184dc7f135bcf7c6720dff0e4c98b66"
     assert card["command"] == "wmr train --seed 0 --out runs/ppo-shipped --no-progress-bar"  # how to rebuild it

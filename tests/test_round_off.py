@@ -11,6 +11,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pytest
 
 import wmr_gym  # noqa: F401
 from wmr_gym.vector_env import WMRSlipVectorEnv
@@ -58,6 +59,7 @@ def digest() -> dict[str, np.ndarray]:
     return {key: np.array(values) for key, values in out.items()}
 
 
+@pytest.mark.regression
 def test_the_simulation_changed_by_round_off_only():
     stored = np.load(DIGEST)
     now = digest()

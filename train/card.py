@@ -6,7 +6,7 @@ environment configuration the model was trained on (every ``WMRConfig`` field, r
 current code from the card's env kwargs, so a changed default or a new field changes it) and of the
 observation layout (the ``Obs`` names in index order). The stressors (:mod:`wmr_gym.stressors`) enter
 it only when on: off, the environment is bit for bit the one before they existed
-(``tests/test_default_digests.py``), so models trained before them keep their fingerprint. A policy reads its observation by position,
+(``tests/test_default_reference.py``), so models trained before them keep their fingerprint. A policy reads its observation by position,
 so a model whose fingerprint differs from the current code's must be retrained, not run.
 """
 

@@ -2,9 +2,9 @@
 
 The paper (section IV) measures perfectly and actuates instantly with the controller's own r and b.
 A real robot does none of these; each stressor below is an environment argument, off (zero) by
-default, and with all of them off the environment is bit for bit what it was without them
-(``tests/test_default_digests.py``). The paper is silent on all four, so every formula here is our
-decision (README, assumptions 17-20):
+default, and with all of them off the environment is bit for bit the default one, which reproduces
+runs stored before the stressors existed (``tests/test_default_reference.py``). The paper is silent
+on all four, so every formula here is our decision (README, assumptions 17-20):
 
 - **Measurement noise** (``position_noise`` [m], ``heading_noise`` [rad], ``velocity_noise`` [m/s]):
   the observation is built from p + n_p, theta + n_theta and the ground velocity of eq. 23 plus
