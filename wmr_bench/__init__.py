@@ -5,7 +5,18 @@ Modules: :mod:`~wmr_bench.choices` (validated agent and scenario names),
 :mod:`~wmr_bench.ranking` (per-condition statistics, ranking and Pareto front),
 :mod:`~wmr_bench.report` (terminal table, CSV, Markdown), :mod:`~wmr_bench.plots` (figures),
 :mod:`~wmr_bench.bench` and
-:mod:`~wmr_bench.paper` (the two commands), :mod:`~wmr_bench.cli` (argument parsing).
+:mod:`~wmr_bench.paper` (the two commands), :mod:`~wmr_bench.cli` (argument parsing),
+:mod:`~wmr_bench.agent_spec` (your own agents: specs, plug-ins, objects), :mod:`~wmr_bench.evaluation`
+(``wmr_bench.evaluate``: one agent, one call), :mod:`~wmr_bench.protocol` and :mod:`~wmr_bench.compare`
+(result files that merge).
 The metrics themselves are defined once, in :mod:`wmr_gym.metrics`; files are written whole or not
 at all by :mod:`wmr_gym.atomic`.
 """
+
+
+def __getattr__(name: str):
+    if name == "evaluate":  # lazy: importing wmr_bench stays light
+        from wmr_bench.evaluation import evaluate
+
+        return evaluate
+    raise AttributeError(f"module 'wmr_bench' has no attribute {name!r}")

@@ -14,7 +14,9 @@ results.csv, report.md and results.json go into a new folder beside the output f
 replaces it whole (``wmr_gym.atomic.replace_directory_atomically``), so the output folder holds the
 complete previous set or the complete new one, whenever the run is stopped.
 
-results.json schema 2 (:data:`SCHEMA`; :mod:`wmr_bench.results` reads 1 and 2): schema 1 plus each
+results.json schema 3 (:data:`SCHEMA`; :mod:`wmr_bench.results` reads 1 to 3): schema 2 plus the ``protocol`` block
+(:mod:`wmr_bench.protocol`: what two result files must share to be merged by ``wmr compare``) and
+``settings.user_agents`` (your own agents' specs). Schema 2 was schema 1 plus each
 episode row's ``training_seed`` (a learned agent's, else null), ``per_seed`` (per condition, each
 learned agent's ranking entry per training seed), ``statistics`` (rliable, per random condition) and
 ``settings.tuned`` (the tuned agents run beside).
@@ -45,7 +47,7 @@ from wmr_gym.atomic import FIGURE_FORMATS, replace_directory_atomically, write_t
 from wmr_gym.disturbances import MAX_DIFFICULTY
 from wmr_gym.metrics import RESAMPLES
 
-SCHEMA = 2
+SCHEMA = 3
 DEFAULT_EPISODES = 100
 MAX_EPISODES = 10_000
 """Most held-out episodes per condition. The run streams (memory flat in the episodes), but results.json
@@ -74,9 +76,13 @@ STRESSOR_UNITS = {"position_noise": "m", "heading_noise": "rad", "velocity_noise
 class BenchSettings:
     """What ``wmr bench`` runs and writes; ``agents=None`` is every registered agent."""
 
-    agents: list[str] | None = None
+    agents: list[str] | dict[str, Any] | None = None
+    """Agent names; or a dict name -> agent object or spec, exactly those run (as ``user_agents``)."""
     models: dict[str, Any] = field(default_factory=dict)
     """Learned agents by name: stored model directories, one or several runs each (``ppo`` replaces the shipped one)."""
+    user_agents: dict[str, Any] = field(default_factory=dict)
+    """Your own agents by name, run beside ``agents``: objects (a controller, a policy, a function, a torch module) or
+    ``module:attr`` / ``path/to/file.py:attr`` specs (:mod:`wmr_bench.agent_spec`)."""
     scenarios: Sequence[str] = DEFAULT_SCENARIOS
     episodes: int = DEFAULT_EPISODES
     seed: int = DEFAULT_SEED
@@ -85,7 +91,8 @@ class BenchSettings:
     """Stressors to sweep alone (names of ``STRESSOR_LEVELS``); none by default."""
     env_id: str = ENV_ID
     """The env every condition runs on: WMRSlip-v0, or WMRSlipRealistic-v0 (every stressor on)."""
-    out: Path = Path("results")
+    out: Path | None = Path("results")
+    """The output folder, replaced whole by the new result set; None writes nothing (:func:`wmr_bench.evaluation.evaluate`)."""
     plots: bool = True
     json_only: bool = False
     command: str = "wmr bench"
@@ -96,6 +103,11 @@ class BenchSettings:
 
     def __post_init__(self) -> None:
         """Every setting checked before anything runs (UsageError naming the option)."""
+        if isinstance(self.agents, dict):
+            self.user_agents, self.agents = {**self.agents, **self.user_agents}, list(self.agents)
+        objects = [agent for agent in self.agents or () if not isinstance(agent, str)]
+        if objects:
+            raise UsageError(f"agents holds names; give agent objects by name: user_agents={{'mine': {type(objects[0]).__name__}(...)}}")
         if not isinstance(self.episodes, int) or not 1 <= self.episodes <= MAX_EPISODES:
             raise UsageError(f"--episodes must be an integer in [1, {MAX_EPISODES}], got {self.episodes!r}")
         if not isinstance(self.seed, int) or self.seed < 0:
@@ -111,7 +123,8 @@ class BenchSettings:
             raise UsageError(f"--stressors sweeps each stressor alone on {ENV_ID}; it cannot be combined with --env {self.env_id}")
         if self.stressors and "random" not in self.scenarios:
             raise UsageError("--stressors sweeps the random scenario's episodes; add random to --scenarios")
-        check_result_set_folder(Path(self.out), report.is_result_file)
+        if self.out is not None:
+            check_result_set_folder(Path(self.out), report.is_result_file)
 
     @property
     def seeds(self) -> list[int]:
@@ -169,11 +182,12 @@ def run_episodes(agents: dict[str, Any], conditions: Sequence[tuple[Condition, l
 
 def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Sequence[str], rows: list[dict[str, Any]],
                      elapsed: float, tuned: Sequence[str] = (), learned: Sequence[str] = ()) -> dict[str, Any]:  # fmt: skip
+    from wmr_bench.protocol import protocol
     from wmr_bench.statistics import across_runs
 
     config = WMRConfig()
     random_conditions = [c for c in dict.fromkeys(row["condition"] for row in rows) if c in settings.scenarios and c not in DETERMINISTIC]
-    return {
+    document = {
         "schema": SCHEMA,
         "env_id": settings.env_id,
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -185,6 +199,8 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
             "agents": list(agents),
             "models": {name: [str(path) for path in ([paths] if isinstance(paths, (str, Path)) else paths)]
                        for name, paths in settings.models.items()},  # ppo absent: the shipped model
+            "user_agents": {name: spec if isinstance(spec, str) else f"{type(spec).__module__}.{type(spec).__qualname__} object"
+                            for name, spec in settings.user_agents.items()},  # fmt: skip
             "scenarios": list(settings.scenarios),
             "episodes": settings.episodes,
             "seeds": settings.seeds,
@@ -206,6 +222,9 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
         "per_seed": rank_per_seed(rows, learned),
         "statistics": {condition: across_runs(rows, condition, learned) for condition in random_conditions},
     }
+    randomized = any(scenario not in DETERMINISTIC for scenario in settings.scenarios)
+    block = {**document["settings"], "seeds": settings.seeds if randomized else []}
+    return {**document, "protocol": protocol(block, settings.env_id, [condition.name for condition, _ in plan(settings)])}
 
 
 def write_figures(out: Path, episodes: Sequence[Episode], ranking: dict[str, Any], main: Sequence[str], sweep: dict[float, str],
@@ -265,7 +284,8 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
     """Run, rank, write the outputs under ``settings.out`` and print the ranking; returns results.json's content."""
     stream = stream or sys.stdout
     started = time.perf_counter()
-    agents, skipped = build_agents(settings.agents, dt=WMRConfig().dt, models=settings.models)
+    agents, skipped = build_agents(settings.agents, dt=WMRConfig().dt, models=settings.models, user=settings.user_agents,
+                                   env_id=settings.env_id)  # fmt: skip
     tuned = tuned_companions(list(agents)) if settings.tuned and settings.agents is None else []
     agents.update(build_agents(tuned, dt=WMRConfig().dt)[0])
     learned = [name for name in agents if name in LEARNED or name in settings.models]
@@ -287,7 +307,7 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
         rows.append({**episode_row(episode), "training_seed": seed})
     sweep = sweep_of([c for c, _ in conditions])
     stressor_sweeps = stressor_sweeps_of([c for c, _ in conditions])
-    out = Path(settings.out)
+    out = None if settings.out is None else Path(settings.out)
     results = results_document(settings, list(agents), skipped, rows, elapsed=time.perf_counter() - started, tuned=tuned,
                                learned=learned)  # fmt: skip
     results["settings"]["runs"] = {name: labels[name] for name in learned}
@@ -304,7 +324,8 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
         results["elapsed_s"] = time.perf_counter() - started
         written.append(write_text(folder / "results.json", json.dumps(results, indent=1, allow_nan=False) + "\n").name)
 
-    replace_directory_atomically(out, write_set)
+    if out is not None:
+        replace_directory_atomically(out, write_set)
     for note in skipped:
         print(f"note: {note}; skipped", file=stream)
     print(report.terminal_ranking(results["ranking"], main), file=stream)
@@ -319,5 +340,6 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
     for stressor, levels in stressor_sweeps.items():
         title = f"IAE against {stressor} [{STRESSOR_UNITS[stressor]}] (random scenario)"
         print("\n" + report.terminal_sweep(results["ranking"], levels, stressor, title), file=stream)
-    print(f"\nwrote {len(written)} files to {out}/ in {results['elapsed_s']:.1f} s", file=stream)
+    if out is not None:
+        print(f"\nwrote {len(written)} files to {out}/ in {results['elapsed_s']:.1f} s", file=stream)
     return results

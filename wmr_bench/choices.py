@@ -36,11 +36,35 @@ def split_names(text: str, option: str) -> list[str]:
 
 
 def registered_agents() -> tuple[str, ...]:
-    """Every agent name of ``wmr_baselines.AGENTS``, in registry order, then the shipped tuned names (``wmr_baselines.tuned``)."""
+    """Every agent name of ``wmr_baselines.AGENTS``, in registry order, then the shipped tuned names (``wmr_baselines.tuned``),
+    then the installed plug-ins' (:func:`wmr_bench.agent_spec.entry_points`) that no name before them shadows."""
+    from wmr_bench.agent_spec import entry_points
+
+    own = own_agents()
+    return (*own, *(name for name in entry_points() if name not in own))
+
+
+def own_agents() -> tuple[str, ...]:
+    """The names this package ships: ``wmr_baselines.AGENTS`` and the shipped tuned gains."""
     import wmr_baselines
     from wmr_baselines.tuned import shipped_names
 
     return (*wmr_baselines.AGENTS, *shipped_names())
+
+
+def agent_sources() -> dict[str, str]:
+    """Every registered agent's name -> where it comes from (``wmr bench --list-agents``): built in, a tuned-gains file,
+    or an entry point (its distribution and target); a plug-in named like one before it is listed as shadowed."""
+    import wmr_baselines
+    from wmr_baselines.tuned import TUNED_DIR, shipped_names
+    from wmr_bench.agent_spec import ENTRY_POINT_GROUP, entry_points
+
+    sources = {name: "built in" + (" (learned)" if name in LEARNED else "") for name in wmr_baselines.AGENTS}
+    sources.update({name: f"tuned-gains file {TUNED_DIR / name}.json" for name in shipped_names()})
+    for name, point in entry_points().items():
+        where = f"entry point {ENTRY_POINT_GROUP} of {point.dist.name if point.dist else '?'} ({point.value})"
+        sources[name if name not in sources else f"{name} [shadowed]"] = where
+    return sources
 
 
 def tuned_companions(names: Sequence[str]) -> list[str]:
@@ -93,9 +117,11 @@ def _model_in(path: Path) -> Path | None:
 
 
 def check_scenarios(names: Sequence[str]) -> list[str]:
+    from wmr_bench.agent_spec import did_you_mean
+
     unknown = [name for name in names if name not in SCENARIOS]
     if unknown:
-        raise UsageError(f"unknown scenario {unknown[0]!r}; valid choices: {', '.join(SCENARIOS)}")
+        raise UsageError(f"unknown scenario {unknown[0]!r}{did_you_mean(unknown[0], SCENARIOS)}; valid choices: {', '.join(SCENARIOS)}")
     return list(names)
 
 
@@ -146,10 +172,13 @@ def check_result_set_folder(path: Path, own: Any, option: str = "--out") -> Path
     return path
 
 
-def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] | None = None) -> tuple[dict[str, Any], list[str]]:
+def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] | None = None, user: dict[str, Any] | None = None,
+                 env_id: str = "WMRSlip-v0") -> tuple[dict[str, Any], list[str]]:  # fmt: skip
     """Agents by name, built by ``wmr_baselines.make_agent(name, dt=dt)``, plus the learned ``models``
     (name -> stored model directory, or several: :func:`model_directories` of each; ``wmr_train.agent.LearnedAgent``,
-    a :class:`Runs` of them for several), and the notes of those skipped.
+    a :class:`Runs` of them for several), plus the ``user`` agents (name -> ``module:attr`` or ``file.py:attr`` spec, or an
+    object: :func:`wmr_bench.agent_spec.user_agent`, checked on ``env_id``) and the installed plug-ins named in ``names``,
+    and the notes of those skipped.
 
     ``names=None`` means every agent of ``wmr_baselines.AGENTS``; ``ppo`` is then included only when its shipped
     model is present, else skipped with a note. Naming ``ppo`` explicitly without a usable model,
@@ -161,15 +190,24 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
 
     models = {name: [model for path in ([paths] if isinstance(paths, (str, Path)) else paths) for model in model_directories(Path(path))]
               for name, paths in (models or {}).items()}  # fmt: skip
+    from wmr_bench import agent_spec
+
+    user = dict(user or {})
     valid = registered_agents()
-    unknown = [name for name in (names or ()) if name not in valid and name not in models]
+    unknown = [name for name in (names or ()) if name not in valid and name not in models and name not in user]
     if unknown:
-        raise UsageError(f"unknown agent {unknown[0]!r}; valid choices: {', '.join([*valid, *models])}")
+        hint = agent_spec.did_you_mean(unknown[0], [*valid, *models, *user])
+        raise UsageError(f"unknown agent {unknown[0]!r}{hint}; valid choices: {', '.join([*valid, *models, *user])} "
+                         f"(your own: --agent NAME=module:attr)")  # fmt: skip
     clashing = [name for name in models if name in valid and name not in LEARNED]
     if clashing:
         raise UsageError(f"--model {clashing[0]}=...: {clashing[0]!r} is a classical agent's name; choose another")
+    clashing = [name for name in user if name in valid or name in models]
+    if clashing:
+        raise UsageError(f"--agent {clashing[0]}=...: {clashing[0]!r} is already an agent's name; choose another")
+    plugins = {name: point for name, point in agent_spec.entry_points().items() if name not in own_agents()}
     chosen = list(names) if names is not None else list(wmr_baselines.AGENTS)
-    chosen += [name for name in models if name not in chosen]
+    chosen += [name for name in [*models, *user] if name not in chosen]
     skipped = []
     for name in LEARNED:
         if names is None and name in chosen and name not in models and not _shipped_model_present(name):
@@ -177,6 +215,11 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
             skipped.append(f"agent {name!r}: no shipped model (train one with `wmr train`)")
     agents = {}
     for name in chosen:
+        if name in user or name in plugins:
+            target = user[name] if name in user else agent_spec.load_entry_point(name)
+            source = None if name in user else f"entry point {plugins[name].value}"
+            agents[name] = agent_spec.user_agent(name, target, dt, env_id, source=source)
+            continue
         try:
             if name in models:
                 from wmr_train.agent import LearnedAgent

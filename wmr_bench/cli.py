@@ -15,6 +15,7 @@ import math
 import sys
 from pathlib import Path
 
+from wmr_bench.agent_spec import agent_option
 from wmr_bench.bench import (
     DEFAULT_DIFFICULTIES,
     DEFAULT_EPISODES,
@@ -32,7 +33,12 @@ INTERRUPTED = 130
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse, but a bad option gives one line on stderr (no usage block) and status 2."""
+    """argparse, but a bad option gives one line on stderr (no usage block) and status 2, and an option is never
+    read as a longer one it abbreviates (``--agent`` is not ``--agents``)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):
         self.exit(USAGE_ERROR, f"{self.prog}: error: {message}\n")
@@ -97,6 +103,15 @@ def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
         engine.close()
 
 
+def unique_agents(pairs: list[tuple[str, str]]) -> dict[str, str]:
+    """``--agent`` values by name; UsageError if a name is given twice."""
+    names = [name for name, _ in pairs]
+    repeated = next((name for name in names if names.count(name) > 1), None)
+    if repeated is not None:
+        raise UsageError(f"--agent {repeated}=... is given twice; give each agent its own name")
+    return dict(pairs)
+
+
 def stressor_names(text: str) -> list[str]:
     """``--stressors``: '' (none), 'all', or comma-separated names (checked by BenchSettings)."""
     if not text.strip():
@@ -112,6 +127,11 @@ def parser() -> Parser:
         "difficulty sweep), rank them by mean IAE with 95% CIs and the IAE-effort Pareto front, and write "
         "results.json, results.csv, report.md and PNG plots."))  # fmt: skip
     bench.add_argument("--agents", help="comma-separated agent names (default: every registered agent with its model present)")
+    bench.add_argument("--agent", type=agent_option, action="append", default=[], metavar="NAME=module:attr",
+                       help="rank your own agent as NAME (repeatable): module:attr or path/to/file.py:attr naming a controller "
+                            "class or factory (built with env= / dt= when it takes them), an object with SB3's predict, a function "
+                            "from an observation batch (n, 16) to actions (n, 2), or a torch nn.Module; checked first")  # fmt: skip
+    bench.add_argument("--list-agents", action="store_true", help="list every agent name and where it comes from, and exit")
     bench.add_argument("--model", type=model_option, action="append", default=[], metavar="NAME=DIR[,DIR...]",
                        help="rank the stored model DIR as agent NAME (repeatable; ppo=DIR replaces the shipped ppo); several DIRs, "
                             "or a folder of runs (wmr train --seeds), are one agent's training runs, ranked together and per "
@@ -162,6 +182,8 @@ def parser() -> Parser:
     commands.add_parser("train", help="train PPO (arguments forwarded to wmr_train.cli; see `wmr train --help`)", add_help=False)
     commands.add_parser("pareto", help="learned agents over effort weights on the IAE-P_avg plane (see `wmr pareto --help`)",
                         add_help=False)  # fmt: skip
+    commands.add_parser("compare", help="rank the agents of several results.json files of the same protocol together "
+                        "(see `wmr compare --help`)", add_help=False)  # fmt: skip
     commands.add_parser("import-model", help="convert a trusted SB3 zip or rl-zoo3 run into a model directory of data only "
                         "(see `wmr import-model --help`)", add_help=False)  # fmt: skip
     return wmr
@@ -177,6 +199,10 @@ def main(argv: list[str] | None = None) -> int:
         from wmr_train.importing import main as import_main
 
         return int(import_main(argv[1:]) or 0)
+    if argv and argv[0] == "compare":
+        from wmr_bench.compare import main as compare_main
+
+        return compare_main(argv[1:])
     if argv and argv[0] == "pareto":
         from wmr_bench.pareto import main as pareto_main
 
@@ -184,10 +210,17 @@ def main(argv: list[str] | None = None) -> int:
     wmr = parser()
     args = wmr.parse_args(argv)
     try:
-        if args.command == "bench":
+        if args.command == "bench" and args.list_agents:
+            from wmr_bench.choices import agent_sources
+
+            sources = agent_sources()
+            width = max(map(len, sources))
+            print("\n".join(f"{name:<{width}}  {source}" for name, source in sources.items()))
+        elif args.command == "bench":
             settings = BenchSettings(
                 agents=None if args.agents is None else split_names(args.agents, "--agents"),
                 models=dict(args.model),
+                user_agents=unique_agents(args.agent),
                 scenarios=check_scenarios(split_names(args.scenarios, "--scenarios")),
                 episodes=args.episodes,
                 seed=args.seed,

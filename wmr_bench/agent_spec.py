@@ -1,0 +1,300 @@
+"""Agents from outside the package: ``NAME=module:attr`` and ``NAME=path/to/file.py:attr`` specs, the
+``wmr_gym.agents`` entry points of installed plug-ins, and agent objects handed to the Python API.
+
+What ``attr`` (or an object, or an entry point's target) may be, tried in this order:
+
+=========================== ==========================================================================
+target                      becomes
+=========================== ==========================================================================
+a class                     built for the env: ``env=`` and/or ``dt=`` passed when its signature
+                            accepts them, then adapted as below (an ``nn.Module`` class too)
+an object with ``predict``  used as it is: stable-baselines3's predictor protocol,
+                            ``predict(obs (n, 16), state, episode_start, deterministic) -> (actions (n, 2), state)``
+a torch ``nn.Module``       wrapped: float32 observations in, ``torch.no_grad()``, ``eval()`` mode,
+                            its output (n, 2) as (v [m/s], omega [rad/s])
+a callable of one required  a policy: observation batch (n, 16) float64 -> action batch (n, 2)
+positional parameter        (v [m/s], omega [rad/s]); no state
+(not named env or dt)
+any other callable          a factory, called with ``env=``/``dt=`` when accepted (its required
+                            parameters must be among these), its result adapted as above
+=========================== ==========================================================================
+
+Every agent is checked before the first episode (:func:`check_agent`): called once on a batch of two
+reset observations of the env, its actions must have shape (2, 2) and be finite numbers. A missing
+module or file, a missing attribute, a factory that cannot be built, a wrong output shape or a NaN is
+a :class:`~wmr_bench.choices.UsageError` of one line naming the agent and its spec.
+
+A spec is code the user names on the command line (as ``gym.make("pkg:Env-v0")`` and console
+scripts do): ``module:attr`` is imported as ``python -m`` would, the current folder first on the
+path; ``file.py:attr`` is run as a module of its own. Nothing a data file says is ever imported.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+import importlib
+import importlib.util
+import inspect
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wmr_bench.choices import UsageError, _one_line
+from wmr_gym.observation import OBS_DIM, checked_observations
+
+ENTRY_POINT_GROUP = "wmr_gym.agents"
+"""Installed packages register agents here: ``name = "package.module:factory"`` (pyproject ``[project.entry-points."wmr_gym.agents"]``)."""
+BUILD_ARGUMENTS = ("env", "dt")
+"""What a class or factory is given when its signature accepts it: the env it will act in, its control period [s]."""
+PROBE_ROBOTS = 2
+
+
+def did_you_mean(name: str, choices: Any) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``choices`` (difflib), else ``''``."""
+    close = difflib.get_close_matches(str(name), [str(choice) for choice in choices], n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def agent_option(text: str) -> tuple[str, str]:
+    """``NAME=TARGET`` of ``--agent`` (TARGET ``module:attr`` or ``path/to/file.py:attr``), split; ArgumentTypeError otherwise."""
+    import argparse
+
+    name, separator, target = (part.strip() for part in text.partition("="))
+    module, colon, attr = target.rpartition(":")
+    if not separator or not name or not all(c.isalnum() or c in "-_." for c in name) or not colon or not module or not attr:
+        raise argparse.ArgumentTypeError(f"expected NAME=module:attr or NAME=path/to/file.py:attr (NAME of letters, digits, "
+                                         f"'-', '_', '.'), got {text!r}")  # fmt: skip
+    return name, target
+
+
+def is_file_target(module: str) -> bool:
+    return module.endswith(".py") or "/" in module or "\\" in module
+
+
+def load_target(target: str) -> Any:
+    """The object ``module:attr`` or ``path/to/file.py:attr`` names (``attr`` may be dotted); UsageError of one line otherwise."""
+    module_name, _, attr = target.rpartition(":")
+    if is_file_target(module_name):
+        module = _module_from_file(Path(module_name))
+    else:
+        module = _import(module_name)
+    value: Any = module
+    for part in attr.split("."):
+        if not hasattr(value, part):
+            public = [key for key in dir(value) if not key.startswith("_")]
+            raise UsageError(f"{module_name} has no attribute {attr!r}{did_you_mean(part, public)}")
+        value = getattr(value, part)
+    return value
+
+
+def _import(module_name: str) -> Any:
+    added = "" not in sys.path and str(Path.cwd()) not in sys.path
+    if added:
+        sys.path.insert(0, str(Path.cwd()))
+    try:
+        return importlib.import_module(module_name)
+    except ModuleNotFoundError as error:
+        if error.name is not None and module_name.startswith(error.name):
+            raise UsageError(f"no module {module_name!r} (not installed, and no {module_name.replace('.', '/')}.py here); "
+                             f"give a file as path/to/file.py:attr") from None  # fmt: skip
+        raise UsageError(f"module {module_name!r} failed to import: {_one_line(error)}") from None
+    except Exception as error:  # the user's module raised while importing
+        raise UsageError(f"module {module_name!r} failed to import: {type(error).__name__}: {_one_line(error)}") from None
+    finally:
+        if added:
+            sys.path.remove(str(Path.cwd()))
+
+
+def _module_from_file(path: Path) -> Any:
+    if not path.is_file():
+        raise UsageError(f"no file {path}")
+    resolved = path.resolve()
+    name = f"wmr_user_{resolved.stem}_{hashlib.sha256(str(resolved).encode()).hexdigest()[:8]}"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, resolved)
+    if spec is None or spec.loader is None:
+        raise UsageError(f"{path} cannot be loaded as a Python module")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # dataclasses and pickling look their module up by name
+    try:
+        spec.loader.exec_module(module)
+    except Exception as error:  # the user's file raised while running
+        del sys.modules[name]
+        raise UsageError(f"{path} failed to run: {type(error).__name__}: {_one_line(error)}") from None
+    return module
+
+
+def entry_points() -> dict[str, Any]:
+    """The ``wmr_gym.agents`` entry points of the installed packages, by name (not loaded)."""
+    from importlib.metadata import entry_points as installed
+
+    return {point.name: point for point in installed(group=ENTRY_POINT_GROUP)}
+
+
+def load_entry_point(name: str) -> Any:
+    point = entry_points()[name]
+    try:
+        return point.load()
+    except Exception as error:
+        raise UsageError(f"agent {name!r}: entry point {point.value} of {ENTRY_POINT_GROUP} failed to load: "
+                         f"{type(error).__name__}: {_one_line(error)}") from None  # fmt: skip
+
+
+def _is_torch_module(value: Any) -> bool:
+    torch = sys.modules.get("torch")
+    return torch is not None and isinstance(value, torch.nn.Module)
+
+
+def _signature(value: Callable[..., Any]) -> inspect.Signature | None:
+    try:
+        return inspect.signature(value)
+    except (TypeError, ValueError):  # some builtins have none
+        return None
+
+
+def _required(signature: inspect.Signature) -> list[inspect.Parameter]:
+    kinds = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    return [p for p in signature.parameters.values() if p.kind in kinds and p.default is inspect.Parameter.empty]
+
+
+def is_policy_function(value: Any) -> bool:
+    """A plain callable of one required positional parameter (the observation batch), not named env or dt."""
+    signature = _signature(value)
+    if signature is None or inspect.isclass(value):
+        return False
+    required = _required(signature)
+    return len(required) == 1 and required[0].kind is not inspect.Parameter.KEYWORD_ONLY and required[0].name not in BUILD_ARGUMENTS
+
+
+def build(factory: Callable[..., Any], env: Any, dt: float, where: str) -> Any:
+    """``factory`` called with the :data:`BUILD_ARGUMENTS` its signature accepts; UsageError if it needs others or raises."""
+    signature = _signature(factory)
+    accepted = {} if signature is None else signature.parameters
+    takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in accepted.values())
+    given = {key: value for key, value in (("env", env), ("dt", dt)) if takes_any or key in accepted}
+    if signature is not None:
+        missing = [p.name for p in _required(signature) if p.name not in given]
+        if missing:
+            raise UsageError(f"{where}: cannot build {getattr(factory, '__name__', factory)!r}: it needs {', '.join(missing)}, and only "
+                             f"{' and '.join(BUILD_ARGUMENTS)} are given; give a factory or an instance instead")  # fmt: skip
+    try:
+        return factory(**given)
+    except Exception as error:
+        raise UsageError(f"{where}: building {getattr(factory, '__name__', factory)!r} raised {type(error).__name__}: "
+                         f"{_one_line(error)}") from None  # fmt: skip
+
+
+def adapt(target: Any, env: Any, dt: float, where: str) -> Any:
+    """An agent with SB3's ``predict`` from any target of the module docstring's table."""
+    if inspect.isclass(target):
+        target = build(target, env, dt, where)
+    elif callable(target) and not hasattr(target, "predict") and not _is_torch_module(target) and not is_policy_function(target):
+        target = build(target, env, dt, where)
+    if _is_torch_module(target):
+        return TorchPolicy(target)
+    if callable(getattr(target, "predict", None)):
+        return target
+    if callable(target) and is_policy_function(target):
+        return FunctionPolicy(target)
+    raise UsageError(f"{where}: {type(target).__name__} object is neither an agent with predict(observation, state, episode_start, "
+                     f"deterministic), a torch nn.Module, nor a callable from an observation batch to an action batch")  # fmt: skip
+
+
+def _as_actions(action: Any, n: int) -> np.ndarray:
+    action = np.asarray(action, dtype=np.float64)
+    if action.shape != (n, 2):
+        raise ValueError(f"returned actions of shape {action.shape} for {n} observations; expected ({n}, 2): (v [m/s], omega [rad/s])")
+    return action.astype(np.float32)
+
+
+class FunctionPolicy:
+    """A plain callable ``policy(observation (n, 16) float64) -> action (n, 2)`` as an SB3 predictor (no state)."""
+
+    def __init__(self, policy: Callable[[np.ndarray], Any]) -> None:
+        self.policy = policy
+        self.name = getattr(policy, "__name__", type(policy).__name__)
+
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, None]:  # fmt: skip
+        batch, single = checked_observations(observation)
+        action = _as_actions(self.policy(batch), len(batch))
+        return (action[0] if single else action), None
+
+
+class TorchPolicy:
+    """A torch ``nn.Module`` (n, 16) -> (n, 2) as an SB3 predictor: float32 in, no grad, eval mode, no state."""
+
+    def __init__(self, module: Any) -> None:
+        self.module = module.eval()
+        self.name = type(module).__name__
+
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, None]:  # fmt: skip
+        import torch
+
+        batch, single = checked_observations(observation)
+        parameter = next(self.module.parameters(), None)
+        device = parameter.device if parameter is not None else "cpu"
+        with torch.no_grad():
+            output = self.module(torch.as_tensor(batch, dtype=torch.float32, device=device))
+        action = _as_actions(output.detach().cpu().numpy() if isinstance(output, torch.Tensor) else output, len(batch))
+        return (action[0] if single else action), None
+
+
+def probe_observations(env_id: str) -> np.ndarray:
+    """(PROBE_ROBOTS, 16): the reset observations of the env's random scenario, seeds 0 and 1 (training seeds, never evaluation ones)."""
+    import gymnasium
+
+    env = gymnasium.make_vec(env_id, num_envs=PROBE_ROBOTS, vectorization_mode="vector_entry_point", scenario="random")
+    observation, _ = env.reset(seed=list(range(PROBE_ROBOTS)))
+    env.close()
+    return observation
+
+
+def check_agent(agent: Any, env_id: str, where: str) -> None:
+    """UsageError (one line) unless ``agent.predict`` on :func:`probe_observations` returns finite actions of shape (2, 2)."""
+    observation = probe_observations(env_id)
+    try:
+        result = agent.predict(observation, state=None, episode_start=np.ones(len(observation), dtype=bool), deterministic=True)
+    except Exception as error:
+        raise UsageError(f"{where}: predict on a ({len(observation)}, {OBS_DIM}) observation batch raised {type(error).__name__}: "
+                         f"{_one_line(error)}") from None  # fmt: skip
+    if not (isinstance(result, tuple) and len(result) == 2):
+        raise UsageError(f"{where}: predict must return (actions, state) as stable-baselines3 does, got {type(result).__name__}")
+    try:
+        action = np.asarray(result[0], dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise UsageError(f"{where}: predict returned actions that are not numbers ({_one_line(error)})") from None
+    if action.shape != (len(observation), 2):
+        raise UsageError(f"{where}: predict returned actions of shape {action.shape} for {len(observation)} observations; "
+                         f"expected ({len(observation)}, 2): (v [m/s], omega [rad/s])")  # fmt: skip
+    if not np.isfinite(action).all():
+        raise UsageError(f"{where}: predict returned a NaN or infinite action on the env's reset observations")
+
+
+def user_agent(name: str, target: Any, dt: float, env_id: str, source: str | None = None) -> Any:
+    """The checked agent ``name`` from a spec string (``module:attr``, ``file.py:attr``) or any object of the module
+    docstring's table; ``source`` names where it came from in messages (default: the spec or the object's type)."""
+    import gymnasium
+
+    if isinstance(target, str):
+        where = f"agent {name!r} ({source or target})"
+        target = load_target(target) if ":" in target else _not_a_spec(name, target)
+    else:
+        where = f"agent {name!r} ({source or type(target).__name__})"
+    env = gymnasium.make(env_id)
+    try:
+        agent = adapt(target, env, dt, where)
+    finally:
+        env.close()
+    check_agent(agent, env_id, where)
+    return agent
+
+
+def _not_a_spec(name: str, target: str) -> Any:
+    raise UsageError(f"agent {name!r}: {target!r} is not module:attr or path/to/file.py:attr")
