@@ -80,7 +80,8 @@ def tiny_bench(out: Path) -> dict:
 
 def test_tiny_bench_writes_results_matching_the_schema(stand_ins, tmp_path, capsys):
     results = tiny_bench(tmp_path)
-    assert results["schema"] == 2 and results["env_id"] == "WMRSlip-v0"
+    assert results["schema"] == 3 and results["env_id"] == "WMRSlip-v0"
+    assert results["protocol"]["seeds"] == [100_000, 100_001] and results["protocol"]["conditions"] == ["random"]
     assert all(row["training_seed"] is None for row in results["episodes"]) and results["per_seed"] == {}
     assert set(results["statistics"]["random"]["agents"]) == {"standin", "runaway"}  # IQM and profiles of every agent
     assert read_results(tmp_path / "results.json") == results

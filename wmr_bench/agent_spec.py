@@ -26,7 +26,8 @@ a :class:`~wmr_bench.choices.UsageError` of one line naming the agent and its sp
 
 A spec is code the user names on the command line (as ``gym.make("pkg:Env-v0")`` and console
 scripts do): ``module:attr`` is imported as ``python -m`` would, the current folder first on the
-path; ``file.py:attr`` is run as a module of its own. Nothing a data file says is ever imported.
+path; ``file.py:attr`` is run as a module of its own, its folder put first on the path (as ``python file.py``
+has it, so its sibling modules import). Nothing a data file says is ever imported.
 """
 
 from __future__ import annotations
@@ -121,6 +122,8 @@ def _module_from_file(path: Path) -> Any:
         raise UsageError(f"{path} cannot be loaded as a Python module")
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module  # dataclasses and pickling look their module up by name
+    if str(resolved.parent) not in sys.path:  # its own folder first, as `python file.py` has it: its sibling modules import
+        sys.path.insert(0, str(resolved.parent))
     try:
         spec.loader.exec_module(module)
     except Exception as error:  # the user's file raised while running
