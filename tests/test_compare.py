@@ -1,0 +1,87 @@
+"""``wmr compare``: result files of one protocol merge into the ranking a joint run gives; a mismatch is refused naming the field."""
+
+import json
+
+import pytest
+
+from wmr_bench.cli import main
+from wmr_bench.protocol import mismatch
+
+LAW = '''
+import numpy as np
+
+def damped(observation):
+    """Drive along the reference velocity corrected by the position error; turn toward it."""
+    o = np.asarray(observation)
+    wx, wy = o[:, 6] - 2.0 * o[:, 0], o[:, 7] - 2.0 * o[:, 1]
+    c, s = o[:, 4], o[:, 5]
+    return np.stack((c * wx + s * wy, 5.0 * np.arctan2(c * wy - s * wx, c * wx + s * wy)), axis=1)
+
+def other(observation):
+    return 0.5 * damped(observation)
+'''
+
+SMALL = ["--scenarios", "paper,random", "--episodes", "3", "--difficulties", "1", "--json-only", "--no-progress"]
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """A: fsmc and the lab's law; B: fbtc and fsmc; joint: all three; C: A's agents on other seeds; all on the same seeds but C."""
+    folder = tmp_path_factory.mktemp("compare")
+    law = folder / "law.py"
+    law.write_text(LAW)
+    made = {}
+    for key, agents, extra in (("a", ["--agents", "fsmc", "--agent", f"mine={law}:damped"], []), ("b", ["--agents", "fbtc,fsmc"], []),
+                               ("joint", ["--agents", "fsmc,fbtc", "--agent", f"mine={law}:damped"], []),
+                               ("c", ["--agents", "fbtc"], ["--seed", "7"]),
+                               ("d", ["--agents", "fbtc", "--agent", f"mine={law}:other"], [])):  # fmt: skip
+        assert main(["bench", *agents, *SMALL, *extra, "--out", str(folder / key)]) == 0
+        made[key] = folder / key / "results.json"
+    return made
+
+
+def without_timing(ranking):
+    return {condition: [{key: value for key, value in entry.items() if not key.startswith("compute_time_us")} for entry in entries]
+            for condition, entries in ranking.items()}  # fmt: skip
+
+
+def test_a_merge_of_two_runs_ranks_like_one_joint_run(runs, tmp_path, capsys):
+    assert main(["compare", str(runs["a"]), str(runs["b"].parent), "--out", str(tmp_path / "merged")]) == 0
+    merged = json.loads((tmp_path / "merged" / "results.json").read_text())
+    joint = json.loads(runs["joint"].read_text())
+    assert without_timing(merged["ranking"]) == without_timing(joint["ranking"])  # means, intervals, ranks, Pareto front
+    assert sorted(merged["settings"]["agents"]) == ["fbtc", "fsmc", "mine"]  # fsmc, in both, kept once
+    assert merged["protocol"] == joint["protocol"]
+    assert [source["agents"] for source in merged["merged_from"]] == [["fsmc", "mine"], ["fbtc", "fsmc"]]
+    printed = capsys.readouterr().out
+    assert "== random" in printed and "mine" in printed and "Pareto" in printed
+    assert (tmp_path / "merged" / "results.csv").is_file()
+
+
+def test_a_protocol_mismatch_is_refused_naming_the_field(runs, capsys):
+    assert main(["compare", str(runs["a"]), str(runs["c"])]) == 2
+    error = capsys.readouterr().err.strip()
+    assert len(error.splitlines()) == 1, error
+    assert "protocol field 'seeds' differs: [100000, 100001, 100002] vs [7, 8, 9]" in error, error
+
+
+def test_an_agent_with_other_episodes_in_another_file_is_refused(runs, capsys):
+    assert main(["compare", str(runs["a"]), str(runs["d"])]) == 2
+    assert "agent 'mine' is in" in capsys.readouterr().err
+
+
+def test_a_file_without_a_protocol_is_refused_with_its_command(runs, tmp_path, capsys):
+    old = json.loads(runs["b"].read_text())
+    old["schema"] = 2
+    del old["protocol"]
+    (tmp_path / "old.json").write_text(json.dumps(old))
+    assert main(["compare", str(runs["a"]), str(tmp_path / "old.json")]) == 2
+    error = capsys.readouterr().err
+    assert "no protocol block" in error and "wmr bench --agents fbtc,fsmc" in error
+
+
+def test_mismatch_names_the_first_differing_field_and_none_for_equal_protocols():
+    first = {"env_id": "WMRSlip-v0", "seeds": [1, 2], "horizon_steps": 1000}
+    assert mismatch(first, dict(first)) is None
+    assert mismatch(first, {**first, "horizon_steps": 500}) == "protocol field 'horizon_steps' differs: 1000 vs 500"
+    assert "'metrics_version'" in mismatch(first, {**first, "metrics_version": "0.3.0"})
