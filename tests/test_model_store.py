@@ -281,3 +281,29 @@ def test_model_bytes_are_not_read_before_their_hash_is_checked(tmp_path: Path, m
     with pytest.raises(ModelFileError, match="optimizer.pt does not match the SHA-256"):
         LearnedAgent(model)
     assert loads == []
+
+
+def test_a_zip_trained_on_the_normalized_env_imports_in_one_command_and_every_refusal_names_its_flag(tmp_path: Path, capsys) -> None:
+    from stable_baselines3 import PPO
+
+    from wmr_gym.actions import physical_action_space, to_physical
+
+    env = gym.make(wmr_gym.ENV_ID, action_scale="normalized")
+    model = PPO("MlpPolicy", env, seed=0, device="cpu", policy_kwargs={"net_arch": [8]}, n_steps=32, batch_size=32)
+    model.save(tmp_path / "ppo.zip")
+    out = tmp_path / "stored"
+    base = ["import-model", str(tmp_path / "ppo.zip"), str(out), "--trusted", "--algo", "PPO"]
+    assert wmr(base) == 2
+    error = capsys.readouterr().err
+    assert "--env-kwargs '{\"action_scale\": \"normalized\"}'" in error and "--action-scale" in error, error
+    assert wmr([*base, "--env-kwargs", "{\"action_scale\": \"normalised\"}"]) == 2
+    assert "--env-kwargs" in capsys.readouterr().err  # refused before the zip is read
+    with pytest.raises(SystemExit):
+        wmr([*base, "--env-kwargs", "action_scale=normalized"])
+    assert "expected a JSON object" in capsys.readouterr().err
+    assert wmr([*base, "--env-kwargs", "{\"action_scale\": \"normalized\"}"]) == 0
+    scale = physical_action_space(wmr_gym.WMRConfig().geometry).high
+    assert read_model(out).card["action_map"] == {"kind": "rescale", "scale": scale.tolist()}
+    observations = np.stack([env.reset(seed=s)[0] for s in range(3)])
+    expected = to_physical(model.predict(observations, deterministic=True)[0], scale.astype(np.float64))
+    assert np.array_equal(LearnedAgent(out).predict(observations)[0], expected)  # what the normalized env applied

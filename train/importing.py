@@ -16,7 +16,9 @@ Sources:
   written by an earlier ``wmr train`` supplies all of these and is carried over.
 
 The action map: a policy whose action box is the env's own acts in env units (``identity``); a
-policy on [-1, 1]^2 is rescaled by ``--action-scale``, or by the RescaledAction of its config.
+policy on [-1, 1]^2 is rescaled by ``--action-scale``, or by the RescaledAction of its config, or by the
+env's bounds when its env kwargs (``--env-kwargs '{"action_scale": "normalized"}'``, or those its config or
+card carries) say it was trained on the normalized env. Every refusal names the flag that fixes it.
 """
 
 from __future__ import annotations
@@ -53,6 +55,17 @@ ZooConfigLoader.add_constructor(
 )
 
 
+def json_object(text: str) -> dict[str, Any]:
+    """``--env-kwargs``: a JSON object."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError:
+        value = None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"expected a JSON object such as '{{\"action_scale\": \"normalized\"}}', got {text!r}")
+    return value
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="wmr import-model", description=__doc__.split("\n\n")[0] + " " + RISK)
     p.add_argument("source", type=Path, help="an SB3 .zip, or an rl-zoo3 run folder (logs/<algo>/<env id>_<n>)")
@@ -60,7 +73,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--trusted", action="store_true", help="the source files are trusted: allow reading their pickles")
     p.add_argument("--algo", choices=sorted(ALGORITHMS), help="the SB3 algorithm of a zip (an rl-zoo3 run and a wmr card say it)")
     p.add_argument("--vecnormalize", type=Path, help="the VecNormalize .pkl of a zip (default: <name>_vecnormalize.pkl beside it)")
-    p.add_argument("--env-kwargs", type=json.loads, help="JSON env kwargs the model was trained with (default: {} or its config)")
+    p.add_argument("--env-kwargs", type=json_object, help="JSON env kwargs the model was trained with (default: {} or its config)")
     p.add_argument("--action-scale", help="V,OMEGA: the scale of a policy acting in [-1, 1]^2 (default: from its config)")
     p.add_argument("--which", choices=("best", "last"), default="best", help="rl-zoo3 run: best_model.zip or the final model")
     return p
@@ -96,6 +109,10 @@ def import_model(args: argparse.Namespace, command: str) -> Path:
     env_kwargs = carried.get("env_kwargs", {}) if args.env_kwargs is None else args.env_kwargs
     if not isinstance(env_kwargs, dict):
         raise ValueError(f"--env-kwargs must be a JSON object, got {env_kwargs!r}")
+    try:
+        fingerprint(env_kwargs)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"--env-kwargs {json.dumps(env_kwargs)} is refused by the env: {error}") from None
     model = algorithm_class(algo).load(str(model_file), device="cpu")  # unpickles: trusted by the user
     statistics = None if statistics_file is None else _vec_normalize(statistics_file)
     card = {
@@ -199,7 +216,14 @@ def _action_map(policy_space: Any, env_kwargs: dict[str, Any], given: str | None
     if np.allclose(policy_space.low, env_space.low) and np.allclose(policy_space.high, env_space.high):
         return {"kind": "identity"}
     if np.allclose(policy_space.low, -1.0) and np.allclose(policy_space.high, 1.0):
+        from wmr_gym import WMRConfig
+        from wmr_gym.env import action_scale_of
+
+        configured = configured if configured is not None else action_scale_of(WMRConfig.from_kwargs(**env_kwargs))
         if configured is None:
-            raise ValueError("the policy acts in [-1, 1]^2 and its config gives no RescaledAction: pass --action-scale V,OMEGA")
+            raise ValueError("the policy acts in [-1, 1]^2 and neither its config's RescaledAction nor its env kwargs say how to scale "
+                             "it: pass --env-kwargs '{\"action_scale\": \"normalized\"}' if it was trained on that env, else "
+                             "--action-scale V,OMEGA")  # fmt: skip
         return {"kind": "rescale", "scale": [float(s) for s in configured]}
-    raise ValueError(f"the policy's action box {policy_space} is neither the env's {env_space} nor [-1, 1]^2")
+    raise ValueError(f"the policy's action box {policy_space} is neither the env's {env_space} nor [-1, 1]^2; pass --action-scale "
+                     f"V,OMEGA if it acts in a box scaled by V and OMEGA")  # fmt: skip
