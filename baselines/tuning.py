@@ -24,11 +24,15 @@ Trials run on an engine (:mod:`wmr_bench.engine`: local or remote Ray, or this p
 a time as it has slots; the study lives in an Optuna journal file, so ``resume=True`` continues a
 killed study: finished trials are kept, a trial that was running is marked failed and its gains are
 asked again. The result is a tuned-gains file per lambda (:mod:`wmr_baselines.tuned`) with its card.
+
+Your own law (``wmr tune NAME=module:Class``, ``TuneSettings(law=...)``) is tuned the same way: its keyword gains
+with positive numeric defaults are searched (:func:`law_defaults`), on the same training robots and budget.
 """
 
 from __future__ import annotations
 
 import functools
+import inspect
 import itertools
 import math
 import time
@@ -43,7 +47,7 @@ import gymnasium
 import numpy as np
 
 import wmr_gym
-from wmr_baselines import CLASSICAL, check_agent_period, gain_defaults, make_agent
+from wmr_baselines import CLASSICAL, SETTINGS, check_agent_period, gain_defaults, make_agent
 from wmr_baselines.tuned import FORMAT, VERSION, tuned_name
 from wmr_gym.atomic import write_text
 from wmr_gym.metrics import EpisodeTrace, episode_metrics
@@ -143,13 +147,25 @@ def rollout(agent: Any, num_envs: int = 1, seed: int = 0, options: dict[str, Any
     return Rollout(dt, initial_error, errors, rewards, np.stack(actions), np.stack(wheel_speeds), counted, terminated_any)
 
 
-def search_space(agent: str) -> dict[str, Any]:
-    """Optuna distributions of ``agent``'s gains: log-uniform [default / SPAN, default x SPAN] for every gain
-    with a positive default (see the module docstring)."""
+def law_defaults(law: Callable[..., Any]) -> dict[str, Any]:
+    """The keyword gains of your own law (a class or factory) and their defaults: its parameters with a default,
+    less the loop's settings (``dt``, ``v_min``) and ``env``."""
+    return {key: p.default for key, p in inspect.signature(law).parameters.items()
+            if p.default is not inspect.Parameter.empty and key not in (*SETTINGS, "env")}  # fmt: skip
+
+
+def build_law(law: Callable[..., Any], dt: float, **gains: Any) -> Any:
+    """Your own law built with ``gains``, and ``dt`` when its signature takes it."""
+    return law(**gains, **({"dt": dt} if "dt" in inspect.signature(law).parameters else {}))
+
+
+def search_space(agent: str, law: Callable[..., Any] | None = None) -> dict[str, Any]:
+    """Optuna distributions of ``agent``'s gains (or of your own ``law``'s, :func:`law_defaults`): log-uniform
+    [default / SPAN, default x SPAN] for every gain with a positive default (see the module docstring)."""
     from optuna.distributions import FloatDistribution
 
     space = {}
-    for gain, default in gain_defaults(agent).items():
+    for gain, default in (gain_defaults(agent) if law is None else law_defaults(law)).items():
         if isinstance(default, (int, float)) and not isinstance(default, bool) and default > 0:
             space[gain] = FloatDistribution(default / SPAN, default * SPAN, log=True)
     if not space:
@@ -188,8 +204,9 @@ class Objective:
 
 
 def evaluate_gains(gains: dict[str, float], *, agent: str, episodes: int, objective: Objective, first_seed: int = TUNING_SEED,
-                   env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:  # fmt: skip
-    """One trial: ``agent`` with ``gains`` on robots ``first_seed ..`` of the randomized scenario.
+                   env_kwargs: dict[str, Any] | None = None, law: Callable[..., Any] | None = None) -> dict[str, Any]:  # fmt: skip
+    """One trial: ``agent`` (or your own ``law``, built by :func:`build_law`) with ``gains`` on robots ``first_seed ..``
+    of the randomized scenario.
 
     Returns the objective's ``value`` and the figures (mean IAE, mean P_avg, mean return, divergences,
     env steps). Gains the env refuses to run (a non-finite action) score the objective's worst.
@@ -197,8 +214,9 @@ def evaluate_gains(gains: dict[str, float], *, agent: str, episodes: int, object
     worst = -math.inf if objective.kind == "return" else math.inf
     try:
         env_kwargs = env_kwargs or {}
-        run = rollout(make_agent(agent, dt=wmr_gym.WMRConfig.from_kwargs(**env_kwargs).dt, **gains), num_envs=episodes, seed=first_seed,
-                      **env_kwargs)  # fmt: skip
+        dt = wmr_gym.WMRConfig.from_kwargs(**env_kwargs).dt
+        run = rollout(make_agent(agent, dt=dt, **gains) if law is None else build_law(law, dt, **gains), num_envs=episodes,
+                      seed=first_seed, **env_kwargs)  # fmt: skip
     except ValueError as error:
         return {"value": worst, "error": str(error), "env_steps": 0}
     metrics = run.metrics()
@@ -321,9 +339,18 @@ class TuneSettings:
     resume: bool = False
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     command: str = "wmr tune"
+    law: Callable[..., Any] | None = None
+    """Your own law, tuned as agent ``agent``: a class or factory taking its gains as keyword arguments with numeric
+    defaults (and ``dt`` if it wants the control period), building an object with SB3's ``predict``; None: the
+    classical agent ``agent``. Its gains file names it (``law``) and is built by hand: ``Law(**document["gains"])``."""
 
     def __post_init__(self) -> None:
-        if self.agent not in CLASSICAL:
+        if self.law is not None:
+            if not callable(self.law):
+                raise ValueError(f"law must be a class or factory, got {type(self.law).__name__}")
+            if self.sampler == "grid":
+                raise ValueError("sampler 'grid': your own law has no grid; use tpe")
+        elif self.agent not in CLASSICAL:
             raise ValueError(f"agent must be a classical agent ({', '.join(CLASSICAL)}), got {self.agent!r}")
         self.trials = check_integer("trials", self.trials, 1)
         self.episodes = check_integer("episodes", self.episodes, 1)
@@ -357,12 +384,20 @@ class TuneSettings:
             return optuna.samplers.RandomSampler(seed=self.seed)
         return optuna.samplers.TPESampler(seed=self.seed, multivariate=True, constant_liar=True)
 
+    def gain_defaults(self) -> dict[str, Any]:
+        """The gains and their defaults: the classical agent's, or your own law's (:func:`law_defaults`)."""
+        return gain_defaults(self.agent) if self.law is None else law_defaults(self.law)
+
+    def law_spec(self) -> str:
+        """Your own law as file-or-module:qualname."""
+        return f"{inspect.getsourcefile(self.law) or self.law.__module__}:{self.law.__qualname__}"
+
     def space(self) -> dict[str, Any]:
         if self.sampler == "grid":
             from optuna.distributions import CategoricalDistribution
 
             return {gain: CategoricalDistribution(values) for gain, values in GRIDS[self.agent].items()}
-        return search_space(self.agent)
+        return search_space(self.agent, self.law)
 
     def budget(self) -> dict[str, Any]:
         return {"trials": self.trials, "episodes_per_trial": self.episodes, "horizon_steps": self.horizon,
@@ -380,7 +415,7 @@ def tune(settings: TuneSettings, engine: Engine, progress: Callable[[str], None]
     directory = settings.directory
     storage = directory / "study.journal"
     space = settings.space()
-    defaults = {gain: value for gain, value in gain_defaults(settings.agent).items() if gain in space}
+    defaults = {gain: value for gain, value in settings.gain_defaults().items() if gain in space}
     documents = []
     for objective in settings.objectives:
         attributes = {"agent": settings.agent, "objective": objective.describe(), "episodes": settings.episodes,
@@ -391,7 +426,7 @@ def tune(settings: TuneSettings, engine: Engine, progress: Callable[[str], None]
             for point in settings.grid_points():
                 study.enqueue_trial(point)
         evaluate = functools.partial(evaluate_gains, agent=settings.agent, episodes=settings.episodes, objective=objective,
-                                     env_kwargs=settings.env_kwargs)  # fmt: skip
+                                     env_kwargs=settings.env_kwargs, law=settings.law)  # fmt: skip
         started = time.perf_counter()
 
         def report(trial: Any, objective: Objective = objective) -> None:
@@ -411,6 +446,7 @@ def tune(settings: TuneSettings, engine: Engine, progress: Callable[[str], None]
             "version": VERSION,
             "name": tuned_name(settings.agent, objective.lam) if objective.kind == "iae" else f"{settings.agent} ({objective.study_name})",
             "agent": settings.agent,
+            **({} if settings.law is None else {"law": settings.law_spec()}),
             "gains": dict(best.params),
             "objective": objective.describe(),
             "result": {

@@ -191,3 +191,41 @@ def test_every_classical_agent_ships_gains_tuned_with_one_budget():
     episodes = {shipped[tuned_name(name)].document["card"]["seeds"]["count"] for name in CLASSICAL}
     assert len(budgets) == 1 and len(episodes) == 1
     assert set(shipped_names()) == set(shipped) and TUNED_DIR.name == "tuned"
+
+
+LAW = '''
+import numpy as np
+
+
+class Proportional:
+    """Drive along r' - kp e, turn toward it with gain k_heading."""
+
+    def __init__(self, kp=2.0, k_heading=5.0, label="p", dt=0.01):
+        self.kp, self.k_heading, self.dt = kp, k_heading, dt
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        o = np.atleast_2d(observation)
+        wx, wy = o[:, 6] - self.kp * o[:, 0], o[:, 7] - self.kp * o[:, 1]
+        c, s = o[:, 4], o[:, 5]
+        return np.stack((c * wx + s * wy, self.k_heading * np.arctan2(c * wy - s * wx, c * wx + s * wy)), axis=1), state
+'''
+
+
+def test_wmr_tune_tunes_the_keyword_gains_of_your_own_law_from_a_file(tmp_path, capsys):
+    from wmr_bench.cli import main
+
+    law = tmp_path / "lab" / "law.py"
+    law.parent.mkdir()
+    law.write_text(LAW)
+    out = tmp_path / "tune"
+    assert main(["tune", f"mine={law}:Proportional", "--trials", "4", "--episodes", "2", "--serial", "--out", str(out)]) == 0
+    document = json.loads((out / "mine" / "mine-tuned.json").read_text())
+    assert set(document["gains"]) == {"kp", "k_heading"}  # numeric keyword gains; dt and a string are not searched
+    assert document["law"] == f"{law}:Proportional" and document["card"]["budget"]["trials_completed"] == 4
+    assert document["result"]["defaults"] == {"kp": 2.0, "k_heading": 5.0}  # trial 0: the law's defaults
+    assert document["result"]["value"] <= document["result"]["defaults_value"]
+    assert "mine-tuned" in capsys.readouterr().out
+    assert main(["tune", "mine=nosuch_module_abc:Law", "--serial", "--out", str(out)]) == 2
+    assert "no module 'nosuch_module_abc'" in capsys.readouterr().err
+    assert main(["tune", "fsmcc", "--serial", "--out", str(out)]) == 2
+    assert "did you mean 'fsmc'?" in capsys.readouterr().err

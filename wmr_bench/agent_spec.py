@@ -52,6 +52,8 @@ ENTRY_POINT_GROUP = "wmr_gym.agents"
 BUILD_ARGUMENTS = ("env", "dt")
 """What a class or factory is given when its signature accepts it: the env it will act in, its control period [s]."""
 PROBE_ROBOTS = 2
+FILE_MODULE_PREFIX = "wmr_user_"
+"""The module name of a ``file.py`` spec is this, its stem and a hash of its path (unique per file)."""
 
 
 def did_you_mean(name: str, choices: Any) -> str:
@@ -114,7 +116,7 @@ def _module_from_file(path: Path) -> Any:
     if not path.is_file():
         raise UsageError(f"no file {path}")
     resolved = path.resolve()
-    name = f"wmr_user_{resolved.stem}_{hashlib.sha256(str(resolved).encode()).hexdigest()[:8]}"
+    name = f"{FILE_MODULE_PREFIX}{resolved.stem}_{hashlib.sha256(str(resolved).encode()).hexdigest()[:8]}"
     if name in sys.modules:
         return sys.modules[name]
     spec = importlib.util.spec_from_file_location(name, resolved)
@@ -130,6 +132,22 @@ def _module_from_file(path: Path) -> Any:
         del sys.modules[name]
         raise UsageError(f"{path} failed to run: {type(error).__name__}: {_one_line(error)}") from None
     return module
+
+
+def ship_by_value(targets: Any, engine: Any) -> None:
+    """Let Ray's workers unpickle agents defined in a ``file.py`` spec: such a module has no importable name there, so
+    it is sent by value (``ray.cloudpickle.register_pickle_by_value``). Nothing to do for other engines or targets."""
+    from wmr_bench.engine import RayEngine
+
+    if not isinstance(engine, RayEngine):
+        return
+    import ray.cloudpickle
+
+    for target in targets:
+        target = load_target(target) if isinstance(target, str) else target
+        module = sys.modules.get(getattr(target, "__module__", None) or type(target).__module__)
+        if module is not None and module.__name__.startswith(FILE_MODULE_PREFIX):
+            ray.cloudpickle.register_pickle_by_value(module)
 
 
 def entry_points() -> dict[str, Any]:

@@ -72,19 +72,32 @@ def add_engine_arguments(command: argparse.ArgumentParser, default: str = "local
 def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
     from wmr_baselines import CLASSICAL
     from wmr_baselines.tuning import TuneSettings, tune
+    from wmr_bench import agent_spec
     from wmr_bench.engine import make_engine
 
     names = list(CLASSICAL) if args.names == "all" else split_names(args.names, "NAMES")
-    unknown = [name for name in names if name not in CLASSICAL]
+    laws = {}  # your own laws, NAME=module:Class
+    for entry in [name for name in names if "=" in name]:
+        try:
+            name, target = agent_option(entry)
+        except argparse.ArgumentTypeError as error:
+            raise UsageError(str(error)) from None
+        laws[name] = agent_spec.load_target(target)
+        names[names.index(entry)] = name
+    unknown = [name for name in names if name not in CLASSICAL and name not in laws]
     if unknown:
-        raise UsageError(f"unknown classical agent {unknown[0]!r}; valid choices: {', '.join(CLASSICAL)}, all")
+        raise UsageError(f"unknown classical agent {unknown[0]!r}{agent_spec.did_you_mean(unknown[0], CLASSICAL)}; valid choices: "
+                         f"{', '.join(CLASSICAL)}, all, or your own law as NAME=module:Class")  # fmt: skip
     try:
         every = [TuneSettings(agent=name, trials=args.trials, episodes=args.episodes, env_steps=args.env_steps, lambdas=args.lambdas,
                               objective=args.objective, sampler=args.sampler, seed=args.seed, out=args.out, resume=args.resume,
-                              command="wmr " + " ".join(argv)) for name in names]  # fmt: skip
+                              command="wmr " + " ".join(argv), law=laws.get(name)) for name in names]  # fmt: skip
+        for settings in every:
+            settings.space()  # a law without a gain to search is refused before any engine starts
         engine = make_engine(args.serial, args.ray_address, args.num_cpus)
-    except ValueError as error:
+    except (ValueError, TypeError) as error:
         raise UsageError(str(error)) from None
+    agent_spec.ship_by_value(laws.values(), engine)
     try:
         for settings in every:
             for document in tune(settings, engine, progress=print if args.verbose else None):
@@ -167,7 +180,8 @@ def parser() -> Parser:
         "for mean IAE or, with --lambdas, mean IAE + lambda P_avg per lambda (a tuned front); trials run as Ray tasks. "
         "Writes OUT/AGENT/AGENT-tuned[-lamL].json with its card (budget, seeds, objective, command, versions, env "
         "fingerprint); copy them into baselines/tuned/ to ship them."))  # fmt: skip
-    tune.add_argument("names", help="comma-separated classical agents, or 'all' (every classical agent of wmr_baselines.AGENTS)")
+    tune.add_argument("names", help="comma-separated classical agents, or 'all' (every classical agent of wmr_baselines.AGENTS), "
+                                    "or your own law NAME=module:Class (or NAME=path/to/file.py:Class): its keyword gains are tuned")
     tune.add_argument("--trials", type=int, default=200, help="completed trials per study (default: %(default)s)")
     tune.add_argument("--episodes", type=int, default=32, help="training robots per trial (default: %(default)s)")
     tune.add_argument("--env-steps", type=int, help="cap on env steps per study (default: trials x episodes x horizon)")
@@ -235,9 +249,11 @@ def main(argv: list[str] | None = None) -> int:
                 tuned=not args.no_tuned,
             )
             if args.ray or args.ray_address:
+                from wmr_bench.agent_spec import ship_by_value
                 from wmr_bench.engine import RayEngine
 
                 settings.engine = RayEngine(args.ray_address)
+                ship_by_value(settings.user_agents.values(), settings.engine)
             try:
                 run_bench(settings)
             finally:
