@@ -122,6 +122,8 @@ def test_run_bench_takes_agent_objects_by_name_and_refuses_an_object_among_names
     assert BenchSettings(agents={"pd": pd}, out=None).agents == ["pd"]
     with pytest.raises(UsageError, match=r"user_agents=\{'mine': PD\(...\)\}"):
         BenchSettings(agents=[pd], out=None)
+    with pytest.raises(UsageError, match=r"models\['pd'\] must be stored model directories.*user_agents=\{'pd': PD\(...\)\}"):
+        BenchSettings(models={"pd": pd}, out=None)
 
 
 @pytest.mark.parametrize(

@@ -50,6 +50,20 @@ def check_custom_scenario(folder: Path, stdout: str) -> None:
     assert all(0 < value < 10 for value in iae), iae
 
 
+def check_your_agent(name: str, spec: str):
+    def check(folder: Path, stdout: str) -> None:
+        results = json.loads((folder / "results" / "results.json").read_text())
+        ranked = [entry["agent"] for entry in results["ranking"]["random"]]
+        assert ranked == ["fsmc", name], ranked  # FSMC tracks better than a hand-tuned law
+        assert results["settings"]["user_agents"] == {name: str(ROOT / "examples" / spec)}
+        assert results["protocol"]["seeds"] == [100_000, 100_001, 100_002, 100_003]
+        entry = results["ranking"]["random"][1]
+        assert entry["n_diverged"] == 0 and 0 < entry["iae_mean"] < 2, entry  # it tracks: no divergence, IAE within 10x FSMC's
+        assert f"2  {name}" in stdout, stdout
+
+    return check
+
+
 SHIPPED_PPO = str(ROOT / "train" / "models" / "ppo")
 SMALL_RUNS = {
     "train_sb3.py": (["--algo", "SAC", "--steps", "300", "--n-envs", "2", "--out", "sac"], check_train_sb3),
@@ -59,6 +73,8 @@ SMALL_RUNS = {
     ),
     "record_video.py": (["--seconds", "0.3", "--out", "videos"], check_record_video),
     "custom_scenario.py": (["--episodes", "4"], check_custom_scenario),
+    "pd_controller.py": (["--episodes", "4", "--out", "results"], check_your_agent("pd", "pd_controller.py:PD")),
+    "torch_policy.py": (["--episodes", "4", "--out", "results"], check_your_agent("net", "torch_policy.py:PolicyNet")),
 }
 """Each example's small arguments and the check of what it wrote and printed."""
 

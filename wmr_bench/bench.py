@@ -108,6 +108,11 @@ class BenchSettings:
         objects = [agent for agent in self.agents or () if not isinstance(agent, str)]
         if objects:
             raise UsageError(f"agents holds names; give agent objects by name: user_agents={{'mine': {type(objects[0]).__name__}(...)}}")
+        for name, paths in self.models.items():
+            if not all(isinstance(path, (str, Path)) for path in ([paths] if isinstance(paths, (str, Path)) else paths
+                                                                  if isinstance(paths, (list, tuple)) else [paths])):  # fmt: skip
+                raise UsageError(f"models[{name!r}] must be stored model directories; give agent objects by name: "
+                                 f"user_agents={{{name!r}: {type(paths).__name__}(...)}}")  # fmt: skip
         if not isinstance(self.episodes, int) or not 1 <= self.episodes <= MAX_EPISODES:
             raise UsageError(f"--episodes must be an integer in [1, {MAX_EPISODES}], got {self.episodes!r}")
         if not isinstance(self.seed, int) or self.seed < 0:
