@@ -10,8 +10,8 @@ takes ``dt``), checks it on two reset observations, then runs it on the held-out
 The gains are the defaults' tuned values, from ``wmr tune pd=examples/pd_controller.py:PD --trials 30
 --episodes 4 --serial`` (training seeds 1000..1003, never the evaluation seeds), rounded.
 
-How long (2-core x86_64, shared): about 3 s with ``--episodes 4`` (the test's size); about 8 s with the
-default 100 episodes.
+How long (2-core x86_64, 2026-12-18, load average 5.5 from other jobs): 5.8 s with ``--episodes 4`` (the test's
+size), 6.1 s with the default 100 episodes (``/usr/bin/time``; most of it is importing).
 """
 
 from __future__ import annotations

@@ -12,8 +12,8 @@ layer starts at zero, so untrained it is the PD law; train its parameters with y
 result the same way (a factory ``def load(): net = PolicyNet(); net.load_state_dict(...); return net`` is
 accepted too: ``--agent net=my_file.py:load``).
 
-How long (2-core x86_64, shared): about 4 s with ``--episodes 4`` (the test's size, torch's import included);
-about 10 s with the default 100 episodes.
+How long (2-core x86_64, 2026-12-18, load average 5.5 from other jobs): 10.1 s with ``--episodes 4`` (the test's
+size) and with the default 100 episodes alike (``/usr/bin/time``; most of it is importing torch).
 """
 
 from __future__ import annotations
