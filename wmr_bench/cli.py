@@ -1,9 +1,11 @@
-"""The ``wmr`` command: ``wmr bench``, ``wmr paper``, ``wmr tune``, ``wmr train ...`` (forwarded to ``wmr_train.cli``)
-and ``wmr import-model ...`` (forwarded to ``wmr_train.importing``).
+"""The ``wmr`` command: ``wmr bench``, ``wmr paper``, ``wmr tune``, ``wmr train ...`` (forwarded to ``wmr_train.cli``),
+``wmr import-model ...`` (forwarded to ``wmr_train.importing``) and ``wmr compare ...`` (:mod:`wmr_bench.compare`).
+Your own agents come in by ``wmr bench --agent NAME=module:attr`` and ``wmr tune NAME=module:Class``
+(:mod:`wmr_bench.agent_spec`); no option is read as an abbreviation of a longer one.
 
 Exit status: 0 on success, 2 on bad input (an unknown agent or scenario, ``ppo`` without a model,
-a model that is not a stored model directory, a malformed option, an output folder that is a file,
-under a file or not writable, difficulties outside [0, 10], more than ``MAX_EPISODES`` episodes),
+a model that is not a stored model directory, an ``--agent`` that does not load, build or act, a malformed
+option, an output folder that is a file, under a file or not writable, difficulties outside [0, 10], more than ``MAX_EPISODES`` episodes),
 with a one-line message, all checked before the first episode; 130 on Ctrl-C (SIGINT), with a
 one-line message, the output folder left as it was.
 """
@@ -139,7 +141,8 @@ def parser() -> Parser:
         "Run every agent on the same episodes (paper, nominal, and held-out seeds of the random scenario, plus a "
         "difficulty sweep), rank them by mean IAE with 95% CIs and the IAE-effort Pareto front, and write "
         "results.json, results.csv, report.md and PNG plots."))  # fmt: skip
-    bench.add_argument("--agents", help="comma-separated agent names (default: every registered agent with its model present)")
+    bench.add_argument("--agents", help="comma-separated agent names, yours of --agent too (default: every shipped agent with its "
+                                        "model present, and yours)")  # fmt: skip
     bench.add_argument("--agent", type=agent_option, action="append", default=[], metavar="NAME=module:attr",
                        help="rank your own agent as NAME (repeatable): module:attr or path/to/file.py:attr naming a controller "
                             "class or factory (built with env= / dt= when it takes them), an object with SB3's predict, a function "

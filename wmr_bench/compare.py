@@ -104,7 +104,9 @@ def read(path: str) -> dict[str, Any]:
 def parser() -> argparse.ArgumentParser:
     from wmr_bench.cli import Parser
 
-    p = Parser(prog="wmr compare", description=__doc__.split("\n\n")[0])
+    p = Parser(prog="wmr compare", description="Rank the agents of several wmr bench result files together: files of one protocol "
+               "(env and fingerprint, conditions, seeds, horizon, metrics, intervals, version) merge into the ranking a joint run "
+               "would give; a mismatch is refused naming the field.")  # fmt: skip
     p.add_argument("files", nargs="+", help="results.json files of wmr bench runs (or their folders)")
     p.add_argument("--out", type=Path, help="write the merged results.json and results.csv into this folder (replaced whole)")
     return p
