@@ -119,6 +119,7 @@ def test_run_bench_takes_agent_objects_by_name_and_refuses_an_object_among_names
     settings = BenchSettings(agents=["fsmc"], user_agents={"pd": pd}, scenarios=["paper"], out=tmp_path / "a", progress=False)
     results = wmr_bench.bench.run_bench(settings)
     assert [entry["agent"] for entry in results["ranking"]["paper"]] == ["fsmc", "pd"]
+    assert results["settings"]["user_agents"] == {"pd": f"{type(pd).__module__}:PD object"}
     assert BenchSettings(agents={"pd": pd}, out=None).agents == ["pd"]
     with pytest.raises(UsageError, match=r"user_agents=\{'mine': PD\(...\)\}"):
         BenchSettings(agents=[pd], out=None)

@@ -150,6 +150,14 @@ def ship_by_value(targets: Any, engine: Any) -> None:
             ray.cloudpickle.register_pickle_by_value(module)
 
 
+def describe(target: Any) -> str:
+    """What results.json records of a user agent: its spec, or the module and name of the object (or of its type)."""
+    if isinstance(target, str):
+        return target
+    named = target if inspect.isclass(target) or inspect.isfunction(target) else type(target)
+    return f"{named.__module__}:{named.__qualname__}" + ("" if named is target else " object")
+
+
 def entry_points() -> dict[str, Any]:
     """The ``wmr_gym.agents`` entry points of the installed packages, by name (not loaded)."""
     from importlib.metadata import entry_points as installed

@@ -187,6 +187,7 @@ def run_episodes(agents: dict[str, Any], conditions: Sequence[tuple[Condition, l
 
 def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Sequence[str], rows: list[dict[str, Any]],
                      elapsed: float, tuned: Sequence[str] = (), learned: Sequence[str] = ()) -> dict[str, Any]:  # fmt: skip
+    from wmr_bench.agent_spec import describe
     from wmr_bench.protocol import protocol
     from wmr_bench.statistics import across_runs
 
@@ -204,8 +205,7 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
             "agents": list(agents),
             "models": {name: [str(path) for path in ([paths] if isinstance(paths, (str, Path)) else paths)]
                        for name, paths in settings.models.items()},  # ppo absent: the shipped model
-            "user_agents": {name: spec if isinstance(spec, str) else f"{type(spec).__module__}.{type(spec).__qualname__} object"
-                            for name, spec in settings.user_agents.items()},  # fmt: skip
+            "user_agents": {name: describe(spec) for name, spec in settings.user_agents.items()},
             "scenarios": list(settings.scenarios),
             "episodes": settings.episodes,
             "seeds": settings.seeds,
