@@ -85,3 +85,18 @@ def test_mismatch_names_the_first_differing_field_and_none_for_equal_protocols()
     assert mismatch(first, dict(first)) is None
     assert mismatch(first, {**first, "horizon_steps": 500}) == "protocol field 'horizon_steps' differs: 1000 vs 500"
     assert "'metrics_version'" in mismatch(first, {**first, "metrics_version": "0.3.0"})
+
+
+def test_a_document_of_the_python_api_merges_with_a_command_line_run(runs, tmp_path, capsys):
+    import wmr_bench
+    from wmr_bench.agent_spec import load_target
+
+    law = load_target(f"{runs['a'].parent.parent / 'law.py'}:damped")
+    document = wmr_bench.evaluate(law, scenario=["paper", "random"], episodes=3, name="api")
+    (tmp_path / "api.json").write_text(json.dumps(document))
+    assert main(["compare", str(runs["b"]), str(tmp_path / "api.json"), "--out", str(tmp_path / "merged")]) == 0
+    merged = json.loads((tmp_path / "merged" / "results.json").read_text())
+    joint = json.loads(runs["joint"].read_text())
+    mine = {c: next(e for e in entries if e["agent"] == "mine") for c, entries in without_timing(joint["ranking"]).items()}
+    api = {c: next(e for e in entries if e["agent"] == "api") for c, entries in without_timing(merged["ranking"]).items()}
+    assert {c: {**e, "agent": "mine"} for c, e in api.items()} == mine  # the same law, the same figures and places
