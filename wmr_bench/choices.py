@@ -186,12 +186,11 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
     agent is a UsageError, raised before any episode runs.
     """
     import wmr_baselines
+    from wmr_bench import agent_spec
     from wmr_train.card import ModelFileError  # no torch
 
     models = {name: [model for path in ([paths] if isinstance(paths, (str, Path)) else paths) for model in model_directories(Path(path))]
               for name, paths in (models or {}).items()}  # fmt: skip
-    from wmr_bench import agent_spec
-
     user = dict(user or {})
     valid = registered_agents()
     unknown = [name for name in (names or ()) if name not in valid and name not in models and name not in user]
