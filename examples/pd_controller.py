@@ -7,8 +7,8 @@ What it shows: a controller written against nothing but ``wmr_gym.Obs`` and stab
 
 which this script runs (``--episodes``, ``--out`` passed on): the benchmark builds ``PD`` for the env (it
 takes ``dt``), checks it on two reset observations, then runs it on the held-out seeds 100000.. beside FSMC.
-The gains are the defaults' tuned values, from ``wmr tune pd=examples/pd_controller.py:PD --trials 30
---episodes 4 --serial`` (training seeds 1000..1003, never the evaluation seeds), rounded.
+The gains are those of ``wmr tune pd=examples/pd_controller.py:PD --trials 30 --episodes 4 --serial``
+(training seeds 1000..1003, never the evaluation seeds) started from kp=2, kd=0.1, k_heading=5, rounded.
 
 How long (2-core x86_64, 2026-12-18, load average 5.5 from other jobs): 5.8 s with ``--episodes 4`` (the test's
 size), 6.1 s with the default 100 episodes (``/usr/bin/time``; most of it is importing).
