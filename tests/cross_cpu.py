@@ -37,16 +37,20 @@ def shipped_ppo_paper_iae() -> float:
 
 
 def features_beyond_baseline() -> list[str]:
-    """The dispatch targets of this numpy that this CPU has (numpy's names, e.g. X86_V3, AVX512_ICL)."""
+    """The dispatch targets of this numpy that this CPU has and this process uses (numpy's names, e.g.
+    X86_V3, AVX512_ICL); a target switched off by ``NPY_DISABLE_CPU_FEATURES`` is not among them."""
     from numpy._core import _multiarray_umath as umath
 
     return [name for name in umath.__cpu_dispatch__ if umath.__cpu_features__.get(name)]
 
 
 def baseline_dispatch_environment() -> dict[str, str]:
-    """``os.environ`` with numpy's, torch's and MKL's dispatch held to the baseline, on one thread."""
-    return {**os.environ, "NPY_DISABLE_CPU_FEATURES": " ".join(features_beyond_baseline()), "ATEN_CPU_CAPABILITY": "default",
-            "MKL_ENABLE_INSTRUCTIONS": "SSE4_2", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}  # fmt: skip
+    """``os.environ`` with numpy's, torch's and MKL's dispatch held to the baseline, on one thread: the
+    targets in use switched off, beside any this process already runs without."""
+    already = os.environ.get("NPY_DISABLE_CPU_FEATURES", "").replace(",", " ").split()
+    disabled = " ".join(dict.fromkeys([*already, *features_beyond_baseline()]))
+    return {**os.environ, "NPY_DISABLE_CPU_FEATURES": disabled, "ATEN_CPU_CAPABILITY": "default", "MKL_ENABLE_INSTRUCTIONS": "SSE4_2",
+            "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}  # fmt: skip
 
 
 def measured_deviations() -> dict[str, dict[str, float]]:
