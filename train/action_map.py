@@ -55,8 +55,12 @@ class ResidualMap:
         self.observe_base = observe_base
         self.extra_observations = 2 if observe_base else 0
 
+        from wmr_baselines import LEARNED
+
         if not isinstance(base, str):
             raise ValueError(f"residual base must be an agent name (wmr_baselines.make_agent), got {base!r}")
+        if base in LEARNED:  # a learned base may be a residual itself, down to this very model: a classical law only
+            raise ValueError(f"residual base must be a classical agent, not the learned agent {base!r}")
         if np.shape(bound) != (2,):
             raise ValueError(f"residual bound must be 2 numbers (v [m/s], omega [rad/s]), got {bound!r}")
         self.bound = np.array([check_number("residual bound", float(b), positive=False) for b in bound])

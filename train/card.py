@@ -87,6 +87,46 @@ def current_name(qualified_name: str) -> str:
     return qualified_name
 
 
+POLICIES = (
+    "stable_baselines3.common.policies.ActorCriticPolicy",
+    "stable_baselines3.sac.policies.SACPolicy",
+    "stable_baselines3.td3.policies.TD3Policy",
+    "sb3_contrib.common.recurrent.policies.RecurrentActorCriticPolicy",
+    "sb3_contrib.tqc.policies.TQCPolicy",
+)
+"""Policy classes a card may name: those of :data:`wmr_train.model_store.ALGORITHMS` on a Box observation."""
+ACTIVATIONS = tuple(f"torch.nn.modules.activation.{name}" for name in (
+    "Tanh", "ReLU", "ELU", "LeakyReLU", "GELU", "SiLU", "Sigmoid", "Softplus", "Mish", "SELU", "CELU", "ReLU6", "Hardtanh"))
+OPTIMIZERS = ("torch.optim.adam.Adam", "torch.optim.adamw.AdamW", "torch.optim.sgd.SGD", "torch.optim.rmsprop.RMSprop",
+              "stable_baselines3.common.sb2_compat.rmsprop_tf_like.RMSpropTFLike")  # fmt: skip
+FEATURES_EXTRACTORS = ("stable_baselines3.common.torch_layers.FlattenExtractor",)
+ENV_WRAPPERS = ("wmr_train.action_scaling.RescaledAction", "wmr_train.shaping.SurvivalBonus",
+                "wmr_train.action_map.ResidualAction", "wmr_train.action_map.AccelerationAction")  # fmt: skip
+"""The env wrappers a YAML's ``env_wrapper`` may name (:mod:`wmr_train.hyperparams`)."""
+ARGUMENT_CLASSES = (*ACTIVATIONS, *OPTIMIZERS, *FEATURES_EXTRACTORS)
+"""Classes a card's policy arguments may name (``activation_fn``, ``optimizer_class``, ``features_extractor_class``)."""
+
+
+def known_class(name: Any, table: tuple[str, ...], what: str, error: type[ValueError] = ModelFileError) -> type:
+    """The class of the exact qualified ``name`` (pre-0.2 names too, :func:`current_name`) if it is one of ``table``;
+    ``error`` naming ``what`` otherwise. No module named by ``name`` is imported: the table's entry is, and only
+    once ``name`` has matched it."""
+    if not isinstance(name, str) or current_name(name) not in table:
+        shown = name if isinstance(name, str) and len(name) < 120 else f"{str(name)[:120]}..."
+        raise error(f"{what} {shown!r} is not one of the classes wmr-gym writes ({', '.join(n.rpartition('.')[2] for n in table)}); refused")
+    import importlib
+
+    entry = table[table.index(current_name(name))]
+    module, _, attribute = entry.rpartition(".")
+    try:
+        found = getattr(importlib.import_module(module), attribute)
+    except ImportError:
+        raise error(f"{what} {name!r} needs {module.partition('.')[0]}, which is not installed") from None
+    except AttributeError:
+        raise error(f"{what} {name!r} does not exist in the installed version of {module.partition('.')[0]}") from None
+    return found
+
+
 def check_card(card: dict[str, Any], model: str) -> None:
     """ModelFileError unless ``card`` has env kwargs and a fingerprint that the current code recomputes."""
     if not {"fingerprint", "env_kwargs"} <= set(card) or not isinstance(card["env_kwargs"], dict):

@@ -8,9 +8,16 @@ entry. The keys, as rl-zoo3 2.x interprets them (``ExperimentManager._preprocess
 - ``normalize``: ``true``, a dict, or a string of Python such as ``"dict(norm_obs=True,
   norm_reward=True)"``: ``VecNormalize`` keyword arguments, with ``gamma`` taken from the PPO
   ``gamma``; the evaluation env never normalizes rewards nor updates the statistics.
-- ``env_wrapper``: a dotted class name, or a list of names or one-key dicts ``{name: kwargs}``.
+- ``env_wrapper``: a dotted class name, or a list of names or one-key dicts ``{name: kwargs}``; only the
+  wrappers of :data:`wmr_train.card.ENV_WRAPPERS` (this project's), by exact name: no module a YAML names
+  is imported.
 - ``env_kwargs``: keyword arguments of ``gymnasium.make``.
 - ``policy_kwargs``: a dict or a string of Python (``dict(...)``, ``nn.Tanh`` available).
+
+The strings of ``normalize`` and ``policy_kwargs`` are Python for rl-zoo3, which ``eval``s them; here
+they are parsed, never evaluated (:func:`literal`): literals, lists, tuples, ``{...}``, ``dict(key=value,
+...)`` and the activations ``nn.<Name>`` of :data:`wmr_train.card.ACTIVATIONS`; any other name, call,
+attribute or operator is refused naming the key, so a YAML file cannot run code.
 - ``learning_rate``, ``clip_range``: a number (constant) or ``"lin_<x>"`` (linear decay from x to 0).
 - everything else: keyword arguments of ``stable_baselines3.PPO``.
 
@@ -21,20 +28,22 @@ cannot exist unnoticed.
 
 from __future__ import annotations
 
-import importlib
+import ast
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
 from stable_baselines3.common.utils import LinearSchedule
-from torch import nn
 
-from wmr_train.card import current_name
+from wmr_train.card import ACTIVATIONS, ENV_WRAPPERS, known_class
 
 DEFAULT_FILE = Path(__file__).with_name("ppo.yml")
 UNSUPPORTED = ("frame_stack", "callback", "vec_env_wrapper", "noise_type", "noise_std", "monitor_kwargs", "replay_buffer_class")
 SCHEDULED = ("learning_rate", "clip_range")
+POLICIES = ("MlpPolicy",)
+"""Policies a YAML may name: an MLP on the observation vector."""
+MAX_N_ENVS, MAX_TIMESTEPS = 1024, 10**10
 
 
 @dataclass
@@ -75,20 +84,23 @@ def interpret(entry: dict[str, Any]) -> Hyperparameters:
     if "n_timesteps" not in entry:
         raise ValueError("hyperparameter n_timesteps is required")
     n_timesteps = entry.pop("n_timesteps")
-    for name, value in (("n_envs", n_envs), ("n_timesteps", n_timesteps)):
-        if not isinstance(value, (int, float)) or value < 1 or int(value) != value:
-            raise ValueError(f"hyperparameter {name} must be a positive integer, got {value!r}")
+    for name, value, most in (("n_envs", n_envs, MAX_N_ENVS), ("n_timesteps", n_timesteps, MAX_TIMESTEPS)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 1 <= value <= most or int(value) != value:
+            raise ValueError(f"hyperparameter {name} must be an integer in [1, {most}], got {value!r}")
     normalize_kwargs = _normalize_kwargs(entry.pop("normalize", False), entry.get("gamma"))
     wrappers = _wrappers(entry.pop("env_wrapper", None))
     env_kwargs = entry.pop("env_kwargs", None) or {}
     if not isinstance(env_kwargs, dict):
         raise ValueError(f"hyperparameter env_kwargs must be a mapping, got {env_kwargs!r}")
     if isinstance(entry.get("policy_kwargs"), str):
-        entry["policy_kwargs"] = _evaluate("policy_kwargs", entry["policy_kwargs"])
+        entry["policy_kwargs"] = literal("policy_kwargs", entry["policy_kwargs"])
+    if "policy_kwargs" in entry and not isinstance(entry["policy_kwargs"], dict):
+        raise ValueError(f"hyperparameter policy_kwargs must be a mapping or a dict(...) string, got {entry['policy_kwargs']!r}")
+    if entry.setdefault("policy", "MlpPolicy") not in POLICIES:
+        raise ValueError(f"hyperparameter policy must be one of {', '.join(POLICIES)}, got {entry['policy']!r}")
     for name in SCHEDULED:
         if name in entry:
             entry[name] = _schedule(name, entry[name])
-    entry.setdefault("policy", "MlpPolicy")
     return Hyperparameters(int(n_envs), int(n_timesteps), normalize_kwargs, wrappers, env_kwargs, entry, raw)
 
 
@@ -98,7 +110,7 @@ def _normalize_kwargs(value: Any, gamma: float | None) -> dict[str, Any] | None:
     if value is True:
         kwargs: dict[str, Any] = {}
     elif isinstance(value, str):
-        kwargs = _evaluate("normalize", value)
+        kwargs = literal("normalize", value)
     else:
         kwargs = value
     if not isinstance(kwargs, dict):
@@ -120,21 +132,54 @@ def _wrappers(value: Any) -> list[tuple[type, dict[str, Any]]]:
             name, kwargs = next(iter(item.items()))
         else:
             name, kwargs = item, {}
-        module, _, attribute = current_name(str(name)).rpartition(".")
-        try:
-            wrapper = getattr(importlib.import_module(module), attribute)
-        except (ImportError, AttributeError, ValueError):
-            raise ValueError(f"env_wrapper {name!r}: no such class") from None
+        wrapper = known_class(name, ENV_WRAPPERS, "hyperparameter env_wrapper", ValueError)
+        if kwargs is not None and not isinstance(kwargs, dict):
+            raise ValueError(f"hyperparameter env_wrapper {name}: its arguments must be a mapping, got {kwargs!r}")
         wrappers.append((wrapper, dict(kwargs or {})))
     return wrappers
 
 
-def _evaluate(name: str, text: str) -> Any:
-    """rl-zoo3 evaluates these strings as Python; here with only ``dict`` and ``nn`` in scope."""
+MAX_EXPRESSION = 2000
+"""Longest ``normalize`` / ``policy_kwargs`` string parsed."""
+
+
+def literal(name: str, text: str) -> Any:
+    """The value of the Python expression ``text`` of hyperparameter ``name``, parsed without evaluation:
+    numbers, strings, True/False/None, lists, tuples, ``{...}``, ``dict(key=value, ...)`` and ``nn.<activation>``
+    (:data:`wmr_train.card.ACTIVATIONS`). Anything else raises ValueError naming ``name``."""
+    if len(text) > MAX_EXPRESSION:
+        raise ValueError(f"hyperparameter {name}: longer than {MAX_EXPRESSION} characters")
     try:
-        return eval(text, {"__builtins__": {}}, {"dict": dict, "nn": nn})  # noqa: S307 - the zoo's format
-    except Exception as error:
-        raise ValueError(f"hyperparameter {name}: cannot evaluate {text!r} ({error})") from None
+        tree = ast.parse(text.strip(), mode="eval")
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        raise ValueError(f"hyperparameter {name}: {text[:80]!r} is not a Python expression") from None
+
+    def value(node: ast.AST, depth: int = 0) -> Any:
+        if depth > 16:
+            raise ValueError("nested too deeply")
+        if isinstance(node, ast.Constant) and (node.value is None or isinstance(node.value, (bool, int, float, str))):
+            return node.value
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)) and isinstance(node.operand, ast.Constant) \
+                and type(node.operand.value) in (int, float):  # fmt: skip
+            return -node.operand.value if isinstance(node.op, ast.USub) else node.operand.value
+        if isinstance(node, (ast.List, ast.Tuple)):
+            items = [value(item, depth + 1) for item in node.elts]
+            return items if isinstance(node, ast.List) else tuple(items)
+        if isinstance(node, ast.Dict) and all(key is not None for key in node.keys):
+            return {value(key, depth + 1): value(item, depth + 1) for key, item in zip(node.keys, node.values, strict=True)}
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" and not node.args \
+                and all(keyword.arg is not None for keyword in node.keywords):  # fmt: skip
+            return {keyword.arg: value(keyword.value, depth + 1) for keyword in node.keywords}
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == "nn":
+            return known_class(f"torch.nn.modules.activation.{node.attr}", ACTIVATIONS, f"hyperparameter {name}: nn.{node.attr}", ValueError)
+        raise ValueError(f"{ast.unparse(node)[:60]!r} is not a literal, dict(...) or nn.<activation>")
+
+    try:
+        return value(tree.body)
+    except ValueError as error:
+        if str(error).startswith(f"hyperparameter {name}"):
+            raise
+        raise ValueError(f"hyperparameter {name}: {error}; refused (the value is parsed, never run)") from None
 
 
 def _schedule(name: str, value: Any) -> Any:

@@ -8,17 +8,24 @@ file                what it holds, and how it is read
 ``card.json``       plain JSON (:mod:`wmr_train.card`): what made the model, the environment it
                     expects, the algorithm and policy by name with JSON constructor arguments,
                     the action map, and the SHA-256 of every other file (``files``)
+``card.sha256``     the SHA-256 of ``card.json`` (``sha256sum`` format): the model's digest, which
+                    covers the card and, through its ``files``, every other file
 ``policy.pt``       the policy's ``state_dict``: tensors only, ``torch.load(weights_only=True)``
 ``optimizer.pt``    the optimizer's ``state_dict`` (resumable models), read the same way
 ``normalization.json`` VecNormalize's observation (and return) statistics as numbers, or absent
 =================== ==========================================================================
 
-Reading checks the card (format, fingerprint) and then the SHA-256 of each file the card names
-*before* the file is parsed; a file the card does not name is never read. Nothing is unpickled:
+Reading checks the card's own SHA-256 against ``card.sha256`` before the card is parsed (strictly:
+:func:`wmr_gym.data_files.strict_json`), then the card (format, fingerprint), then the SHA-256 of each
+file the card names *before* the file is parsed. The directory must hold exactly the card, its digest
+and the files the card lists: a symlink, a sub-folder, a listed file missing or a file present but
+unlisted is refused, naming it. Nothing is unpickled:
 SB3's own ``.zip`` (cloudpickled ``data``) and VecNormalize's ``.pkl`` are refused here and can be
 converted, explicitly trusted, by ``wmr import-model`` (:mod:`wmr_train.importing`). Classes named in a
-card (the policy, its activation, optimizer and feature extractor, the algorithm) are imported only
-from torch, stable-baselines3, sb3-contrib and this project, so a card cannot name arbitrary code.
+card (the policy, its activation, optimizer and feature extractor) must be exact names of the tables of
+:mod:`wmr_train.card` (:func:`wmr_train.card.known_class`), and the algorithm a name of :data:`ALGORITHMS`:
+no module a card names is ever imported, so a card cannot run code. A model written before card digests
+existed is sealed, byte for byte, by ``wmr import-model OLD_DIR NEW_DIR`` (:func:`seal_model`).
 
 Writing puts the whole directory in place at once (:func:`wmr_gym.atomic.replace_directory_atomically`):
 an interrupted save leaves the previous model whole.
@@ -30,6 +37,7 @@ import hashlib
 import importlib
 import json
 import math
+import shutil
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,13 +46,15 @@ from typing import Any
 import numpy as np
 
 from wmr_gym.atomic import replace_directory_atomically
+from wmr_gym.data_files import plain_files, strict_json
 from wmr_gym.observation import OBS_DIM
-from wmr_train.card import ModelFileError, check_card, current_name
+from wmr_train.card import ARGUMENT_CLASSES, POLICIES, ModelFileError, check_card, known_class
 
 FORMAT = "wmr-model/1"
 CARD, POLICY, OPTIMIZER, NORMALIZATION = "card.json", "policy.pt", "optimizer.pt", "normalization.json"
-TRUSTED_MODULES = ("torch.nn.", "torch.optim.", "stable_baselines3.", "sb3_contrib.", "wmr_train.")
-"""Module prefixes a card may name classes from: libraries and this project, never a model's own code."""
+CARD_DIGEST = "card.sha256"
+"""The SHA-256 of ``card.json``, as ``sha256sum`` writes it (``sha256sum -c card.sha256`` checks it)."""
+DATA_FILES = (POLICY, OPTIMIZER, NORMALIZATION)
 ALGORITHMS = {
     "PPO": "stable_baselines3.PPO", "A2C": "stable_baselines3.A2C", "SAC": "stable_baselines3.SAC",
     "TD3": "stable_baselines3.TD3", "DDPG": "stable_baselines3.DDPG",
@@ -65,20 +75,9 @@ def sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-def trusted_class(qualified_name: Any, what: str) -> type:
-    """The class ``module.Name`` if its module is one of :data:`TRUSTED_MODULES`; ModelFileError otherwise."""
-    if isinstance(qualified_name, str):
-        qualified_name = current_name(qualified_name)
-    if not isinstance(qualified_name, str) or not qualified_name.startswith(TRUSTED_MODULES):
-        raise ModelFileError(f"{what} {qualified_name!r} is not a class of torch, stable-baselines3, sb3-contrib or wmr-gym; refused")
-    module, _, name = qualified_name.rpartition(".")
-    try:
-        found = getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError):
-        raise ModelFileError(f"{what} {qualified_name!r} does not exist in the installed libraries") from None
-    if not isinstance(found, type):
-        raise ModelFileError(f"{what} {qualified_name!r} is not a class; refused")
-    return found
+def digest_line(card_file: Path) -> str:
+    """``card.sha256``'s content for ``card_file``."""
+    return f"{sha256(card_file)}  {CARD}\n"
 
 
 def algorithm_class(name: Any) -> type:
@@ -126,15 +125,40 @@ def _unplain(value: Any, where: str) -> Any:
     if not isinstance(value, dict):
         return value
     if set(value) == {"class"}:
-        return trusted_class(value["class"], f"policy argument {where}")
+        return known_class(value["class"], ARGUMENT_CLASSES, f"policy argument {where}")
     if value.get("space") == "Box":
-        try:
-            shape, dtype = tuple(int(n) for n in value["shape"]), np.dtype(value["dtype"])
-            low, high = (np.asarray(value[k], dtype=np.float64).astype(dtype).reshape(shape) for k in ("low", "high"))
-            return spaces.Box(low, high, shape=shape, dtype=dtype)
-        except (KeyError, TypeError, ValueError) as error:
-            raise ModelFileError(f"policy argument {where} is not a valid Box description ({error})") from None
+        return _box(value, where)
     return {key: _unplain(item, f"{where}.{key}") for key, item in value.items()}
+
+
+def _box(value: dict[str, Any], where: str) -> Any:
+    """A Box from its description: an integer shape, a float dtype, bounds of numbers or the strings 'inf', '-inf'."""
+    from gymnasium import spaces
+
+    def bound(entry: Any) -> float:
+        if isinstance(entry, str) and entry in ("inf", "-inf"):
+            return float(entry)
+        if isinstance(entry, bool) or not isinstance(entry, (int, float)):
+            raise ValueError(f"bound {entry!r} is not a number")
+        return float(entry)
+
+    try:
+        if set(value) != {"space", "shape", "dtype", "low", "high"}:
+            raise ValueError(f"fields must be space, shape, dtype, low, high, got {sorted(value)}")
+        shape = value["shape"]
+        if not isinstance(shape, list) or not all(isinstance(n, int) and not isinstance(n, bool) and 0 < n <= 4096 for n in shape):
+            raise ValueError(f"shape {shape!r} is not a list of positive integers")
+        if value["dtype"] not in ("float32", "float64"):
+            raise ValueError(f"dtype {value['dtype']!r} is not float32 or float64")
+        dtype = np.dtype(value["dtype"])
+        low, high = (np.array([bound(entry) for entry in value[k]] if isinstance(value[k], list) else [None], dtype=np.float64)
+                     for k in ("low", "high"))  # fmt: skip
+        low, high = (bounds.astype(dtype).reshape(shape) for bounds in (low, high))
+        if not (low <= high).all():
+            raise ValueError("low exceeds high")
+        return spaces.Box(low, high, shape=tuple(shape), dtype=dtype)
+    except (KeyError, TypeError, ValueError) as error:
+        raise ModelFileError(f"policy argument {where} is not a valid Box description ({error})") from None
 
 
 def policy_description(policy: Any) -> dict[str, Any]:
@@ -196,17 +220,36 @@ class Normalization:
 
     @classmethod
     def from_json(cls, text: str, observation_dim: int) -> Normalization:
-        data = json.loads(text)
+        """The statistics of ``text``; ValueError naming the field unless every number is a finite JSON number
+        (never a string or a bool), the variances >= 0, ``epsilon`` and ``clip_obs`` > 0, the flags true or false."""
+        data = strict_json(text, "the statistics")
         if not isinstance(data, dict) or set(data) != set(cls.__dataclass_fields__):
             raise ValueError(f"fields must be {sorted(cls.__dataclass_fields__)}")
-        mean, var = (np.asarray(data[k], dtype=np.float64) for k in ("obs_mean", "obs_var"))
-        if mean.shape != (observation_dim,) or var.shape != (observation_dim,) or not (np.isfinite(mean).all() and (var >= 0).all()):
-            raise ValueError(f"obs_mean and obs_var must be {observation_dim} finite numbers (var >= 0)")
+
+        def number(name: str, value: Any) -> float:
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"field {name} must be a finite number, got {value!r}")
+            return float(value)
+
+        vectors = {}
+        for name in ("obs_mean", "obs_var"):
+            entries = data[name]
+            if not isinstance(entries, list) or len(entries) != observation_dim:
+                raise ValueError(f"field {name} must be a list of {observation_dim} numbers, got {str(entries)[:80]}")
+            vectors[name] = np.array([number(f"{name}[{i}]", entry) for i, entry in enumerate(entries)], dtype=np.float64)
+        if (vectors["obs_var"] < 0).any():
+            raise ValueError(f"field obs_var[{int(np.flatnonzero(vectors['obs_var'] < 0)[0])}] is negative")
         scalars = ("obs_count", "ret_mean", "ret_var", "ret_count", "clip_obs", "clip_reward", "epsilon", "gamma")
-        numbers = {k: float(data[k]) for k in scalars}
-        if not all(math.isfinite(x) for x in numbers.values()) or numbers["epsilon"] <= 0 or numbers["clip_obs"] <= 0:
-            raise ValueError("counts, clips, epsilon and gamma must be finite (epsilon, clip_obs > 0)")
-        return cls(mean, var, norm_obs=bool(data["norm_obs"]), norm_reward=bool(data["norm_reward"]), **numbers)
+        numbers = {k: number(k, data[k]) for k in scalars}
+        for name in ("epsilon", "clip_obs"):
+            if numbers[name] <= 0:
+                raise ValueError(f"field {name} must be > 0, got {numbers[name]!r}")
+        flags = {}
+        for name in ("norm_obs", "norm_reward"):
+            if not isinstance(data[name], bool):
+                raise ValueError(f"field {name} must be true or false, got {data[name]!r}")
+            flags[name] = data[name]
+        return cls(vectors["obs_mean"], vectors["obs_var"], **flags, **numbers)
 
 
 # --- the directory ---------------------------------------------------------------------------------
@@ -234,16 +277,22 @@ class StoredModel:
     def policy(self, device: str = "cpu") -> Any:
         """The policy (SB3's BasePolicy), built from the card's description, weights loaded, in eval mode."""
         description = self.card["policy"]
-        policy_class = trusted_class(description.get("class"), "policy class")
+        if not isinstance(description, dict) or not isinstance(description.get("arguments", {}), dict):
+            raise ModelFileError(f"{self.directory}: card field 'policy' must be an object with a class and arguments")
+        policy_class = known_class(description.get("class"), POLICIES, "card field 'policy.class'")
         arguments = _unplain(description.get("arguments", {}), "policy")
         try:
             policy = policy_class(lr_schedule=lambda _: 0.0, **arguments)
             policy.load_state_dict(self.tensors(POLICY, device))
         except ModelFileError:
             raise
-        except (TypeError, ValueError, RuntimeError) as error:
-            reason = f"{type(error).__name__}: {error}"
+        except (TypeError, ValueError, RuntimeError, KeyError, AttributeError) as error:
+            reason = " ".join(f"{type(error).__name__}: {error}".split())[:300]
             raise ModelFileError(f"{self.directory}: the policy cannot be rebuilt from its card ({reason})") from None
+        import torch
+
+        if not all(bool(torch.isfinite(tensor).all()) for tensor in policy.state_dict().values() if tensor.is_floating_point()):
+            raise ModelFileError(f"{self.directory / POLICY} holds NaN or infinite weights; refused")
         policy.set_training_mode(False)
         return policy.to(device)
 
@@ -258,7 +307,7 @@ class StoredModel:
         if NORMALIZATION not in self.card["files"]:
             return None
         try:
-            return Normalization.from_json((self.directory / NORMALIZATION).read_text(), observation_dim)
+            return Normalization.from_json((self.directory / NORMALIZATION).read_text(encoding="utf-8"), observation_dim)
         except (ValueError, TypeError, KeyError, UnicodeDecodeError) as error:
             raise ModelFileError(f"{self.directory / NORMALIZATION}: not valid statistics ({error})") from None
 
@@ -272,37 +321,95 @@ def refuse_pickled(path: Path) -> None:
 
 
 def read_model(directory: str | Path) -> StoredModel:
-    """The model at ``directory``, its card checked (:func:`wmr_train.card.check_card`) and every file's
-    SHA-256 matching the card before anything else is read; ModelFileError otherwise."""
+    """The model at ``directory``: its card's digest matching ``card.sha256``, the card parsed strictly and
+    checked (:func:`wmr_train.card.check_card`), the directory holding exactly the files the card lists
+    and every file's SHA-256 matching the card, all before anything else is read; ModelFileError otherwise."""
     directory = Path(directory)
     refuse_pickled(directory)
     card_file = directory / CARD
+    if directory.is_symlink() or card_file.is_symlink():
+        raise ModelFileError(f"{directory}: the model directory or its card is a symbolic link; refused (copy the model itself)")
     if not card_file.is_file():
         raise ModelFileError(f"{directory} is not a model directory: {card_file} is missing (train one with `wmr train`, "
                              f"or convert an SB3 model with `wmr import-model`)")  # fmt: skip
-    try:
-        card = json.loads(card_file.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise ModelFileError(f"model card {card_file} is unreadable ({error})") from None
-    if not isinstance(card, dict) or card.get("format") != FORMAT:
-        raise ModelFileError(f"model card {card_file} is not of format {FORMAT!r}; convert the model with `wmr import-model`")
-    files = card.get("files")
-    if not isinstance(files, dict) or POLICY not in files or not all(isinstance(h, str) for h in files.values()):
-        raise ModelFileError(f"model card {card_file} must list its files with their SHA-256, {POLICY} among them")
-    for name, expected in files.items():
-        path = directory / name
-        if name not in (POLICY, OPTIMIZER, NORMALIZATION):
-            raise ModelFileError(f"model card {card_file} names an unexpected file {name!r}")
-        if not path.is_file():
-            raise ModelFileError(f"{path} is missing; the model is incomplete")
-        if sha256(path) != expected:
-            raise ModelFileError(f"{path} does not match the SHA-256 in {card_file}: the file was changed or damaged; refused")
-    for key in ("algorithm", "policy", "action_map"):
-        if key not in card:
-            raise ModelFileError(f"model card {card_file} lacks {key!r}")
+    card = _sealed_card(directory, require_digest=True)
+    _check_files(directory, card)
     algorithm_class(card["algorithm"])
     check_card(card, str(directory))
     return StoredModel(directory, card)
+
+
+def _sealed_card(directory: Path, require_digest: bool) -> dict[str, Any]:
+    """The card of ``directory``, its digest checked against ``card.sha256`` (unless absent and not required), parsed strictly."""
+    card_file, digest_file = directory / CARD, directory / CARD_DIGEST
+    try:
+        if digest_file.is_symlink():
+            raise ModelFileError(f"{digest_file} is a symbolic link; refused")
+        if digest_file.is_file():
+            if digest_file.read_text(encoding="ascii", errors="replace") != digest_line(card_file):
+                raise ModelFileError(f"{card_file} does not match the SHA-256 in {digest_file}: the card was changed or damaged; refused")
+        elif require_digest:
+            raise ModelFileError(f"{directory} has no {CARD_DIGEST} (the card's digest): a model written before digests existed; "
+                                 f"seal it, after checking it is yours, with `wmr import-model {directory} NEW_DIR`")  # fmt: skip
+        card = strict_json(card_file.read_text(encoding="utf-8"), f"model card {card_file}")
+    except (OSError, UnicodeDecodeError, ValueError) as error:
+        if isinstance(error, ModelFileError):
+            raise
+        raise ModelFileError(f"model card {card_file} is unreadable ({error})") from None
+    if not isinstance(card, dict) or card.get("format") != FORMAT:
+        raise ModelFileError(f"model card {card_file} is not of format {FORMAT!r}; convert the model with `wmr import-model`")
+    for key in ("algorithm", "policy", "action_map", "files"):
+        if key not in card:
+            raise ModelFileError(f"model card {card_file} lacks {key!r}")
+    return card
+
+
+def _check_files(directory: Path, card: dict[str, Any]) -> None:
+    """ModelFileError unless ``directory`` holds exactly the card, its digest and the card's listed files, each matching its SHA-256."""
+    card_file = directory / CARD
+    files = card["files"]
+    if not isinstance(files, dict) or POLICY not in files or not all(isinstance(h, str) for h in files.values()):
+        raise ModelFileError(f"model card {card_file} must list its files with their SHA-256, {POLICY} among them")
+    unexpected = [name for name in files if name not in DATA_FILES]
+    if unexpected:
+        raise ModelFileError(f"model card {card_file} names an unexpected file {unexpected[0][:80]!r}")
+    try:
+        present = plain_files(directory, "model directory")
+    except ValueError as error:
+        raise ModelFileError(str(error)) from None
+    unlisted = [name for name in present if name not in (CARD, CARD_DIGEST, *files)]
+    if unlisted:
+        raise ModelFileError(f"{directory / unlisted[0]} is not listed in the card's 'files'; refused (a model holds only the files "
+                             f"its card lists and hashes)")  # fmt: skip
+    for name, expected in files.items():
+        path = directory / name
+        if name not in present:
+            raise ModelFileError(f"{path} is missing; the model is incomplete (its card's 'files' lists it)")
+        if sha256(path) != expected:
+            raise ModelFileError(f"{path} does not match the SHA-256 in {card_file}: the file was changed or damaged; refused")
+    normalize = card.get("hyperparameters", {}).get("normalize") if isinstance(card.get("hyperparameters"), dict) else None
+    if normalize not in (None, False) and NORMALIZATION not in files:
+        raise ModelFileError(f"model card {card_file}: hyperparameter 'normalize' is {normalize!r} but the card's 'files' lacks "
+                             f"{NORMALIZATION}: the policy would read unnormalized observations; refused")  # fmt: skip
+
+
+def seal_model(source: str | Path, out: str | Path) -> Path:
+    """Copy the model ``source`` written before card digests (every other check passing) to ``out`` byte for byte,
+    with its card's digest ``card.sha256`` added; returns ``out``."""
+    source = Path(source)
+    card = _sealed_card(source, require_digest=False)
+    _check_files(source, card)
+    algorithm_class(card["algorithm"])
+    check_card(card, str(source))
+
+    def write(temporary: Path) -> None:
+        for name in (CARD, *card["files"]):
+            shutil.copyfile(source / name, temporary / name)
+        (temporary / CARD_DIGEST).write_text(digest_line(temporary / CARD), encoding="ascii")
+
+    replace_directory_atomically(out, write)
+    read_model(out)
+    return Path(out)
 
 
 def write_model(directory: str | Path, card: dict[str, Any], policy: Any, optimizer: Any = None, normalization: Normalization | None = None,
@@ -323,6 +430,7 @@ def write_model(directory: str | Path, card: dict[str, Any], policy: Any, optimi
         files = {path.name: sha256(path) for path in sorted(temporary.iterdir())}
         document = {**card, "format": FORMAT, "algorithm": algorithm, "policy": policy_description(policy), "files": files}
         (temporary / CARD).write_text(json.dumps(document, indent=2, allow_nan=False, default=str) + "\n")
+        (temporary / CARD_DIGEST).write_text(digest_line(temporary / CARD), encoding="ascii")
 
     return replace_directory_atomically(directory, write)
 
@@ -336,7 +444,14 @@ def save_model(model: Any, directory: str | Path, card: dict[str, Any]) -> Path:
 
 
 def rewrite_card(model: StoredModel, **fields: Any) -> None:
-    """Update fields of a stored model's card (the files and their hashes stay as they are)."""
-    from wmr_gym.atomic import write_text
+    """Update fields of a stored model's card (the files and their hashes stay as they are); the directory is
+    replaced whole, so the card and its digest change together."""
+    text = json.dumps({**model.card, **fields}, indent=2, allow_nan=False, default=str) + "\n"
 
-    write_text(model.directory / CARD, json.dumps({**model.card, **fields}, indent=2, allow_nan=False, default=str) + "\n")
+    def write(temporary: Path) -> None:
+        for name in model.card["files"]:
+            shutil.copyfile(model.directory / name, temporary / name)
+        (temporary / CARD).write_text(text)
+        (temporary / CARD_DIGEST).write_text(digest_line(temporary / CARD), encoding="ascii")
+
+    replace_directory_atomically(model.directory, write)

@@ -1,0 +1,98 @@
+"""Files a user hands us, read as data and nothing else: strict JSON, and the files of a directory.
+
+:func:`strict_json` is ``json.loads`` without its lenient corners: a key given twice, the non-JSON
+constants ``NaN``, ``Infinity`` and ``-Infinity``, and nesting deeper than :data:`MAX_DEPTH` are
+refused with a ValueError naming the file, where ``json`` would keep the last key, return a NaN, or
+raise a RecursionError. :func:`plain_files` lists a directory's entries and refuses symlinks and
+sub-folders, so nothing outside the directory is ever read through it. Model cards
+(:mod:`wmr_train.model_store`), their statistics, tuned gains (:mod:`wmr_baselines.tuned`) and output
+manifests (:mod:`wmr_gym.output_manifest`) are read through here.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+MAX_DEPTH = 32
+"""Deepest nesting of objects and arrays a data file may have (a model card needs 5)."""
+MAX_BYTES = 16 << 20
+"""Largest JSON data file read (16 MiB; a model card is ~5 kB)."""
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    keys = [key for key, _ in pairs]
+    if len(set(keys)) != len(keys):
+        repeated = next(key for key in keys if keys.count(key) > 1)
+        raise ValueError(f"key {repeated!r} appears twice in one object")
+    return dict(pairs)
+
+
+def _refuse_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def _depth(text: str) -> int:
+    """The deepest nesting of ``[`` and ``{`` outside strings (a scan, no recursion)."""
+    depth = deepest = 0
+    in_string = escaped = False
+    for character in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif character == "\\":
+                escaped = True
+            elif character == '"':
+                in_string = False
+        elif character == '"':
+            in_string = True
+        elif character in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif character in "]}":
+            depth -= 1
+    return deepest
+
+
+def strict_json(text: str, what: str) -> Any:
+    """``text`` parsed as JSON; ValueError starting with ``what`` for a repeated key, NaN or Infinity,
+    nesting deeper than :data:`MAX_DEPTH`, or text that is not JSON."""
+    if len(text) > MAX_BYTES:
+        raise ValueError(f"{what} is larger than {MAX_BYTES >> 20} MiB")
+    if _depth(text) > MAX_DEPTH:
+        raise ValueError(f"{what} is nested deeper than {MAX_DEPTH} levels")
+    try:
+        return json.loads(text, object_pairs_hook=_unique_keys, parse_constant=_refuse_constant)
+    except json.JSONDecodeError as error:
+        raise ValueError(f"{what} is not JSON ({error})") from None
+    except ValueError as error:
+        raise ValueError(f"{what}: {error}") from None
+
+
+def read_strict_json(path: str | Path, what: str) -> Any:
+    """The JSON file ``path`` (UTF-8), parsed by :func:`strict_json`; ValueError naming it otherwise."""
+    path = Path(path)
+    if path.is_symlink():
+        raise ValueError(f"{what} {path} is a symbolic link; refused (copy the file itself)")
+    try:
+        with open(path, "rb") as file:
+            data = file.read(MAX_BYTES + 1)
+        text = data.decode("utf-8")
+    except FileNotFoundError:
+        raise
+    except (OSError, UnicodeDecodeError) as error:
+        raise ValueError(f"{what} {path} is unreadable ({error})") from None
+    return strict_json(text, f"{what} {path}")
+
+
+def plain_files(directory: Path, what: str) -> list[str]:
+    """The names of ``directory``'s entries, sorted; ValueError naming the first symlink or sub-folder."""
+    names = []
+    for entry in sorted(directory.iterdir()):
+        if entry.is_symlink():
+            raise ValueError(f"{what} {directory}: {entry.name} is a symbolic link; refused (a link may point outside the folder)")
+        if not entry.is_file():
+            raise ValueError(f"{what} {directory}: {entry.name} is not a plain file; refused")
+        names.append(entry.name)
+    return names
