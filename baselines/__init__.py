@@ -129,12 +129,12 @@ def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
             raise ValueError(f"dt {gains['dt']!r} differs from the env's control period {config.dt} s; give one of them")
         gains["dt"] = config.dt
     if name not in AGENTS:
-        from wmr_baselines.tuned import tuned_agents
+        from wmr_baselines.tuned import shipped_names, tuned_gains
 
-        tuned = tuned_agents()
+        tuned = shipped_names()
         if name not in tuned:
             raise ValueError(f"unknown agent {name!r}; accepted: {', '.join([*AGENTS, *tuned])}")
-        file = tuned[name]
+        file = tuned_gains(name)
         fixed = sorted(set(gains) - set(SETTINGS))
         if fixed:
             raise ValueError(f"gain(s) {fixed} of agent {name!r} are fixed by its tuned-gains file {file.path}; build "

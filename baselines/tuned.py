@@ -21,11 +21,11 @@ on another environment are not the gains of this one. The shipped files live in 
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from wmr_gym.data_files import read_strict_json
 from wmr_gym.validation import check_number, check_real
 
 FORMAT, VERSION = "wmr-tuned-gains", 1
@@ -104,11 +104,9 @@ def read_tuned(path: str | Path) -> TunedGains:
     """A tuned-gains file, checked (see the module docstring); ValueError naming the field otherwise."""
     path = Path(path)
     try:
-        document = json.loads(path.read_text(encoding="utf-8"))
+        document = read_strict_json(path, "tuned-gains file")
     except FileNotFoundError:
         raise ValueError(f"tuned-gains file {path} is missing; write it with `wmr tune`") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise ValueError(f"tuned-gains file {path} is unreadable ({error})") from None
     return check_tuned(document, path)
 
 
@@ -117,12 +115,15 @@ def shipped_names(directory: Path = TUNED_DIR) -> list[str]:
     return sorted(path.stem for path in directory.glob("*.json"))
 
 
+def tuned_gains(name: str, directory: Path = TUNED_DIR) -> TunedGains:
+    """The tuned-gains file ``<name>.json`` of ``directory``, checked (a file whose stem is not its name is refused);
+    only that file is read, so a broken file refuses its own agent and no other."""
+    tuned = read_tuned(directory / f"{name}.json")
+    if tuned.name != name:
+        raise ValueError(f"tuned-gains file {tuned.path}: field 'name' is {tuned.name!r} but the file is named {name!r}")
+    return tuned
+
+
 def tuned_agents(directory: Path = TUNED_DIR) -> dict[str, TunedGains]:
-    """Every tuned-gains file of ``directory``, checked, by name (a file whose stem is not its name is refused)."""
-    found = {}
-    for stem in shipped_names(directory):
-        tuned = read_tuned(directory / f"{stem}.json")
-        if tuned.name != stem:
-            raise ValueError(f"tuned-gains file {tuned.path}: field 'name' is {tuned.name!r} but the file is named {stem!r}")
-        found[stem] = tuned
-    return found
+    """Every tuned-gains file of ``directory``, checked, by name; ValueError naming the first broken file."""
+    return {stem: tuned_gains(stem, directory) for stem in shipped_names(directory)}

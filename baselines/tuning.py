@@ -213,6 +213,10 @@ def evaluate_gains(gains: dict[str, float], *, agent: str, episodes: int, object
             "diverged": int(run.terminated.sum()), "env_steps": run.env_steps}  # fmt: skip
 
 
+MAX_TRIALS, MAX_EPISODES = 100_000, 4096
+"""Caps on ``--trials`` and ``--episodes`` (robots per trial)."""
+
+
 class Engine(Protocol):
     """What the tuner needs of an engine (:mod:`wmr_bench.engine`): ``slots`` trials at a time, and
     ``submit(function, *args)`` returning a :class:`concurrent.futures.Future`."""
@@ -325,8 +329,10 @@ class TuneSettings:
     def __post_init__(self) -> None:
         if self.agent not in CLASSICAL:
             raise ValueError(f"agent must be a classical agent ({', '.join(CLASSICAL)}), got {self.agent!r}")
-        self.trials = check_integer("trials", self.trials, 1)
-        self.episodes = check_integer("episodes", self.episodes, 1)
+        self.trials = check_integer("trials", self.trials, 1, MAX_TRIALS)
+        self.episodes = check_integer("episodes", self.episodes, 1, MAX_EPISODES)
+        if self.objective == "return" and any(float(lam) != 0.0 for lam in self.lambdas):
+            raise ValueError("--lambdas weighs P_avg in the iae objective; the return objective has no lambda (drop --lambdas)")
         if self.env_steps is not None:
             self.env_steps = check_integer("env_steps", self.env_steps, 1)
         check_choice("sampler", self.sampler, SAMPLERS)

@@ -113,7 +113,8 @@ def known_class(name: Any, table: tuple[str, ...], what: str, error: type[ValueE
     once ``name`` has matched it."""
     if not isinstance(name, str) or current_name(name) not in table:
         shown = name if isinstance(name, str) and len(name) < 120 else f"{str(name)[:120]}..."
-        raise error(f"{what} {shown!r} is not one of the classes wmr-gym writes ({', '.join(n.rpartition('.')[2] for n in table)}); refused")
+        known = ", ".join(entry.rpartition(".")[2] for entry in table)
+        raise error(f"{what} {shown!r} is not one of the classes wmr-gym writes ({known}); refused")
     import importlib
 
     entry = table[table.index(current_name(name))]

@@ -42,6 +42,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 import wmr_gym
 from wmr_gym.atomic import replace_directory_atomically
 from wmr_gym.env import action_scale_of
+from wmr_gym.output_manifest import claim_run_folder, exclusive
 from wmr_gym.provenance import git_commit
 from wmr_gym.scenarios import WMRConfig
 from wmr_train import hyperparams
@@ -91,11 +92,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--device", default="cpu", help="torch device")
     p.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
     p.add_argument("--verbose", action="store_true", help="print SB3's training tables")
-    seeds = p.add_argument_group("several seeds (wmr_train.seeds): one run directory OUT/seed_<s> each, run as Ray tasks")
+    seeds = p.add_argument_group("several seeds (wmr_train.seeds): one run directory OUT/seed_<s> each, in parallel local processes")
     seeds.add_argument("--seeds", help="train these seeds, e.g. 0-4 or 0,2,7; --resume DIR then continues the killed multi-seed run in DIR")
-    seeds.add_argument("--ray-address", help="an existing Ray cluster, HOST:PORT or 'auto' (default: a local Ray instance)")
-    seeds.add_argument("--num-cpus", type=int, help="CPUs of the local Ray instance, so seeds at a time (default: every CPU)")
-    seeds.add_argument("--serial", action="store_true", help="train the seeds one after the other in this process, without Ray")
+    seeds.add_argument("--ray", action="store_true", help="run the seeds as tasks of a local Ray instance")
+    seeds.add_argument("--ray-address", help="run the seeds on an existing Ray cluster, HOST:PORT or 'auto'")
+    seeds.add_argument("--num-cpus", type=int, help="seeds at a time: local processes or CPUs of a local Ray instance (default: every CPU)")
+    seeds.add_argument("--serial", action="store_true", help="train the seeds one after the other in this process")
     return p
 
 
@@ -107,13 +109,30 @@ def main(argv: list[str] | None = None) -> int:
             from wmr_train.seeds import train_seeds
 
             return train_seeds(args, argv)
-        if args.ray_address is not None or args.num_cpus is not None or args.serial:
-            raise ValueError("--ray-address, --num-cpus and --serial apply to several seeds (--seeds) only")
-        train(args, command="wmr train " + shlex.join(argv))
+        if args.ray_address is not None or args.num_cpus is not None or args.serial or args.ray:
+            raise ValueError("--ray, --ray-address, --num-cpus and --serial apply to several seeds (--seeds) only")
+        with exclusive(args.out):
+            train(args, command="wmr train " + shlex.join(argv))
     except (ValueError, ModelFileError) as error:
-        print(f"wmr train: error: {error}", file=sys.stderr)
+        print(f"wmr train: error: {' '.join(str(error).split())}", file=sys.stderr)
         return 2
+    except OSError as error:  # a full disk, a permission refused
+        print(f"wmr train: error: {error.strerror or type(error).__name__} ({error.filename or args.out})", file=sys.stderr)
+        return 1
     return 0
+
+
+MAX_THREADS = 256
+
+
+def check_device(name: str) -> str:
+    """``name`` if torch can put a tensor on that device; ValueError naming ``--device`` otherwise."""
+    try:
+        torch.empty(1, device=torch.device(name))
+    except (RuntimeError, AssertionError, ValueError) as error:
+        reason = " ".join(str(error).split())[:160]
+        raise ValueError(f"--device {name[:40]!r} is not a device torch can use here ({reason})") from None
+    return name
 
 
 def train(args: argparse.Namespace, command: str) -> Path:
@@ -127,12 +146,15 @@ def train(args: argparse.Namespace, command: str) -> Path:
     for name, value, minimum in limits:
         if value < minimum:
             raise ValueError(f"{name} must be at least {minimum}, got {value}")
+    if args.threads > MAX_THREADS or n_envs > hyperparams.MAX_N_ENVS or total_steps > hyperparams.MAX_TIMESTEPS:
+        raise ValueError(f"--threads must be at most {MAX_THREADS}, --n-envs at most {hyperparams.MAX_N_ENVS} and --total-steps at most "
+                         f"{hyperparams.MAX_TIMESTEPS:.0e}; got {args.threads}, {n_envs}, {total_steps}")  # fmt: skip
+    check_device(args.device)
     if params.normalize_kwargs is None:
         raise ValueError(f"{args.conf_file}: normalize must be set: the agent applies the saved VecNormalize statistics")
     torch.set_num_threads(args.threads)
     set_random_seed(args.seed)
-    out = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    out = claim_run_folder(args.out, command)
 
     env = make_env(args.vec_env, n_envs, TRAINING_SEEDS + args.seed, params)
     mapped = action_map_of(env)

@@ -171,7 +171,8 @@ def literal(name: str, text: str) -> Any:
                 and all(keyword.arg is not None for keyword in node.keywords):  # fmt: skip
             return {keyword.arg: value(keyword.value, depth + 1) for keyword in node.keywords}
         if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == "nn":
-            return known_class(f"torch.nn.modules.activation.{node.attr}", ACTIVATIONS, f"hyperparameter {name}: nn.{node.attr}", ValueError)
+            qualified = f"torch.nn.modules.activation.{node.attr}"
+            return known_class(qualified, ACTIVATIONS, f"hyperparameter {name}: nn.{node.attr}", ValueError)
         raise ValueError(f"{ast.unparse(node)[:60]!r} is not a literal, dict(...) or nn.<activation>")
 
     try:

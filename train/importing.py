@@ -10,10 +10,15 @@ Sources:
 - an **rl-zoo3 run folder** (``logs/<algo>/<env id>_<n>/``): the model ``best_model.zip`` (or
   ``<env id>.zip`` with ``--which last``), ``<env id>/vecnormalize.pkl``, the hyperparameters of
   ``<env id>/config.yml`` (env kwargs, env wrappers) and the algorithm of ``<env id>/args.yml``;
+- a **model directory** written before card digests existed: copied byte for byte with its card's digest
+  ``card.sha256`` added (:func:`wmr_train.model_store.seal_model`; no pickle is read, so no ``--trusted``);
 - an **SB3 zip** of any algorithm of :data:`wmr_train.model_store.ALGORITHMS` (``--algo``), with its
   VecNormalize file (``--vecnormalize``; ``<name>_vecnormalize.pkl`` beside the zip by default) and
   the env kwargs it was trained with (``--env-kwargs``); a card ``<name>.json`` beside the zip
   written by an earlier ``wmr train`` supplies all of these and is carried over.
+
+OUT must be new, empty, or a model directory (which is replaced whole); a folder of other files or a file is
+refused, and two imports into one OUT at once are refused by a lock (:mod:`wmr_gym.output_manifest`).
 
 The action map: a policy whose action box is the env's own acts in env units (``identity``); a
 policy on [-1, 1]^2 is rescaled by ``--action-scale``, or by the RescaledAction of its config.
@@ -33,8 +38,9 @@ from typing import Any
 import numpy as np
 import yaml
 
+from wmr_gym.output_manifest import exclusive
 from wmr_train.card import CARD_VERSION, ModelFileError, current_name, fingerprint, layout, library_versions
-from wmr_train.model_store import ALGORITHMS, Normalization, algorithm_class, sha256, write_model
+from wmr_train.model_store import ALGORITHMS, CARD, Normalization, algorithm_class, is_model_directory, seal_model, sha256, write_model
 
 RISK = ("--trusted: SB3 zips and VecNormalize .pkl files are Python pickles; reading one runs any code it holds, with your "
         "permissions. Pass it only for files you made yourself or whose source you trust as you would trust a program.")  # fmt: skip
@@ -69,16 +75,34 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = parser().parse_args(argv)
-    if not args.trusted:
+    sealing = Path(args.source).is_dir() and (Path(args.source) / CARD).is_file()
+    if not args.trusted and not sealing:
         print(f"wmr import-model: error: refusing to read {args.source} without --trusted. {RISK}", file=sys.stderr)
         return 2
     try:
-        out = import_model(args, command="wmr import-model " + shlex.join(argv))
-    except (ValueError, ModelFileError, OSError) as error:
+        check_out(args.out)
+        with exclusive(args.out, "OUT"):
+            check_out(args.out)
+            out = seal_model(args.source, args.out) if sealing else import_model(args, command="wmr import-model " + shlex.join(argv))
+    except (ValueError, ModelFileError) as error:
         print(f"wmr import-model: error: {' '.join(str(error).split())}", file=sys.stderr)
         return 2
+    except OSError as error:
+        print(f"wmr import-model: error: {error.strerror or error} ({error.filename}); {args.out} left as it was", file=sys.stderr)
+        return 1
     print(f"wmr import-model: wrote {out}")
     return 0
+
+
+def check_out(out: Path) -> None:
+    """ModelFileError unless ``out`` is new, an empty folder, or a model directory (the only things import-model replaces)."""
+    out = Path(out)
+    if out.is_symlink() or (out.exists() and not out.is_dir()):
+        raise ModelFileError(f"OUT {out} is a {'symbolic link' if out.is_symlink() else 'file'}; give a new folder for the model")
+    if out.is_dir() and any(out.iterdir()) and not is_model_directory(out):
+        first = sorted(entry.name for entry in out.iterdir())[0]
+        raise ModelFileError(f"OUT {out} holds {first!r} and is not a model directory; the model replaces OUT whole, so choose "
+                             f"a new or empty folder")  # fmt: skip
 
 
 def import_model(args: argparse.Namespace, command: str) -> Path:

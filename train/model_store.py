@@ -118,7 +118,6 @@ def _plain(value: Any, where: str) -> Any:
 
 
 def _unplain(value: Any, where: str) -> Any:
-    from gymnasium import spaces
 
     if isinstance(value, list):
         return [_unplain(item, f"{where}[{index}]") for index, item in enumerate(value)]
@@ -391,6 +390,16 @@ def _check_files(directory: Path, card: dict[str, Any]) -> None:
     if normalize not in (None, False) and NORMALIZATION not in files:
         raise ModelFileError(f"model card {card_file}: hyperparameter 'normalize' is {normalize!r} but the card's 'files' lacks "
                              f"{NORMALIZATION}: the policy would read unnormalized observations; refused")  # fmt: skip
+
+
+def is_model_directory(path: str | Path) -> bool:
+    """Whether ``path`` is a model directory of this format (card, digest if any, exactly its listed files, hashes
+    matching), whichever environment it was made for: what ``wmr import-model`` may replace."""
+    try:
+        _check_files(Path(path), _sealed_card(Path(path), require_digest=False))
+    except (ModelFileError, OSError):
+        return False
+    return True
 
 
 def seal_model(source: str | Path, out: str | Path) -> Path:

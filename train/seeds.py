@@ -26,12 +26,15 @@ from pathlib import Path
 from typing import Any
 
 from wmr_gym.atomic import write_text
+from wmr_gym.output_manifest import claim_run_folder
 from wmr_train import hyperparams
 
 SUMMARY = "seeds.json"
 _CHECKPOINT = re.compile(r"^ppo_(\d+)_steps$")
 ENGINE_OPTIONS = ("--seeds", "--out", "--resume", "--ray-address", "--num-cpus")
-"""Options of a multi-seed run that are not passed on to each seed's run (``--serial`` is a flag, dropped too)."""
+"""Options of a multi-seed run that are not passed on to each seed's run (``--serial``, ``--ray``: flags, dropped too)."""
+MAX_SEEDS = 1000
+"""Most seeds of one ``--seeds``."""
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -40,7 +43,9 @@ def parse_seeds(text: str) -> list[int]:
     for part in (piece.strip() for piece in str(text).split(",")):
         match = re.fullmatch(r"(\d+)(?:-(\d+))?", part)
         if match is None or (match[2] is not None and int(match[2]) < int(match[1])):
-            raise ValueError(f"--seeds must be non-negative integers and ranges like 0-4 or 0,2,7, got {text!r}")
+            raise ValueError(f"--seeds must be non-negative integers and ranges like 0-4 or 0,2,7, got {text[:80]!r}")
+        if len(seeds) + int(match[2] or match[1]) - int(match[1]) + 1 > MAX_SEEDS:
+            raise ValueError(f"--seeds names more than {MAX_SEEDS} seeds, got {text[:80]!r}")
         seeds += range(int(match[1]), int(match[2] or match[1]) + 1)
     return list(dict.fromkeys(seeds))
 
@@ -56,7 +61,7 @@ def seed_argv(argv: list[str], seed: int, out: Path) -> list[str]:
         if name in (*ENGINE_OPTIONS, "--seed"):
             skip = "=" not in argument
             continue
-        if name == "--serial":
+        if name in ("--serial", "--ray"):
             continue
         kept.append(argument)
     return [*kept, "--seed", str(seed), "--out", str(out / f"seed_{seed}")]
@@ -107,7 +112,8 @@ def train_seeds(args: argparse.Namespace, argv: list[str]) -> int:
         if state == "checkpoint":
             command += ["--resume", str(checkpoint)]
         plan[seed] = {"run": str(run), "state": state, "argv": command}
-    engine = make_engine(args.serial, args.ray_address, args.num_cpus)
+    claim_run_folder(out, "wmr train " + " ".join(argv))
+    engine = make_engine(args.serial, args.ray_address, args.num_cpus, args.ray)
     try:
         futures = {seed: engine.submit(train_one, entry["argv"]) for seed, entry in plan.items() if entry["state"] != "done"}
         for seed, entry in plan.items():

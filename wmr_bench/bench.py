@@ -44,6 +44,7 @@ from wmr_gym import ENV_ID, REALISTIC_ENV_ID, WMRConfig, provenance
 from wmr_gym.atomic import FIGURE_FORMATS, replace_directory_atomically, write_text
 from wmr_gym.disturbances import MAX_DIFFICULTY
 from wmr_gym.metrics import RESAMPLES
+from wmr_gym.output_manifest import RESULT_SET, exclusive, write_manifest
 
 SCHEMA = 2
 DEFAULT_EPISODES = 100
@@ -111,7 +112,7 @@ class BenchSettings:
             raise UsageError(f"--stressors sweeps each stressor alone on {ENV_ID}; it cannot be combined with --env {self.env_id}")
         if self.stressors and "random" not in self.scenarios:
             raise UsageError("--stressors sweeps the random scenario's episodes; add random to --scenarios")
-        check_result_set_folder(Path(self.out), report.is_result_file)
+        check_result_set_folder(Path(self.out))
 
     @property
     def seeds(self) -> list[int]:
@@ -262,7 +263,14 @@ def flatten_runs(agents: dict[str, Any], learned: Sequence[str]) -> tuple[dict[s
 
 
 def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str, Any]:
-    """Run, rank, write the outputs under ``settings.out`` and print the ranking; returns results.json's content."""
+    """Run, rank, write the outputs under ``settings.out`` and print the ranking; returns results.json's content.
+    The output folder is locked for the whole run (:func:`wmr_gym.output_manifest.exclusive`): a second bench on
+    the same folder is refused, and the folder is checked again just before the new set replaces it."""
+    with exclusive(Path(settings.out)):
+        return _run_bench(settings, stream)
+
+
+def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str, Any]:
     stream = stream or sys.stdout
     started = time.perf_counter()
     agents, skipped = build_agents(settings.agents, dt=WMRConfig().dt, models=settings.models)
@@ -303,7 +311,9 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
             written.append(write_text(folder / "report.md", report.markdown_report(results, main, sweep, figures, stressor_sweeps)).name)
         results["elapsed_s"] = time.perf_counter() - started
         written.append(write_text(folder / "results.json", json.dumps(results, indent=1, allow_nan=False) + "\n").name)
+        write_manifest(folder, RESULT_SET, settings.command)
 
+    check_result_set_folder(out)  # the user may have added a file while the episodes ran
     replace_directory_atomically(out, write_set)
     for note in skipped:
         print(f"note: {note}; skipped", file=stream)

@@ -132,18 +132,18 @@ def check_output_folder(path: Path, option: str = "--out") -> Path:
     return path
 
 
-def check_result_set_folder(path: Path, own: Any, option: str = "--out") -> Path:
-    """``path`` if the run may replace it whole by its new result set: absent, empty, or holding only
-    files ``own(name)`` says a previous run wrote (never a folder of the user's other files)."""
+def check_result_set_folder(path: Path, option: str = "--out") -> Path:
+    """``path`` if the run may replace it whole by its new result set: absent, empty, or exactly a previous
+    set, as its manifest lists it (:func:`wmr_gym.output_manifest.check_replaceable`; never the user's files)."""
+    from wmr_gym.output_manifest import OutputFolderError, check_replaceable
+
     check_output_folder(path, option)
     if Path.cwd().is_relative_to(path.resolve()):
         raise UsageError(f"{option} {path} holds the current folder; the set replaces its folder whole, so choose a folder of its own")
-    if path.is_dir():
-        foreign = sorted(entry.name for entry in path.iterdir() if entry.is_dir() or not own(entry.name))
-        if foreign:
-            raise UsageError(f"{option} {path} holds {foreign[0]!r}, which is not part of a result set; the set replaces the "
-                             "folder whole, so choose an empty or new folder")  # fmt: skip
-    return path
+    try:
+        return check_replaceable(path, option)
+    except OutputFolderError as error:
+        raise UsageError(str(error)) from None
 
 
 def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] | None = None) -> tuple[dict[str, Any], list[str]]:

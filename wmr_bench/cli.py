@@ -3,8 +3,10 @@ and ``wmr import-model ...`` (forwarded to ``wmr_train.importing``).
 
 Exit status: 0 on success, 2 on bad input (an unknown agent or scenario, ``ppo`` without a model,
 a model that is not a stored model directory, a malformed option, an output folder that is a file,
-under a file or not writable, difficulties outside [0, 10], more than ``MAX_EPISODES`` episodes),
-with a one-line message, all checked before the first episode; 130 on Ctrl-C (SIGINT), with a
+under a file, not writable, holding files no wmr result set wrote, or locked by another run,
+difficulties outside [0, 10], more than ``MAX_EPISODES`` episodes), with a one-line message, all
+checked before the first episode; 1 when the environment fails the run (a full disk, a permission
+refused), with a one-line message, the output folder left as it was; 130 on Ctrl-C (SIGINT), with a
 one-line message, the output folder left as it was.
 """
 
@@ -26,7 +28,9 @@ from wmr_bench.bench import (
     run_bench,
 )
 from wmr_bench.choices import DEFAULT_SCENARIOS, UsageError, check_output_folder, check_scenarios, model_option, split_names
+from wmr_gym.output_manifest import OutputFolderError, claim_run_folder, exclusive
 
+ENVIRONMENT_ERROR = 1
 USAGE_ERROR = 2
 INTERRUPTED = 130
 
@@ -36,6 +40,12 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str):
         self.exit(USAGE_ERROR, f"{self.prog}: error: {message}\n")
+
+
+def environment_failure(error: OSError) -> str:
+    """One line for an OSError: its cause (``No space left on device``) and the file."""
+    where = f" ({error.filename})" if error.filename else ""
+    return f"{error.strerror or type(error).__name__}{where}"
 
 
 def non_negative_numbers(text: str) -> list[float]:
@@ -56,16 +66,17 @@ def lambdas(text: str) -> list[float]:
     return levels
 
 
-def add_engine_arguments(command: argparse.ArgumentParser, default: str = "local Ray") -> None:
-    """--ray-address, --num-cpus, --serial: where the work runs (:mod:`wmr_bench.engine`)."""
-    command.add_argument("--ray-address", help=f"an existing Ray cluster, HOST:PORT or 'auto' (default: {default})")
-    command.add_argument("--num-cpus", type=int, help="CPUs of a local Ray instance (default: every CPU)")
-    command.add_argument("--serial", action="store_true", help="run in this process, without Ray")
+def add_engine_arguments(command: argparse.ArgumentParser) -> None:
+    """--ray, --ray-address, --num-cpus, --serial: where the work runs (:mod:`wmr_bench.engine`)."""
+    command.add_argument("--ray", action="store_true", help="run on a local Ray instance (default: a pool of local processes)")
+    command.add_argument("--ray-address", help="run on an existing Ray cluster, HOST:PORT or 'auto'")
+    command.add_argument("--num-cpus", type=int, help="local worker processes, or CPUs of a local Ray instance (default: every CPU)")
+    command.add_argument("--serial", action="store_true", help="run in this process")
 
 
 def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
     from wmr_baselines import CLASSICAL
-    from wmr_baselines.tuning import TuneSettings, tune
+    from wmr_baselines.tuning import TuneSettings
     from wmr_bench.engine import make_engine
 
     names = list(CLASSICAL) if args.names == "all" else split_names(args.names, "NAMES")
@@ -76,25 +87,32 @@ def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
         every = [TuneSettings(agent=name, trials=args.trials, episodes=args.episodes, env_steps=args.env_steps, lambdas=args.lambdas,
                               objective=args.objective, sampler=args.sampler, seed=args.seed, out=args.out, resume=args.resume,
                               command="wmr " + " ".join(argv)) for name in names]  # fmt: skip
-        engine = make_engine(args.serial, args.ray_address, args.num_cpus)
+        with exclusive(args.out):
+            claim_run_folder(args.out, "wmr " + " ".join(argv))
+            engine = make_engine(args.serial, args.ray_address, args.num_cpus, args.ray)
+            try:
+                _tune_each(every, engine, args.verbose)
+            finally:
+                engine.close()
     except ValueError as error:
         raise UsageError(str(error)) from None
-    try:
-        for settings in every:
-            for document in tune(settings, engine, progress=print if args.verbose else None):
-                result, budget = document["result"], document["card"]["budget"]
-                where = f" -> {document['path']}" if "path" in document else ""
-                print(f"{document['name']} [{document['objective']['formula']}]: best {result['value']:.5g} (tuning IAE "
-                      f"{result['tuning_iae']:.4g}, P_avg {result['tuning_p_avg']:.4g}) vs defaults {result['defaults_value']}; "
-                      f"{budget['trials_completed']} trials, {budget['env_steps_used']} env steps{where}", flush=True)  # fmt: skip
-                if settings.sampler == "grid":
-                    for trial in sorted(document["trials"], key=lambda t: t.value, reverse=settings.objective == "return"):
-                        print(f"  {trial.value:10.4f}  IAE {trial.user_attrs.get('iae', float('nan')):8.4f}  "
-                              f"P_avg {trial.user_attrs.get('p_avg', float('nan')):9.2f}  {trial.params}")  # fmt: skip
-    except ValueError as error:
-        raise UsageError(str(error)) from None
-    finally:
-        engine.close()
+
+
+def _tune_each(every: list, engine: object, verbose: bool) -> None:
+    """Tune each agent's settings on ``engine``, printing each result."""
+    from wmr_baselines.tuning import tune
+
+    for settings in every:
+        for document in tune(settings, engine, progress=print if verbose else None):
+            result, budget = document["result"], document["card"]["budget"]
+            where = f" -> {document['path']}" if "path" in document else ""
+            print(f"{document['name']} [{document['objective']['formula']}]: best {result['value']:.5g} (tuning IAE "
+                  f"{result['tuning_iae']:.4g}, P_avg {result['tuning_p_avg']:.4g}) vs defaults {result['defaults_value']}; "
+                  f"{budget['trials_completed']} trials, {budget['env_steps_used']} env steps{where}", flush=True)  # fmt: skip
+            if settings.sampler == "grid":
+                for trial in sorted(document["trials"], key=lambda t: t.value, reverse=settings.objective == "return"):
+                    print(f"  {trial.value:10.4f}  IAE {trial.user_attrs.get('iae', float('nan')):8.4f}  "
+                          f"P_avg {trial.user_attrs.get('p_avg', float('nan')):9.2f}  {trial.params}")  # fmt: skip
 
 
 def stressor_names(text: str) -> list[str]:
@@ -202,9 +220,12 @@ def main(argv: list[str] | None = None) -> int:
                 tuned=not args.no_tuned,
             )
             if args.ray or args.ray_address:
-                from wmr_bench.engine import RayEngine
+                from wmr_bench.engine import make_engine
 
-                settings.engine = RayEngine(args.ray_address)
+                try:
+                    settings.engine = make_engine(False, args.ray_address, None, args.ray)
+                except ValueError as error:
+                    raise UsageError(str(error)) from None
             try:
                 run_bench(settings)
             finally:
@@ -215,10 +236,13 @@ def main(argv: list[str] | None = None) -> int:
         else:
             from wmr_bench.paper import run_paper
 
-            run_paper(check_output_folder(args.out), plots=not args.no_plots)
-    except UsageError as error:
+            run_paper(check_output_folder(args.out), plots=not args.no_plots, command="wmr " + " ".join(argv))
+    except (UsageError, OutputFolderError) as error:
         print(f"wmr {args.command}: error: {error}", file=sys.stderr)
         return USAGE_ERROR
+    except OSError as error:  # a full disk, a permission refused: the atomic writes left the output folder as it was
+        print(f"wmr {args.command}: error: {environment_failure(error)}; {args.out} left as it was", file=sys.stderr)
+        return ENVIRONMENT_ERROR
     except KeyboardInterrupt:
         print(f"wmr {args.command}: interrupted; {args.out} left as it was", file=sys.stderr)
         return INTERRUPTED

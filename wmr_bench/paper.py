@@ -25,12 +25,13 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from wmr_bench import report
-from wmr_bench.choices import build_agents, tuned_companions
+from wmr_bench.choices import build_agents, check_result_set_folder, tuned_companions
 from wmr_bench.episodes import Condition, Episode, run_condition
 from wmr_bench.ranking import episode_row
 from wmr_gym import ENV_ID, WMRConfig, provenance
-from wmr_gym.atomic import write_text
+from wmr_gym.atomic import replace_directory_atomically, write_text
 from wmr_gym.metrics import average_power_terms
+from wmr_gym.output_manifest import RESULT_SET, exclusive, write_manifest
 
 BSMC_LAWS = {
     "bsmc": "backstepping sliding mode on the flat outputs, measured ground velocity (J. Liu's basic BSMC; wmr_baselines.bsmc)",
@@ -157,11 +158,18 @@ def differences(metrics: dict[str, dict[str, Any]]) -> list[str]:
     return lines
 
 
-def run_paper(out: Path, plots: bool = True, stream: TextIO | None = None) -> dict[str, Any]:
-    """Run, write paper.md, paper.json (and the plots) under ``out``, print the table and the claims."""
+def run_paper(out: Path, plots: bool = True, stream: TextIO | None = None, command: str = "wmr paper") -> dict[str, Any]:
+    """Run, write paper.md, paper.json (and the plots) under ``out`` as one result set (absent, empty or a previous
+    set's folder, replaced whole: :mod:`wmr_gym.output_manifest`), print the table and the claims."""
+    out = Path(out)
+    with exclusive(out):
+        check_result_set_folder(out)
+        return _run_paper(out, plots, stream or sys.stdout, command)
+
+
+def _run_paper(out: Path, plots: bool, stream: TextIO, command: str) -> dict[str, Any]:
     import wmr_baselines.flatness
 
-    stream = stream or sys.stdout
     config = WMRConfig()
     names = [*TABLE_I, SIGN_LAW]
     agents, _ = build_agents([*names, *tuned_companions(names)], dt=config.dt)
@@ -175,7 +183,6 @@ def run_paper(out: Path, plots: bool = True, stream: TextIO | None = None) -> di
     changes = claim_changes(checked, claims(tuned)) if tuned is not None else []
     listed = assumptions(config, wmr_baselines.flatness.V_MIN)
     notes = differences(metrics)
-    figures = write_figures(out, episodes) if plots else []
     document = {
         "schema": 1,
         "env_id": ENV_ID,
@@ -192,8 +199,15 @@ def run_paper(out: Path, plots: bool = True, stream: TextIO | None = None) -> di
         "differences": notes,
         "assumptions": listed,
     }
-    write_text(out / "paper.md", paper_markdown(header, rows, checked, notes, listed, figures, document, tuned_rows, changes))
-    write_text(out / "paper.json", json.dumps(document, indent=1, allow_nan=False) + "\n")
+    figures: list[tuple[str, str]] = []
+
+    def write_set(folder: Path) -> None:
+        figures.extend(write_figures(folder, episodes) if plots else [])
+        write_text(folder / "paper.md", paper_markdown(header, rows, checked, notes, listed, figures, document, tuned_rows, changes))
+        write_text(folder / "paper.json", json.dumps(document, indent=1, allow_nan=False) + "\n")
+        write_manifest(folder, RESULT_SET, command)
+
+    replace_directory_atomically(out, write_set)
     print("Table I (paper section IV) beside our reproduction, paper scenario, one deterministic episode:", file=stream)
     print(report.text_table(header, rows), file=stream)
     print("\nWhere we differ:", file=stream)

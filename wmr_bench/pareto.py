@@ -29,6 +29,7 @@ from wmr_bench.episodes import Condition, run_condition
 from wmr_bench.ranking import PARETO_AXES, episode_row, rank
 from wmr_gym import ENV_ID
 from wmr_gym.atomic import save_figure, write_text
+from wmr_gym.output_manifest import claim_run_folder
 
 SWEPT = "effort_weight"
 
@@ -56,6 +57,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"wmr pareto: error: --episodes must be positive, got {args.episodes}", file=sys.stderr)
         return 2
     try:
+        claim_run_folder(args.out, "wmr pareto " + " ".join(argv))
         models = {f"w={w:g}": train_weight(args, w) for w in dict.fromkeys(args.weights)}
         entries = compare(models, list(range(args.first_seed, args.first_seed + args.episodes)))
     except (UsageError, ValueError) as error:
@@ -90,7 +92,7 @@ def train_weight(args: argparse.Namespace, weight: float) -> Path:
     except (OSError, yaml.YAMLError, KeyError, TypeError) as error:
         raise ValueError(f"--conf-file {args.conf_file}: no readable {ENV_ID} entry ({error})") from None
     entry.setdefault("env_kwargs", {}).setdefault("reward", {})[SWEPT] = weight
-    run.mkdir(parents=True, exist_ok=True)
+    claim_run_folder(run, "wmr pareto", "--out")
     conf = write_text(run / "conf.yml", yaml.safe_dump(document, sort_keys=False))
     command = ["--conf-file", str(conf), "--out", str(run), "--seed", str(args.seed), "--algo", args.algo,
                "--eval-freq", str(args.eval_freq), "--checkpoint-freq", "0", "--no-progress-bar"]  # fmt: skip

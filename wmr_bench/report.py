@@ -25,15 +25,7 @@ TERMINAL_WIDTH = 120
 """Most characters per line of a printed table (:func:`text_table` splits a wider one)."""
 
 
-RESULT_FILES = ("results.json", "results.csv", "report.md")
 """The text files of a result set; its plots are figures of ``wmr_gym.atomic.FIGURE_FORMATS``."""
-
-
-def is_result_file(name: str) -> bool:
-    """Whether a file of this name belongs to a ``wmr bench`` result set (its text files and its figures)."""
-    from wmr_gym.atomic import FIGURE_FORMATS
-
-    return name in RESULT_FILES or name.endswith(tuple(f".{kind}" for kind in FIGURE_FORMATS))
 
 
 def number(value: float) -> str:

@@ -291,10 +291,14 @@ def make_env(**kwargs: Any) -> WMRSlipEnv:
     return WMRSlipEnv(**{"max_episode_steps": None, **kwargs})
 
 
+_FAST_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
+"""Action dtypes whose ``tolist()`` gives Python floats (longdouble's gives numpy scalars: the full check converts it)."""
+
+
 def _checked_action(action: Any) -> tuple[float, float]:
     """(v, omega) as floats; ValueError for a wrong shape or a non-finite entry, TypeError (also a
     ValueError) for entries that are not real numbers (state untouched)."""
-    if type(action) is np.ndarray and action.shape == (2,) and action.dtype.kind == "f":  # the usual case, checked fast
+    if type(action) is np.ndarray and action.shape == (2,) and action.dtype in _FAST_DTYPES:  # the usual case, checked fast
         v, omega = action.tolist()
         if math.isfinite(v) and math.isfinite(omega):
             return v, omega

@@ -101,9 +101,13 @@ def check_choice(name: str, value: Any, choices: Sequence[str]) -> str:
 
 def check_real_array(name: str, value: Any, shape: tuple[int | None, ...]) -> np.ndarray:
     """``value`` as a float64 array of ``shape`` (None: any length) of finite real numbers;
-    ArgumentTypeError for strings, objects, complex or bool entries, ValueError for a wrong shape or
-    a NaN or infinite entry."""
-    array = np.asarray(value) if not isinstance(value, np.ndarray) else value
+    ArgumentTypeError for strings, objects, complex or bool entries and for masked arrays (a masked
+    entry has no value), ValueError for a wrong shape or a NaN or infinite entry. An ndarray subclass is
+    read as the plain array of its values; float16 and float32 convert to float64 exactly, longdouble
+    to the nearest float64 (one beyond float64's range is infinite, so refused)."""
+    if np.ma.isMaskedArray(value):
+        raise ArgumentTypeError(f"{name} must not be a masked array (a masked entry has no value); pass np.ma.filled(...) or a plain array")
+    array = np.asarray(value)  # a plain ndarray: subclasses' arithmetic (np.matrix, ...) is not ours
     if array.dtype.kind not in "iuf":
         raise ArgumentTypeError(f"{name} must hold real numbers, got dtype {array.dtype} ({type(value).__name__})")
     if array.ndim != len(shape) or any(size is not None and size != actual for size, actual in zip(shape, array.shape, strict=True)):

@@ -1,0 +1,170 @@
+"""What a command may write over: only what it can prove it wrote, one writer at a time.
+
+Every output folder a ``wmr`` command writes holds a manifest, ``.wmr-manifest.json``::
+
+    {"format": "wmr-output/1", "kind": "result-set" | "run", "command": "...", "files": {"results.json": "<sha256>", ...}}
+
+- A **result set** (``wmr bench``, ``wmr paper``) is written whole into a new folder, then put in place of the
+  output folder (:func:`wmr_gym.atomic.replace_directory_atomically`); its manifest lists every file with its
+  SHA-256. The folder may be replaced only if it is absent, empty, or holds exactly a previous set: the files
+  its manifest lists, unchanged, and nothing else (:func:`check_replaceable`). A folder of the user's files,
+  a set with a file added or edited, is refused naming that file.
+- A **run folder** (``wmr train``, ``wmr tune``, ``wmr pareto``) grows while the run goes on (logs,
+  checkpoints, studies), so its manifest only marks the folder as a run's (:func:`claim_run_folder`): the
+  command writes into a folder that is absent, empty, or marked so; a folder of other files is refused.
+
+:func:`exclusive` holds an advisory lock (``fcntl.flock``) on ``.<name>.lock`` beside the folder for the whole
+run: a second command on the same folder is refused at once instead of racing the first.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+from wmr_gym.data_files import read_strict_json
+
+MANIFEST = ".wmr-manifest.json"
+FORMAT = "wmr-output/1"
+RESULT_SET, RUN = "result-set", "run"
+
+
+class OutputFolderError(ValueError):
+    """An output folder the command must not write to (the user's files, another run's, locked, a file)."""
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as file:
+        for block in iter(lambda: file.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _entries(folder: Path) -> list[Path]:
+    """Every file, folder and link under ``folder`` (links not followed), sorted."""
+    found = []
+    for root, directories, files in os.walk(folder):
+        for name in (*directories, *files):
+            found.append(Path(root) / name)
+    return sorted(found)
+
+
+def write_manifest(folder: Path, kind: str, command: str) -> Path:
+    """Write ``folder``'s manifest: every file under it (a result set) or none (a run folder), with SHA-256."""
+    files = {}
+    if kind == RESULT_SET:
+        for entry in _entries(folder):
+            if entry.is_file() and not entry.is_symlink() and entry.name != MANIFEST:
+                files[entry.relative_to(folder).as_posix()] = _sha256(entry)
+    document = {"format": FORMAT, "kind": kind, "command": command, "files": files}
+    path = folder / MANIFEST
+    path.write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
+    return path
+
+
+def _manifest(folder: Path, option: str) -> dict | None:
+    path = folder / MANIFEST
+    if not path.is_file() or path.is_symlink():
+        return None
+    try:
+        document = read_strict_json(path, "output manifest")
+    except ValueError as error:
+        raise OutputFolderError(f"{option} {folder}: {error}") from None
+    if not (isinstance(document, dict) and document.get("format") == FORMAT and document.get("kind") in (RESULT_SET, RUN)
+            and isinstance(document.get("files"), dict)):  # fmt: skip
+        raise OutputFolderError(f"{option} {folder}: {path.name} is not a wmr output manifest; refused")
+    return document
+
+
+def _first_foreign(names: list[str]) -> str:
+    return names[0] if len(names) == 1 else f"{names[0]} (and {len(names) - 1} more)"
+
+
+def check_replaceable(folder: Path, option: str = "--out") -> Path:
+    """``folder`` if a new result set may replace it whole: absent, empty, or exactly a previous result set
+    (its manifest's files, unchanged, and nothing else); OutputFolderError naming the first other file."""
+    folder = Path(folder)
+    if folder.is_symlink():
+        raise OutputFolderError(f"{option} {folder} is a symbolic link; give the folder itself")
+    if not folder.exists():
+        return folder
+    if not folder.is_dir():
+        raise OutputFolderError(f"{option} {folder} is a file, not a folder")
+    entries = _entries(folder)
+    if not entries:
+        return folder
+    document = _manifest(folder, option)
+    if document is None or document["kind"] != RESULT_SET:
+        names = [entry.relative_to(folder).as_posix() for entry in entries]
+        raise OutputFolderError(f"{option} {folder} holds {_first_foreign(names)!r}, which no result set of wmr wrote "
+                                f"(no {MANIFEST} lists it); the set replaces the folder whole, so choose an empty or new "
+                                "folder")  # fmt: skip
+    listed = document["files"]
+    for entry in entries:
+        name = entry.relative_to(folder).as_posix()
+        if entry.is_dir() and not entry.is_symlink():
+            if not any(other.startswith(name + "/") for other in listed):
+                raise OutputFolderError(f"{option} {folder} holds the folder {name!r}, which its result set did not write; refused")
+            continue
+        if name == MANIFEST:
+            continue
+        if name not in listed or entry.is_symlink():
+            raise OutputFolderError(f"{option} {folder} holds {name!r}, which its result set's {MANIFEST} does not list; the set "
+                                    "replaces the folder whole, so move the file or choose another folder")  # fmt: skip
+        if _sha256(entry) != listed[name]:
+            raise OutputFolderError(f"{option} {folder}: {name!r} was changed since its result set was written (its SHA-256 "
+                                    f"differs from {MANIFEST}); the set replaces the folder whole, so move the file or choose "
+                                    "another folder")  # fmt: skip
+    return folder
+
+
+def claim_run_folder(folder: Path, command: str, option: str = "--out") -> Path:
+    """``folder``, created if absent and marked as a run's, if it is absent, empty or already a run's;
+    OutputFolderError naming the first other file otherwise."""
+    folder = Path(folder)
+    if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
+        raise OutputFolderError(f"{option} {folder} is a {'symbolic link' if folder.is_symlink() else 'file'}, not a folder")
+    if folder.is_dir():
+        document = _manifest(folder, option)
+        if document is not None and document["kind"] == RUN:
+            return folder
+        entries = _entries(folder)
+        if entries:
+            names = [entry.relative_to(folder).as_posix() for entry in entries]
+            raise OutputFolderError(f"{option} {folder} holds {_first_foreign(names)!r} and is not a wmr run folder (no "
+                                    f"{MANIFEST}); choose an empty or new folder")  # fmt: skip
+    folder.mkdir(parents=True, exist_ok=True)
+    write_manifest(folder, RUN, command)
+    return folder
+
+
+@contextlib.contextmanager
+def exclusive(folder: Path, option: str = "--out") -> Iterator[None]:
+    """Hold the lock of ``folder`` (``.<name>.lock`` beside it) while the block runs; OutputFolderError at once
+    if another process holds it. Where ``fcntl`` does not exist (Windows) the block runs unlocked."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    folder = Path(folder)
+    lock = folder.parent / f".{folder.name}.lock"
+    try:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        descriptor = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as error:
+        raise OutputFolderError(f"{option} {folder}: cannot create its lock file {lock} ({error.strerror})") from None
+    try:
+        try:
+            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise OutputFolderError(f"{option} {folder} is being written by another wmr command right now (lock {lock}); "
+                                    "wait for it or choose another folder") from None  # fmt: skip
+        yield
+    finally:
+        os.close(descriptor)
