@@ -48,17 +48,17 @@ def test_the_old_names_are_not_installed(tmp_path):
 
 
 def test_names_written_before_the_rename_resolve_to_the_installed_packages():
-    from wmr_train.caps import CAPSPPO
+    from wmr_train.action_scaling import RescaledAction
+    from wmr_train.card import ENV_WRAPPERS, known_class
     from wmr_train.hyperparams import _wrappers
     from wmr_train.importing import _zoo_action_scale
-    from wmr_train.model_store import trusted_class
     from wmr_train.shaping import SurvivalBonus
 
     assert current_name("train.shaping.SurvivalBonus") == "wmr_train.shaping.SurvivalBonus"
     assert current_name("baselines.fsmc.FSMC") == "wmr_baselines.fsmc.FSMC"
     assert current_name("stable_baselines3.PPO") == "stable_baselines3.PPO"
     assert current_name("trainer.X") == "trainer.X"
-    assert trusted_class("train.caps.CAPSPPO", "policy class") is CAPSPPO
+    assert known_class("train.action_scaling.RescaledAction", ENV_WRAPPERS, "wrapper") is RescaledAction
     assert _wrappers([{"train.shaping.SurvivalBonus": {"bonus": 1.0}}]) == [(SurvivalBonus, {"bonus": 1.0})]
     old_run = [{"train.action_scaling.RescaledAction": {"max_speed": 2.0}}, "train.shaping.SurvivalBonus"]  # an rl-zoo3 config.yml
     assert _zoo_action_scale(old_run) == _zoo_action_scale([{"wmr_train.action_scaling.RescaledAction": {"max_speed": 2.0}}])

@@ -22,7 +22,7 @@ from wmr_baselines import make_agent
 from wmr_bench.cli import main as wmr
 from wmr_train.agent import SHIPPED_MODEL, LearnedAgent
 from wmr_train.card import ModelFileError
-from wmr_train.model_store import CARD, read_model, sha256
+from wmr_train.model_store import CARD, CARD_DIGEST, digest_line, read_model, sha256
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -35,6 +35,12 @@ class Payload:
 
     def __reduce__(self):
         return (exec, (f"open({str(self.marker)!r}, 'w').write('code ran')",))
+
+
+def write_card(model: Path, card: dict) -> None:
+    """Write ``card`` and its digest, as an attacker who controls the whole directory can."""
+    (model / CARD).write_text(json.dumps(card))
+    (model / CARD_DIGEST).write_text(digest_line(model / CARD))
 
 
 def status(call) -> int:
@@ -68,7 +74,7 @@ def planted_directory(tmp_path: Path, marker: Path) -> Path:
         torch.save({"weights": Payload(marker)}, model / name)
     card = json.loads((model / CARD).read_text())
     card["files"] = {name: sha256(model / name) for name in card["files"]}
-    (model / CARD).write_text(json.dumps(card))
+    write_card(model, card)
     return model
 
 
@@ -88,8 +94,12 @@ def test_no_loading_path_runs_code_from_a_planted_model(tmp_path: Path, marker: 
     zip_file = planted_zip(tmp_path / "model.zip", marker)
     pickle_file = tmp_path / "model_vecnormalize.pkl"
     pickle_file.write_bytes(pickle.dumps(Payload(marker)))
-    with pytest.raises(ModelFileError, match="not a plain tensor file"):
+    with pytest.raises(ModelFileError, match="is not listed in the card's 'files'"):  # the pickles beside the model
         make_agent("ppo", model_path=model)
+    bare = tmp_path / "bare"
+    shutil.copytree(model, bare, ignore=shutil.ignore_patterns("*.pkl", "*.zip"))
+    with pytest.raises(ModelFileError, match="not a plain tensor file"):  # the pickled tensor files
+        make_agent("ppo", model_path=bare)
     for path in (zip_file, pickle_file):
         with pytest.raises(ModelFileError, match="wmr import-model"):
             make_agent("ppo", model_path=path)
@@ -99,8 +109,9 @@ def test_no_loading_path_runs_code_from_a_planted_model(tmp_path: Path, marker: 
         ["bench", "--model", f"x={zip_file}", "--scenarios", "paper", "--no-progress", "--out", str(out)],
         ["train", "--resume", str(model), "--total-steps", "99999999", "--out", str(out), "--no-progress-bar"],
         ["train", "--resume", str(zip_file), "--total-steps", "99999999", "--out", str(out), "--no-progress-bar"],
-        ["import-model", str(zip_file), str(out / "imported")],
         ["import-model", str(model), str(out / "imported")],
+        ["import-model", str(bare), str(out / "imported")],
+        ["import-model", str(zip_file), str(out / "imported")],
     ):
         assert status(lambda argv=argv: wmr(argv)) == 2, argv
         error = capsys.readouterr().err
@@ -116,15 +127,15 @@ def test_a_card_naming_code_outside_the_libraries_is_refused(tmp_path: Path) -> 
     for field, value in (("class", "builtins.eval"), ("class", "os.system"), ("activation_fn", {"class": "subprocess.Popen"})):
         edited = json.loads(json.dumps(card))
         (edited["policy"] if field == "class" else edited["policy"]["arguments"])[field] = value
-        (model / CARD).write_text(json.dumps(edited))
-        with pytest.raises(ModelFileError, match="is not a class of torch, stable-baselines3"):
+        write_card(model, edited)
+        with pytest.raises(ModelFileError, match="is not one of the classes wmr-gym writes"):
             LearnedAgent(model)
     edited = {**card, "algorithm": "Pickled"}
-    (model / CARD).write_text(json.dumps(edited))
+    write_card(model, edited)
     with pytest.raises(ModelFileError, match="algorithm 'Pickled' is not one of"):
         LearnedAgent(model)
     edited = {**card, "files": {**card["files"], "../escape.pt": "0" * 64}}
-    (model / CARD).write_text(json.dumps(edited))
+    write_card(model, edited)
     with pytest.raises(ModelFileError, match="unexpected file"):
         LearnedAgent(model)
 
@@ -265,8 +276,8 @@ def test_the_normalization_file_is_validated(tmp_path: Path) -> None:
     (model / "normalization.json").write_text(json.dumps(statistics))
     card = json.loads((model / CARD).read_text())
     card["files"]["normalization.json"] = sha256(model / "normalization.json")
-    (model / CARD).write_text(json.dumps(card))
-    with pytest.raises(ModelFileError, match="obs_mean and obs_var must be 16 finite numbers"):
+    write_card(model, card)
+    with pytest.raises(ModelFileError, match="field obs_var must be a list of 16 numbers"):
         LearnedAgent(model)
 
 

@@ -410,6 +410,11 @@ def seal_model(source: str | Path, out: str | Path) -> Path:
     _check_files(source, card)
     algorithm_class(card["algorithm"])
     check_card(card, str(source))
+    stored = StoredModel(source, card)  # everything is loaded once (tensors, statistics) before the card is vouched for
+    policy = stored.policy()
+    stored.normalization(int(policy.observation_space.shape[0]))
+    if OPTIMIZER in card["files"]:
+        stored.optimizer_state()
 
     def write(temporary: Path) -> None:
         for name in (CARD, *card["files"]):
