@@ -145,8 +145,9 @@ def claim_run_folder(folder: Path, command: str, option: str = "--out") -> Path:
 
 @contextlib.contextmanager
 def exclusive(folder: Path, option: str = "--out") -> Iterator[None]:
-    """Hold the lock of ``folder`` (``.<name>.lock`` beside it) while the block runs; OutputFolderError at once
-    if another process holds it. Where ``fcntl`` does not exist (Windows) the block runs unlocked."""
+    """Hold the lock of ``folder`` (``.<name>.lock`` beside it, removed on release) while the block runs;
+    OutputFolderError at once if another process holds it. Where ``fcntl`` does not exist (Windows) the block
+    runs unlocked."""
     try:
         import fcntl
     except ImportError:  # pragma: no cover - not POSIX
@@ -154,17 +155,26 @@ def exclusive(folder: Path, option: str = "--out") -> Iterator[None]:
         return
     folder = Path(folder)
     lock = folder.parent / f".{folder.name}.lock"
-    try:
-        folder.parent.mkdir(parents=True, exist_ok=True)
-        descriptor = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
-    except OSError as error:
-        raise OutputFolderError(f"{option} {folder}: cannot create its lock file {lock} ({error.strerror})") from None
-    try:
+    while True:
+        try:
+            folder.parent.mkdir(parents=True, exist_ok=True)
+            descriptor = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as error:
+            raise OutputFolderError(f"{option} {folder}: cannot create its lock file {lock} ({error.strerror})") from None
         try:
             fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
+            os.close(descriptor)
             raise OutputFolderError(f"{option} {folder} is being written by another wmr command right now (lock {lock}); "
                                     "wait for it or choose another folder") from None  # fmt: skip
+        try:
+            if os.fstat(descriptor).st_ino == os.stat(lock).st_ino:
+                break  # the file locked is the one at the path (a releasing holder may have removed it meanwhile)
+        except FileNotFoundError:
+            pass
+        os.close(descriptor)
+    try:
         yield
     finally:
+        lock.unlink(missing_ok=True)
         os.close(descriptor)
