@@ -110,20 +110,20 @@ def read_tuned(path: str | Path) -> TunedGains:
     return check_tuned(document, path)
 
 
-def shipped_names(directory: Path = TUNED_DIR) -> list[str]:
-    """The names of the tuned-gains files in ``directory`` (not yet checked), sorted."""
-    return sorted(path.stem for path in directory.glob("*.json"))
+def shipped_names(directory: Path | None = None) -> list[str]:
+    """The names of the tuned-gains files in ``directory`` (default :data:`TUNED_DIR`; not yet checked), sorted."""
+    return sorted(path.stem for path in (TUNED_DIR if directory is None else directory).glob("*.json"))
 
 
-def tuned_gains(name: str, directory: Path = TUNED_DIR) -> TunedGains:
-    """The tuned-gains file ``<name>.json`` of ``directory``, checked (a file whose stem is not its name is refused);
-    only that file is read, so a broken file refuses its own agent and no other."""
-    tuned = read_tuned(directory / f"{name}.json")
+def tuned_gains(name: str, directory: Path | None = None) -> TunedGains:
+    """The tuned-gains file ``<name>.json`` of ``directory`` (default :data:`TUNED_DIR`), checked (a file whose stem is
+    not its name is refused); only that file is read, so a broken file refuses its own agent and no other."""
+    tuned = read_tuned((TUNED_DIR if directory is None else directory) / f"{name}.json")
     if tuned.name != name:
         raise ValueError(f"tuned-gains file {tuned.path}: field 'name' is {tuned.name!r} but the file is named {name!r}")
     return tuned
 
 
-def tuned_agents(directory: Path = TUNED_DIR) -> dict[str, TunedGains]:
+def tuned_agents(directory: Path | None = None) -> dict[str, TunedGains]:
     """Every tuned-gains file of ``directory``, checked, by name; ValueError naming the first broken file."""
     return {stem: tuned_gains(stem, directory) for stem in shipped_names(directory)}

@@ -231,7 +231,7 @@ def test_a_new_set_replaces_the_old_one_whole(stand_ins, tmp_path):
     assert {"results.csv", "report.md"} <= {path.name for path in out.iterdir()}
     argv = ["bench", "--agents", "standin", "--scenarios", "paper", "--json-only", "--no-progress", "--out", str(out)]
     assert main(argv) == 0
-    assert [path.name for path in out.iterdir()] == ["results.json"]
+    assert sorted(path.name for path in out.iterdir()) == [".wmr-manifest.json", "results.json"]
     assert [path.name for path in tmp_path.iterdir()] == ["results"]
 
 
@@ -246,9 +246,9 @@ def whole_set_seed(out: Path) -> int:
     seed = results["settings"]["seeds"][0]
     names = sorted(path.name for path in out.iterdir())
     if "--json-only" in results["settings"]["command"]:
-        assert names == ["results.json"], names
+        assert names == [".wmr-manifest.json", "results.json"], names
         return seed
-    assert names == ["report.md", "results.csv", "results.json"], names
+    assert names == [".wmr-manifest.json", "report.md", "results.csv", "results.json"], names
     with open(out / "results.csv", newline="") as file:
         assert sorted({row["seed"] for row in csv.DictReader(file)} - {""}) == [str(seed), str(seed + 1)]
     assert f"random scenario: {seed} to {seed + 1}" in (out / "report.md").read_text()
@@ -557,6 +557,9 @@ def test_several_runs_of_one_learned_agent_are_ranked_together_and_per_training_
         shutil.copytree(SHIPPED_MODEL, tmp_path / "seeds" / f"seed_{seed}" / "ppo")
         card = tmp_path / "seeds" / f"seed_{seed}" / "ppo" / "card.json"
         card.write_text(json.dumps({**json.loads(card.read_text()), "seed": seed}))
+        from wmr_train.model_store import CARD_DIGEST, digest_line
+
+        (card.parent / CARD_DIGEST).write_text(digest_line(card))  # the card changed, so its digest
     argv = ["bench", "--agents", "fsmc", "--model", f"ppo={tmp_path / 'seeds'}", "--scenarios", "random", "--episodes", "2",
             "--difficulties", "1", "--json-only", "--no-progress", "--no-tuned", "--out", str(tmp_path / "out")]  # fmt: skip
     assert main(argv) == 0

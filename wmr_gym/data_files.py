@@ -29,8 +29,31 @@ def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     return dict(pairs)
 
 
+class _Constant:
+    """Where ``NaN`` or ``Infinity`` stood, in a second parse that finds its place for the message."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+
 def _refuse_constant(name: str) -> Any:
-    raise ValueError(f"{name} is not a JSON number")
+    raise _NotJSON(name)
+
+
+class _NotJSON(ValueError):
+    pass
+
+
+def _constant_path(document: Any, prefix: str = "") -> tuple[str, str] | None:
+    """(field path, constant) of the first NaN/Infinity of a document parsed with :class:`_Constant` placeholders."""
+    if isinstance(document, _Constant):
+        return prefix or "(top level)", document.name
+    items = document.items() if isinstance(document, dict) else enumerate(document) if isinstance(document, list) else ()
+    for key, value in items:
+        found = _constant_path(value, f"{prefix}[{key}]" if isinstance(key, int) else f"{prefix}.{key}" if prefix else str(key))
+        if found is not None:
+            return found
+    return None
 
 
 def _depth(text: str) -> int:
@@ -66,6 +89,9 @@ def strict_json(text: str, what: str) -> Any:
         return json.loads(text, object_pairs_hook=_unique_keys, parse_constant=_refuse_constant)
     except json.JSONDecodeError as error:
         raise ValueError(f"{what} is not JSON ({error})") from None
+    except _NotJSON as error:
+        path, name = _constant_path(json.loads(text, object_pairs_hook=_unique_keys, parse_constant=_Constant)) or ("?", str(error))
+        raise ValueError(f"{what}: field {path!r} is {name}, which is not a JSON number (nor a finite one)") from None
     except ValueError as error:
         raise ValueError(f"{what}: {error}") from None
 
