@@ -192,6 +192,8 @@ def train(args: argparse.Namespace, command: str) -> Path:
         "git_commit": commit,
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
+    segments = completed_segments(previous.get("segments", []), start_steps)
+    card["segments"] = [*segments, {"command": command, "from_step": start_steps, "to_step": None, "wall_time_s": None}]  # in progress
     formats = ["csv", "tensorboard", *(["stdout"] if args.verbose else [])]
     model.set_logger(configure(str(out / "logs" / f"segment_{start_steps}"), formats))
     callbacks = []
@@ -214,7 +216,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
     card.update({
         "total_steps": int(model.num_timesteps),
         "wall_time_s": round(previous.get("wall_time_s", 0.0) + wall_time, 1),
-        "segments": [*previous.get("segments", []), {"command": command, "from_step": start_steps, "to_step": int(model.num_timesteps),
+        "segments": [*segments, {"command": command, "from_step": start_steps, "to_step": int(model.num_timesteps),
                                                       "wall_time_s": round(wall_time, 1)}],
     })  # fmt: skip
     save_model(model, out / LAST, {**card, "model_steps": int(model.num_timesteps)})
@@ -226,6 +228,14 @@ def train(args: argparse.Namespace, command: str) -> Path:
     replace_directory_atomically(out / SELECTED, lambda temporary: shutil.copytree(out / selected, temporary, dirs_exist_ok=True))
     print(f"wmr train: {model.num_timesteps} steps in {wall_time:.0f} s; selected {selected} -> {out / SELECTED}")
     return out / SELECTED
+
+
+def completed_segments(segments: list[dict[str, Any]], resumed_at: int) -> list[dict[str, Any]]:
+    """A resumed model's segments: a checkpoint's card ends with its segment in progress (``to_step`` None), which
+    was killed; it ran up to the step the model resumes at, so the card keeps every segment's command."""
+    if segments and segments[-1].get("to_step") is None:
+        return [*segments[:-1], {**segments[-1], "to_step": int(resumed_at), "interrupted": True}]
+    return list(segments)
 
 
 def make_env(kind: str, n_envs: int, seed: int, params: hyperparams.Hyperparameters) -> VecEnv:

@@ -82,7 +82,7 @@ def _manifest(folder: Path, option: str) -> dict | None:
 
 
 def _first_foreign(names: list[str]) -> str:
-    return names[0] if len(names) == 1 else f"{names[0]} (and {len(names) - 1} more)"
+    return repr(names[0]) if len(names) == 1 else f"{names[0]!r} (and {len(names) - 1} more)"
 
 
 def check_replaceable(folder: Path, option: str = "--out") -> Path:
@@ -99,9 +99,12 @@ def check_replaceable(folder: Path, option: str = "--out") -> Path:
     if not entries:
         return folder
     document = _manifest(folder, option)
-    if document is None or document["kind"] != RESULT_SET:
+    if document is not None and document["kind"] == RUN:
+        raise OutputFolderError(f"{option} {folder} is the run folder of `{str(document.get('command'))[:80]}`, not a result set; "
+                                "choose an empty or new folder")  # fmt: skip
+    if document is None:
         names = [entry.relative_to(folder).as_posix() for entry in entries]
-        raise OutputFolderError(f"{option} {folder} holds {_first_foreign(names)!r}, which no result set of wmr wrote "
+        raise OutputFolderError(f"{option} {folder} holds {_first_foreign(names)}, which no result set of wmr wrote "
                                 f"(no {MANIFEST} lists it); the set replaces the folder whole, so choose an empty or new "
                                 "folder")  # fmt: skip
     listed = document["files"]
@@ -136,7 +139,7 @@ def claim_run_folder(folder: Path, command: str, option: str = "--out") -> Path:
         entries = _entries(folder)
         if entries:
             names = [entry.relative_to(folder).as_posix() for entry in entries]
-            raise OutputFolderError(f"{option} {folder} holds {_first_foreign(names)!r} and is not a wmr run folder (no "
+            raise OutputFolderError(f"{option} {folder} holds {_first_foreign(names)} and is not a wmr run folder (no "
                                     f"{MANIFEST}); choose an empty or new folder")  # fmt: skip
     folder.mkdir(parents=True, exist_ok=True)
     write_manifest(folder, RUN, command)
