@@ -631,3 +631,19 @@ def test_bench_runs_on_the_realistic_env_when_asked(stand_ins, tmp_path):
     alone = single_env_episode(StandIn(), 100_000, **REALISTIC_STRESSORS)
     assert row["iae"] == pytest.approx(alone["iae"], rel=1e-6)
     assert row["iae"] != pytest.approx(single_env_episode(StandIn(), 100_000)["iae"], rel=1e-3)
+
+
+def test_a_broken_tuned_file_drops_only_its_own_companion(tmp_path, monkeypatch, capsys):
+    from wmr_baselines.tuned import TUNED_DIR
+
+    tuned = tmp_path / "tuned"
+    tuned.mkdir()
+    for path in TUNED_DIR.glob("*.json"):
+        (tuned / path.name).write_bytes(path.read_bytes())
+    (tuned / "fsmc-tuned.json").write_text("[" * 50 + "]" * 50)
+    monkeypatch.setattr("wmr_baselines.tuned.TUNED_DIR", tuned)
+    argv = ["bench", "--scenarios", "paper", "--json-only", "--no-progress", "--out", str(tmp_path / "out")]
+    assert main(argv) == 0
+    results = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert "fsmc-tuned" not in results["settings"]["agents"] and {"fsmc", "fbtc-tuned", "stsmc-tuned"} <= set(results["settings"]["agents"])
+    assert any("fsmc-tuned.json is nested deeper than" in note for note in results["skipped"])

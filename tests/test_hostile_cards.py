@@ -257,8 +257,34 @@ def test_links_missing_unlisted_duplicate_and_deep_cards_are_refused(tmp_path: P
     (model / CARD).write_text(json.dumps({**card, "policy": "x"}))
     seal(model)
     cases['"policy": "x"'] = model
+    model = copy_model(tmp_path, "nan-weights")  # would act NaN at the first step
+    import torch
+
+    weights = torch.load(model / "policy.pt", weights_only=True)
+    next(tensor for tensor in weights.values() if tensor.is_floating_point())[0] = float("nan")
+    torch.save(weights, model / "policy.pt")
+    edited = copy.deepcopy(card)
+    edited["files"]["policy.pt"] = sha256(model / "policy.pt")
+    (model / CARD).write_text(json.dumps(edited))
+    seal(model)
+    cases["NaN weights"] = model
     for case, model in cases.items():
         assert attempt(model, reference, marker_module) == "refused", case
+
+
+def test_a_residual_whose_base_is_itself_is_refused_in_one_line(tmp_path: Path) -> None:
+    from wmr_train.agent import RESIDUAL_STSMC_MODEL
+    from wmr_train.card import fingerprint
+
+    model = tmp_path / "residual"
+    shutil.copytree(RESIDUAL_STSMC_MODEL, model)
+    card = json.loads((model / CARD).read_text())
+    card["action_map"]["base"] = "residual-stsmc"
+    card["fingerprint"] = fingerprint(card["env_kwargs"], card["action_map"])
+    (model / CARD).write_text(json.dumps(card))
+    seal(model)
+    with pytest.raises(ValueError, match="residual base must be a classical agent, not the learned agent 'residual-stsmc'"):
+        LearnedAgent(model, expected_action_map={"kind": "residual"})
 
 
 def test_the_hostile_card_counts(capsys) -> None:

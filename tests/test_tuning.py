@@ -191,3 +191,18 @@ def test_every_classical_agent_ships_gains_tuned_with_one_budget():
     episodes = {shipped[tuned_name(name)].document["card"]["seeds"]["count"] for name in CLASSICAL}
     assert len(budgets) == 1 and len(episodes) == 1
     assert set(shipped_names()) == set(shipped) and TUNED_DIR.name == "tuned"
+
+
+def test_one_broken_tuned_file_refuses_only_its_own_agent(tmp_path, monkeypatch):
+    for path in TUNED_DIR.glob("*.json"):
+        (tmp_path / path.name).write_bytes(path.read_bytes())
+    (tmp_path / "fsmc-tuned.json").write_text('{"format": "wmr-tuned-gains", "format": "x"}')
+    monkeypatch.setattr("wmr_baselines.tuned.TUNED_DIR", tmp_path)
+    with pytest.raises(ValueError, match="fsmc-tuned.json: key 'format' appears twice"):
+        make_agent("fsmc-tuned")
+    assert make_agent("fbtc-tuned").eps_xc == json.loads((TUNED_DIR / "fbtc-tuned.json").read_text())["gains"]["eps_xc"]
+
+
+def test_the_return_objective_refuses_lambdas():
+    with pytest.raises(ValueError, match="the return objective has no lambda"):
+        TuneSettings(agent="fbtc", objective="return", lambdas=(0.1,))

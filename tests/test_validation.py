@@ -89,3 +89,47 @@ def test_check_real_array_refuses_other_dtypes_shapes_and_non_finite_entries():
         check_real_array("a", [1.0, 2.0, 3.0], (None, 2))
     with pytest.raises(ValueError, match=r"a must be finite; got NaN or inf \(rows \[1\]\)"):
         check_real_array("a", [[0.0, 0.0], [0.0, math.inf]], (2, 2))
+
+
+class _Tagged(np.ndarray):
+    """An ndarray subclass whose arithmetic is not numpy's: read as the plain array of its values."""
+
+    def __add__(self, other):
+        return np.full(self.shape, np.nan)
+
+
+@pytest.mark.parametrize(("action", "expected"), [
+    (np.ma.array([np.nan, 1.0], mask=[True, False]), "masked array"),
+    (np.ma.array([0.5, 1.0]), "masked array"),
+    (np.array([0.5, 1.0], dtype=object), "must hold real numbers"),
+    (np.array([0.5, 1.0], dtype=np.complex128), "must hold real numbers"),
+    (np.array([np.finfo(np.longdouble).max, 1.0], dtype=np.longdouble), "must be finite"),
+    (np.array([[0.5, 1.0]]).view(np.matrix), "shape"),
+])  # fmt: skip
+def test_numpy_corners_are_refused_by_the_env_never_nan(action, expected):
+    import gymnasium as gym
+
+    import wmr_gym  # noqa: F401 - registers the env
+
+    env = gym.make("WMRSlip-v0").unwrapped
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=expected):
+        env.step(action)
+
+
+def test_numpy_corners_convert_exactly_to_the_plain_float_action():
+    import gymnasium as gym
+
+    import wmr_gym  # noqa: F401 - registers the env
+
+    def first_step(action):
+        env = gym.make("WMRSlip-v0").unwrapped
+        env.reset(seed=0)
+        return env.step(action)[:2]
+
+    observation, reward = first_step(np.array([0.5, 1.25]))
+    for action in (np.array([0.5, 1.25], dtype=np.longdouble), np.array([0.5, 1.25], dtype=np.float16),
+                   np.array([0.5, 1.25]).view(_Tagged), np.longdouble(0.5) * np.ones(2) + np.array([0.0, 0.75])):  # fmt: skip
+        converted, converted_reward = first_step(action)
+        assert np.array_equal(converted, observation) and converted_reward == reward and np.isfinite(converted).all()
+    assert check_real_array("a", np.array([1, 2], dtype=np.longdouble), (2,)).dtype == np.float64

@@ -274,8 +274,13 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
     stream = stream or sys.stdout
     started = time.perf_counter()
     agents, skipped = build_agents(settings.agents, dt=WMRConfig().dt, models=settings.models)
-    tuned = tuned_companions(list(agents)) if settings.tuned and settings.agents is None else []
-    agents.update(build_agents(tuned, dt=WMRConfig().dt)[0])
+    tuned = []
+    for name in tuned_companions(list(agents)) if settings.tuned and settings.agents is None else []:
+        try:  # a broken tuned-gains file drops its own companion, said in a note, and no other agent
+            agents.update(build_agents([name], dt=WMRConfig().dt)[0])
+            tuned.append(name)
+        except UsageError as error:
+            skipped.append(str(error))
     learned = [name for name in agents if name in LEARNED or name in settings.models]
     runs, identity = flatten_runs(agents, learned)
     if "torch" in sys.modules:  # the ppo agent: its small MLP is ~50x faster single-threaded on a shared 2-core machine
