@@ -19,7 +19,7 @@ from wmr_train.action_scaling import RescaledAction, action_scale
 from wmr_train.agent import LearnedAgent, shipped_model_available
 from wmr_train.card import ModelFileError, fingerprint
 from wmr_train.cli import main
-from wmr_train.model_store import CARD, read_model, sha256
+from wmr_train.model_store import CARD, CARD_DIGEST, digest_line, read_model, sha256
 
 STEPS = 2048
 FAST = ["--n-envs", "8", "--eval-freq", "1024", "--eval-episodes", "2", "--checkpoint-freq", "1024", "--no-progress-bar"]
@@ -41,14 +41,16 @@ def copy_model(run: Path, directory: Path) -> Path:
 def edit_card(model: Path, **fields) -> None:
     card = json.loads((model / CARD).read_text())
     (model / CARD).write_text(json.dumps({**card, **fields}))
+    (model / CARD_DIGEST).write_text(digest_line(model / CARD))
 
 
 def test_training_writes_model_directories_with_hashed_files(run: Path) -> None:
     for name in ("ppo", "best_model", "last_model"):
         files = sorted(p.name for p in (run / name).iterdir())
-        assert files == ["card.json", "normalization.json", "optimizer.pt", "policy.pt"], name
+        assert files == ["card.json", "card.sha256", "normalization.json", "optimizer.pt", "policy.pt"], name
         card = json.loads((run / name / CARD).read_text())
-        assert card["files"] == {f: sha256(run / name / f) for f in files if f != CARD}
+        assert card["files"] == {f: sha256(run / name / f) for f in files if f not in (CARD, CARD_DIGEST)}
+        assert (run / name / CARD_DIGEST).read_text() == f"{sha256(run / name / CARD)}  card.json\n"
     card = json.loads((run / "ppo" / CARD).read_text())
     assert card["command"].startswith("wmr train --total-steps 2048")
     assert card["seed"] == 0 and card["total_steps"] == STEPS and card["wall_time_s"] > 0
@@ -128,6 +130,9 @@ def test_missing_changed_or_corrupt_files_give_a_clear_error(run: Path, tmp_path
     with pytest.raises(ModelFileError, match="normalization.json is missing"):
         LearnedAgent(model_path=model)
     (model / CARD).write_text("{not json")
+    with pytest.raises(ModelFileError, match="card.json does not match the SHA-256 in .*card.sha256"):
+        LearnedAgent(model_path=model)
+    (model / CARD_DIGEST).write_text(digest_line(model / CARD))
     with pytest.raises(ModelFileError, match="card .* is unreadable"):
         LearnedAgent(model_path=model)
     (model / CARD).unlink()
@@ -279,3 +284,37 @@ def test_training_on_the_env_normalized_actions_equals_the_rescaling_wrapper(run
     entry[wmr_gym.ENV_ID]["env_wrapper"].insert(0, {"wmr_train.action_scaling.RescaledAction": {}})
     conf.write_text(yaml.safe_dump(entry))
     assert main(["--conf-file", str(conf), "--total-steps", "256", "--out", str(tmp_path / "twice"), *FAST]) == 2  # rescaled twice
+
+
+def test_a_run_resumed_from_a_killed_segments_checkpoint_keeps_that_segment(run: Path, tmp_path: Path) -> None:
+    out = tmp_path / "resumed"
+    shutil.copytree(run, out)
+    checkpoint = out / "checkpoints" / "ppo_1024_steps"
+    assert read_model(checkpoint).card["segments"][-1]["to_step"] is None  # in progress when the checkpoint was written
+    assert main(["--total-steps", str(STEPS), "--out", str(out), "--resume", str(checkpoint), *FAST]) == 0
+    segments = json.loads((out / "last_model" / CARD).read_text())["segments"]
+    assert [(s["from_step"], s["to_step"], s.get("interrupted", False)) for s in segments] == [(0, 1024, True), (1024, STEPS, False)]
+    assert segments[0]["command"].startswith("wmr train --total-steps 2048") and "--resume" in segments[1]["command"]
+
+
+@pytest.mark.parametrize(("argv", "message", "status"), [
+    (["--device", "bogus"], "--device 'bogus' is not a device torch can use here", 2),
+    (["--threads", "100000"], "--threads must be at most 256", 2),
+    (["--seeds", "0-100000000"], "--seeds names more than 1000 seeds", 2),
+    (["--n-envs", "100000"], "--n-envs at most 1024", 2),
+    (["--out", "x" * 300], "File name too long", 2),
+])  # fmt: skip
+def test_bad_training_options_fail_in_one_line(tmp_path: Path, capsys, argv: list[str], message: str, status: int) -> None:
+    argv = ["--total-steps", "256", "--out", str(tmp_path / "run"), *argv]
+    if "x" * 300 in argv:
+        argv[argv.index("x" * 300)] = str(tmp_path / ("x" * 300))
+    assert main(argv) == status
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and message in error, error
+
+
+def test_an_out_that_is_a_file_is_refused_and_kept(tmp_path: Path, capsys) -> None:
+    passwd = tmp_path / "passwd"
+    passwd.write_text("root:x:0:0")
+    assert main(["--total-steps", "256", "--out", str(passwd)]) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err and passwd.read_text() == "root:x:0:0"
