@@ -20,7 +20,7 @@ parallel trials) over each gain's log-uniform range [default / 10, default x 10]
 is None, derived from others, are not searched), or ``grid`` (:data:`GRIDS`: every combination is
 enqueued as a trial, so ``trials`` is the grid's size).
 
-Trials run on an engine (:mod:`wmr_bench.engine`: local or remote Ray, or this process), as many at
+Trials run on an engine (:mod:`wmr_bench.engine`: local processes, local or remote Ray, or this process), as many at
 a time as it has slots; the study lives in an Optuna journal file, so ``resume=True`` continues a
 killed study: finished trials are kept, a trial that was running is marked failed and its gains are
 asked again. The result is a tuned-gains file per lambda (:mod:`wmr_baselines.tuned`) with its card.
@@ -266,7 +266,7 @@ def run_study(study: Any, space: dict[str, Any], evaluate: Callable[[dict[str, f
               on_trial: Callable[[Any], None] | None = None) -> StudyRun:  # fmt: skip
     """Ask, evaluate on ``engine`` and tell until ``trials`` trials of ``study`` are complete.
 
-    :param evaluate: gains -> dict with the objective's ``value`` (and figures kept as user attributes); picklable for Ray.
+    :param evaluate: gains -> dict with the objective's ``value`` (and figures kept as user attributes); picklable for the engine's workers.
     :param env_steps: stop asking once the next trial (``steps_per_trial``) would pass this many env steps in all.
     :param first: gains to evaluate first in a new study (the defaults).
     A trial left running by a killed run is marked failed (listed in the study's user attribute ``interrupted``) and its

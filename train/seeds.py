@@ -1,11 +1,13 @@
-"""``wmr train --seeds 0-4``: one training run per seed, in parallel as Ray tasks, each its own run directory.
+"""``wmr train --seeds 0-4``: one training run per seed, in parallel local processes, each its own run directory.
 
 Seed s trains exactly as ``wmr train --seed s --out OUT/seed_s`` would (the same code, so the run
 directory holds ``ppo/``, ``best_model/``, ``last_model/``, ``checkpoints/``, logs, and each model's
 card records that single-seed command: rerunning it rebuilds the seed's model). The seeds run as
-Ray tasks of one CPU each (:mod:`wmr_bench.engine`): a local Ray instance sized to the machine by
-default, ``--num-cpus`` of it, an existing cluster with ``--ray-address``, or one after the other
-in this process with ``--serial``. ``OUT/seeds.json`` lists the seeds, their run directories and
+tasks of one CPU each (:mod:`wmr_bench.engine`): a pool of local processes sized to the machine by
+default, ``--num-cpus`` of them, a local Ray instance with ``--ray``, an existing cluster with
+``--ray-address``, or one after the other in this process with ``--serial``. OUT must be new, empty or
+a run folder of wmr (:func:`wmr_gym.output_manifest.claim_run_folder`), and at most
+:data:`MAX_SEEDS` seeds are trained at once. ``OUT/seeds.json`` lists the seeds, their run directories and
 what happened to each.
 
 ``--resume DIR`` continues the killed multi-seed run in DIR (its ``--out``): a seed whose selected model ``ppo/`` has reached
@@ -83,7 +85,7 @@ def seed_state(run: Path, total_steps: int) -> tuple[str, Path | None]:
 
 
 def train_one(argv: list[str]) -> dict[str, Any]:
-    """One seed's ``wmr train`` (a Ray task); its exit status and wall time."""
+    """One seed's ``wmr train`` (an engine task); its exit status and wall time."""
     from wmr_train.cli import main
 
     began = time.perf_counter()

@@ -160,9 +160,10 @@ def parser() -> Parser:
         "where the paper is silent, the check of its qualitative claims, and Fig. 2-3 style plots."))  # fmt: skip
     paper.add_argument("--out", type=Path, default=Path("results-paper"), help="output folder (default: %(default)s)")
     paper.add_argument("--no-plots", action="store_true", help="write no PNG plots")
-    tune = commands.add_parser("tune", help="tune classical agents' gains with Optuna on training seeds (Ray)", description=(
+    tune = commands.add_parser("tune", help="tune classical agents' gains with Optuna on training seeds", description=(
         "Search a classical agent's gains with Optuna (TPE) on the random scenario's training robots (seeded from 1000), "
-        "for mean IAE or, with --lambdas, mean IAE + lambda P_avg per lambda (a tuned front); trials run as Ray tasks. "
+        "for mean IAE or, with --lambdas, mean IAE + lambda P_avg per lambda (a tuned front); trials run in local processes "
+        "(on Ray with --ray or --ray-address). "
         "Writes OUT/AGENT/AGENT-tuned[-lamL].json with its card (budget, seeds, objective, command, versions, env "
         "fingerprint); copy them into baselines/tuned/ to ship them."))  # fmt: skip
     tune.add_argument("names", help="comma-separated classical agents, or 'all' (every classical agent of wmr_baselines.AGENTS)")
