@@ -122,14 +122,15 @@ def test_numpy_corners_convert_exactly_to_the_plain_float_action():
 
     import wmr_gym  # noqa: F401 - registers the env
 
-    def first_step(action):
-        env = gym.make("WMRSlip-v0").unwrapped
+    def first_step(action, **kwargs):
+        env = gym.make("WMRSlip-v0", **kwargs).unwrapped
         env.reset(seed=0)
         return env.step(action)[:2]
 
-    observation, reward = first_step(np.array([0.5, 1.25]))
-    for action in (np.array([0.5, 1.25], dtype=np.longdouble), np.array([0.5, 1.25], dtype=np.float16),
-                   np.array([0.5, 1.25]).view(_Tagged), np.longdouble(0.5) * np.ones(2) + np.array([0.0, 0.75])):  # fmt: skip
-        converted, converted_reward = first_step(action)
-        assert np.array_equal(converted, observation) and converted_reward == reward and np.isfinite(converted).all()
+    for kwargs in ({}, {"latency": 1}, {"actuator_lag": 0.05}):  # the stressors' queues took longdouble scalars to numerics.py
+        observation, reward = first_step(np.array([0.5, 1.25]), **kwargs)
+        for action in (np.array([0.5, 1.25], dtype=np.longdouble), np.array([0.5, 1.25], dtype=np.float16),
+                       np.array([0.5, 1.25]).view(_Tagged), np.longdouble(0.5) * np.ones(2) + np.array([0.0, 0.75])):  # fmt: skip
+            converted, converted_reward = first_step(action, **kwargs)
+            assert np.array_equal(converted, observation) and converted_reward == reward and np.isfinite(converted).all()
     assert check_real_array("a", np.array([1, 2], dtype=np.longdouble), (2,)).dtype == np.float64
