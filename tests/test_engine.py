@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from wmr_bench import engine as engines
 from wmr_bench.cli import main
-from wmr_bench.engine import CONNECT_TIMEOUT_S, ProcessPoolEngine, SerialEngine, check_address, make_engine
 
 
 def listening_inodes() -> set[str]:
@@ -46,15 +46,15 @@ def worker_listens() -> bool:
 
 
 def test_the_default_engine_is_a_local_process_pool_without_ray_or_a_listening_socket() -> None:
-    engine = make_engine(False, None, 2)
+    engine = engines.make_engine(False, None, 2)
     try:
-        assert isinstance(engine, ProcessPoolEngine) and engine.describe() == {"engine": "process pool", "cpus": 2}
+        assert isinstance(engine, engines.ProcessPoolEngine) and engine.describe() == {"engine": "process pool", "cpus": 2}
         assert [future.result() for future in [engine.submit(worker_listens) for _ in range(4)]] == [False] * 4
         assert engine.submit(pow, 2, 10).result() == 1024
     finally:
         engine.close()
     assert "ray" not in sys.modules
-    assert isinstance(make_engine(True, None), SerialEngine)
+    assert isinstance(engines.make_engine(True, None), engines.SerialEngine)
 
 
 def test_tune_and_train_seeds_do_not_start_ray_unasked(tmp_path: Path) -> None:
@@ -80,20 +80,20 @@ def test_bad_engine_and_tune_options_fail_in_one_line(tmp_path: Path, capsys, ar
     assert main(["tune", "fbtc", "--trials", "1", "--episodes", "1", "--out", str(tmp_path / "t"), *argv]) == 2
     error = capsys.readouterr().err
     assert error.count("\n") == 1 and message in error, error
-    assert time.perf_counter() - started < CONNECT_TIMEOUT_S + 20
+    assert time.perf_counter() - started < engines.CONNECT_TIMEOUT_S + 20
 
 
 def test_an_address_that_does_not_answer_times_out(monkeypatch) -> None:
     import socket
 
     def silent(address, timeout):
-        assert timeout == CONNECT_TIMEOUT_S  # the timeout is passed on, so the call cannot hang
+        assert timeout == engines.CONNECT_TIMEOUT_S  # the timeout is passed on, so the call cannot hang
         raise TimeoutError
 
     monkeypatch.setattr(socket, "create_connection", silent)
     with pytest.raises(ValueError, match="cannot connect within 5 s \\(no answer\\)"):
-        check_address("10.255.255.1:6379")
-    assert check_address("auto") == "auto"
+        engines.check_address("10.255.255.1:6379")
+    assert engines.check_address("auto") == "auto"
 
 
 def test_bench_ray_address_is_checked_before_any_episode(tmp_path: Path, capsys) -> None:

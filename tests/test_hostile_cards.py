@@ -21,13 +21,19 @@ import numpy as np
 import pytest
 
 from wmr_train.agent import SHIPPED_MODEL, LearnedAgent
-from wmr_train.model_store import CARD, CARD_DIGEST, NORMALIZATION, digest_line, sha256
+from wmr_train.model_store import CARD, NORMALIZATION, sha256
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = {"wmr_gym": ROOT / "wmr_gym", "wmr_bench": ROOT / "wmr_bench", "wmr_baselines": ROOT / "baselines", "wmr_train": ROOT / "train"}
 CLASS_SLOTS = (("class",), ("arguments", "activation_fn", "class"), ("arguments", "optimizer_class", "class"),
                ("arguments", "features_extractor_class", "class"))  # fmt: skip
 OUTCOMES = {"tried": 0, "refused": 0, "identical": 0, "code executed": 0}
+CARD_DIGEST = "card.sha256"
+"""The card's digest beside it (sha256sum format), written here as any tool would."""
+
+
+def digest_line(card: Path) -> str:
+    return f"{sha256(card)}  card.json\n"
 
 
 def project_names() -> list[str]:

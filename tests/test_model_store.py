@@ -22,9 +22,15 @@ from wmr_baselines import make_agent
 from wmr_bench.cli import main as wmr
 from wmr_train.agent import SHIPPED_MODEL, LearnedAgent
 from wmr_train.card import ModelFileError
-from wmr_train.model_store import CARD, CARD_DIGEST, digest_line, read_model, sha256
+from wmr_train.model_store import CARD, read_model, sha256
 
 ROOT = Path(__file__).resolve().parents[1]
+CARD_DIGEST = "card.sha256"
+"""The card's digest beside it (sha256sum format), written here as any tool would."""
+
+
+def digest_line(card: Path) -> str:
+    return f"{sha256(card)}  card.json\n"
 
 
 class Payload:

@@ -19,10 +19,16 @@ from wmr_train.action_scaling import RescaledAction, action_scale
 from wmr_train.agent import LearnedAgent, shipped_model_available
 from wmr_train.card import ModelFileError, fingerprint
 from wmr_train.cli import main
-from wmr_train.model_store import CARD, CARD_DIGEST, digest_line, read_model, sha256
+from wmr_train.model_store import CARD, read_model, sha256
 
 STEPS = 2048
 FAST = ["--n-envs", "8", "--eval-freq", "1024", "--eval-episodes", "2", "--checkpoint-freq", "1024", "--no-progress-bar"]
+CARD_DIGEST = "card.sha256"
+"""The card's digest beside it (sha256sum format), written here as any tool would."""
+
+
+def digest_line(card: Path) -> str:
+    return f"{sha256(card)}  card.json\n"
 
 
 @pytest.fixture(scope="module")
