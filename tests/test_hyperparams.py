@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from wmr_train import hyperparams
-from wmr_train.hyperparams import interpret, literal
+from wmr_train.hyperparams import interpret
 
 ROOT = Path(__file__).resolve().parents[1]
 ENTRY = {"n_timesteps": 1000, "normalize": True}
@@ -111,6 +111,8 @@ def test_literals_dicts_and_activations_parse_as_rl_zoo3_evaluates_them() -> Non
     """rl-zoo3 ``eval``s these strings with ``nn`` in scope; the parser gives the same values for every string of the
     shipped YAML files (and the usual forms), so the files stay rl-zoo3's format."""
     from torch import nn
+
+    from wmr_train.hyperparams import literal
 
     shipped = []
     for path in sorted((ROOT / "train").glob("*.yml")):
