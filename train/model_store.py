@@ -33,7 +33,6 @@ an interrupted save leaves the previous model whole.
 
 from __future__ import annotations
 
-import hashlib
 import importlib
 import json
 import math
@@ -46,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from wmr_gym.atomic import replace_directory_atomically
-from wmr_gym.data_files import plain_files, strict_json
+from wmr_gym.data_files import plain_files, sha256, strict_json
 from wmr_gym.observation import OBS_DIM
 from wmr_train.card import ARGUMENT_CLASSES, POLICIES, ModelFileError, check_card, known_class
 
@@ -65,14 +64,6 @@ ALGORITHMS = {
 _NOT_STORED = ("lr_schedule",)
 """Policy constructor arguments that are functions: a constant schedule replaces them on loading
 (the optimizer's learning rate is set by the algorithm at every update)."""
-
-
-def sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as file:
-        for block in iter(lambda: file.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def digest_line(card_file: Path) -> str:

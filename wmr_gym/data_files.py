@@ -11,6 +11,7 @@ manifests (:mod:`wmr_gym.output_manifest`) are read through here.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 from typing import Any
@@ -110,6 +111,15 @@ def read_strict_json(path: str | Path, what: str) -> Any:
     except (OSError, UnicodeDecodeError) as error:
         raise ValueError(f"{what} {path} is unreadable ({error})") from None
     return strict_json(text, f"{what} {path}")
+
+
+def sha256(path: str | Path) -> str:
+    """The SHA-256 of a file's bytes, hex."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as file:
+        for block in iter(lambda: file.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
 
 
 def plain_files(directory: Path, what: str) -> list[str]:

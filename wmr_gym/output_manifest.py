@@ -20,13 +20,12 @@ run: a second command on the same folder is refused at once instead of racing th
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import json
 import os
 from collections.abc import Iterator
 from pathlib import Path
 
-from wmr_gym.data_files import read_strict_json
+from wmr_gym.data_files import read_strict_json, sha256
 
 MANIFEST = ".wmr-manifest.json"
 FORMAT = "wmr-output/1"
@@ -35,14 +34,6 @@ RESULT_SET, RUN = "result-set", "run"
 
 class OutputFolderError(ValueError):
     """An output folder the command must not write to (the user's files, another run's, locked, a file)."""
-
-
-def _sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as file:
-        for block in iter(lambda: file.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def _entries(folder: Path) -> list[Path]:
@@ -60,7 +51,7 @@ def write_manifest(folder: Path, kind: str, command: str) -> Path:
     if kind == RESULT_SET:
         for entry in _entries(folder):
             if entry.is_file() and not entry.is_symlink() and entry.name != MANIFEST:
-                files[entry.relative_to(folder).as_posix()] = _sha256(entry)
+                files[entry.relative_to(folder).as_posix()] = sha256(entry)
     document = {"format": FORMAT, "kind": kind, "command": command, "files": files}
     path = folder / MANIFEST
     path.write_text(json.dumps(document, indent=1) + "\n", encoding="utf-8")
@@ -119,7 +110,7 @@ def check_replaceable(folder: Path, option: str = "--out") -> Path:
         if name not in listed or entry.is_symlink():
             raise OutputFolderError(f"{option} {folder} holds {name!r}, which its result set's {MANIFEST} does not list; the set "
                                     "replaces the folder whole, so move the file or choose another folder")  # fmt: skip
-        if _sha256(entry) != listed[name]:
+        if sha256(entry) != listed[name]:
             raise OutputFolderError(f"{option} {folder}: {name!r} was changed since its result set was written (its SHA-256 "
                                     f"differs from {MANIFEST}); the set replaces the folder whole, so move the file or choose "
                                     "another folder")  # fmt: skip
