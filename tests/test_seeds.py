@@ -48,7 +48,8 @@ def test_two_seeds_train_apart_and_a_resumed_run_skips_the_finished_one(tmp_path
     assert main(["--seeds", "0-1", "--serial", "--resume", str(out), *TINY]) == 0
     assert (out / "seed_0" / "ppo" / CARD).stat().st_mtime_ns == finished  # not retrained
     resumed = read_model(out / "seed_1" / "ppo").card
-    (segment,) = resumed["segments"]
+    killed, segment = resumed["segments"]  # the killed segment is kept, up to its checkpoint, with its command
+    assert (killed["from_step"], killed["to_step"], killed["interrupted"]) == (0, 256, True) and "--seed 1" in killed["command"]
     assert segment["from_step"] == 256 and segment["to_step"] >= 512  # continued from the checkpoint (whole rollouts)
     summary = json.loads((out / SUMMARY).read_text())
     assert {seed: run["state"] for seed, run in summary["runs"].items()} == {"0": "done", "1": "checkpoint"}
