@@ -20,7 +20,7 @@ parallel trials) over each gain's log-uniform range [default / 10, default x 10]
 is None, derived from others, are not searched), or ``grid`` (:data:`GRIDS`: every combination is
 enqueued as a trial, so ``trials`` is the grid's size).
 
-Trials run on an engine (:mod:`wmr_bench.engine`: local or remote Ray, or this process), as many at
+Trials run on an engine (:mod:`wmr_bench.engine`: local processes, local or remote Ray, or this process), as many at
 a time as it has slots; the study lives in an Optuna journal file, so ``resume=True`` continues a
 killed study: finished trials are kept, a trial that was running is marked failed and its gains are
 asked again. The result is a tuned-gains file per lambda (:mod:`wmr_baselines.tuned`) with its card.
@@ -231,6 +231,10 @@ def evaluate_gains(gains: dict[str, float], *, agent: str, episodes: int, object
             "diverged": int(run.terminated.sum()), "env_steps": run.env_steps}  # fmt: skip
 
 
+MAX_TRIALS, MAX_EPISODES = 100_000, 4096
+"""Caps on ``--trials`` and ``--episodes`` (robots per trial)."""
+
+
 class Engine(Protocol):
     """What the tuner needs of an engine (:mod:`wmr_bench.engine`): ``slots`` trials at a time, and
     ``submit(function, *args)`` returning a :class:`concurrent.futures.Future`."""
@@ -280,7 +284,7 @@ def run_study(study: Any, space: dict[str, Any], evaluate: Callable[[dict[str, f
               on_trial: Callable[[Any], None] | None = None) -> StudyRun:  # fmt: skip
     """Ask, evaluate on ``engine`` and tell until ``trials`` trials of ``study`` are complete.
 
-    :param evaluate: gains -> dict with the objective's ``value`` (and figures kept as user attributes); picklable for Ray.
+    :param evaluate: gains -> dict with the objective's ``value`` (and figures kept as user attributes); picklable for the engine's workers.
     :param env_steps: stop asking once the next trial (``steps_per_trial``) would pass this many env steps in all.
     :param first: gains to evaluate first in a new study (the defaults).
     A trial left running by a killed run is marked failed (listed in the study's user attribute ``interrupted``) and its
@@ -352,8 +356,10 @@ class TuneSettings:
                 raise ValueError("sampler 'grid': your own law has no grid; use tpe")
         elif self.agent not in CLASSICAL:
             raise ValueError(f"agent must be a classical agent ({', '.join(CLASSICAL)}), got {self.agent!r}")
-        self.trials = check_integer("trials", self.trials, 1)
-        self.episodes = check_integer("episodes", self.episodes, 1)
+        self.trials = check_integer("trials", self.trials, 1, MAX_TRIALS)
+        self.episodes = check_integer("episodes", self.episodes, 1, MAX_EPISODES)
+        if self.objective == "return" and any(float(lam) != 0.0 for lam in self.lambdas):
+            raise ValueError("--lambdas weighs P_avg in the iae objective; the return objective has no lambda (drop --lambdas)")
         if self.env_steps is not None:
             self.env_steps = check_integer("env_steps", self.env_steps, 1)
         check_choice("sampler", self.sampler, SAMPLERS)

@@ -229,3 +229,18 @@ def test_wmr_tune_tunes_the_keyword_gains_of_your_own_law_from_a_file(tmp_path, 
     assert "no module 'nosuch_module_abc'" in capsys.readouterr().err
     assert main(["tune", "fsmcc", "--serial", "--out", str(out)]) == 2
     assert "did you mean 'fsmc'?" in capsys.readouterr().err
+
+
+def test_one_broken_tuned_file_refuses_only_its_own_agent(tmp_path, monkeypatch):
+    for path in TUNED_DIR.glob("*.json"):
+        (tmp_path / path.name).write_bytes(path.read_bytes())
+    (tmp_path / "fsmc-tuned.json").write_text('{"format": "wmr-tuned-gains", "format": "x"}')
+    monkeypatch.setattr("wmr_baselines.tuned.TUNED_DIR", tmp_path)
+    with pytest.raises(ValueError, match="fsmc-tuned.json: key 'format' appears twice"):
+        make_agent("fsmc-tuned")
+    assert make_agent("fbtc-tuned").eps_xc == json.loads((TUNED_DIR / "fbtc-tuned.json").read_text())["gains"]["eps_xc"]
+
+
+def test_the_return_objective_refuses_lambdas():
+    with pytest.raises(ValueError, match="the return objective has no lambda"):
+        TuneSettings(agent="fbtc", objective="return", lambdas=(0.1,))

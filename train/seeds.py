@@ -1,11 +1,13 @@
-"""``wmr train --seeds 0-4``: one training run per seed, in parallel as Ray tasks, each its own run directory.
+"""``wmr train --seeds 0-4``: one training run per seed, in parallel local processes, each its own run directory.
 
 Seed s trains exactly as ``wmr train --seed s --out OUT/seed_s`` would (the same code, so the run
 directory holds ``ppo/``, ``best_model/``, ``last_model/``, ``checkpoints/``, logs, and each model's
 card records that single-seed command: rerunning it rebuilds the seed's model). The seeds run as
-Ray tasks of one CPU each (:mod:`wmr_bench.engine`): a local Ray instance sized to the machine by
-default, ``--num-cpus`` of it, an existing cluster with ``--ray-address``, or one after the other
-in this process with ``--serial``. ``OUT/seeds.json`` lists the seeds, their run directories and
+tasks of one CPU each (:mod:`wmr_bench.engine`): a pool of local processes sized to the machine by
+default, ``--num-cpus`` of them, a local Ray instance with ``--ray``, an existing cluster with
+``--ray-address``, or one after the other in this process with ``--serial``. OUT must be new, empty or
+a run folder of wmr (:func:`wmr_gym.output_manifest.claim_run_folder`), and at most
+:data:`MAX_SEEDS` seeds are trained at once. ``OUT/seeds.json`` lists the seeds, their run directories and
 what happened to each.
 
 ``--resume DIR`` continues the killed multi-seed run in DIR (its ``--out``): a seed whose selected model ``ppo/`` has reached
@@ -26,12 +28,15 @@ from pathlib import Path
 from typing import Any
 
 from wmr_gym.atomic import write_text
+from wmr_gym.output_manifest import claim_run_folder
 from wmr_train import hyperparams
 
 SUMMARY = "seeds.json"
 _CHECKPOINT = re.compile(r"^ppo_(\d+)_steps$")
 ENGINE_OPTIONS = ("--seeds", "--out", "--resume", "--ray-address", "--num-cpus")
-"""Options of a multi-seed run that are not passed on to each seed's run (``--serial`` is a flag, dropped too)."""
+"""Options of a multi-seed run that are not passed on to each seed's run (``--serial``, ``--ray``: flags, dropped too)."""
+MAX_SEEDS = 1000
+"""Most seeds of one ``--seeds``."""
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -40,7 +45,9 @@ def parse_seeds(text: str) -> list[int]:
     for part in (piece.strip() for piece in str(text).split(",")):
         match = re.fullmatch(r"(\d+)(?:-(\d+))?", part)
         if match is None or (match[2] is not None and int(match[2]) < int(match[1])):
-            raise ValueError(f"--seeds must be non-negative integers and ranges like 0-4 or 0,2,7, got {text!r}")
+            raise ValueError(f"--seeds must be non-negative integers and ranges like 0-4 or 0,2,7, got {text[:80]!r}")
+        if len(seeds) + int(match[2] or match[1]) - int(match[1]) + 1 > MAX_SEEDS:
+            raise ValueError(f"--seeds names more than {MAX_SEEDS} seeds, got {text[:80]!r}")
         seeds += range(int(match[1]), int(match[2] or match[1]) + 1)
     return list(dict.fromkeys(seeds))
 
@@ -56,7 +63,7 @@ def seed_argv(argv: list[str], seed: int, out: Path) -> list[str]:
         if name in (*ENGINE_OPTIONS, "--seed"):
             skip = "=" not in argument
             continue
-        if name == "--serial":
+        if name in ("--serial", "--ray"):
             continue
         kept.append(argument)
     return [*kept, "--seed", str(seed), "--out", str(out / f"seed_{seed}")]
@@ -78,7 +85,7 @@ def seed_state(run: Path, total_steps: int) -> tuple[str, Path | None]:
 
 
 def train_one(argv: list[str]) -> dict[str, Any]:
-    """One seed's ``wmr train`` (a Ray task); its exit status and wall time."""
+    """One seed's ``wmr train`` (an engine task); its exit status and wall time."""
     from wmr_train.cli import main
 
     began = time.perf_counter()
@@ -107,7 +114,8 @@ def train_seeds(args: argparse.Namespace, argv: list[str]) -> int:
         if state == "checkpoint":
             command += ["--resume", str(checkpoint)]
         plan[seed] = {"run": str(run), "state": state, "argv": command}
-    engine = make_engine(args.serial, args.ray_address, args.num_cpus)
+    claim_run_folder(out, "wmr train " + " ".join(argv))
+    engine = make_engine(args.serial, args.ray_address, args.num_cpus, args.ray)
     try:
         futures = {seed: engine.submit(train_one, entry["argv"]) for seed, entry in plan.items() if entry["state"] != "done"}
         for seed, entry in plan.items():

@@ -5,8 +5,10 @@ Your own agents come in by ``wmr bench --agent NAME=module:attr`` and ``wmr tune
 
 Exit status: 0 on success, 2 on bad input (an unknown agent or scenario, ``ppo`` without a model,
 a model that is not a stored model directory, an ``--agent`` that does not load, build or act, a malformed
-option, an output folder that is a file, under a file or not writable, difficulties outside [0, 10], more than ``MAX_EPISODES`` episodes),
-with a one-line message, all checked before the first episode; 130 on Ctrl-C (SIGINT), with a
+option, an output folder that is a file, under a file, not writable, holding files no wmr result set wrote,
+or locked by another run, difficulties outside [0, 10], more than ``MAX_EPISODES`` episodes), with a
+one-line message, all checked before the first episode; 1 when the environment fails the run (a full
+disk, a permission refused), with a one-line message, the output folder left as it was; 130 on Ctrl-C (SIGINT), with a
 one-line message, the output folder left as it was.
 """
 
@@ -29,7 +31,9 @@ from wmr_bench.bench import (
     run_bench,
 )
 from wmr_bench.choices import DEFAULT_SCENARIOS, UsageError, check_output_folder, check_scenarios, model_option, split_names
+from wmr_gym.output_manifest import OutputFolderError, claim_run_folder, exclusive
 
+ENVIRONMENT_ERROR = 1
 USAGE_ERROR = 2
 INTERRUPTED = 130
 
@@ -44,6 +48,12 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str):
         self.exit(USAGE_ERROR, f"{self.prog}: error: {message}\n")
+
+
+def environment_failure(error: OSError) -> str:
+    """One line for an OSError: its cause (``No space left on device``) and the file."""
+    where = f" ({error.filename})" if error.filename else ""
+    return f"{error.strerror or type(error).__name__}{where}"
 
 
 def non_negative_numbers(text: str) -> list[float]:
@@ -64,16 +74,17 @@ def lambdas(text: str) -> list[float]:
     return levels
 
 
-def add_engine_arguments(command: argparse.ArgumentParser, default: str = "local Ray") -> None:
-    """--ray-address, --num-cpus, --serial: where the work runs (:mod:`wmr_bench.engine`)."""
-    command.add_argument("--ray-address", help=f"an existing Ray cluster, HOST:PORT or 'auto' (default: {default})")
-    command.add_argument("--num-cpus", type=int, help="CPUs of a local Ray instance (default: every CPU)")
-    command.add_argument("--serial", action="store_true", help="run in this process, without Ray")
+def add_engine_arguments(command: argparse.ArgumentParser) -> None:
+    """--ray, --ray-address, --num-cpus, --serial: where the work runs (:mod:`wmr_bench.engine`)."""
+    command.add_argument("--ray", action="store_true", help="run on a local Ray instance (default: a pool of local processes)")
+    command.add_argument("--ray-address", help="run on an existing Ray cluster, HOST:PORT or 'auto'")
+    command.add_argument("--num-cpus", type=int, help="local worker processes, or CPUs of a local Ray instance (default: every CPU)")
+    command.add_argument("--serial", action="store_true", help="run in this process")
 
 
 def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
     from wmr_baselines import CLASSICAL
-    from wmr_baselines.tuning import TuneSettings, tune
+    from wmr_baselines.tuning import TuneSettings
     from wmr_bench import agent_spec
     from wmr_bench.engine import make_engine
 
@@ -96,26 +107,33 @@ def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
                               command="wmr " + " ".join(argv), law=laws.get(name)) for name in names]  # fmt: skip
         for settings in every:
             settings.space()  # a law without a gain to search is refused before any engine starts
-        engine = make_engine(args.serial, args.ray_address, args.num_cpus)
+        with exclusive(args.out):
+            claim_run_folder(args.out, "wmr " + " ".join(argv))
+            engine = make_engine(args.serial, args.ray_address, args.num_cpus, args.ray)
+            try:
+                agent_spec.ship_by_value(laws.values(), engine)
+                _tune_each(every, engine, args.verbose)
+            finally:
+                engine.close()
     except (ValueError, TypeError) as error:
         raise UsageError(str(error)) from None
-    agent_spec.ship_by_value(laws.values(), engine)
-    try:
-        for settings in every:
-            for document in tune(settings, engine, progress=print if args.verbose else None):
-                result, budget = document["result"], document["card"]["budget"]
-                where = f" -> {document['path']}" if "path" in document else ""
-                print(f"{document['name']} [{document['objective']['formula']}]: best {result['value']:.5g} (tuning IAE "
-                      f"{result['tuning_iae']:.4g}, P_avg {result['tuning_p_avg']:.4g}) vs defaults {result['defaults_value']}; "
-                      f"{budget['trials_completed']} trials, {budget['env_steps_used']} env steps{where}", flush=True)  # fmt: skip
-                if settings.sampler == "grid":
-                    for trial in sorted(document["trials"], key=lambda t: t.value, reverse=settings.objective == "return"):
-                        print(f"  {trial.value:10.4f}  IAE {trial.user_attrs.get('iae', float('nan')):8.4f}  "
-                              f"P_avg {trial.user_attrs.get('p_avg', float('nan')):9.2f}  {trial.params}")  # fmt: skip
-    except ValueError as error:
-        raise UsageError(str(error)) from None
-    finally:
-        engine.close()
+
+
+def _tune_each(every: list, engine: object, verbose: bool) -> None:
+    """Tune each agent's settings on ``engine``, printing each result."""
+    from wmr_baselines.tuning import tune
+
+    for settings in every:
+        for document in tune(settings, engine, progress=print if verbose else None):
+            result, budget = document["result"], document["card"]["budget"]
+            where = f" -> {document['path']}" if "path" in document else ""
+            print(f"{document['name']} [{document['objective']['formula']}]: best {result['value']:.5g} (tuning IAE "
+                  f"{result['tuning_iae']:.4g}, P_avg {result['tuning_p_avg']:.4g}) vs defaults {result['defaults_value']}; "
+                  f"{budget['trials_completed']} trials, {budget['env_steps_used']} env steps{where}", flush=True)  # fmt: skip
+            if settings.sampler == "grid":
+                for trial in sorted(document["trials"], key=lambda t: t.value, reverse=settings.objective == "return"):
+                    print(f"  {trial.value:10.4f}  IAE {trial.user_attrs.get('iae', float('nan')):8.4f}  "
+                          f"P_avg {trial.user_attrs.get('p_avg', float('nan')):9.2f}  {trial.params}")  # fmt: skip
 
 
 def unique_agents(pairs: list[tuple[str, str]]) -> dict[str, str]:
@@ -178,9 +196,10 @@ def parser() -> Parser:
         "where the paper is silent, the check of its qualitative claims, and Fig. 2-3 style plots."))  # fmt: skip
     paper.add_argument("--out", type=Path, default=Path("results-paper"), help="output folder (default: %(default)s)")
     paper.add_argument("--no-plots", action="store_true", help="write no PNG plots")
-    tune = commands.add_parser("tune", help="tune classical agents' gains with Optuna on training seeds (Ray)", description=(
+    tune = commands.add_parser("tune", help="tune classical agents' gains with Optuna on training seeds", description=(
         "Search a classical agent's gains with Optuna (TPE) on the random scenario's training robots (seeded from 1000), "
-        "for mean IAE or, with --lambdas, mean IAE + lambda P_avg per lambda (a tuned front); trials run as Ray tasks. "
+        "for mean IAE or, with --lambdas, mean IAE + lambda P_avg per lambda (a tuned front); trials run in local processes "
+        "(on Ray with --ray or --ray-address). "
         "Writes OUT/AGENT/AGENT-tuned[-lamL].json with its card (budget, seeds, objective, command, versions, env "
         "fingerprint); copy them into baselines/tuned/ to ship them."))  # fmt: skip
     tune.add_argument("names", help="comma-separated classical agents, or 'all' (every classical agent of wmr_baselines.AGENTS), "
@@ -253,9 +272,12 @@ def main(argv: list[str] | None = None) -> int:
             )
             if args.ray or args.ray_address:
                 from wmr_bench.agent_spec import ship_by_value
-                from wmr_bench.engine import RayEngine
+                from wmr_bench.engine import make_engine
 
-                settings.engine = RayEngine(args.ray_address)
+                try:
+                    settings.engine = make_engine(False, args.ray_address, None, args.ray)
+                except ValueError as error:
+                    raise UsageError(str(error)) from None
                 ship_by_value(settings.user_agents.values(), settings.engine)
             try:
                 run_bench(settings)
@@ -267,10 +289,13 @@ def main(argv: list[str] | None = None) -> int:
         else:
             from wmr_bench.paper import run_paper
 
-            run_paper(check_output_folder(args.out), plots=not args.no_plots)
-    except UsageError as error:
+            run_paper(check_output_folder(args.out), plots=not args.no_plots, command="wmr " + " ".join(argv))
+    except (UsageError, OutputFolderError) as error:
         print(f"wmr {args.command}: error: {error}", file=sys.stderr)
         return USAGE_ERROR
+    except OSError as error:  # a full disk, a permission refused: the atomic writes left the output folder as it was
+        print(f"wmr {args.command}: error: {environment_failure(error)}; {args.out} left as it was", file=sys.stderr)
+        return ENVIRONMENT_ERROR
     except KeyboardInterrupt:
         print(f"wmr {args.command}: interrupted; {args.out} left as it was", file=sys.stderr)
         return INTERRUPTED

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import shlex
 import sys
 from collections.abc import Sequence
 from datetime import datetime, timezone
@@ -115,13 +116,14 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None, stream: TextIO | None = None) -> int:
     from wmr_bench import report
     from wmr_gym.atomic import replace_directory_atomically, write_text
+    from wmr_gym.output_manifest import RESULT_SET, OutputFolderError, exclusive, write_manifest
 
     stream = stream or sys.stdout
     args = parser().parse_args(sys.argv[1:] if argv is None else argv)
     paths = [str(Path(name) / "results.json") if Path(name).is_dir() else name for name in args.files]
     try:
         if args.out is not None:
-            check_result_set_folder(args.out, report.is_result_file)
+            check_result_set_folder(args.out)
         merged = merge([(path, read(path)) for path in paths])
     except UsageError as error:
         print(f"wmr compare: error: {error}", file=sys.stderr)
@@ -134,7 +136,14 @@ def main(argv: list[str] | None = None, stream: TextIO | None = None) -> int:
         def write_set(folder: Path) -> None:
             write_text(folder / "results.csv", report.episodes_csv(merged["episodes"]))
             write_text(folder / "results.json", json.dumps(merged, indent=1, allow_nan=False) + "\n")
+            write_manifest(folder, RESULT_SET, "wmr compare " + shlex.join(sys.argv[1:] if argv is None else argv))
 
-        replace_directory_atomically(args.out, write_set)
+        try:
+            with exclusive(args.out):
+                check_result_set_folder(args.out)  # the user may have added a file meanwhile
+                replace_directory_atomically(args.out, write_set)
+        except (UsageError, OutputFolderError) as error:
+            print(f"wmr compare: error: {error}", file=sys.stderr)
+            return 2
         print(f"\nwrote results.json and results.csv to {args.out}/", file=stream)
     return 0
