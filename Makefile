@@ -1,5 +1,6 @@
-# Two commands from a fresh clone: `make bench` (the main job) and `make test`.
-# Both create .venv and install the project into it. TORCH_SPEC picks the torch wheel installed
+# Two commands from a fresh clone: `make bench` (the main job) and `make test`; `make docs` builds the site.
+# Each creates .venv and installs what it needs into it: `bench` the runtime (the project's dependencies),
+# `test` adds the dev extra, `docs` the docs extra (one stamp file per set, so none reinstalls another). TORCH_SPEC picks the torch wheel installed
 # first: the default is the CPU build that lies on this project's machines; elsewhere use e.g.
 # `make test TORCH_SPEC="torch --index-url https://download.pytorch.org/whl/cpu"` or your own.
 PYTHON ?= python3
@@ -7,17 +8,23 @@ VENV ?= .venv
 TORCH_SPEC ?= torch==2.13.0
 PY := $(VENV)/bin/python
 
-.PHONY: install test bench paper train lint clean mutate
+.PHONY: install install-dev install-docs test docs results bench paper train lint clean mutate
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet $(TORCH_SPEC)
-	$(PY) -m pip install --quiet -e ".[dev]"
+	$(PY) -m pip install --quiet -e .
+	touch $@
+
+$(VENV)/.installed-%: $(VENV)/.installed
+	$(PY) -m pip install --quiet -e ".[$*]"
 	touch $@
 
 install: $(VENV)/.installed
+install-dev: $(VENV)/.installed-dev
+install-docs: $(VENV)/.installed-docs
 
-lint: install
+lint: install-dev
 	$(PY) -m ruff check .
 
 # Line and branch coverage of the four packages ([tool.coverage] in pyproject.toml), printed, no threshold.
@@ -26,6 +33,18 @@ test: lint
 
 bench: install
 	$(VENV)/bin/wmr bench
+
+# The documentation site (mkdocs.yml; docs_dir docs/) into site/; --strict: every warning, a broken link included, fails.
+docs: install-docs
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
+
+# The result files under docs/results/ and the site's tables generated from them (docs/development.md, "The results on
+# this site"). Long (minutes): run it when a change moves the results, and commit the files with the change.
+results: install
+	$(VENV)/bin/wmr bench --stressors all --out docs/results/bench
+	$(VENV)/bin/wmr bench --env WMRSlipRealistic-v0 --scenarios random --difficulties 1 --out docs/results/realistic
+	$(VENV)/bin/wmr paper --out docs/results/paper
+	$(PY) -m wmr_bench.published
 
 paper: install
 	$(VENV)/bin/wmr paper
@@ -36,7 +55,7 @@ train: install
 # Mutation testing (README, "Development"): too long for CI. A fresh mutmut run over the modules of
 # [tool.mutmut] in pyproject.toml, then mutation/report.md. baselines/ is imported as wmr_baselines and
 # mutmut names modules by path, hence the symlink for the run and the report (mutmut show); one BLAS/torch thread per worker.
-mutate: install
+mutate: install-dev
 	$(PY) -m pip install --quiet -e ".[dev,mutation]"
 	rm -rf mutants && mkdir mutants && date +%s > mutants/started
 	ln -sfn baselines wmr_baselines
@@ -44,4 +63,4 @@ mutate: install
 	  status=$$?; rm -f wmr_baselines; exit $$status
 
 clean:
-	rm -rf $(VENV) results results-paper .pytest_cache mutants
+	rm -rf $(VENV) results results-paper .pytest_cache mutants site

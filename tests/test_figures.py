@@ -11,7 +11,7 @@ from matplotlib.patches import Rectangle
 
 from wmr_bench import curves, pareto, plots, report
 from wmr_bench.episodes import Series
-from wmr_bench.styles import OTHER_PALETTE, REGISTERED_PALETTE, agent_order, agent_style, agent_styles
+from wmr_bench.styles import OTHER_PALETTE, REGISTERED_PALETTE, agent_order, agent_style, agent_styles, shade
 from wmr_gym.atomic import FIGURE_FORMATS, save_figure
 
 
@@ -36,11 +36,19 @@ def test_the_order_is_the_registry_s_with_tuned_variants_after_their_agent_then_
     assert agent_order(reversed(mixed)) == agent_order(mixed)
 
 
-def test_a_style_depends_on_the_name_alone_and_tuned_variants_share_their_agent_s_colour():
+def test_a_style_depends_on_the_name_alone_and_tuned_variants_take_a_distinct_shade_of_their_agent_s_colour():
     assert agent_styles(["fsmc", "kanayama"])["fsmc"] == agent_styles(["fsmc"])["fsmc"] == agent_style("fsmc")
     assert agent_style("fsmc").colour == REGISTERED_PALETTE[1]  # its place in wmr_baselines.AGENTS
-    for variant in ("fsmc-tuned", "fsmc-tuned-lam0.01"):
-        assert agent_style(variant).colour == agent_style("fsmc").colour and not agent_style(variant).filled
+    assert shade("#ff8000", "#000000", 0.5) == "#804000" and shade("#000000", "#ffffff", 0.25) == "#404040"
+    base = [int(agent_style("fsmc").colour[i : i + 2], 16) for i in (1, 3, 5)]
+    for variant, darker in (("fsmc-tuned", True), ("fsmc-tuned-lam0.01", False)):
+        style = agent_style(variant)
+        assert not style.filled and style.colour != agent_style("fsmc").colour
+        channels = [int(style.colour[i : i + 2], 16) for i in (1, 3, 5)]
+        assert all((c <= b) if darker else (c >= b) for c, b in zip(channels, base, strict=True))  # a shade of the same hue
+    all_names = [f"{name}{suffix}" for name in ("fbtc", "fsmc", "fsmc-sign", "bsmc", "bsmc-kinematic", "kanayama", "stsmc")
+                 for suffix in ("", "-tuned", "-tuned-lam0.01")]  # fmt: skip
+    assert len({agent_style(name).colour for name in all_names}) == len(all_names)  # every agent and twin its own colour
     assert len({agent_style(name).linestyle for name in ("fsmc", "fsmc-tuned", "fsmc-tuned-lam0.01")}) == 3
     mine = agent_style("mine")
     assert mine.colour == OTHER_PALETTE[zlib.crc32(b"mine") % len(OTHER_PALETTE)] and mine.colour not in REGISTERED_PALETTE
@@ -93,24 +101,46 @@ def legend_outside(figure, legend) -> bool:
     return all(not box.overlaps(axes.get_window_extent()) for axes in figure.axes)
 
 
-def test_the_xy_plot_holds_every_path_beside_every_agent_s_error_with_the_legend_outside(tmp_path, drawn):
+def test_the_xy_plot_holds_every_path_at_three_scales_beside_every_agent_s_error_with_the_legend_outside(tmp_path, drawn):
     t = 0.01 * np.arange(1001)
     reference = np.column_stack((np.cos(t), np.sin(t)))
-    good = reference + 1e-3  # under the reference at full scale
+    good = {"fsmc": reference + 1e-3, "stsmc": reference - 2e-3, "bsmc": reference + 3e-3}  # under the reference at full scale
     away = reference + np.column_stack((0.5 * t, 0.8 * t))  # drifts 8 m off by the end
     diverged = (reference + np.column_stack((t, -t)))[:300]  # stopped early
-    plots.xy_paths({"fsmc": series(good, reference), "bsmc-kinematic": series(away, reference), "fbtc": series(diverged, reference)},
-                   "paths", tmp_path / "xy.png")  # fmt: skip
+    paths = {**good, "bsmc-kinematic": away, "fbtc": diverged}
+    plots.xy_paths({name: series(path, reference) for name, path in paths.items()}, "paths", tmp_path / "xy.png")
     figure = drawn[0]
-    whole, error = figure.axes[:2]
+    whole, near, close, error = figure.axes[:4]
     (x0, x1), (y0, y1) = whole.get_xlim(), whole.get_ylim()
-    for path in (good, away, diverged, reference):
+    for path in (*paths.values(), reference):
         assert x0 <= path[:, 0].min() and path[:, 0].max() <= x1 and y0 <= path[:, 1].min() and path[:, 1].max() <= y1
+    (x0, x1), (y0, y1) = near.get_xlim(), near.get_ylim()  # the reference's extent, not the 8 m excursion's
+    assert -1.2 < x0 < -1.0 and 1.0 < x1 < 1.2 and -1.2 < y0 < -1.0 and 1.0 < y1 < 1.2
+    (x0, x1), (y0, y1) = close.get_xlim(), close.get_ylim()  # the better half's ends, at their millimetre scale
+    half = plots.close_up_half_width([np.hypot(*(path[-1] - reference[-1])) for path in paths.values()])
+    assert x1 - x0 == pytest.approx(2 * half) and half < 0.01
+    for name, path in paths.items():
+        inside = x0 <= path[-1, 0] <= x1 and y0 <= path[-1, 1] <= y1
+        assert inside == (name in good), name
     errors = {line.get_label(): line.get_ydata() for line in error.lines}
     assert errors["fsmc"] == pytest.approx(np.hypot(1e-3, 1e-3)) and error.get_yscale() == "log"
     assert len(errors["fbtc"]) == 300
     assert legend_outside(figure, error.get_legend())
-    assert [text.get_text() for text in error.get_legend().get_texts()] == ["fbtc", "fsmc", "bsmc-kinematic", "reference"]
+    assert [text.get_text() for text in error.get_legend().get_texts()] == ["fbtc", "fsmc", "bsmc", "bsmc-kinematic", "stsmc", "reference"]
+
+
+def test_the_control_signals_are_small_multiples_of_at_most_eight_agents(tmp_path, drawn):
+    t = 0.01 * np.arange(101)
+    reference = np.column_stack((np.cos(t), np.sin(t)))
+    laws = ["fbtc", "fsmc", "fsmc-sign", "bsmc", "bsmc-kinematic", "kanayama", "stsmc", "ppo", "residual-stsmc"]
+    names = [*laws, "fsmc-tuned", "stsmc-tuned"]
+    every = {name: series(reference, reference) for name in names}
+    plots.control_signals(every, "signals", tmp_path / "signals.png")
+    titles = [axes.get_title(loc="left") for axes in drawn[0].axes if axes.get_title(loc="left")]
+    assert titles == laws[:8]  # the laws without their twins, in the one order, eight at most
+    plots.control_signals(every, "signals", tmp_path / "chosen.png", chosen=["stsmc-tuned", "fsmc", "stsmc", "absent"])
+    titles = [axes.get_title(loc="left") for axes in drawn[1].axes if axes.get_title(loc="left")]
+    assert titles == ["fsmc", "stsmc", "stsmc-tuned"] and len(drawn[1].axes) == 6
 
 
 def test_line_figures_keep_their_legend_outside_the_axes(tmp_path, drawn):

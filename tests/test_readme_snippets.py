@@ -1,4 +1,5 @@
-"""README snippet policy: every fenced ```python block of README.md runs as written, imports included.
+"""Snippet policy: every fenced ```python block of README.md and of the docs pages (docs/*.md) runs as written,
+imports included.
 
 Each block runs alone in a fresh interpreter in an empty folder (so it can rely on nothing of the
 checkout's working directory and writes nothing into it). A block that is not meant to run is
@@ -14,30 +15,39 @@ from pathlib import Path
 
 import pytest
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+PAGES = [README, *sorted((ROOT / "docs").glob("*.md"))]
+"""The README and every page of the documentation site (docs/results/ holds generated tables, no code)."""
 FENCE = re.compile(r"^```(?P<language>[^\s`]*)[^\n]*\n(?P<body>.*?)^```[ \t]*$", re.MULTILINE | re.DOTALL)
 NOT_RUN = ("text", "shell", "console", "bash", "yaml", "json", "bibtex")
 """Fence languages that are shown, not run."""
 TIMEOUT_S = 180  # a snippet takes seconds; the margin is for a loaded 2-core machine
 
 
-def fenced_blocks() -> list[tuple[int, str, str]]:
-    """(line number, language, code) of every fenced block of the README."""
-    text = README.read_text()
+def fenced_blocks(page: Path) -> list[tuple[int, str, str]]:
+    """(line number, language, code) of every fenced block of ``page``."""
+    text = page.read_text()
     return [(text.count("\n", 0, m.start()) + 1, m["language"], m["body"]) for m in FENCE.finditer(text)]
 
 
-PYTHON_BLOCKS = [(line, code) for line, language, code in fenced_blocks() if language == "python"]
+def where(page: Path, line: int) -> str:
+    return f"{page.relative_to(ROOT)}:{line}"
 
 
-def test_every_fence_names_a_language_and_the_readme_has_python_snippets():
-    unnamed = [(line, language) for line, language, _ in fenced_blocks() if language not in ("python", *NOT_RUN)]
-    assert not unnamed, f"README fences at lines {unnamed}: use ```python (run by this test) or one of {NOT_RUN}"
-    assert len(PYTHON_BLOCKS) >= 3
+PYTHON_BLOCKS = [(where(page, line), code) for page in PAGES for line, language, code in fenced_blocks(page) if language == "python"]
 
 
-@pytest.mark.parametrize(("line", "code"), PYTHON_BLOCKS, ids=[f"README.md:{line}" for line, _ in PYTHON_BLOCKS])
-def test_python_snippet_runs_as_written(line, code, tmp_path):
+def test_every_fence_names_a_language_and_the_pages_have_python_snippets():
+    unnamed = [(where(page, line), language) for page in PAGES for line, language, _ in fenced_blocks(page)
+               if language not in ("python", *NOT_RUN)]  # fmt: skip
+    assert not unnamed, f"fences {unnamed}: use ```python (run by this test) or one of {NOT_RUN}"
+    assert sum(1 for place, _ in PYTHON_BLOCKS if place.startswith("README.md")) >= 2
+    assert sum(1 for place, _ in PYTHON_BLOCKS if place.startswith("docs")) >= 3
+
+
+@pytest.mark.parametrize(("place", "code"), PYTHON_BLOCKS, ids=[place for place, _ in PYTHON_BLOCKS])
+def test_python_snippet_runs_as_written(place, code, tmp_path):
     environment = {**os.environ, "MPLBACKEND": "Agg"}
     run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=TIMEOUT_S, env=environment)
-    assert run.returncode == 0, f"README.md line {line}: the snippet fails as written:\n{run.stderr[-3000:]}"
+    assert run.returncode == 0, f"{place}: the snippet fails as written:\n{run.stderr[-3000:]}"

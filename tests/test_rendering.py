@@ -99,3 +99,24 @@ def test_vector_env_renders_its_first_robot():
         env.step(np.tile([1.0, 0.5], (3, 1)))
     assert len(scene.trail) == 1
     env.close()
+
+
+def test_the_caption_shows_and_the_reference_point_is_drawn_over_the_robot():
+    env = WMRSlipEnv(render_mode="rgb_array", render_every=1, scenario="paper")  # starts on the reference
+    env.reset(seed=0)
+    plain = env.render()
+    env.set_render_caption("agent: fsmc")
+    captioned = env.render()
+    renderer = env._scene._renderer
+    assert renderer._caption.get_text() == "agent: fsmc" and not np.array_equal(plain, captioned)
+    x, y = renderer._target.get_data()  # the reference point, where the robot stands at t = 0
+    column, row = renderer._axes.transData.transform((x[0], y[0]))
+    pixel = captioned[FRAME_SHAPE[0] - int(round(row)), int(round(column))]
+    assert pixel.min() > 230, f"the reference point's white face must be on top of the robot, got {pixel}"
+    env.close()
+    vector = WMRSlipVectorEnv(num_envs=2, render_mode="rgb_array", render_every=1, scenario="paper")
+    vector.reset(seed=0)
+    vector.set_render_caption("robot 0")
+    vector.render()
+    assert vector._scene._renderer._caption.get_text() == "robot 0"
+    vector.close()

@@ -23,6 +23,7 @@ learned agent's ranking entry per training seed), ``statistics`` (rliable, per r
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import sys
 import textwrap
@@ -40,6 +41,7 @@ from wmr_bench import report
 from wmr_bench.choices import DEFAULT_SCENARIOS, Runs, UsageError, build_agents, check_result_set_folder, training_seed, tuned_companions
 from wmr_bench.episodes import Condition, Episode, run_condition
 from wmr_bench.ranking import episode_row, rank, rank_per_seed
+from wmr_bench.styles import MAX_SMALL_MULTIPLES
 from wmr_gym import ENV_ID, REALISTIC_ENV_ID, WMRConfig, provenance
 from wmr_gym.atomic import FIGURE_FORMATS, replace_directory_atomically, write_text
 from wmr_gym.disturbances import MAX_DIFFICULTY
@@ -87,6 +89,8 @@ class BenchSettings:
     """The env every condition runs on: WMRSlip-v0, or WMRSlipRealistic-v0 (every stressor on)."""
     out: Path = Path("results")
     plots: bool = True
+    plot_agents: Sequence[str] | None = None
+    """The agents of the control-signal figures (at most ``MAX_SMALL_MULTIPLES``); None: the laws without their twins."""
     json_only: bool = False
     command: str = "wmr bench"
     progress: bool = True
@@ -111,6 +115,8 @@ class BenchSettings:
             raise UsageError(f"--stressors sweeps each stressor alone on {ENV_ID}; it cannot be combined with --env {self.env_id}")
         if self.stressors and "random" not in self.scenarios:
             raise UsageError("--stressors sweeps the random scenario's episodes; add random to --scenarios")
+        if self.plot_agents is not None and not 1 <= len(self.plot_agents) <= MAX_SMALL_MULTIPLES:
+            raise UsageError(f"--plot-agents takes 1 to {MAX_SMALL_MULTIPLES} agents, got {len(self.plot_agents)}")
         check_result_set_folder(Path(self.out), report.is_result_file)
 
     @property
@@ -209,8 +215,10 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
 
 
 def write_figures(out: Path, episodes: Sequence[Episode], ranking: dict[str, Any], main: Sequence[str], sweep: dict[float, str],
-                  statistics: dict[str, Any], stressor_sweeps: dict[str, dict[float, str]]) -> list[tuple[str, str]]:  # fmt: skip
-    """Every figure of the run (PNG, with its PDF beside); returns (PNG file name, caption) pairs for report.md."""
+                  statistics: dict[str, Any], stressor_sweeps: dict[str, dict[float, str]],
+                  plot_agents: Sequence[str] | None = None) -> list[tuple[str, str]]:  # fmt: skip
+    """Every figure of the run (PNG, with its PDF beside); returns (PNG file name, caption) pairs for report.md.
+    ``plot_agents``: the control-signal figures' agents (``wmr_bench.plots.plotted_agents``)."""
     from wmr_bench import plots
 
     figures = []
@@ -220,7 +228,8 @@ def write_figures(out: Path, episodes: Sequence[Episode], ranking: dict[str, Any
         label = condition if seed is None else f"{condition}, seed {seed}"
         for kind, draw, caption in (
             ("xy_paths", plots.xy_paths, f"XY paths against the reference ({label}; the paper's Fig. 2)"),
-            ("control_signals", plots.control_signals, f"Applied v and ω ({label}; the paper's Fig. 3)"),
+            ("control_signals", functools.partial(plots.control_signals, chosen=plot_agents),
+             f"Applied v and ω ({label}; the paper's Fig. 3)"),
             ("position_error", plots.error_over_time, f"Position error over time ({label})"),
         ):
             name = f"{kind}_{condition}.png"
@@ -268,6 +277,9 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
     agents, skipped = build_agents(settings.agents, dt=WMRConfig().dt, models=settings.models)
     tuned = tuned_companions(list(agents)) if settings.tuned and settings.agents is None else []
     agents.update(build_agents(tuned, dt=WMRConfig().dt)[0])
+    unknown = [name for name in settings.plot_agents or () if name not in agents]
+    if unknown:
+        raise UsageError(f"--plot-agents names {unknown[0]!r}, which does not run; running: {', '.join(agents)}")
     learned = [name for name in agents if name in LEARNED or name in settings.models]
     runs, identity = flatten_runs(agents, learned)
     if "torch" in sys.modules:  # the ppo agent: its small MLP is ~50x faster single-threaded on a shared 2-core machine
@@ -296,7 +308,7 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
     def write_set(folder: Path) -> None:
         if not settings.json_only:
             figures = write_figures(folder, episodes, results["ranking"], main, sweep, results["statistics"],
-                                    stressor_sweeps) if settings.plots else []  # fmt: skip
+                                    stressor_sweeps, settings.plot_agents) if settings.plots else []  # fmt: skip
             written.extend(str(Path(name).with_suffix(f".{kind}")) for name, _ in figures for kind in FIGURE_FORMATS)
             results["elapsed_s"] = time.perf_counter() - started
             written.append(write_text(folder / "results.csv", report.episodes_csv(rows)).name)

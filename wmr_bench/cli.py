@@ -132,6 +132,8 @@ def parser() -> Parser:
     bench.add_argument("--out", type=Path, default=Path("results"),
                        help="output folder, replaced whole by the new result set (default: %(default)s)")  # fmt: skip
     bench.add_argument("--no-plots", action="store_true", help="write no PNG plots")
+    bench.add_argument("--plot-agents", metavar="NAMES",
+                       help="comma-separated agents of the control-signal figures, at most 8 (default: the laws without their tuned twins)")
     bench.add_argument("--json-only", action="store_true", help="write results.json only (no CSV, report or plots)")
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
     bench.add_argument("--no-tuned", action="store_true", help="without --agents: no shipped tuned gains beside the classical agents")
@@ -196,6 +198,7 @@ def main(argv: list[str] | None = None) -> int:
                 env_id=args.env,
                 out=args.out,
                 plots=not args.no_plots,
+                plot_agents=None if args.plot_agents is None else split_names(args.plot_agents, "--plot-agents"),
                 json_only=args.json_only,
                 command="wmr " + " ".join(argv),
                 progress=not args.no_progress,

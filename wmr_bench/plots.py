@@ -1,8 +1,10 @@
 """The benchmark's figures (matplotlib, no display needed), each saved atomically as PNG and PDF
 (``wmr_gym.atomic.save_figure``).
 
-- ``xy_paths``: robot paths against the reference (the paper's Fig. 2), beside each agent's |e(t)| (log axis).
-- ``control_signals``: applied v and omega over time (the paper's Fig. 3; chattering shows).
+- ``xy_paths``: robot paths against the reference (the paper's Fig. 2) at three scales (whole, the reference's
+  extent, a close-up at the end), beside each agent's |e(t)| (log axis).
+- ``control_signals``: applied v and omega over time (the paper's Fig. 3; chattering shows), small multiples of at
+  most eight agents.
 - ``error_over_time``: |e(t)| per agent.
 - ``metric_dots``: a metric's mean per agent as a dot with its 95 % interval as whiskers (log axis), one
   panel per condition, the agents in the same rows in every panel.
@@ -27,12 +29,15 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from wmr_bench.episodes import Series
-from wmr_bench.styles import agent_order, agent_style
+from wmr_bench.styles import MAX_SMALL_MULTIPLES, agent_order, agent_style, split_variant
 from wmr_gym.atomic import save_figure
 
 DPI = 110
 PAD = 0.05
 """Fraction of the drawn extent added on each side of the XY axes, so every path lies inside them."""
+CLOSE_UP_MARGIN = 1.5
+CLOSE_UP_MIN = 0.005
+"""The XY figure's close-up: 1.5 times the median agent's final distance to the reference, at least 5 mm."""
 OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0), "borderaxespad": 0.0, "fontsize": 8}
 """Legend placement: right of the axes, never over the data."""
 
@@ -56,26 +61,58 @@ def _square(arrays: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     return centre - half, centre + half
 
 
-def xy_paths(series: Mapping[str, Series], title: str, path: Path) -> Path:
-    """Left: every path whole against the reference, the axes reaching every point drawn. Right: each agent's
-    position error |e(t)| on a log axis, where trackers that lie on the reference at full scale separate by decades."""
-    figure = Figure(figsize=(12.0, 5.0), dpi=DPI, layout="constrained")
-    whole, error = figure.subplots(1, 2, width_ratios=(1.0, 1.25))
-    names = agent_order(series)
-    reference = max(series.values(), key=lambda s: len(s.t)).reference  # a diverged episode's series stops early
+def _zoom(centre: np.ndarray, half: float) -> tuple[np.ndarray, np.ndarray]:
+    return centre - half, centre + half
+
+
+def close_up_half_width(final_errors: Sequence[float]) -> float:
+    """Half-width [m] of the close-up around the reference's last point: the median agent's final |e| times
+    :data:`CLOSE_UP_MARGIN`, so the better half of the agents end inside it, at least :data:`CLOSE_UP_MIN`."""
+    return max(CLOSE_UP_MIN, CLOSE_UP_MARGIN * float(np.median(final_errors)))
+
+
+def _paths(axes: Any, series: Mapping[str, Series], names: Sequence[str], reference: np.ndarray, ends: bool) -> None:
+    """Every agent's path and the reference on ``axes``; a marker at each start, or at each end (``ends``)."""
     for agent in names:
         s, style = series[agent], agent_style(agent)
-        whole.plot(s.pose[:, 0], s.pose[:, 1], **_line(agent, linewidth=1.2))
-        whole.plot(s.pose[0, 0], s.pose[0, 1], style.marker, color=style.colour, markerfacecolor=style.face, markersize=4)
-    whole.plot(reference[:, 0], reference[:, 1], color="k", linestyle=(0, (2, 2)), linewidth=1.0, label="reference", zorder=5)
-    low, high = _square([reference, *(series[agent].pose[:, :2] for agent in names)])
-    whole.set_xlim(low[0], high[0])
-    whole.set_ylim(low[1], high[1])
-    whole.set_aspect("equal")
-    whole.set_xlabel("x [m]")
-    whole.set_ylabel("y [m]")
-    whole.set_title("paths (start: marker)", fontsize=9)
-    whole.grid(alpha=0.3)
+        axes.plot(s.pose[:, 0], s.pose[:, 1], **_line(agent, linewidth=1.2))
+        mark = s.pose[-1] if ends else s.pose[0]
+        axes.plot(mark[0], mark[1], style.marker, color=style.colour, markerfacecolor=style.face, markersize=5 if ends else 4)
+    axes.plot(reference[:, 0], reference[:, 1], color="k", linestyle=(0, (2, 2)), linewidth=1.0, label="reference", zorder=5)
+    axes.set_aspect("equal")
+    axes.set_xlabel("x [m]")
+    axes.set_ylabel("y [m]")
+    axes.grid(alpha=0.3)
+
+
+def _limits(axes: Any, low: np.ndarray, high: np.ndarray) -> None:
+    axes.set_xlim(low[0], high[0])
+    axes.set_ylim(low[1], high[1])
+
+
+def xy_paths(series: Mapping[str, Series], title: str, path: Path) -> Path:
+    """The paths at three scales beside each agent's position error, so every agent is readable at its own scale:
+    every path whole (the axes reach every point drawn); the reference's extent (where the trackers run, paths that
+    leave it cut at its edges); a close-up around the reference's last point (:func:`close_up_half_width`), each
+    agent's end marked; and |e(t)| on a log axis, where trackers that lie on the reference at full scale separate by
+    decades."""
+    figure = Figure(figsize=(12.0, 9.5), dpi=DPI, layout="constrained")
+    (whole, near), (close, error) = figure.subplots(2, 2)
+    names = agent_order(series)
+    reference = max(series.values(), key=lambda s: len(s.t)).reference  # a diverged episode's series stops early
+    _paths(whole, series, names, reference, ends=False)
+    _limits(whole, *_square([reference, *(series[agent].pose[:, :2] for agent in names)]))
+    whole.set_title("every path whole (start: marker)", fontsize=9)
+    _paths(near, series, names, reference, ends=False)
+    _limits(near, *_square([reference]))
+    near.set_title("the reference's extent (paths beyond it cut)", fontsize=9)
+    last = reference[-1]
+    final = [float(np.hypot(*(series[agent].pose[-1, :2] - last))) for agent in names]
+    half = close_up_half_width(final)
+    _paths(close, series, names, reference, ends=True)
+    _limits(close, *_zoom(last, half))
+    close.plot(last[0], last[1], "o", color="k", markerfacecolor="white", markersize=7, zorder=6)
+    close.set_title(f"close-up, ±{half:.2g} m around the reference at the end (end: marker)", fontsize=9)
     _draw_error(error, series)
     error.set_title("position error, log scale", fontsize=9)
     handles, labels = whole.get_legend_handles_labels()
@@ -84,19 +121,29 @@ def xy_paths(series: Mapping[str, Series], title: str, path: Path) -> Path:
     return save_figure(figure, path, bbox_inches="tight")
 
 
-def control_signals(series: Mapping[str, Series], title: str, path: Path) -> Path:
-    """One row per agent, applied v (left) and omega (right) over time, so each agent's chattering shows."""
-    names = agent_order(series)
-    figure = Figure(figsize=(10.0, 1.0 + 1.6 * len(names)), dpi=DPI, layout="constrained")
+def plotted_agents(agents: Sequence[str], chosen: Sequence[str] | None = None) -> list[str]:
+    """The agents of the control-signal figure, at most :data:`MAX_SMALL_MULTIPLES`: the ``chosen`` ones present in
+    ``agents`` (``wmr bench --plot-agents``), else the laws themselves without their tuned twins, in the one order."""
+    picked = [name for name in chosen if name in agents] if chosen else [name for name in agents if not split_variant(name)[1]]
+    return agent_order(picked)[:MAX_SMALL_MULTIPLES]
+
+
+def control_signals(series: Mapping[str, Series], title: str, path: Path, chosen: Sequence[str] | None = None) -> Path:
+    """Small multiples of at most :data:`MAX_SMALL_MULTIPLES` agents (:func:`plotted_agents`): one row per agent,
+    applied v (left) and omega (right) over time, so each agent's chattering shows."""
+    names = plotted_agents(list(series), chosen)
+    figure = Figure(figsize=(9.0, 0.8 + 1.05 * len(names)), dpi=DPI, layout="constrained")
     grid = np.atleast_2d(figure.subplots(len(names), 2, sharex=True, squeeze=False))
     for (speed, turn), agent in zip(grid, names, strict=True):
         s = series[agent]
         speed.plot(s.t, s.applied[:, 0], **_line(agent, linewidth=0.7))
         turn.plot(s.t, s.applied[:, 1], **_line(agent, linewidth=0.7))
-        speed.set_ylabel(f"{agent}\nv [m/s]")
-        turn.set_ylabel("ω [rad/s]")
+        speed.set_ylabel("v [m/s]", fontsize=8)
+        turn.set_ylabel("ω [rad/s]", fontsize=8)
+        speed.set_title(agent, fontsize=9, loc="left", pad=2)
         for axes in (speed, turn):
             axes.grid(alpha=0.3)
+            axes.tick_params(labelsize=7)
     grid[-1, 0].set_xlabel("t [s]")
     grid[-1, 1].set_xlabel("t [s]")
     figure.suptitle(title)

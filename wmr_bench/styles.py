@@ -4,8 +4,10 @@ An agent's style is a function of its name alone, so it is the same in every run
 
 - a registered agent (``wmr_baselines.AGENTS``) takes the colour of its place in the registry from
   :data:`REGISTERED_PALETTE` (matplotlib's tab10), a filled marker, a solid line;
-- a tuned variant (``fsmc-tuned``, ``fsmc-tuned-lam0.01``: ``wmr_baselines.tuned``) takes its agent's
-  colour, a hollow marker and a dashed (mean-IAE gains) or dotted (a front point) line;
+- a tuned variant (``fsmc-tuned``, ``fsmc-tuned-lam0.01``: ``wmr_baselines.tuned``) takes a shade of its
+  agent's colour (darker for mean-IAE gains, lighter for a front point: :data:`SHADES`), so agent and
+  twin are told apart in every panel, even where line styles blur (many crossing lines, small markers),
+  a hollow marker and a dashed (mean-IAE gains) or dotted (a front point) line;
 - any other name (``wmr bench --model NAME=DIR``, a ``wmr pareto`` weight, a learning-curve run)
   takes a colour of :data:`OTHER_PALETTE` chosen by the CRC-32 of its name, and a square marker.
 
@@ -25,6 +27,18 @@ REGISTERED_PALETTE = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8
 OTHER_PALETTE = ("#393b79", "#637939", "#8c6d31", "#843c39", "#7b4173", "#3182bd", "#e6550d", "#31a354", "#756bb1", "#636363",
                  "#17becf", "#bcbd22")  # fmt: skip
 """Colours of agents that are not registered (tab20b/tab20c's dark shades), picked by the CRC-32 of the name."""
+
+
+MAX_SMALL_MULTIPLES = 8
+"""Most agents of a small-multiples figure (the control signals; ``wmr bench --plot-agents`` picks them)."""
+SHADES = {"--": ("#000000", 0.45), ":": ("#ffffff", 0.45)}
+"""A tuned variant's line style -> (the colour its agent's colour is mixed with, the weight of that colour)."""
+
+
+def shade(colour: str, toward: str, weight: float) -> str:
+    """``colour`` mixed with ``toward`` (both '#rrggbb'), ``weight`` of the latter."""
+    mixed = [round((1 - weight) * int(colour[i : i + 2], 16) + weight * int(toward[i : i + 2], 16)) for i in (1, 3, 5)]
+    return "#" + "".join(f"{channel:02x}" for channel in mixed)
 
 
 @dataclass(frozen=True)
@@ -67,7 +81,8 @@ def agent_style(name: str) -> Style:
         colour = REGISTERED_PALETTE[registered.index(agent) % len(REGISTERED_PALETTE)]
         if not variant:
             return Style(colour, "-", "o", True)
-        return Style(colour, "--" if variant.count("-") == 1 else ":", "o", False)
+        linestyle = "--" if variant.count("-") == 1 else ":"
+        return Style(shade(colour, *SHADES[linestyle]), linestyle, "o", False)
     return Style(OTHER_PALETTE[zlib.crc32(name.encode()) % len(OTHER_PALETTE)], "-", "s", True)
 
 

@@ -274,6 +274,11 @@ class WMRSlipEnv(gym.Env):
     def render(self) -> np.ndarray | None:
         return rendered(self._scene, self._state)
 
+    def set_render_caption(self, caption: str) -> None:
+        """Text above the rendered frame's legend, such as the name of the agent driving; nothing without a render_mode."""
+        if self._scene is not None:
+            self._scene.set_caption(caption)
+
     def close(self) -> None:
         if self._scene is not None:
             self._scene.close()

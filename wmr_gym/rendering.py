@@ -2,10 +2,12 @@
 
 A frame is 512 x 384 RGB (:data:`FRAME_SHAPE`): square axes in metres on the left, the legend and
 the episode's time and disturbance (wind p(t), slip ratios, angular slip) on the right, outside the
-data. Everything that does not move (axes, ticks, the reference path over the horizon, the legend)
-is drawn once per episode into a background that each frame restores (matplotlib blitting); a frame
-then draws only the moving artists, a few milliseconds instead of a full redraw. When the robot
-leaves the view, the view grows to hold it and the background is drawn again.
+data, and above them the caption (:meth:`Scene.set_caption`: what drives the robot, an agent's name).
+The reference point now is drawn last, over the robot, so it shows when the robot is on it.
+Everything that does not move (axes, ticks, the reference path over the horizon, the legend) is drawn
+once per episode into a background that each frame restores (matplotlib blitting); a frame then draws
+only the moving artists, a few milliseconds instead of a full redraw. When the robot leaves the view,
+the view grows to hold it and the background is drawn again.
 
 :class:`Scene` is what an env keeps: the bounded trail of the robot's last :data:`TRAIL_POINTS`
 positions, frame skipping (a new picture every ``render_every`` control periods, the last one held
@@ -36,6 +38,8 @@ ARROW_SECONDS = 0.2
 VIEW_MARGIN = 0.5
 """Margin [m] of the view around the reference path and the robot."""
 REFERENCE_SAMPLES = 400
+FONT = 10
+"""Font size [pt] of the axis labels (ticks, legend and slip one smaller, the time and the caption two larger)."""
 
 
 def default_render_every(dt: float) -> int:
@@ -56,6 +60,14 @@ class Scene:
         self._disturbance: Disturbance | None = None
         self._frame: np.ndarray | None = None
         self._frame_step = 0
+        self.caption = ""
+
+    def set_caption(self, caption: str) -> None:
+        """The text above the frame's legend (an agent's name); a new picture is drawn at the next frame."""
+        self.caption = str(caption)
+        self._frame = None
+        if self._renderer is not None:
+            self._renderer.set_caption(self.caption)
 
     def start(self, reference: Reference, disturbance: Disturbance, x: float, y: float) -> None:
         """A new episode of the robot, starting at (x, y) with ``reference`` and ``disturbance`` (one
@@ -82,6 +94,7 @@ class Scene:
             return self._frame if self.mode == "rgb_array" else None
         if self._renderer is None:
             self._renderer = Renderer(self.mode)
+            self._renderer.set_caption(self.caption)
             self._renderer.reset(self._reference, self._disturbance, self.config, self.trail[0])
         self._frame = self._renderer.draw(state, self._disturbance, self.trail)
         self._frame_step = int(state.steps)
@@ -134,26 +147,34 @@ class Renderer:
         self._mode = mode
         animated = mode == "rgb_array"  # drawn by hand over the restored background
         ax = self._axes = self._figure.add_axes((0.11, 0.11, 0.56, 0.84))
-        ax.set_xlabel("x [m]", fontsize=8)
-        ax.set_ylabel("y [m]", fontsize=8)
-        ax.tick_params(labelsize=7)
+        ax.set_xlabel("x [m]", fontsize=FONT)
+        ax.set_ylabel("y [m]", fontsize=FONT)
+        ax.tick_params(labelsize=FONT - 1)
         ax.grid(True, lw=0.3, alpha=0.5)
         ax.set_aspect("equal", adjustable="box")
         (self._reference_line,) = ax.plot([], [], "k--", lw=1, label="reference")
         (self._trail_line,) = ax.plot([], [], "C0", lw=1.5, label=f"robot, last {TRAIL_POINTS} steps", animated=animated)
-        (self._target,) = ax.plot([], [], "ko", ms=4, label="reference now", animated=animated)
         self._body = ax.add_patch(Polygon(np.zeros((3, 2)), closed=True, color="C1", label="robot", animated=animated))
+        (self._target,) = ax.plot([], [], "o", color="k", markerfacecolor="white", markeredgewidth=1.8, ms=7, label="reference now",
+                                  zorder=6, animated=animated)  # fmt: skip
         self._arrows = {}
         for name, colour, label in (("wind", "C2", "wind"), ("slip", "C4", "slip velocity")):
             (shaft,) = ax.plot([], [], color=colour, lw=1.5, label=f"{label} x {ARROW_SECONDS:g} s", animated=animated)
             head = ax.add_patch(Polygon(np.zeros((3, 2)), closed=True, color=colour, animated=animated))
             self._arrows[name] = (shaft, head)
         handles = [self._reference_line, self._trail_line, self._target, self._body, *(shaft for shaft, _ in self._arrows.values())]
-        self._figure.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.69, 0.95), fontsize=7, frameon=False)
-        self._episode_text = self._figure.text(0.70, 0.11, "", fontsize=7, va="bottom")
-        self._time = self._figure.text(0.70, 0.40, "", fontsize=10, va="bottom", animated=animated)
-        self._moving = (self._trail_line, self._target, self._body, *(a for pair in self._arrows.values() for a in pair), self._time)
+        self._caption = self._figure.text(0.69, 0.955, "", fontsize=FONT + 2, fontweight="bold", va="top")
+        self._figure.legend(handles=handles, loc="upper left", bbox_to_anchor=(0.68, 0.88), fontsize=FONT - 1, frameon=False,
+                            handlelength=1.5)  # fmt: skip
+        self._episode_text = self._figure.text(0.69, 0.11, "", fontsize=FONT - 1, va="bottom")
+        self._time = self._figure.text(0.69, 0.36, "", fontsize=FONT + 2, va="bottom", animated=animated)
+        # the reference point last: drawn over the robot
+        self._moving = (self._trail_line, self._body, *(a for pair in self._arrows.values() for a in pair), self._target, self._time)
         self._background = None
+
+    def set_caption(self, caption: str) -> None:
+        self._caption.set_text(caption)
+        self._background = None  # the caption is part of the background
 
     def reset(self, reference: Reference, disturbance: Disturbance, config: WMRConfig, start: tuple[float, float]) -> None:
         """A new episode: the reference path over the horizon, the episode's slip, and a view around

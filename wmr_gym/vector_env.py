@@ -146,6 +146,11 @@ class WMRSlipVectorEnv(VectorEnv):
         """Robot 0's frame (``rgb_array``: (384, 512, 3) uint8), as the single environment draws it."""
         return rendered(self._scene, None if self._state is None or self._scene is None else single_robot(self._state))
 
+    def set_render_caption(self, caption: str) -> None:
+        """Text above robot 0's rendered frame, as :meth:`wmr_gym.env.WMRSlipEnv.set_render_caption`."""
+        if self._scene is not None:
+            self._scene.set_caption(caption)
+
     def close_extras(self, **kwargs: Any) -> None:
         if self._scene is not None:
             self._scene.close()

@@ -1,0 +1,75 @@
+"""The user documentation's rules: a one-page README, and history and machine timings kept out of the pages.
+
+The README is the front door (what it is, install, one example, links) and is bounded in length; the spec lives on
+the docs site (docs/, built by ``make docs``). Dates, load averages, issue numbers and before/after tables are
+history or measurement logs: they belong in CHANGELOG.md and on the performance page (docs/performance.md), each
+timing there with its command, machine and date, never in a user page.
+"""
+
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+README_MAX_LINES = 200
+HISTORY_ALLOWED = {ROOT / "CHANGELOG.md", ROOT / "docs" / "performance.md"}
+GENERATED = ROOT / "docs" / "results"
+USER_PAGES = [ROOT / "README.md",
+              *sorted(p for p in (ROOT / "docs").rglob("*.md") if p not in HISTORY_ALLOWED and not p.is_relative_to(GENERATED))]
+"""Every Markdown page a user reads but the changelog and the performance page. docs/results/ holds the generated
+tables (numbers from result files, checked by tests/test_published.py) and the benchmark's own reports."""
+MONTHS = "January|February|March|April|May|June|July|August|September|October|November|December"
+HISTORY = {
+    "a date": re.compile(rf"\b(19|20)\d\d-[01]\d-[0-3]\d\b|\b({MONTHS}) ([0-3]?\d, )?(19|20)\d\d\b"),
+    "a load average": re.compile(r"\bload(s| average)?( of| about| around)? ?~?\d|\bload average", re.IGNORECASE),
+    "an issue number": re.compile(r"\b(issue|PR|pull request)s? #?\d+|(?<![\w&/])#\d+\b", re.IGNORECASE),
+    "a before/after table": re.compile(r"^\|\s*(before|after|now|old|new)\b[^|]*\|", re.IGNORECASE | re.MULTILINE),
+}
+
+
+def test_readme_is_one_page():
+    lines = (ROOT / "README.md").read_text().count("\n")
+    assert lines <= README_MAX_LINES, f"README.md has {lines} lines, at most {README_MAX_LINES}: move the spec to a page under docs/"
+
+
+def history_in(text: str) -> list[tuple[str, int, str]]:
+    """(what, line number, the line) of each piece of history or measurement log in ``text``."""
+    found = []
+    for what, pattern in HISTORY.items():
+        for match in pattern.finditer(text):
+            start = text.rfind("\n", 0, match.start()) + 1
+            end = text.find("\n", match.end())
+            found.append((what, text.count("\n", 0, match.start()) + 1, text[start : end if end != -1 else None]))
+    return found
+
+
+@pytest.mark.parametrize("text", [
+    "measured 2026-12-15 on this machine", "on December 15, 2026 we", "load average 3-4", "with load about 7 on 2 cores",
+    "as issue 17 found", "fixed in #12", "| before (0.2.0) | 65.4 |", "| now | 7.3 |",
+])  # fmt: skip
+def test_the_history_check_finds_each_kind(text):
+    assert history_in(text), text
+
+
+@pytest.mark.parametrize("text", [
+    "seeds 100000-100099", "eq. 23", "[the agents](agents.md#fsmc)", "| # | agent |", "0.2.0", "v0: initial version",
+    "the workload of the benchmark", "a 1000-step episode", "| fsmc | 0.17 | before the wheel limit |",
+])  # fmt: skip
+def test_the_history_check_passes_spec_text(text):
+    assert not history_in(text), history_in(text)
+
+
+@pytest.mark.parametrize("page", USER_PAGES, ids=[str(p.relative_to(ROOT)) for p in USER_PAGES])
+def test_user_pages_hold_no_history(page):
+    found = history_in(page.read_text())
+    listed = "; ".join(f"{what} at line {line}: {text.strip()[:100]}" for what, line, text in found)
+    assert not found, f"{page.relative_to(ROOT)}: history and measurement logs belong in CHANGELOG.md or docs/performance.md: {listed}"
+
+
+def test_every_page_is_in_the_site_navigation():
+    """mkdocs --strict refuses a page missing from the nav; this names it without building."""
+    nav = (ROOT / "mkdocs.yml").read_text()
+    pages = [p.name for p in (ROOT / "docs").glob("*.md")]
+    missing = [name for name in pages if f" {name}" not in nav]
+    assert not missing, f"pages missing from mkdocs.yml's nav: {missing}"

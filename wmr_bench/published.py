@@ -1,0 +1,166 @@
+"""The results published on the documentation site: the tables of ``docs/`` generated from committed result files.
+
+``make results`` runs the benchmark into ``docs/results/`` (:data:`SETS`: the default run with every stressor
+sweep, the realistic env, ``wmr paper``) and then ``python -m wmr_bench.published``, which writes each table of
+:func:`tables` as a Markdown file under ``docs/results/tables/``; the pages include them
+(``--8<-- "docs/results/tables/NAME.md"``). The tables are a pure function of the committed files (the result
+sets, the shipped tuned-gains cards of ``baselines/tuned/`` and ``docs/pareto.json``), so a test can regenerate
+them and compare, and no benchmark number is typed into a page by hand. Machine timings (the ranking's compute
+time per step) are left out: they belong on the performance page with their machine and date.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from wmr_bench import report
+from wmr_bench.bench import stressor_sweeps_of, sweep_of
+from wmr_bench.episodes import Condition
+from wmr_bench.results import read_results
+from wmr_gym.atomic import write_text
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "docs" / "results"
+"""The committed result sets, one folder each, and ``tables/``, the generated tables."""
+SETS = {"bench": "results.json", "realistic": "results.json", "paper": "paper.json"}
+"""Result set folder -> its result file (``make results`` writes them)."""
+PARETO = ROOT / "docs" / "pareto.json"
+TUNED = ROOT / "baselines" / "tuned"
+MACHINE_COLUMNS = ("µs/step",)
+"""Ranking columns that are machine timings, left out of the published tables."""
+
+
+def without_columns(header: Sequence[str], rows: Sequence[Sequence[str]], drop: Sequence[str] = MACHINE_COLUMNS) -> str:
+    """A Markdown table of ``header`` and ``rows`` without the columns named in ``drop``."""
+    keep = [i for i, name in enumerate(header) if name not in drop]
+    return report.markdown_table([header[i] for i in keep], [[row[i] for i in keep] for row in rows])
+
+
+def ranking_table(results: dict[str, Any], condition: str) -> str:
+    return without_columns(*report.ranking_cells(results["ranking"][condition]))
+
+
+def conditions_of(settings: dict[str, Any]) -> list[Condition]:
+    """The random scenario's conditions of a run, rebuilt from its settings (difficulty levels, stressor levels)."""
+    conditions = [Condition("random", float(level)) for level in settings["difficulties"]]
+    return conditions + [Condition("random", 1.0, name, float(level)) for name, levels in settings.get("stressor_levels", {}).items()
+                         for level in levels if level != 0]  # fmt: skip
+
+
+def stressor_table(results: dict[str, Any]) -> str:
+    """Mean IAE per agent with no stressor and at each stressor's highest level, with its ratio to no stressor and
+    the diverged episodes there."""
+    sweeps = stressor_sweeps_of(conditions_of(results["settings"]))
+    by_condition = {condition: {e["agent"]: e for e in entries} for condition, entries in results["ranking"].items()}
+    base = by_condition["random"]
+    highest = {name: max(levels) for name, levels in sweeps.items()}
+    header = ["agent", "none", *(f"{name.replace('_', ' ')} {level:g}" for name, level in highest.items())]
+    rows = []
+    for entry in results["ranking"]["random"]:
+        agent = entry["agent"]
+        if not all(agent in by_condition[sweeps[name][level]] for name, level in highest.items()):
+            continue
+        cells = [report.number(entry["iae_mean"])]
+        for name, level in highest.items():
+            at = by_condition[sweeps[name][level]][agent]
+            diverged = f", {at['n_diverged']} diverged" if at["n_diverged"] else ""
+            cells.append(f"{report.number(at['iae_mean'])} ({at['iae_mean'] / base[agent]['iae_mean']:.2g}x){diverged}")
+        rows.append([agent, *cells])
+    return report.markdown_table(header, rows)
+
+
+def difficulty_table(results: dict[str, Any]) -> str:
+    sweep = sweep_of(conditions_of({**results["settings"], "stressor_levels": {}}))
+    return report.markdown_table(*report.sweep_cells(results["ranking"], sweep, cell=lambda e: report.with_interval(e, "iae")))
+
+
+def tuning_table(results: dict[str, Any], tuned_folder: Path = TUNED) -> str:
+    """Per classical agent: mean IAE on the tuning robots with its default and tuned gains (the cards), then on the
+    held-out episodes (the default run's random ranking), and the front point's tuning IAE."""
+    header, rows = report.tuned_cells(results["ranking"]["random"], results["settings"].get("tuned", []))
+    cards = {path.stem: json.loads(path.read_text()) for path in sorted(tuned_folder.glob("*.json"))}
+    out_header = ["agent", "tuning robots: IAE default -> tuned", *header[1:], "front point (lambda 0.01): tuning IAE, P_avg"]
+    out_rows = []
+    for row in rows:
+        agent = row[0]
+        card = cards.get(f"{agent}-tuned")
+        front = cards.get(f"{agent}-tuned-lam0.01")
+        tuning = "" if card is None else (f"{report.number(card['result']['defaults_tuning_iae'])} -> "
+                                          f"{report.number(card['result']['tuning_iae'])}")  # fmt: skip
+        front_cell = "" if front is None else ", ".join(report.number(front["result"][key]) for key in ("tuning_iae", "tuning_p_avg"))
+        out_rows.append([agent, tuning, *row[1:], front_cell])
+    return report.markdown_table(out_header, out_rows)
+
+
+def table_i(document: dict[str, Any]) -> str:
+    from wmr_bench.paper import table_rows
+
+    return report.markdown_table(*table_rows({row["agent"]: row for row in document["episodes"]}))
+
+
+def claims_table(document: dict[str, Any]) -> str:
+    rows = [[c["claim"], f"**{c['verdict']}**", c["evidence"]] for c in document["claims"]]
+    return report.markdown_table(["claim", "verdict", "evidence"], rows)
+
+
+def claims_tuned_table(document: dict[str, Any]) -> str:
+    changes = document.get("claims_with_tuned_gains") or []
+    return report.markdown_table(["claim", "paper gains", "tuned gains", "changes with tuning"],
+                                 [[c["claim"], c["verdict_paper_gains"], f"**{c['verdict_tuned_gains']}**",
+                                   "**yes**" if c["changes_with_tuning"] else "no"] for c in changes])  # fmt: skip
+
+
+def pareto_table(document: dict[str, Any]) -> str:
+    """``wmr pareto``'s entries: IAE and P_avg with their intervals, front membership."""
+    header = ["agent", "IAE [m s]", "P_avg", "diverged", "front"]
+    rows = [[e["agent"], report.with_interval(e, "iae"), report.with_interval(e, "p_avg"), report.diverged(e),
+             "*" if e.get("pareto") else ""] for e in document["entries"]]  # fmt: skip
+    return report.markdown_table(header, rows)
+
+
+def load_sets(root: Path = RESULTS) -> dict[str, dict[str, Any]]:
+    """Each result set's document (:data:`SETS`), as committed under ``root``."""
+    documents = {}
+    for name, file in SETS.items():
+        path = root / name / file
+        documents[name] = read_results(path) if file == "results.json" else json.loads(path.read_text())
+    return documents
+
+
+def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUNED) -> dict[str, str]:
+    """Table name -> Markdown table, every table the pages include, from the committed files."""
+    sets = load_sets(root)
+    bench, realistic, paper = sets["bench"], sets["realistic"], sets["paper"]
+    made: dict[str, Callable[[], str]] = {
+        "ranking_random": lambda: ranking_table(bench, "random"),
+        "ranking_paper": lambda: ranking_table(bench, "paper"),
+        "ranking_nominal": lambda: ranking_table(bench, "nominal"),
+        "difficulty": lambda: difficulty_table(bench),
+        "stressors_iae": lambda: stressor_table(bench),
+        "ranking_realistic": lambda: ranking_table(realistic, "random"),
+        "tuning": lambda: tuning_table(bench, tuned_folder),
+        "table_i": lambda: table_i(paper),
+        "claims": lambda: claims_table(paper),
+        "claims_tuned": lambda: claims_tuned_table(paper),
+        "pareto": lambda: pareto_table(json.loads(pareto.read_text())),
+    }
+    return {name: make() + "\n" for name, make in made.items()}
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m wmr_bench.published", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--root", type=Path, default=RESULTS, help="the result sets' folder (default: docs/results)")
+    args = parser.parse_args(argv)
+    out = args.root / "tables"
+    out.mkdir(exist_ok=True)
+    for name, text in tables(args.root).items():
+        write_text(out / f"{name}.md", text)
+    print(f"wrote the tables of {len(SETS)} result sets to {out}")
+
+
+if __name__ == "__main__":
+    main()
