@@ -39,11 +39,12 @@ docs: install-docs
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 
 # The result files under docs/results/ and the site's tables generated from them (docs/development.md, "The results on
-# this site"). Long (minutes): run it when a change moves the results, and commit the files with the change.
+# this site"): the runs go to results/published/, wmr_bench.published keeps their aggregates, a slice of their episodes
+# and the figures the pages show. Long (minutes): run it when a change moves the results; commit docs/results/ with it.
 results: install
-	$(VENV)/bin/wmr bench --stressors all --out docs/results/bench
-	$(VENV)/bin/wmr bench --env WMRSlipRealistic-v0 --scenarios random --difficulties 1 --out docs/results/realistic
-	$(VENV)/bin/wmr paper --out docs/results/paper
+	$(VENV)/bin/wmr bench --stressors all --no-progress --out results/published/bench
+	$(VENV)/bin/wmr bench --env WMRSlipRealistic-v0 --scenarios random --difficulties 1 --no-progress --out results/published/realistic
+	$(VENV)/bin/wmr paper --out results/published/paper
 	$(PY) -m wmr_bench.published
 
 paper: install

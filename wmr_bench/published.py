@@ -1,24 +1,33 @@
-"""The results published on the documentation site: the tables of ``docs/`` generated from committed result files.
+"""The results published on the documentation site: result files committed under ``docs/results/`` and the
+tables of the pages generated from them.
 
-``make results`` runs the benchmark into ``docs/results/`` (:data:`SETS`: the default run with every stressor
-sweep, the realistic env, ``wmr paper``) and then ``python -m wmr_bench.published``, which writes each table of
-:func:`tables` as a Markdown file under ``docs/results/tables/``; the pages include them
-(``--8<-- "docs/results/tables/NAME.md"``). The tables are a pure function of the committed files (the result
-sets, the shipped tuned-gains cards of ``baselines/tuned/`` and ``docs/pareto.json``), so a test can regenerate
-them and compare, and no benchmark number is typed into a page by hand. Machine timings (the ranking's compute
-time per step) are left out: they belong on the performance page with their machine and date.
+``make results`` runs the benchmark into ``results/published/`` (:data:`SETS`: the default run with every
+stressor sweep, the realistic env, ``wmr paper``), then ``python -m wmr_bench.published``, which
+
+1. publishes each set into ``docs/results/<set>/``: its result file with the aggregates whole (rankings,
+   statistics, settings, machine and versions) and, of the per-episode rows, only the slice
+   :func:`trimmed` keeps (the scenarios' first :data:`SLICE_EPISODES` held-out episodes, every agent: the
+   rows a test reruns), and the figures of :data:`FIGURES` (PNG and PDF);
+2. writes each table of :func:`tables` as a Markdown file under ``docs/results/tables/``, which the pages
+   include (``--8<-- "docs/results/tables/NAME.md"``).
+
+The tables are a pure function of the committed files (the result sets, the shipped tuned-gains cards of
+``baselines/tuned/`` and ``docs/pareto.json``), so a test can regenerate them and compare, and no benchmark
+number is typed into a page by hand. Machine timings (the ranking's compute time per step) are left out: they
+belong on the performance page with their machine and date.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from wmr_bench import report
-from wmr_bench.bench import stressor_sweeps_of, sweep_of
+from wmr_bench.bench import STRESSOR_LEVELS, stressor_sweeps_of, sweep_of
 from wmr_bench.episodes import Condition
 from wmr_bench.results import read_results
 from wmr_gym.atomic import write_text
@@ -26,8 +35,21 @@ from wmr_gym.atomic import write_text
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
 """The committed result sets, one folder each, and ``tables/``, the generated tables."""
+SCRATCH = ROOT / "results" / "published"
+"""Where ``make results`` runs the benchmark, one folder per set, before publishing."""
 SETS = {"bench": "results.json", "realistic": "results.json", "paper": "paper.json"}
 """Result set folder -> its result file (``make results`` writes them)."""
+SLICE_EPISODES = 3
+"""Per-episode rows kept in a published benchmark file: each scenario's first held-out episodes (and the
+deterministic ones), every agent."""
+STRESSOR_FIGURES = tuple(f"{metric}_vs_{name}.png" for name in STRESSOR_LEVELS for metric in ("iae", "p_avg"))
+FIGURES = {
+    "bench": ("xy_paths_paper.png", "control_signals_paper.png", "iae_per_agent.png", "p_avg_per_agent.png",
+              "iae_vs_difficulty.png", "performance_profile_random.png", *STRESSOR_FIGURES),
+    "realistic": ("iae_per_agent.png",),
+    "paper": ("fig2_xy_paths.png", "fig3_control_signals.png"),
+}  # fmt: skip
+"""The figures published beside each set's result file (each with its PDF)."""
 PARETO = ROOT / "docs" / "pareto.json"
 TUNED = ROOT / "baselines" / "tuned"
 MACHINE_COLUMNS = ("µs/step",)
@@ -51,6 +73,11 @@ def conditions_of(settings: dict[str, Any]) -> list[Condition]:
                          for level in levels if level != 0]  # fmt: skip
 
 
+def ratio(value: float) -> str:
+    """'1.3x', '17x', '468x': two significant digits below 10, whole numbers above."""
+    return f"{value:.2g}x" if value < 10 else f"{value:.0f}x"
+
+
 def stressor_table(results: dict[str, Any]) -> str:
     """Mean IAE per agent with no stressor and at each stressor's highest level, with its ratio to no stressor and
     the diverged episodes there."""
@@ -68,7 +95,7 @@ def stressor_table(results: dict[str, Any]) -> str:
         for name, level in highest.items():
             at = by_condition[sweeps[name][level]][agent]
             diverged = f", {at['n_diverged']} diverged" if at["n_diverged"] else ""
-            cells.append(f"{report.number(at['iae_mean'])} ({at['iae_mean'] / base[agent]['iae_mean']:.2g}x){diverged}")
+            cells.append(f"{report.number(at['iae_mean'])} ({ratio(at['iae_mean'] / base[agent]['iae_mean'])}){diverged}")
         rows.append([agent, *cells])
     return report.markdown_table(header, rows)
 
@@ -122,6 +149,32 @@ def pareto_table(document: dict[str, Any]) -> str:
     return report.markdown_table(header, rows)
 
 
+def trimmed(document: dict[str, Any], episodes: int = SLICE_EPISODES) -> dict[str, Any]:
+    """A benchmark document with its per-episode rows cut to the scenarios' first ``episodes`` held-out seeds."""
+    settings = document["settings"]
+    seeds = set(settings["seeds"][:episodes])
+    rows = [row for row in document["episodes"]
+            if row["condition"] in settings["scenarios"] and (row["seed"] is None or row["seed"] in seeds)]  # fmt: skip
+    return {**document, "episodes": rows, "episodes_kept": f"the first {episodes} held-out episodes of each scenario (wmr_bench.published)"}
+
+
+def publish(source: Path = SCRATCH, target: Path = RESULTS) -> list[Path]:
+    """Each set of ``source`` into ``target`` (module docstring); returns the files written."""
+    written = []
+    for name, file in SETS.items():
+        folder = target / name
+        folder.mkdir(parents=True, exist_ok=True)
+        document = json.loads((source / name / file).read_text())
+        if file == "results.json":
+            document = trimmed(document)
+        written.append(write_text(folder / file, json.dumps(document, indent=None, separators=(",", ":"), allow_nan=False) + "\n"))
+        for figure in FIGURES[name]:
+            for kind in (".png", ".pdf"):
+                source_file = (source / name / figure).with_suffix(kind)
+                written.append(Path(shutil.copyfile(source_file, folder / source_file.name)))
+    return written
+
+
 def load_sets(root: Path = RESULTS) -> dict[str, dict[str, Any]]:
     """Each result set's document (:data:`SETS`), as committed under ``root``."""
     documents = {}
@@ -151,15 +204,20 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
     return {name: make() + "\n" for name, make in made.items()}
 
 
+def write_tables(root: Path = RESULTS) -> list[Path]:
+    out = root / "tables"
+    out.mkdir(exist_ok=True)
+    return [write_text(out / f"{name}.md", text) for name, text in tables(root).items()]
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m wmr_bench.published", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--root", type=Path, default=RESULTS, help="the result sets' folder (default: docs/results)")
+    parser.add_argument("--source", type=Path, default=SCRATCH, help="the benchmark's result sets (default: results/published)")
+    parser.add_argument("--tables-only", action="store_true", help="only regenerate the tables from the committed files")
     args = parser.parse_args(argv)
-    out = args.root / "tables"
-    out.mkdir(exist_ok=True)
-    for name, text in tables(args.root).items():
-        write_text(out / f"{name}.md", text)
-    print(f"wrote the tables of {len(SETS)} result sets to {out}")
+    published = [] if args.tables_only else publish(args.source)
+    written = write_tables()
+    print(f"wrote {len(published)} result files and figures and {len(written)} tables under {RESULTS}")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,88 @@
+"""The results on the docs site cannot go stale: the committed tables are what the committed result files give, and
+a rerun of a slice of the benchmark (a few agents and episodes) gives the committed per-episode rows."""
+
+import json
+import math
+
+import pytest
+
+from wmr_baselines import LEARNED
+from wmr_bench import published
+from wmr_bench.bench import BenchSettings, run_bench
+from wmr_bench.paper import run_paper
+
+METRICS = ("iae_x", "iae_y", "iae", "p_avg", "wheel_effort", "chattering", "max_error", "rms_error_last_half", "steps", "diverged")
+"""Every per-episode figure but compute_time_us, a machine timing."""
+AGREEMENT = 1e-9
+"""Relative agreement asked of a rerun: the committed files come from one machine; another CPU's round-off may differ
+in the last digits (docs/reproducibility.md), never in the figures the tables print (four digits)."""
+LEARNED_AGREEMENT = 1e-5
+"""The same for a torch policy: its matrix products round differently with the batch's size (a slice runs fewer robots
+at once than the full run), a few 1e-7 relative on an episode's metrics."""
+
+
+def committed(name: str) -> dict:
+    return json.loads((published.RESULTS / name / published.SETS[name]).read_text())
+
+
+def agree(ours: dict, theirs: dict, keys=METRICS) -> list[str]:
+    tolerance = LEARNED_AGREEMENT if ours.get("agent") in LEARNED else AGREEMENT
+    return [f"{key}: {ours[key]!r} != committed {theirs[key]!r}" for key in keys
+            if not math.isclose(float(ours[key]), float(theirs[key]), rel_tol=tolerance, abs_tol=1e-15)]  # fmt: skip
+
+
+def test_the_committed_tables_are_what_the_committed_result_files_give():
+    tables = published.tables()
+    on_disk = {path.stem: path.read_text() for path in (published.RESULTS / "tables").glob("*.md")}
+    assert set(on_disk) == set(tables), "docs/results/tables/ holds other tables than wmr_bench.published writes"
+    stale = [name for name, text in tables.items() if on_disk[name] != text]
+    assert not stale, f"stale tables {stale}: run `python -m wmr_bench.published --tables-only` (or `make results`) and commit"
+    assert all("µs/step" not in text for text in tables.values())  # machine timings stay on the performance page
+
+
+def test_every_figure_a_page_shows_is_published_with_its_pdf():
+    for name, figures in published.FIGURES.items():
+        for figure in figures:
+            for kind in (".png", ".pdf"):
+                assert (published.RESULTS / name / figure).with_suffix(kind).is_file(), (name, figure, kind)
+
+
+@pytest.mark.parametrize(("name", "settings"), [
+    ("bench", {"agents": ["fsmc", "bsmc", "fbtc-tuned", "ppo"], "scenarios": ("random", "paper")}),
+    ("realistic", {"agents": ["stsmc"], "scenarios": ("random",), "env_id": "WMRSlipRealistic-v0"}),
+])  # fmt: skip
+def test_a_rerun_slice_of_the_benchmark_gives_the_committed_episodes(name, settings, tmp_path):
+    document = committed(name)
+    episodes = 2
+    rerun = run_bench(BenchSettings(**settings, episodes=episodes, difficulties=[1.0], out=tmp_path / "slice", plots=False,
+                                    json_only=True, progress=False), stream=open("/dev/null", "w"))  # fmt: skip
+    rows = {(r["agent"], r["condition"], r["seed"]): r for r in document["episodes"]}
+    compared = 0
+    for row in rerun["episodes"]:
+        key = (row["agent"], row["condition"], row["seed"])
+        assert key in rows, f"{key} is not among the committed episodes of docs/results/{name}"
+        assert not agree(row, rows[key]), f"docs/results/{name} is stale for {key}: {agree(row, rows[key])}; run `make results`"
+        compared += 1
+    assert compared == len(settings["agents"]) * sum(episodes if s == "random" else 1 for s in settings["scenarios"])
+    paper = {e["agent"]: e for e in document["ranking"].get("paper", [])}  # a deterministic episode is its own mean
+    for row in rerun["episodes"]:
+        if row["condition"] == "paper":
+            assert not agree({"agent": row["agent"], "iae": row["iae"]}, {"iae": paper[row["agent"]]["iae_mean"]}, keys=("iae",))
+
+
+def test_a_rerun_of_wmr_paper_gives_the_committed_table_i(tmp_path):
+    document = committed("paper")
+    rerun = run_paper(tmp_path / "paper", plots=False, stream=open("/dev/null", "w"))
+    for agent, row in rerun["table_i"].items():
+        assert not agree(row, document["table_i"][agent]), f"docs/results/paper is stale for {agent}; run `make results`"
+    assert [c["verdict"] for c in rerun["claims"]] == [c["verdict"] for c in document["claims"]]
+
+
+def test_the_slice_kept_is_every_agent_s_first_episodes_of_each_scenario():
+    document = committed("bench")
+    seeds = document["settings"]["seeds"][: published.SLICE_EPISODES]
+    kept = {(r["agent"], r["condition"], r["seed"]) for r in document["episodes"]}
+    for agent in document["settings"]["agents"]:
+        assert {(agent, "random", seed) for seed in seeds} <= kept and (agent, "paper", None) in kept
+    assert len(kept) == len(document["episodes"]) == len(document["settings"]["agents"]) * (published.SLICE_EPISODES + 2)
+    assert all(row["condition"] in document["settings"]["scenarios"] for row in document["episodes"])
