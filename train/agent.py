@@ -35,6 +35,29 @@ SHIPPED_MODEL = Path(__file__).with_name("models") / "ppo"
 RESIDUAL_STSMC_MODEL = SHIPPED_MODEL.with_name("residual-stsmc")
 
 
+def mode_of(policy: Any) -> Any:
+    """For a feed-forward actor-critic policy with a diagonal Gaussian (PPO's and A2C's ``MlpPolicy``): a function of a
+    float32 batch returning the distribution's mode clipped to the action box, what ``policy.predict(batch,
+    deterministic=True)`` returns, computed as SB3's ``get_distribution`` does but without its per-call switch to eval
+    mode and its distribution object (most of its cost at the benchmark's batch sizes; the policy is in eval mode
+    already). None for any other policy, which keeps its own ``predict``."""
+    import torch
+    from stable_baselines3.common.distributions import DiagGaussianDistribution
+    from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
+
+    if type(policy) is not ActorCriticPolicy or not isinstance(policy.action_dist, DiagGaussianDistribution) or policy.squash_output:
+        return None
+    low, high = policy.action_space.low, policy.action_space.high
+
+    def mode(batch: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            features = BasePolicy.extract_features(policy, torch.as_tensor(batch, device=policy.device), policy.pi_features_extractor)
+            mean = policy.action_net(policy.mlp_extractor.forward_actor(features))
+        return np.clip(mean.cpu().numpy().reshape(-1, *policy.action_space.shape), low, high)
+
+    return mode
+
+
 def shipped_model_available(name: str = "ppo") -> bool:
     """Whether the shipped model's card of the registered learned agent ``name`` (``ppo``,
     ``residual-stsmc``) is present (its files are checked when it is loaded)."""
@@ -112,6 +135,7 @@ class LearnedAgent:
         inputs = OBS_DIM + (0 if self.mapped is None else self.mapped.extra_observations)
         self.normalization = stored.normalization(inputs)
         self.policy = stored.policy(device)
+        self._mode = mode_of(self.policy)
         if self.policy.observation_space.shape != (inputs,) or self.policy.action_space.shape != (2,):
             spaces = f"{self.policy.observation_space.shape} -> {self.policy.action_space.shape}"
             raise ModelFileError(f"{self.model_path}: policy spaces {spaces} are not WMRSlip-v0's")
@@ -132,7 +156,7 @@ class LearnedAgent:
         if self.mapped is None:
             if self.normalization is not None:
                 batch = self.normalization.normalize(batch)
-            action, state = self.policy.predict(batch, state=state, episode_start=starts, deterministic=deterministic)
+            action, state = self._policy_actions(batch, state, starts, deterministic)
             action = self.to_env_action(action)
         else:
             map_state, policy_state = (None, None) if state is None else state
@@ -141,6 +165,13 @@ class LearnedAgent:
             policy_input = policy_input.astype(np.float32)
             if self.normalization is not None:
                 policy_input = self.normalization.normalize(policy_input)
-            action, policy_state = self.policy.predict(policy_input, state=policy_state, episode_start=starts, deterministic=deterministic)
+            action, policy_state = self._policy_actions(policy_input, policy_state, starts, deterministic)
             action, state = self.mapped.command(raw, context, np.asarray(action, dtype=np.float64)), (map_state, policy_state)
         return (action[0] if single else action), state
+
+    def _policy_actions(self, batch: np.ndarray, state: Any, starts: np.ndarray | None, deterministic: bool) -> tuple[np.ndarray, Any]:
+        """The policy's actions (n, 2) and state for a float32 batch (n, inputs): its mode directly where
+        :func:`mode_of` has one, else SB3's ``predict``."""
+        if deterministic and self._mode is not None:
+            return self._mode(batch), state
+        return self.policy.predict(batch, state=state, episode_start=starts, deterministic=deterministic)

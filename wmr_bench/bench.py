@@ -230,7 +230,6 @@ def write_figures(out: Path, episodes: Sequence[Episode], ranking: dict[str, Any
             ("xy_paths", plots.xy_paths, f"XY paths against the reference ({label}; the paper's Fig. 2)"),
             ("control_signals", functools.partial(plots.control_signals, chosen=plot_agents),
              f"Applied v and ω ({label}; the paper's Fig. 3)"),
-            ("position_error", plots.error_over_time, f"Position error over time ({label})"),
         ):
             name = f"{kind}_{condition}.png"
             draw(series, caption, out / name)
@@ -304,11 +303,14 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
                                learned=learned)  # fmt: skip
     results["settings"]["runs"] = {name: labels[name] for name in learned}
     written = []
+    drawing = [0.0]  # seconds spent writing the figures
 
     def write_set(folder: Path) -> None:
         if not settings.json_only:
+            drawn = time.perf_counter()
             figures = write_figures(folder, episodes, results["ranking"], main, sweep, results["statistics"],
                                     stressor_sweeps, settings.plot_agents) if settings.plots else []  # fmt: skip
+            drawing[0] = time.perf_counter() - drawn
             written.extend(str(Path(name).with_suffix(f".{kind}")) for name, _ in figures for kind in FIGURE_FORMATS)
             results["elapsed_s"] = time.perf_counter() - started
             written.append(write_text(folder / "results.csv", report.episodes_csv(rows)).name)
@@ -331,5 +333,7 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
     for stressor, levels in stressor_sweeps.items():
         title = f"IAE against {stressor} [{STRESSOR_UNITS[stressor]}] (random scenario)"
         print("\n" + report.terminal_sweep(results["ranking"], levels, stressor, title), file=stream)
-    print(f"\nwrote {len(written)} files to {out}/ in {results['elapsed_s']:.1f} s", file=stream)
+    elapsed = time.perf_counter() - started
+    print(f"\nwrote {len(written)} files to {out}/ in {elapsed:.1f} s (figures {drawing[0]:.1f} s, {100 * drawing[0] / elapsed:.0f} %)",
+          file=stream)  # fmt: skip
     return results

@@ -219,9 +219,8 @@ def write_figures(out: Path, episodes: Sequence[Episode]) -> list[tuple[str, str
     series = {e.agent: e.series for e in episodes}
     plots.xy_paths(series, "Paper scenario: XY paths (cf. the paper's Fig. 2)", out / "fig2_xy_paths.png")
     plots.control_signals(series, "Paper scenario: applied v and ω (cf. the paper's Fig. 3)", out / "fig3_control_signals.png")
-    plots.error_over_time(series, "Paper scenario: position error", out / "position_error.png")
-    return [("fig2_xy_paths.png", "XY paths (Fig. 2 style)"), ("fig3_control_signals.png", "Control signals (Fig. 3 style)"),
-            ("position_error.png", "Position error over time")]  # fmt: skip
+    return [("fig2_xy_paths.png", "XY paths and position error (Fig. 2 style)"),
+            ("fig3_control_signals.png", "Control signals (Fig. 3 style)")]
 
 
 def paper_markdown(header, rows, checked: Sequence[Claim], notes: Sequence[str], listed: Sequence[str],

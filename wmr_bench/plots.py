@@ -5,7 +5,6 @@
   extent, a close-up at the end), beside each agent's |e(t)| (log axis).
 - ``control_signals``: applied v and omega over time (the paper's Fig. 3; chattering shows), small multiples of at
   most eight agents.
-- ``error_over_time``: |e(t)| per agent.
 - ``metric_dots``: a metric's mean per agent as a dot with its 95 % interval as whiskers (log axis), one
   panel per condition, the agents in the same rows in every panel.
 - ``performance_profiles``: fraction of episodes with IAE below tau, every agent (rliable's profiles).
@@ -40,6 +39,27 @@ CLOSE_UP_MIN = 0.005
 """The XY figure's close-up: 1.5 times the median agent's final distance to the reference, at least 5 mm."""
 OUTSIDE = {"loc": "upper left", "bbox_to_anchor": (1.02, 1.0), "borderaxespad": 0.0, "fontsize": 8}
 """Legend placement: right of the axes, never over the data."""
+
+
+def label_width(labels: Sequence[str], fontsize: float = OUTSIDE["fontsize"]) -> float:
+    """About the width [in] of the widest of ``labels`` at ``fontsize`` (DejaVu Sans: 0.6 em per character at most)."""
+    return 0.6 * fontsize / 72.0 * max((len(label) for label in labels), default=0)
+
+
+def legend_width(labels: Sequence[str]) -> float:
+    """Room [in] for a legend of ``labels`` right of the axes (:data:`OUTSIDE`): handle, gaps and the widest label."""
+    return 0.95 + label_width(labels)
+
+
+def arrange(figure: Figure, rows: int, columns: int, left: float = 0.8, right: float = 0.25, bottom: float = 0.6,
+            top: float = 0.55, wspace: float = 0.75, hspace: float = 0.7) -> None:  # fmt: skip
+    """A fixed layout, every margin and gap in inches: the axes grid fills what is left. Drawn once per format,
+    this is a third of the cost of matplotlib's constrained layout, which measures every text of every axes first."""
+    width, height = figure.get_size_inches()
+    cell_width = (width - left - right - (columns - 1) * wspace) / columns
+    cell_height = (height - top - bottom - (rows - 1) * hspace) / rows
+    figure.subplots_adjust(left=left / width, right=1 - right / width, bottom=bottom / height, top=1 - top / height,
+                           wspace=wspace / cell_width, hspace=hspace / cell_height)  # fmt: skip
 
 
 def interval_label(n: int) -> str:
@@ -96,9 +116,11 @@ def xy_paths(series: Mapping[str, Series], title: str, path: Path) -> Path:
     leave it cut at its edges); a close-up around the reference's last point (:func:`close_up_half_width`), each
     agent's end marked; and |e(t)| on a log axis, where trackers that lie on the reference at full scale separate by
     decades."""
-    figure = Figure(figsize=(12.0, 9.5), dpi=DPI, layout="constrained")
-    (whole, near), (close, error) = figure.subplots(2, 2)
     names = agent_order(series)
+    room = legend_width([*names, "reference"])
+    figure = Figure(figsize=(10.5 + room, 9.5), dpi=DPI)
+    (whole, near), (close, error) = figure.subplots(2, 2)
+    arrange(figure, 2, 2, right=room, top=0.7, hspace=0.8, wspace=0.9)
     reference = max(series.values(), key=lambda s: len(s.t)).reference  # a diverged episode's series stops early
     _paths(whole, series, names, reference, ends=False)
     _limits(whole, *_square([reference, *(series[agent].pose[:, :2] for agent in names)]))
@@ -112,13 +134,14 @@ def xy_paths(series: Mapping[str, Series], title: str, path: Path) -> Path:
     _paths(close, series, names, reference, ends=True)
     _limits(close, *_zoom(last, half))
     close.plot(last[0], last[1], "o", color="k", markerfacecolor="white", markersize=7, zorder=6)
+    close.locator_params(nbins=5)  # millimetre tick labels are long
     close.set_title(f"close-up, ±{half:.2g} m around the reference at the end (end: marker)", fontsize=9)
     _draw_error(error, series)
     error.set_title("position error, log scale", fontsize=9)
     handles, labels = whole.get_legend_handles_labels()
     error.legend(handles, labels, **OUTSIDE)
     figure.suptitle(title)
-    return save_figure(figure, path, bbox_inches="tight")
+    return save_figure(figure, path)
 
 
 def plotted_agents(agents: Sequence[str], chosen: Sequence[str] | None = None) -> list[str]:
@@ -132,8 +155,9 @@ def control_signals(series: Mapping[str, Series], title: str, path: Path, chosen
     """Small multiples of at most :data:`MAX_SMALL_MULTIPLES` agents (:func:`plotted_agents`): one row per agent,
     applied v (left) and omega (right) over time, so each agent's chattering shows."""
     names = plotted_agents(list(series), chosen)
-    figure = Figure(figsize=(9.0, 0.8 + 1.05 * len(names)), dpi=DPI, layout="constrained")
+    figure = Figure(figsize=(9.0, 1.3 + 1.1 * len(names)), dpi=DPI)
     grid = np.atleast_2d(figure.subplots(len(names), 2, sharex=True, squeeze=False))
+    arrange(figure, len(names), 2, left=0.75, top=0.65, bottom=0.55, hspace=0.4, wspace=0.8)
     for (speed, turn), agent in zip(grid, names, strict=True):
         s = series[agent]
         speed.plot(s.t, s.applied[:, 0], **_line(agent, linewidth=0.7))
@@ -147,7 +171,7 @@ def control_signals(series: Mapping[str, Series], title: str, path: Path, chosen
     grid[-1, 0].set_xlabel("t [s]")
     grid[-1, 1].set_xlabel("t [s]")
     figure.suptitle(title)
-    return save_figure(figure, path, bbox_inches="tight")
+    return save_figure(figure, path)
 
 
 def _draw_error(axes: Any, series: Mapping[str, Series]) -> None:
@@ -160,23 +184,16 @@ def _draw_error(axes: Any, series: Mapping[str, Series]) -> None:
     axes.grid(alpha=0.3, which="both")
 
 
-def error_over_time(series: Mapping[str, Series], title: str, path: Path) -> Path:
-    figure = Figure(figsize=(9.0, 4.0), dpi=DPI, layout="constrained")
-    axes = figure.subplots()
-    _draw_error(axes, series)
-    axes.set_title(title)
-    axes.legend(**OUTSIDE)
-    return save_figure(figure, path, bbox_inches="tight")
-
-
 def metric_dots(ranking: Mapping[str, Sequence[dict[str, Any]]], conditions: Sequence[str], metric: str, label: str, path: Path) -> Path:
     """One panel per condition: each agent's mean ``metric`` as a dot, its 95 % CI as whiskers, on a log axis (the
     agents differ by decades; a dot's position means what a bar's length on a log axis does not). The agents sit
     in the same rows of every panel (:func:`agent_order`, top to bottom); a panel of single episodes has no whiskers."""
     names = agent_order(entry["agent"] for condition in conditions for entry in ranking[condition])
     row = {name: i for i, name in enumerate(names)}
-    figure = Figure(figsize=(1.6 + 3.4 * len(conditions), 1.2 + 0.28 * len(names)), dpi=DPI, layout="constrained")
+    names_room = 0.3 + label_width(names)
+    figure = Figure(figsize=(names_room + 0.2 + 3.4 * len(conditions), 1.3 + 0.28 * len(names)), dpi=DPI)
     panels = np.atleast_1d(figure.subplots(1, len(conditions), sharey=True))
+    arrange(figure, 1, len(conditions), left=names_room, bottom=0.8, top=0.4, wspace=0.25)
     for axes, condition in zip(panels, conditions, strict=True):
         entries = ranking[condition]
         for entry in entries:
@@ -192,14 +209,16 @@ def metric_dots(ranking: Mapping[str, Sequence[dict[str, Any]]], conditions: Seq
         axes.grid(alpha=0.15, axis="y")
     panels[0].set_yticks(range(len(names)), names, fontsize=8)
     panels[0].set_ylim(len(names) - 0.5, -0.5)  # the first agent on top
-    return save_figure(figure, path, bbox_inches="tight")
+    return save_figure(figure, path)
 
 
 def metric_against_level(ranking: Mapping[str, Sequence[dict[str, Any]]], sweep: Mapping[float, str], metric: str, label: str,
                          level_label: str, title: str, path: Path) -> Path:  # fmt: skip
     """Each agent's mean ``metric`` with its 95 % CI (shaded) against a sweep's levels (level -> condition), log scale."""
-    figure = Figure(figsize=(8.5, 4.5), dpi=DPI, layout="constrained")
+    room = legend_width([entry["agent"] for entry in ranking[next(iter(sweep.values()))]])
+    figure = Figure(figsize=(6.5 + room, 4.5), dpi=DPI)
     axes = figure.subplots()
+    arrange(figure, 1, 1, left=1.0, right=room)
     levels = np.array(list(sweep))
     by_condition = {condition: {entry["agent"]: entry for entry in ranking[condition]} for condition in sweep.values()}
     everywhere = [name for name in agent_order(by_condition[next(iter(sweep.values()))])
@@ -216,14 +235,16 @@ def metric_against_level(ranking: Mapping[str, Sequence[dict[str, Any]]], sweep:
     axes.set_title(title)
     axes.grid(alpha=0.3)
     axes.legend(**OUTSIDE)
-    return save_figure(figure, path, bbox_inches="tight")
+    return save_figure(figure, path)
 
 
 def performance_profiles(statistics: Mapping[str, Any], title: str, path: Path) -> Path:
     """rliable's score distributions (:mod:`wmr_bench.statistics`): fraction of runs x episodes with IAE < tau
     against tau (log), a line per agent, the learned agents' 95% bootstrap band shaded and their lines thicker."""
-    figure = Figure(figsize=(8.5, 4.8), dpi=DPI, layout="constrained")
+    room = legend_width(list(statistics["agents"]))
+    figure = Figure(figsize=(6.5 + room, 4.8), dpi=DPI)
     axes = figure.subplots()
+    arrange(figure, 1, 1, left=0.8, right=room)
     tau = np.array(statistics["tau"])
     for agent in agent_order(statistics["agents"]):
         entry = statistics["agents"][agent]
@@ -238,7 +259,7 @@ def performance_profiles(statistics: Mapping[str, Any], title: str, path: Path) 
     axes.set_title(title, fontsize=9)
     axes.grid(alpha=0.3, which="both")
     axes.legend(**OUTSIDE)
-    return save_figure(figure, path, bbox_inches="tight")
+    return save_figure(figure, path)
 
 
 def iae_vs_difficulty(ranking: Mapping[str, Sequence[dict[str, Any]]], sweep: Mapping[float, str], path: Path) -> Path:
