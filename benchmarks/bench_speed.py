@@ -76,8 +76,8 @@ def main() -> None:
                 times[label].append(wall)
                 print(f"  {label}: {wall:.1f} s  ({last})", flush=True)
     reference, candidate = statistics.median(times["reference"]), statistics.median(times["candidate"])
-    figures = re.search(r"figures ([\d.]+) s", last)
-    share = f"; candidate's figures in its last run: {figures.group(1)} s" if figures else ""
+    figures = re.search(r"figures: .*", last)
+    share = f"; the candidate's last run printed '{figures.group(0)}'" if figures else ""
     print(f"default wmr bench: {args.reference} {reference:.1f} s, this checkout {candidate:.1f} s, "
           f"{reference / candidate:.2f}x faster{share}; load average after: {os.getloadavg()[0]:.1f}")  # fmt: skip
 

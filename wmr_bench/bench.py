@@ -25,10 +25,14 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
+import multiprocessing
+import os
 import sys
 import textwrap
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -68,6 +72,8 @@ STRESSOR_LEVELS: dict[str, tuple[float, ...]] = {
     "model_mismatch": (0.05, 0.1, 0.2, 0.3),
 }
 """The levels each stressor sweep runs besides 0 (units: m, rad, m/s, control periods, s, fraction)."""
+FIGURE_WORKERS = 2
+"""Most processes drawing figures (:func:`figure_engine`): the figures are few, and a CPU stays for the statistics."""
 STRESSOR_UNITS = {"position_noise": "m", "heading_noise": "rad", "velocity_noise": "m/s", "latency": "periods",
                   "actuator_lag": "s", "model_mismatch": "fraction"}  # fmt: skip
 
@@ -214,46 +220,82 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
     }
 
 
-def write_figures(out: Path, episodes: Sequence[Episode], ranking: dict[str, Any], main: Sequence[str], sweep: dict[float, str],
-                  statistics: dict[str, Any], stressor_sweeps: dict[str, dict[float, str]],
-                  plot_agents: Sequence[str] | None = None) -> list[tuple[str, str]]:  # fmt: skip
-    """Every figure of the run (PNG, with its PDF beside); returns (PNG file name, caption) pairs for report.md.
-    ``plot_agents``: the control-signal figures' agents (``wmr_bench.plots.plotted_agents``)."""
+FigureJob = tuple[str, str, Callable[..., Any], tuple[Any, ...]]
+"""A figure to write: (PNG file name, caption, the plotting function, its arguments, the output path last)."""
+
+
+def series_figures(out: Path, episodes: Sequence[Episode], main: Sequence[str],
+                   plot_agents: Sequence[str] | None = None) -> list[FigureJob]:  # fmt: skip
+    """The figures drawn from the kept time series, per main condition: the XY paths and the control signals
+    (``plot_agents``: the latter's agents, ``wmr_bench.plots.plotted_agents``)."""
     from wmr_bench import plots
 
-    figures = []
+    jobs: list[FigureJob] = []
     for condition in main:
         series = {e.agent: e.series for e in episodes if e.condition.name == condition and e.series is not None}
         seed = next(e.seed for e in episodes if e.condition.name == condition and e.series is not None)
         label = condition if seed is None else f"{condition}, seed {seed}"
-        for kind, draw, caption in (
-            ("xy_paths", plots.xy_paths, f"XY paths against the reference ({label}; the paper's Fig. 2)"),
-            ("control_signals", functools.partial(plots.control_signals, chosen=plot_agents),
-             f"Applied v and ω ({label}; the paper's Fig. 3)"),
-        ):
-            name = f"{kind}_{condition}.png"
-            draw(series, caption, out / name)
-            figures.append((name, caption))
+        xy, signals = f"xy_paths_{condition}.png", f"control_signals_{condition}.png"
+        caption = f"XY paths against the reference ({label}; the paper's Fig. 2)"
+        jobs.append((xy, caption, plots.xy_paths, (series, caption, out / xy)))
+        caption = f"Applied v and ω ({label}; the paper's Fig. 3)"
+        jobs.append((signals, caption, functools.partial(plots.control_signals, chosen=plot_agents), (series, caption, out / signals)))
+    return jobs
+
+
+def summary_figures(out: Path, ranking: dict[str, Any], main: Sequence[str], sweep: dict[float, str], statistics: dict[str, Any],
+                    stressor_sweeps: dict[str, dict[float, str]]) -> list[FigureJob]:  # fmt: skip
+    """The figures drawn from the ranking and the statistics: per-agent dots, performance profiles, the sweeps."""
+    from wmr_bench import plots
+
+    jobs: list[FigureJob] = []
     for metric, label in (("iae", "IAE [m s]"), ("p_avg", "P_avg")):
         name = f"{metric}_per_agent.png"
-        plots.metric_dots(ranking, main, metric, label, out / name)
-        figures.append((name, f"{label} per agent and scenario: mean (dot) and 95% BCa CI (whiskers) where there are several episodes"))
+        caption = f"{label} per agent and scenario: mean (dot) and 95% BCa CI (whiskers) where there are several episodes"
+        jobs.append((name, caption, plots.metric_dots, (ranking, main, metric, label, out / name)))
     for condition, entry in statistics.items():
         name = f"performance_profile_{condition}.png"
         caption = f"Performance profiles ({condition}): fraction of episodes (x training seeds) with IAE below tau; learned agents' band"
-        plots.performance_profiles(entry, caption, out / name)
-        figures.append((name, caption))
+        jobs.append((name, caption, plots.performance_profiles, (entry, caption, out / name)))
     if len(sweep) > 1:
-        plots.iae_vs_difficulty(ranking, sweep, out / "iae_vs_difficulty.png")
-        figures.append(("iae_vs_difficulty.png", "IAE against the difficulty knob (random scenario), mean and 95% BCa CI"))
+        caption = "IAE against the difficulty knob (random scenario), mean and 95% BCa CI"
+        jobs.append(("iae_vs_difficulty.png", caption, plots.iae_vs_difficulty, (ranking, sweep, out / "iae_vs_difficulty.png")))
     for stressor, levels in stressor_sweeps.items():
         for metric, label in (("iae", "IAE [m s]"), ("p_avg", "P_avg")):
             name = f"{metric}_vs_{stressor}.png"
             title = f"{label.split()[0]} against {stressor}, random scenario"
             level_label = f"{stressor} [{STRESSOR_UNITS[stressor]}] (each episode draws it in [0, level])"
-            plots.metric_against_level(ranking, levels, metric, label, level_label, title, out / name)
-            figures.append((name, f"{label} against {stressor} alone (random scenario), mean and 95% BCa CI"))
-    return figures
+            caption = f"{label} against {stressor} alone (random scenario), mean and 95% BCa CI"
+            jobs.append((name, caption, plots.metric_against_level, (ranking, levels, metric, label, level_label, title, out / name)))
+    return jobs
+
+
+def draw(function: Callable[..., Any], args: tuple[Any, ...]) -> float:
+    """Write one figure; returns the seconds it took (a task of :func:`figure_engine`)."""
+    started = time.perf_counter()
+    function(*args)
+    return time.perf_counter() - started
+
+
+def figure_workers() -> int:
+    """The processes :func:`figure_engine` draws in: one per CPU, at most :data:`FIGURE_WORKERS`."""
+    return min(FIGURE_WORKERS, os.cpu_count() or 1)
+
+
+@contextmanager
+def figure_engine() -> Iterator[Any]:
+    """Where the figures are written: forked worker processes (:func:`figure_workers`), which draw while
+    this process ranks the episodes and computes the statistics; with one CPU, this process
+    (``wmr_bench.engine.SerialEngine``). The workers only draw (matplotlib), from arguments sent to them."""
+    from wmr_bench import plots  # noqa: F401  (imported once, before the fork: the workers inherit it)
+    from wmr_bench.engine import SerialEngine
+
+    count = figure_workers()
+    if count < 2:
+        yield SerialEngine()
+        return
+    with ProcessPoolExecutor(count, mp_context=multiprocessing.get_context("fork")) as pool:
+        yield pool
 
 
 def flatten_runs(agents: dict[str, Any], learned: Sequence[str]) -> tuple[dict[str, Any], dict[str, tuple[str, int | None]]]:
@@ -299,18 +341,27 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
     sweep = sweep_of([c for c, _ in conditions])
     stressor_sweeps = stressor_sweeps_of([c for c, _ in conditions])
     out = Path(settings.out)
-    results = results_document(settings, list(agents), skipped, rows, elapsed=time.perf_counter() - started, tuned=tuned,
-                               learned=learned)  # fmt: skip
-    results["settings"]["runs"] = {name: labels[name] for name in learned}
+    results: dict[str, Any] = {}
     written = []
-    drawing = [0.0]  # seconds spent writing the figures
+    drawing = [0.0, 0.0]  # the figures' drawing seconds (summed over the workers), and the seconds the run waited for them
+    draws = settings.plots and not settings.json_only
 
     def write_set(folder: Path) -> None:
+        with figure_engine() as engine:
+            jobs = series_figures(folder, episodes, main, settings.plot_agents) if draws else []
+            futures = [engine.submit(draw, function, args) for _, _, function, args in jobs]  # drawn while the statistics run
+            results.update(results_document(settings, list(agents), skipped, rows, elapsed=time.perf_counter() - started, tuned=tuned,
+                                            learned=learned))  # fmt: skip
+            results["settings"]["runs"] = {name: labels[name] for name in learned}
+            if draws:
+                more = summary_figures(folder, results["ranking"], main, sweep, results["statistics"], stressor_sweeps)
+                futures += [engine.submit(draw, function, args) for _, _, function, args in more]
+                jobs += more
+            waited = time.perf_counter()
+            drawing[0] = sum(future.result() for future in futures)
+            drawing[1] = time.perf_counter() - waited
+        figures = [(name, caption) for name, caption, _, _ in jobs]
         if not settings.json_only:
-            drawn = time.perf_counter()
-            figures = write_figures(folder, episodes, results["ranking"], main, sweep, results["statistics"],
-                                    stressor_sweeps, settings.plot_agents) if settings.plots else []  # fmt: skip
-            drawing[0] = time.perf_counter() - drawn
             written.extend(str(Path(name).with_suffix(f".{kind}")) for name, _ in figures for kind in FIGURE_FORMATS)
             results["elapsed_s"] = time.perf_counter() - started
             written.append(write_text(folder / "results.csv", report.episodes_csv(rows)).name)
@@ -334,6 +385,8 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
         title = f"IAE against {stressor} [{STRESSOR_UNITS[stressor]}] (random scenario)"
         print("\n" + report.terminal_sweep(results["ranking"], levels, stressor, title), file=stream)
     elapsed = time.perf_counter() - started
-    print(f"\nwrote {len(written)} files to {out}/ in {elapsed:.1f} s (figures {drawing[0]:.1f} s, {100 * drawing[0] / elapsed:.0f} %)",
-          file=stream)  # fmt: skip
+    print(f"\nwrote {len(written)} files to {out}/ in {elapsed:.1f} s", file=stream)
+    if draws:
+        print(f"figures: {drawing[1]:.1f} s of the wall time ({100 * drawing[1] / elapsed:.0f} %) waited for, "
+              f"{drawing[0]:.1f} s of drawing in {figure_workers()} process(es)", file=stream)  # fmt: skip
     return results

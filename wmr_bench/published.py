@@ -20,6 +20,7 @@ belong on the performance page with their machine and date.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import shutil
 from collections.abc import Callable, Sequence
@@ -123,6 +124,25 @@ def tuning_table(results: dict[str, Any], tuned_folder: Path = TUNED) -> str:
     return report.markdown_table(out_header, out_rows)
 
 
+def gains_table(agent: str, tuned_folder: Path = TUNED) -> str:
+    """``agent``'s gains: its defaults, its shipped tuned gains (mean IAE) and its front point (IAE + 0.01 P_avg), from
+    the tuned-gains files' cards."""
+    cards = {path.stem: json.loads(path.read_text()) for path in sorted(tuned_folder.glob(f"{agent}-tuned*.json"))}
+    tuned, front = cards.get(f"{agent}-tuned"), cards.get(f"{agent}-tuned-lam0.01")
+    defaults = (tuned or front)["result"]["defaults"]
+    rows = [[f"`{gain}`", f"{value:.4g}", *(f"{card['gains'][gain]:.4g}" if card else "" for card in (tuned, front))]
+            for gain, value in defaults.items()]  # fmt: skip
+    return report.markdown_table(["gain", "default", "tuned (mean IAE)", "front point (IAE + 0.01 P_avg)"], rows)
+
+
+def tuned_agents(tuned_folder: Path = TUNED) -> list[str]:
+    """The classical agents with shipped tuned gains, in the one order of the figures."""
+    from wmr_baselines.tuned import SUFFIX
+    from wmr_bench.styles import agent_order
+
+    return agent_order({path.stem.partition(SUFFIX)[0] for path in tuned_folder.glob("*.json")})
+
+
 def table_i(document: dict[str, Any]) -> str:
     from wmr_bench.paper import table_rows
 
@@ -200,6 +220,7 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
         "claims": lambda: claims_table(paper),
         "claims_tuned": lambda: claims_tuned_table(paper),
         "pareto": lambda: pareto_table(json.loads(pareto.read_text())),
+        **{f"gains_{agent}": functools.partial(gains_table, agent, tuned_folder) for agent in tuned_agents(tuned_folder)},
     }
     return {name: make() + "\n" for name, make in made.items()}
 

@@ -200,7 +200,8 @@ class WMRSlipEnv(gym.Env):
     ## Rendering
 
     ``rgb_array``: a (384, 512, 3) uint8 frame of the reference, the robot's last 1000 positions,
-    the robot, the wind and slip velocities, the time and the episode's slip, on metre axes
+    the robot, the reference point now (drawn over the robot), the wind and slip velocities, the
+    time, the episode's slip and a caption (``set_render_caption``), on metre axes
     (:mod:`wmr_gym.rendering`); ``human``: the same in a matplotlib window. ``metadata["render_fps"]``
     is 1 / dt, one frame per control period, so ``RecordVideo`` files play in real time; a new
     picture is drawn every ``render_every`` periods and the last one returned in between.
@@ -210,7 +211,8 @@ class WMRSlipEnv(gym.Env):
     * v0: initial version; the stressor arguments were added later, off by default, leaving
       the default episodes unchanged; then ``action_scale`` (default physical, unchanged), finite
       observation bounds (the error clip changes no observation of an episode), ``render_every``
-      and ``render_fps`` = 1 / dt.
+      and ``render_fps`` = 1 / dt; then ``set_render_caption`` and the reference point drawn over
+      the robot (frames only; episodes unchanged).
     """
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": 100}  # per env: 1 / dt
