@@ -80,7 +80,8 @@ def tiny_bench(out: Path) -> dict:
 
 def test_tiny_bench_writes_results_matching_the_schema(stand_ins, tmp_path, capsys):
     results = tiny_bench(tmp_path)
-    assert results["schema"] == 2 and results["env_id"] == "WMRSlip-v0"
+    assert results["schema"] == 3 and results["env_id"] == "WMRSlip-v0"
+    assert results["protocol"]["seeds"] == [100_000, 100_001] and results["protocol"]["conditions"] == ["random"]
     assert all(row["training_seed"] is None for row in results["episodes"]) and results["per_seed"] == {}
     assert set(results["statistics"]["random"]["agents"]) == {"standin", "runaway"}  # IQM and profiles of every agent
     assert read_results(tmp_path / "results.json") == results
@@ -477,10 +478,14 @@ def test_model_option_ranks_stored_models_by_name_and_refuses_bad_ones_before_ru
     assert not (tmp_path / "bad").exists()
 
 
+@pytest.mark.regression
 def test_a_streamed_run_reproduces_the_rows_and_ranking_of_the_unchunked_runner(tmp_path, monkeypatch):
     """Chunks of 5 seeds (10 robots) give bit for bit the rows and ranking of one chunk holding every
     seed, and, within round-off, those the runner gave before it streamed and before the env's
-    phasors (tests/data/bench_before_streaming.json, stored from that code)."""
+    phasors (tests/data/bench_before_streaming.json, stored from that code). That file was written on an
+    AVX-512 CPU; its largest deviation, 9.13e-10 relative (fsmc's rms_error_last_half at d = 0.5), comes from
+    the phasors' round-off and moves by 4e-14 between this CPU's SIMD dispatch and the baseline dispatch
+    (AVX2 CPU), so rel 1e-9 holds across CPUs (tests/cross_cpu.py)."""
     from wmr_bench import episodes as runner
 
     argv = ["bench", "--agents", "fsmc,kanayama", "--scenarios", "paper,random", "--episodes", "24", "--difficulties", "0.5,1",

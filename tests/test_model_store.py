@@ -16,6 +16,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from cross_cpu import SHIPPED_PPO_PAPER_IAE, SHIPPED_PPO_RTOL, shipped_ppo_paper_iae
 
 import wmr_gym
 from wmr_baselines import make_agent
@@ -129,11 +130,9 @@ def test_a_card_naming_code_outside_the_libraries_is_refused(tmp_path: Path) -> 
         LearnedAgent(model)
 
 
+@pytest.mark.regression
 def test_the_converted_shipped_model_scores_as_before_the_conversion() -> None:
-    """IAE on the paper scenario, measured with the pickled model before conversion: 0.06660699143341761."""
-    from wmr_baselines.tuning import rollout
-
-    assert rollout(make_agent("ppo"), scenario="paper").iae()[0] == pytest.approx(0.06660699143341761, rel=1e-9)
+    assert shipped_ppo_paper_iae() == pytest.approx(SHIPPED_PPO_PAPER_IAE, rel=SHIPPED_PPO_RTOL)
     card = read_model(SHIPPED_MODEL).card
     assert card["imported"]["files"]["train/models/ppo.zip"] == "9fe4d248523c28ba72b6ca8092e03514f184dc7f135bcf7c6720dff0e4c98b66"
     assert card["command"] == "wmr train --seed 0 --out runs/ppo-shipped --no-progress-bar"  # how to rebuild it
@@ -281,3 +280,29 @@ def test_model_bytes_are_not_read_before_their_hash_is_checked(tmp_path: Path, m
     with pytest.raises(ModelFileError, match="optimizer.pt does not match the SHA-256"):
         LearnedAgent(model)
     assert loads == []
+
+
+def test_a_zip_trained_on_the_normalized_env_imports_in_one_command_and_every_refusal_names_its_flag(tmp_path: Path, capsys) -> None:
+    from stable_baselines3 import PPO
+
+    from wmr_gym.actions import physical_action_space, to_physical
+
+    env = gym.make(wmr_gym.ENV_ID, action_scale="normalized")
+    model = PPO("MlpPolicy", env, seed=0, device="cpu", policy_kwargs={"net_arch": [8]}, n_steps=32, batch_size=32)
+    model.save(tmp_path / "ppo.zip")
+    out = tmp_path / "stored"
+    base = ["import-model", str(tmp_path / "ppo.zip"), str(out), "--trusted", "--algo", "PPO"]
+    assert wmr(base) == 2
+    error = capsys.readouterr().err
+    assert "--env-kwargs '{\"action_scale\": \"normalized\"}'" in error and "--action-scale" in error, error
+    assert wmr([*base, "--env-kwargs", "{\"action_scale\": \"normalised\"}"]) == 2
+    assert "--env-kwargs" in capsys.readouterr().err  # refused before the zip is read
+    with pytest.raises(SystemExit):
+        wmr([*base, "--env-kwargs", "action_scale=normalized"])
+    assert "expected a JSON object" in capsys.readouterr().err
+    assert wmr([*base, "--env-kwargs", "{\"action_scale\": \"normalized\"}"]) == 0
+    scale = physical_action_space(wmr_gym.WMRConfig().geometry).high
+    assert read_model(out).card["action_map"] == {"kind": "rescale", "scale": scale.tolist()}
+    observations = np.stack([env.reset(seed=s)[0] for s in range(3)])
+    expected = to_physical(model.predict(observations, deterministic=True)[0], scale.astype(np.float64))
+    assert np.array_equal(LearnedAgent(out).predict(observations)[0], expected)  # what the normalized env applied

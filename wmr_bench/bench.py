@@ -14,7 +14,9 @@ results.csv, report.md and results.json go into a new folder beside the output f
 replaces it whole (``wmr_gym.atomic.replace_directory_atomically``), so the output folder holds the
 complete previous set or the complete new one, whenever the run is stopped.
 
-results.json schema 2 (:data:`SCHEMA`; :mod:`wmr_bench.results` reads 1 and 2): schema 1 plus each
+results.json schema 3 (:data:`SCHEMA`; :mod:`wmr_bench.results` reads 1 to 3): schema 2 plus the ``protocol`` block
+(:mod:`wmr_bench.protocol`: what two result files must share to be merged by ``wmr compare``) and
+``settings.user_agents`` (your own agents' specs). Schema 2 was schema 1 plus each
 episode row's ``training_seed`` (a learned agent's, else null), ``per_seed`` (per condition, each
 learned agent's ranking entry per training seed), ``statistics`` (rliable, per random condition) and
 ``settings.tuned`` (the tuned agents run beside).
@@ -51,7 +53,7 @@ from wmr_gym.atomic import FIGURE_FORMATS, replace_directory_atomically, write_t
 from wmr_gym.disturbances import MAX_DIFFICULTY
 from wmr_gym.metrics import RESAMPLES
 
-SCHEMA = 2
+SCHEMA = 3
 DEFAULT_EPISODES = 100
 MAX_EPISODES = 10_000
 """Most held-out episodes per condition. The run streams (memory flat in the episodes), but results.json
@@ -82,9 +84,13 @@ STRESSOR_UNITS = {"position_noise": "m", "heading_noise": "rad", "velocity_noise
 class BenchSettings:
     """What ``wmr bench`` runs and writes; ``agents=None`` is every registered agent."""
 
-    agents: list[str] | None = None
+    agents: list[str] | dict[str, Any] | None = None
+    """Agent names; or a dict name -> agent object or spec, exactly those run (as ``user_agents``)."""
     models: dict[str, Any] = field(default_factory=dict)
     """Learned agents by name: stored model directories, one or several runs each (``ppo`` replaces the shipped one)."""
+    user_agents: dict[str, Any] = field(default_factory=dict)
+    """Your own agents by name, run beside ``agents``: objects (a controller, a policy, a function, a torch module) or
+    ``module:attr`` / ``path/to/file.py:attr`` specs (:mod:`wmr_bench.agent_spec`)."""
     scenarios: Sequence[str] = DEFAULT_SCENARIOS
     episodes: int = DEFAULT_EPISODES
     seed: int = DEFAULT_SEED
@@ -93,7 +99,8 @@ class BenchSettings:
     """Stressors to sweep alone (names of ``STRESSOR_LEVELS``); none by default."""
     env_id: str = ENV_ID
     """The env every condition runs on: WMRSlip-v0, or WMRSlipRealistic-v0 (every stressor on)."""
-    out: Path = Path("results")
+    out: Path | None = Path("results")
+    """The output folder, replaced whole by the new result set; None writes nothing (:func:`wmr_bench.evaluation.evaluate`)."""
     plots: bool = True
     plot_agents: Sequence[str] | None = None
     """The agents of the control-signal figures (at most ``MAX_SMALL_MULTIPLES``); None: the laws without their twins."""
@@ -106,6 +113,16 @@ class BenchSettings:
 
     def __post_init__(self) -> None:
         """Every setting checked before anything runs (UsageError naming the option)."""
+        if isinstance(self.agents, dict):
+            self.user_agents, self.agents = {**self.agents, **self.user_agents}, list(self.agents)
+        objects = [agent for agent in self.agents or () if not isinstance(agent, str)]
+        if objects:
+            raise UsageError(f"agents holds names; give agent objects by name: user_agents={{'mine': {type(objects[0]).__name__}(...)}}")
+        for name, paths in self.models.items():
+            if not all(isinstance(path, (str, Path)) for path in ([paths] if isinstance(paths, (str, Path)) else paths
+                                                                  if isinstance(paths, (list, tuple)) else [paths])):  # fmt: skip
+                raise UsageError(f"models[{name!r}] must be stored model directories; give agent objects by name: "
+                                 f"user_agents={{{name!r}: {type(paths).__name__}(...)}}")  # fmt: skip
         if not isinstance(self.episodes, int) or not 1 <= self.episodes <= MAX_EPISODES:
             raise UsageError(f"--episodes must be an integer in [1, {MAX_EPISODES}], got {self.episodes!r}")
         if not isinstance(self.seed, int) or self.seed < 0:
@@ -123,7 +140,8 @@ class BenchSettings:
             raise UsageError("--stressors sweeps the random scenario's episodes; add random to --scenarios")
         if self.plot_agents is not None and not 1 <= len(self.plot_agents) <= MAX_SMALL_MULTIPLES:
             raise UsageError(f"--plot-agents takes 1 to {MAX_SMALL_MULTIPLES} agents, got {len(self.plot_agents)}")
-        check_result_set_folder(Path(self.out), report.is_result_file)
+        if self.out is not None:
+            check_result_set_folder(Path(self.out), report.is_result_file)
 
     @property
     def seeds(self) -> list[int]:
@@ -181,11 +199,13 @@ def run_episodes(agents: dict[str, Any], conditions: Sequence[tuple[Condition, l
 
 def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Sequence[str], rows: list[dict[str, Any]],
                      elapsed: float, tuned: Sequence[str] = (), learned: Sequence[str] = ()) -> dict[str, Any]:  # fmt: skip
+    from wmr_bench.agent_spec import describe
+    from wmr_bench.protocol import protocol
     from wmr_bench.statistics import across_runs
 
     config = WMRConfig()
     random_conditions = [c for c in dict.fromkeys(row["condition"] for row in rows) if c in settings.scenarios and c not in DETERMINISTIC]
-    return {
+    document = {
         "schema": SCHEMA,
         "env_id": settings.env_id,
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -197,6 +217,7 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
             "agents": list(agents),
             "models": {name: [str(path) for path in ([paths] if isinstance(paths, (str, Path)) else paths)]
                        for name, paths in settings.models.items()},  # ppo absent: the shipped model
+            "user_agents": {name: describe(spec) for name, spec in settings.user_agents.items()},
             "scenarios": list(settings.scenarios),
             "episodes": settings.episodes,
             "seeds": settings.seeds,
@@ -218,6 +239,9 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
         "per_seed": rank_per_seed(rows, learned),
         "statistics": {condition: across_runs(rows, condition, learned) for condition in random_conditions},
     }
+    randomized = any(scenario not in DETERMINISTIC for scenario in settings.scenarios)
+    block = {**document["settings"], "seeds": settings.seeds if randomized else []}
+    return {**document, "protocol": protocol(block, settings.env_id, [condition.name for condition, _ in plan(settings)])}
 
 
 FigureJob = tuple[str, str, Callable[..., Any], tuple[Any, ...]]
@@ -315,7 +339,8 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
     """Run, rank, write the outputs under ``settings.out`` and print the ranking; returns results.json's content."""
     stream = stream or sys.stdout
     started = time.perf_counter()
-    agents, skipped = build_agents(settings.agents, dt=WMRConfig().dt, models=settings.models)
+    agents, skipped = build_agents(settings.agents, dt=WMRConfig().dt, models=settings.models, user=settings.user_agents,
+                                   env_id=settings.env_id)  # fmt: skip
     tuned = tuned_companions(list(agents)) if settings.tuned and settings.agents is None else []
     agents.update(build_agents(tuned, dt=WMRConfig().dt)[0])
     unknown = [name for name in settings.plot_agents or () if name not in agents]
@@ -340,19 +365,22 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
         rows.append({**episode_row(episode), "training_seed": seed})
     sweep = sweep_of([c for c, _ in conditions])
     stressor_sweeps = stressor_sweeps_of([c for c, _ in conditions])
-    out = Path(settings.out)
+    out = None if settings.out is None else Path(settings.out)
     results: dict[str, Any] = {}
     written = []
     drawing = [0.0, 0.0]  # the figures' drawing seconds (summed over the workers), and the seconds the run waited for them
-    draws = settings.plots and not settings.json_only
+    draws = out is not None and settings.plots and not settings.json_only
+
+    def rank_all() -> None:
+        results.update(results_document(settings, list(agents), skipped, rows, elapsed=time.perf_counter() - started, tuned=tuned,
+                                        learned=learned))  # fmt: skip
+        results["settings"]["runs"] = {name: labels[name] for name in learned}
 
     def write_set(folder: Path) -> None:
         with figure_engine() as engine:
             jobs = series_figures(folder, episodes, main, settings.plot_agents) if draws else []
             futures = [engine.submit(draw, function, args) for _, _, function, args in jobs]  # drawn while the statistics run
-            results.update(results_document(settings, list(agents), skipped, rows, elapsed=time.perf_counter() - started, tuned=tuned,
-                                            learned=learned))  # fmt: skip
-            results["settings"]["runs"] = {name: labels[name] for name in learned}
+            rank_all()
             if draws:
                 more = summary_figures(folder, results["ranking"], main, sweep, results["statistics"], stressor_sweeps)
                 futures += [engine.submit(draw, function, args) for _, _, function, args in more]
@@ -369,7 +397,10 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
         results["elapsed_s"] = time.perf_counter() - started
         written.append(write_text(folder / "results.json", json.dumps(results, indent=1, allow_nan=False) + "\n").name)
 
-    replace_directory_atomically(out, write_set)
+    if out is not None:
+        replace_directory_atomically(out, write_set)
+    else:
+        rank_all()
     for note in skipped:
         print(f"note: {note}; skipped", file=stream)
     print(report.terminal_ranking(results["ranking"], main), file=stream)
@@ -385,7 +416,8 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
         title = f"IAE against {stressor} [{STRESSOR_UNITS[stressor]}] (random scenario)"
         print("\n" + report.terminal_sweep(results["ranking"], levels, stressor, title), file=stream)
     elapsed = time.perf_counter() - started
-    print(f"\nwrote {len(written)} files to {out}/ in {elapsed:.1f} s", file=stream)
+    if out is not None:
+        print(f"\nwrote {len(written)} files to {out}/ in {elapsed:.1f} s", file=stream)
     if draws:
         print(f"figures: {drawing[1]:.1f} s of the wall time ({100 * drawing[1] / elapsed:.0f} %) waited for, "
               f"{drawing[0]:.1f} s of drawing in {figure_workers()} process(es)", file=stream)  # fmt: skip

@@ -1,9 +1,11 @@
-"""The ``wmr`` command: ``wmr bench``, ``wmr paper``, ``wmr tune``, ``wmr train ...`` (forwarded to ``wmr_train.cli``)
-and ``wmr import-model ...`` (forwarded to ``wmr_train.importing``).
+"""The ``wmr`` command: ``wmr bench``, ``wmr paper``, ``wmr tune``, ``wmr train ...`` (forwarded to ``wmr_train.cli``),
+``wmr import-model ...`` (forwarded to ``wmr_train.importing``) and ``wmr compare ...`` (:mod:`wmr_bench.compare`).
+Your own agents come in by ``wmr bench --agent NAME=module:attr`` and ``wmr tune NAME=module:Class``
+(:mod:`wmr_bench.agent_spec`); no option is read as an abbreviation of a longer one.
 
 Exit status: 0 on success, 2 on bad input (an unknown agent or scenario, ``ppo`` without a model,
-a model that is not a stored model directory, a malformed option, an output folder that is a file,
-under a file or not writable, difficulties outside [0, 10], more than ``MAX_EPISODES`` episodes),
+a model that is not a stored model directory, an ``--agent`` that does not load, build or act, a malformed
+option, an output folder that is a file, under a file or not writable, difficulties outside [0, 10], more than ``MAX_EPISODES`` episodes),
 with a one-line message, all checked before the first episode; 130 on Ctrl-C (SIGINT), with a
 one-line message, the output folder left as it was.
 """
@@ -15,6 +17,7 @@ import math
 import sys
 from pathlib import Path
 
+from wmr_bench.agent_spec import agent_option
 from wmr_bench.bench import (
     DEFAULT_DIFFICULTIES,
     DEFAULT_EPISODES,
@@ -32,7 +35,12 @@ INTERRUPTED = 130
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse, but a bad option gives one line on stderr (no usage block) and status 2."""
+    """argparse, but a bad option gives one line on stderr (no usage block) and status 2, and an option is never
+    read as a longer one it abbreviates (``--agent`` is not ``--agents``)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):
         self.exit(USAGE_ERROR, f"{self.prog}: error: {message}\n")
@@ -66,19 +74,32 @@ def add_engine_arguments(command: argparse.ArgumentParser, default: str = "local
 def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
     from wmr_baselines import CLASSICAL
     from wmr_baselines.tuning import TuneSettings, tune
+    from wmr_bench import agent_spec
     from wmr_bench.engine import make_engine
 
     names = list(CLASSICAL) if args.names == "all" else split_names(args.names, "NAMES")
-    unknown = [name for name in names if name not in CLASSICAL]
+    laws = {}  # your own laws, NAME=module:Class
+    for entry in [name for name in names if "=" in name]:
+        try:
+            name, target = agent_option(entry)
+        except argparse.ArgumentTypeError as error:
+            raise UsageError(str(error)) from None
+        laws[name] = agent_spec.load_target(target)
+        names[names.index(entry)] = name
+    unknown = [name for name in names if name not in CLASSICAL and name not in laws]
     if unknown:
-        raise UsageError(f"unknown classical agent {unknown[0]!r}; valid choices: {', '.join(CLASSICAL)}, all")
+        raise UsageError(f"unknown classical agent {unknown[0]!r}{agent_spec.did_you_mean(unknown[0], CLASSICAL)}; valid choices: "
+                         f"{', '.join(CLASSICAL)}, all, or your own law as NAME=module:Class")  # fmt: skip
     try:
         every = [TuneSettings(agent=name, trials=args.trials, episodes=args.episodes, env_steps=args.env_steps, lambdas=args.lambdas,
                               objective=args.objective, sampler=args.sampler, seed=args.seed, out=args.out, resume=args.resume,
-                              command="wmr " + " ".join(argv)) for name in names]  # fmt: skip
+                              command="wmr " + " ".join(argv), law=laws.get(name)) for name in names]  # fmt: skip
+        for settings in every:
+            settings.space()  # a law without a gain to search is refused before any engine starts
         engine = make_engine(args.serial, args.ray_address, args.num_cpus)
-    except ValueError as error:
+    except (ValueError, TypeError) as error:
         raise UsageError(str(error)) from None
+    agent_spec.ship_by_value(laws.values(), engine)
     try:
         for settings in every:
             for document in tune(settings, engine, progress=print if args.verbose else None):
@@ -97,6 +118,15 @@ def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
         engine.close()
 
 
+def unique_agents(pairs: list[tuple[str, str]]) -> dict[str, str]:
+    """``--agent`` values by name; UsageError if a name is given twice."""
+    names = [name for name, _ in pairs]
+    repeated = next((name for name in names if names.count(name) > 1), None)
+    if repeated is not None:
+        raise UsageError(f"--agent {repeated}=... is given twice; give each agent its own name")
+    return dict(pairs)
+
+
 def stressor_names(text: str) -> list[str]:
     """``--stressors``: '' (none), 'all', or comma-separated names (checked by BenchSettings)."""
     if not text.strip():
@@ -111,7 +141,13 @@ def parser() -> Parser:
         "Run every agent on the same episodes (paper, nominal, and held-out seeds of the random scenario, plus a "
         "difficulty sweep), rank them by mean IAE with 95% CIs and the IAE-effort Pareto front, and write "
         "results.json, results.csv, report.md and PNG plots."))  # fmt: skip
-    bench.add_argument("--agents", help="comma-separated agent names (default: every registered agent with its model present)")
+    bench.add_argument("--agents", help="comma-separated agent names, yours of --agent too (default: every shipped agent with its "
+                                        "model present, and yours)")  # fmt: skip
+    bench.add_argument("--agent", type=agent_option, action="append", default=[], metavar="NAME=module:attr",
+                       help="rank your own agent as NAME (repeatable): module:attr or path/to/file.py:attr naming a controller "
+                            "class or factory (built with env= / dt= when it takes them), an object with SB3's predict, a function "
+                            "from an observation batch (n, 16) to actions (n, 2), or a torch nn.Module; checked first")  # fmt: skip
+    bench.add_argument("--list-agents", action="store_true", help="list every agent name and where it comes from, and exit")
     bench.add_argument("--model", type=model_option, action="append", default=[], metavar="NAME=DIR[,DIR...]",
                        help="rank the stored model DIR as agent NAME (repeatable; ppo=DIR replaces the shipped ppo); several DIRs, "
                             "or a folder of runs (wmr train --seeds), are one agent's training runs, ranked together and per "
@@ -149,7 +185,8 @@ def parser() -> Parser:
         "for mean IAE or, with --lambdas, mean IAE + lambda P_avg per lambda (a tuned front); trials run as Ray tasks. "
         "Writes OUT/AGENT/AGENT-tuned[-lamL].json with its card (budget, seeds, objective, command, versions, env "
         "fingerprint); copy them into baselines/tuned/ to ship them."))  # fmt: skip
-    tune.add_argument("names", help="comma-separated classical agents, or 'all' (every classical agent of wmr_baselines.AGENTS)")
+    tune.add_argument("names", help="comma-separated classical agents, or 'all' (every classical agent of wmr_baselines.AGENTS), "
+                                    "or your own law NAME=module:Class (or NAME=path/to/file.py:Class): its keyword gains are tuned")
     tune.add_argument("--trials", type=int, default=200, help="completed trials per study (default: %(default)s)")
     tune.add_argument("--episodes", type=int, default=32, help="training robots per trial (default: %(default)s)")
     tune.add_argument("--env-steps", type=int, help="cap on env steps per study (default: trials x episodes x horizon)")
@@ -164,6 +201,8 @@ def parser() -> Parser:
     commands.add_parser("train", help="train PPO (arguments forwarded to wmr_train.cli; see `wmr train --help`)", add_help=False)
     commands.add_parser("pareto", help="learned agents over effort weights on the IAE-P_avg plane (see `wmr pareto --help`)",
                         add_help=False)  # fmt: skip
+    commands.add_parser("compare", help="rank the agents of several results.json files of the same protocol together "
+                        "(see `wmr compare --help`)", add_help=False)  # fmt: skip
     commands.add_parser("import-model", help="convert a trusted SB3 zip or rl-zoo3 run into a model directory of data only "
                         "(see `wmr import-model --help`)", add_help=False)  # fmt: skip
     return wmr
@@ -179,6 +218,10 @@ def main(argv: list[str] | None = None) -> int:
         from wmr_train.importing import main as import_main
 
         return int(import_main(argv[1:]) or 0)
+    if argv and argv[0] == "compare":
+        from wmr_bench.compare import main as compare_main
+
+        return compare_main(argv[1:])
     if argv and argv[0] == "pareto":
         from wmr_bench.pareto import main as pareto_main
 
@@ -186,10 +229,17 @@ def main(argv: list[str] | None = None) -> int:
     wmr = parser()
     args = wmr.parse_args(argv)
     try:
-        if args.command == "bench":
+        if args.command == "bench" and args.list_agents:
+            from wmr_bench.choices import agent_sources
+
+            sources = agent_sources()
+            width = max(map(len, sources))
+            print("\n".join(f"{name:<{width}}  {source}" for name, source in sources.items()))
+        elif args.command == "bench":
             settings = BenchSettings(
                 agents=None if args.agents is None else split_names(args.agents, "--agents"),
                 models=dict(args.model),
+                user_agents=unique_agents(args.agent),
                 scenarios=check_scenarios(split_names(args.scenarios, "--scenarios")),
                 episodes=args.episodes,
                 seed=args.seed,
@@ -205,9 +255,11 @@ def main(argv: list[str] | None = None) -> int:
                 tuned=not args.no_tuned,
             )
             if args.ray or args.ray_address:
+                from wmr_bench.agent_spec import ship_by_value
                 from wmr_bench.engine import RayEngine
 
                 settings.engine = RayEngine(args.ray_address)
+                ship_by_value(settings.user_agents.values(), settings.engine)
             try:
                 run_bench(settings)
             finally:
