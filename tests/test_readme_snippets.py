@@ -2,7 +2,8 @@
 imports included.
 
 Each block runs alone in a fresh interpreter in an empty folder (so it can rely on nothing of the
-checkout's working directory and writes nothing into it). A block that is not meant to run is
+checkout's working directory and writes nothing into it), with ``examples/`` on the path: a block may
+import an example (``from pd_controller import PD``) as a user imports their own file. A block that is not meant to run is
 fenced with another language (``text``, ``shell``, ...); a fence without a language is refused, so
 none is left unclassified by accident. The indented blocks (shell commands) are not run.
 """
@@ -20,7 +21,7 @@ README = ROOT / "README.md"
 PAGES = [README, *sorted((ROOT / "docs").glob("*.md"))]
 """The README and every page of the documentation site (docs/results/ holds generated tables, no code)."""
 FENCE = re.compile(r"^```(?P<language>[^\s`]*)[^\n]*\n(?P<body>.*?)^```[ \t]*$", re.MULTILINE | re.DOTALL)
-NOT_RUN = ("text", "shell", "console", "bash", "yaml", "json", "bibtex")
+NOT_RUN = ("text", "shell", "console", "bash", "yaml", "json", "toml", "bibtex")
 """Fence languages that are shown, not run."""
 TIMEOUT_S = 180  # a snippet takes seconds; the margin is for a loaded 2-core machine
 
@@ -48,6 +49,6 @@ def test_every_fence_names_a_language_and_the_pages_have_python_snippets():
 
 @pytest.mark.parametrize(("place", "code"), PYTHON_BLOCKS, ids=[place for place, _ in PYTHON_BLOCKS])
 def test_python_snippet_runs_as_written(place, code, tmp_path):
-    environment = {**os.environ, "MPLBACKEND": "Agg"}
+    environment = {**os.environ, "MPLBACKEND": "Agg", "PYTHONPATH": str(ROOT / "examples")}  # the examples stand for a user's own files
     run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=TIMEOUT_S, env=environment)
     assert run.returncode == 0, f"{place}: the snippet fails as written:\n{run.stderr[-3000:]}"
