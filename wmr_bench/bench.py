@@ -25,11 +25,16 @@ learned agent's ranking entry per training seed), ``statistics`` (rliable, per r
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
+import multiprocessing
+import os
 import sys
 import textwrap
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -42,6 +47,7 @@ from wmr_bench import report
 from wmr_bench.choices import DEFAULT_SCENARIOS, Runs, UsageError, build_agents, check_result_set_folder, training_seed, tuned_companions
 from wmr_bench.episodes import Condition, Episode, run_condition
 from wmr_bench.ranking import episode_row, rank, rank_per_seed
+from wmr_bench.styles import MAX_SMALL_MULTIPLES
 from wmr_gym import ENV_ID, REALISTIC_ENV_ID, WMRConfig, provenance
 from wmr_gym.atomic import FIGURE_FORMATS, replace_directory_atomically, write_text
 from wmr_gym.disturbances import MAX_DIFFICULTY
@@ -69,6 +75,8 @@ STRESSOR_LEVELS: dict[str, tuple[float, ...]] = {
     "model_mismatch": (0.05, 0.1, 0.2, 0.3),
 }
 """The levels each stressor sweep runs besides 0 (units: m, rad, m/s, control periods, s, fraction)."""
+FIGURE_WORKERS = 2
+"""Most processes drawing figures (:func:`figure_engine`): the figures are few, and a CPU stays for the statistics."""
 STRESSOR_UNITS = {"position_noise": "m", "heading_noise": "rad", "velocity_noise": "m/s", "latency": "periods",
                   "actuator_lag": "s", "model_mismatch": "fraction"}  # fmt: skip
 
@@ -95,6 +103,8 @@ class BenchSettings:
     out: Path | None = Path("results")
     """The output folder, replaced whole by the new result set; None writes nothing (:func:`wmr_bench.evaluation.evaluate`)."""
     plots: bool = True
+    plot_agents: Sequence[str] | None = None
+    """The agents of the control-signal figures (at most ``MAX_SMALL_MULTIPLES``); None: the laws without their twins."""
     json_only: bool = False
     command: str = "wmr bench"
     progress: bool = True
@@ -129,6 +139,8 @@ class BenchSettings:
             raise UsageError(f"--stressors sweeps each stressor alone on {ENV_ID}; it cannot be combined with --env {self.env_id}")
         if self.stressors and "random" not in self.scenarios:
             raise UsageError("--stressors sweeps the random scenario's episodes; add random to --scenarios")
+        if self.plot_agents is not None and not 1 <= len(self.plot_agents) <= MAX_SMALL_MULTIPLES:
+            raise UsageError(f"--plot-agents takes 1 to {MAX_SMALL_MULTIPLES} agents, got {len(self.plot_agents)}")
         if self.out is not None:
             check_result_set_folder(Path(self.out))
 
@@ -233,44 +245,82 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
     return {**document, "protocol": protocol(block, settings.env_id, [condition.name for condition, _ in plan(settings)])}
 
 
-def write_figures(out: Path, episodes: Sequence[Episode], ranking: dict[str, Any], main: Sequence[str], sweep: dict[float, str],
-                  statistics: dict[str, Any], stressor_sweeps: dict[str, dict[float, str]]) -> list[tuple[str, str]]:  # fmt: skip
-    """Every figure of the run (PNG, with its PDF beside); returns (PNG file name, caption) pairs for report.md."""
+FigureJob = tuple[str, str, Callable[..., Any], tuple[Any, ...]]
+"""A figure to write: (PNG file name, caption, the plotting function, its arguments, the output path last)."""
+
+
+def series_figures(out: Path, episodes: Sequence[Episode], main: Sequence[str],
+                   plot_agents: Sequence[str] | None = None) -> list[FigureJob]:  # fmt: skip
+    """The figures drawn from the kept time series, per main condition: the XY paths and the control signals
+    (``plot_agents``: the latter's agents, ``wmr_bench.plots.plotted_agents``)."""
     from wmr_bench import plots
 
-    figures = []
+    jobs: list[FigureJob] = []
     for condition in main:
         series = {e.agent: e.series for e in episodes if e.condition.name == condition and e.series is not None}
         seed = next(e.seed for e in episodes if e.condition.name == condition and e.series is not None)
         label = condition if seed is None else f"{condition}, seed {seed}"
-        for kind, draw, caption in (
-            ("xy_paths", plots.xy_paths, f"XY paths against the reference ({label}; the paper's Fig. 2)"),
-            ("control_signals", plots.control_signals, f"Applied v and ω ({label}; the paper's Fig. 3)"),
-            ("position_error", plots.error_over_time, f"Position error over time ({label})"),
-        ):
-            name = f"{kind}_{condition}.png"
-            draw(series, caption, out / name)
-            figures.append((name, caption))
+        xy, signals = f"xy_paths_{condition}.png", f"control_signals_{condition}.png"
+        caption = f"XY paths against the reference ({label}; the paper's Fig. 2)"
+        jobs.append((xy, caption, plots.xy_paths, (series, caption, out / xy)))
+        caption = f"Applied v and ω ({label}; the paper's Fig. 3)"
+        jobs.append((signals, caption, functools.partial(plots.control_signals, chosen=plot_agents), (series, caption, out / signals)))
+    return jobs
+
+
+def summary_figures(out: Path, ranking: dict[str, Any], main: Sequence[str], sweep: dict[float, str], statistics: dict[str, Any],
+                    stressor_sweeps: dict[str, dict[float, str]]) -> list[FigureJob]:  # fmt: skip
+    """The figures drawn from the ranking and the statistics: per-agent dots, performance profiles, the sweeps."""
+    from wmr_bench import plots
+
+    jobs: list[FigureJob] = []
     for metric, label in (("iae", "IAE [m s]"), ("p_avg", "P_avg")):
         name = f"{metric}_per_agent.png"
-        plots.metric_dots(ranking, main, metric, label, out / name)
-        figures.append((name, f"{label} per agent and scenario: mean (dot) and 95% BCa CI (whiskers) where there are several episodes"))
+        caption = f"{label} per agent and scenario: mean (dot) and 95% BCa CI (whiskers) where there are several episodes"
+        jobs.append((name, caption, plots.metric_dots, (ranking, main, metric, label, out / name)))
     for condition, entry in statistics.items():
         name = f"performance_profile_{condition}.png"
         caption = f"Performance profiles ({condition}): fraction of episodes (x training seeds) with IAE below tau; learned agents' band"
-        plots.performance_profiles(entry, caption, out / name)
-        figures.append((name, caption))
+        jobs.append((name, caption, plots.performance_profiles, (entry, caption, out / name)))
     if len(sweep) > 1:
-        plots.iae_vs_difficulty(ranking, sweep, out / "iae_vs_difficulty.png")
-        figures.append(("iae_vs_difficulty.png", "IAE against the difficulty knob (random scenario), mean and 95% BCa CI"))
+        caption = "IAE against the difficulty knob (random scenario), mean and 95% BCa CI"
+        jobs.append(("iae_vs_difficulty.png", caption, plots.iae_vs_difficulty, (ranking, sweep, out / "iae_vs_difficulty.png")))
     for stressor, levels in stressor_sweeps.items():
         for metric, label in (("iae", "IAE [m s]"), ("p_avg", "P_avg")):
             name = f"{metric}_vs_{stressor}.png"
             title = f"{label.split()[0]} against {stressor}, random scenario"
             level_label = f"{stressor} [{STRESSOR_UNITS[stressor]}] (each episode draws it in [0, level])"
-            plots.metric_against_level(ranking, levels, metric, label, level_label, title, out / name)
-            figures.append((name, f"{label} against {stressor} alone (random scenario), mean and 95% BCa CI"))
-    return figures
+            caption = f"{label} against {stressor} alone (random scenario), mean and 95% BCa CI"
+            jobs.append((name, caption, plots.metric_against_level, (ranking, levels, metric, label, level_label, title, out / name)))
+    return jobs
+
+
+def draw(function: Callable[..., Any], args: tuple[Any, ...]) -> float:
+    """Write one figure; returns the seconds it took (a task of :func:`figure_engine`)."""
+    started = time.perf_counter()
+    function(*args)
+    return time.perf_counter() - started
+
+
+def figure_workers() -> int:
+    """The processes :func:`figure_engine` draws in: one per CPU, at most :data:`FIGURE_WORKERS`."""
+    return min(FIGURE_WORKERS, os.cpu_count() or 1)
+
+
+@contextmanager
+def figure_engine() -> Iterator[Any]:
+    """Where the figures are written: forked worker processes (:func:`figure_workers`), which draw while
+    this process ranks the episodes and computes the statistics; with one CPU, this process
+    (``wmr_bench.engine.SerialEngine``). The workers only draw (matplotlib), from arguments sent to them."""
+    from wmr_bench import plots  # noqa: F401  (imported once, before the fork: the workers inherit it)
+    from wmr_bench.engine import SerialEngine
+
+    count = figure_workers()
+    if count < 2:
+        yield SerialEngine()
+        return
+    with ProcessPoolExecutor(count, mp_context=multiprocessing.get_context("fork")) as pool:
+        yield pool
 
 
 def flatten_runs(agents: dict[str, Any], learned: Sequence[str]) -> tuple[dict[str, Any], dict[str, tuple[str, int | None]]]:
@@ -308,6 +358,9 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
             tuned.append(name)
         except UsageError as error:
             skipped.append(str(error))
+    unknown = [name for name in settings.plot_agents or () if name not in agents]
+    if unknown:
+        raise UsageError(f"--plot-agents names {unknown[0]!r}, which does not run; running: {', '.join(agents)}")
     learned = [name for name in agents if name in LEARNED or name in settings.models]
     runs, identity = flatten_runs(agents, learned)
     if "torch" in sys.modules:  # the ppo agent: its small MLP is ~50x faster single-threaded on a shared 2-core machine
@@ -328,15 +381,30 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
     sweep = sweep_of([c for c, _ in conditions])
     stressor_sweeps = stressor_sweeps_of([c for c, _ in conditions])
     out = None if settings.out is None else Path(settings.out)
-    results = results_document(settings, list(agents), skipped, rows, elapsed=time.perf_counter() - started, tuned=tuned,
-                               learned=learned)  # fmt: skip
-    results["settings"]["runs"] = {name: labels[name] for name in learned}
+    results: dict[str, Any] = {}
     written = []
+    drawing = [0.0, 0.0]  # the figures' drawing seconds (summed over the workers), and the seconds the run waited for them
+    draws = out is not None and settings.plots and not settings.json_only
+
+    def rank_all() -> None:
+        results.update(results_document(settings, list(agents), skipped, rows, elapsed=time.perf_counter() - started, tuned=tuned,
+                                        learned=learned))  # fmt: skip
+        results["settings"]["runs"] = {name: labels[name] for name in learned}
 
     def write_set(folder: Path) -> None:
+        with figure_engine() as engine:
+            jobs = series_figures(folder, episodes, main, settings.plot_agents) if draws else []
+            futures = [engine.submit(draw, function, args) for _, _, function, args in jobs]  # drawn while the statistics run
+            rank_all()
+            if draws:
+                more = summary_figures(folder, results["ranking"], main, sweep, results["statistics"], stressor_sweeps)
+                futures += [engine.submit(draw, function, args) for _, _, function, args in more]
+                jobs += more
+            waited = time.perf_counter()
+            drawing[0] = sum(future.result() for future in futures)
+            drawing[1] = time.perf_counter() - waited
+        figures = [(name, caption) for name, caption, _, _ in jobs]
         if not settings.json_only:
-            figures = write_figures(folder, episodes, results["ranking"], main, sweep, results["statistics"],
-                                    stressor_sweeps) if settings.plots else []  # fmt: skip
             written.extend(str(Path(name).with_suffix(f".{kind}")) for name, _ in figures for kind in FIGURE_FORMATS)
             results["elapsed_s"] = time.perf_counter() - started
             written.append(write_text(folder / "results.csv", report.episodes_csv(rows)).name)
@@ -348,6 +416,8 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
     if out is not None:
         check_result_set_folder(out)  # the user may have added a file while the episodes ran
         replace_directory_atomically(out, write_set)
+    else:
+        rank_all()
     for note in skipped:
         print(f"note: {note}; skipped", file=stream)
     print(report.terminal_ranking(results["ranking"], main), file=stream)
@@ -362,6 +432,10 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
     for stressor, levels in stressor_sweeps.items():
         title = f"IAE against {stressor} [{STRESSOR_UNITS[stressor]}] (random scenario)"
         print("\n" + report.terminal_sweep(results["ranking"], levels, stressor, title), file=stream)
+    elapsed = time.perf_counter() - started
     if out is not None:
-        print(f"\nwrote {len(written)} files to {out}/ in {results['elapsed_s']:.1f} s", file=stream)
+        print(f"\nwrote {len(written)} files to {out}/ in {elapsed:.1f} s", file=stream)
+    if draws:
+        print(f"figures: {drawing[1]:.1f} s of the wall time ({100 * drawing[1] / elapsed:.0f} %) waited for, "
+              f"{drawing[0]:.1f} s of drawing in {figure_workers()} process(es)", file=stream)  # fmt: skip
     return results
