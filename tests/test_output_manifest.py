@@ -72,6 +72,17 @@ def test_a_user_file_given_as_out_is_never_replaced(tmp_path: Path, capsys) -> N
         assert out.read_bytes() == b"root:x:0:0", argv
 
 
+def test_a_user_file_given_as_the_pareto_plot_is_never_replaced(tmp_path: Path, capsys) -> None:
+    plot = tmp_path / "figure.png"
+    plot.write_bytes(b"my figure")
+    argv = ["pareto", "--conf-file", str(SHIPPED_MODEL.parents[1] / "ppo.yml"), "--weights", "0.1", "--total-steps", "256",
+            "--out", str(tmp_path / "sweep"), "--plot", str(plot)]  # fmt: skip
+    assert main(argv) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and f"--plot {plot} exists" in error, error
+    assert plot.read_bytes() == b"my figure" and not (tmp_path / "sweep").exists()  # refused before anything is written
+
+
 def test_only_an_unchanged_previous_set_is_replaced(tmp_path: Path, capsys) -> None:
     out = tmp_path / "results"
     assert main([*BENCH, "--out", str(out)]) == 0

@@ -57,6 +57,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"wmr pareto: error: --episodes must be positive, got {args.episodes}", file=sys.stderr)
         return 2
     try:
+        if args.plot is not None and (args.plot.exists() or args.plot.is_symlink()) and \
+                not args.plot.resolve().is_relative_to(args.out.resolve()):  # fmt: skip
+            raise UsageError(f"--plot {args.plot} exists outside the run folder {args.out}; wmr pareto writes over only its "
+                             "own files, so choose a new path")  # fmt: skip
         claim_run_folder(args.out, "wmr pareto " + " ".join(argv))
         models = {f"w={w:g}": train_weight(args, w) for w in dict.fromkeys(args.weights)}
         entries = compare(models, list(range(args.first_seed, args.first_seed + args.episodes)))
