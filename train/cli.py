@@ -55,7 +55,7 @@ from wmr_train.shaping import SurvivalBonus, VecSurvivalBonus
 TRAINING_SEEDS = 2_000_000
 EVALUATION_SEEDS = 1_000_000
 SELECTED, LAST = "ppo", "last_model"
-ALGORITHMS = ("ppo", "caps-ppo")
+ALGORITHMS = ("ppo", "caps-ppo", "bc-ppo")
 VEC_ENVS = ("native", "dummy")
 VEC_COUNTERPARTS = {RescaledAction: VecRescaledAction, SurvivalBonus: VecSurvivalBonus, **VEC_FORMS}
 """Env wrappers the native vector env can apply, and their VecEnv form."""
@@ -83,6 +83,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--n-envs", type=int, default=None, help="parallel robots (default: YAML n_envs)")
     p.add_argument("--out", type=Path, default=Path("runs/ppo"), help="run directory")
     p.add_argument("--resume", type=Path, default=None, help="model directory to continue (RUN/last_model), keeping its step count")
+    p.add_argument("--init-from", type=Path, default=None,
+                   help="start from this model's weights and statistics (a distilled expert, wmr distill), at step 0")  # fmt: skip
     p.add_argument("--eval-freq", type=int, default=100_000, help="env steps between held-out evaluations (0: none, keep the last model)")
     p.add_argument("--eval-episodes", type=int, default=20, help="held-out episodes per evaluation")
     p.add_argument("--checkpoint-freq", type=int, default=250_000, help="env steps between checkpoints (0: none)")
@@ -143,9 +145,13 @@ def train(args: argparse.Namespace, command: str) -> Path:
     except TypeError as error:
         raise ValueError(f"{args.conf_file}: hyperparameters not accepted by --algo {args.algo} ({error})") from None
     previous: dict[str, Any] = {}
+    initial = getattr(args, "init_from", None)
+    if initial is not None and args.resume is not None:
+        raise ValueError("--init-from starts a run, --resume continues one: give one of them")
     if args.resume is not None:
         previous = _resume(model, args.resume, action_map)
         model.set_random_seed(args.seed + model.num_timesteps)
+    started_from = _start_from(model, initial, previous, action_map)
     start_steps = model.num_timesteps
     if total_steps <= start_steps:
         raise ValueError(f"--total-steps {total_steps} must exceed the resumed model's {start_steps} steps")
@@ -166,6 +172,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
         "action_map": action_map,
         "hyperparameters": params.raw,
         "conf_file": str(args.conf_file),
+        **({"init_from": started_from} if started_from else {}),
         "libraries": library_versions(),
         "git_commit": commit,
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
@@ -248,7 +255,27 @@ def _algorithm(name: str) -> type[PPO]:
         from wmr_train.caps import CAPSPPO
 
         return CAPSPPO
+    if name == "bc-ppo":
+        from wmr_train.bc_ppo import BCPPO
+
+        return BCPPO
     return PPO
+
+
+def _start_from(model: PPO, directory: Path | None, previous: dict[str, Any], action_map: dict[str, Any]) -> dict[str, Any] | None:
+    """``--init-from``: load ``directory`` into ``model`` (:func:`wmr_train.distill.init_from`); a bc-ppo
+    run anchors to it, and a resumed bc-ppo run to the model its card started from. Returns the card's record."""
+    from wmr_train.bc_ppo import BCPPO
+    from wmr_train.distill import anchor_policy, init_from
+
+    record = previous.get("init_from")
+    if directory is not None:
+        record = init_from(model, directory, action_map)
+    if isinstance(model, BCPPO):
+        if record is None:
+            raise ValueError("--algo bc-ppo anchors to the model it starts from: give --init-from DIR (a distilled model)")
+        model.set_anchor(model.policy if directory is not None else anchor_policy(record))
+    return record
 
 
 def _resume(model: PPO, directory: Path, action_map: dict[str, Any]) -> dict[str, Any]:

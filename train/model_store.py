@@ -49,7 +49,7 @@ ALGORITHMS = {
     "PPO": "stable_baselines3.PPO", "A2C": "stable_baselines3.A2C", "SAC": "stable_baselines3.SAC",
     "TD3": "stable_baselines3.TD3", "DDPG": "stable_baselines3.DDPG",
     "RecurrentPPO": "sb3_contrib.RecurrentPPO", "TQC": "sb3_contrib.TQC", "TRPO": "sb3_contrib.TRPO",
-    "CAPSPPO": "wmr_train.caps.CAPSPPO",
+    "CAPSPPO": "wmr_train.caps.CAPSPPO", "BCPPO": "wmr_train.bc_ppo.BCPPO",
 }  # fmt: skip
 """Algorithms a card may name (continuous actions), by class name."""
 _NOT_STORED = ("lr_schedule",)

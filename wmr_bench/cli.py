@@ -160,6 +160,7 @@ def parser() -> Parser:
     add_engine_arguments(tune)
     tune.add_argument("--verbose", action="store_true", help="print every trial")
     commands.add_parser("train", help="train PPO (arguments forwarded to wmr_train.cli; see `wmr train --help`)", add_help=False)
+    commands.add_parser("distill", help="distil an expert agent into PPO, then fine-tune it (see `wmr distill --help`)", add_help=False)
     commands.add_parser("pareto", help="learned agents over effort weights on the IAE-P_avg plane (see `wmr pareto --help`)",
                         add_help=False)  # fmt: skip
     commands.add_parser("import-model", help="convert a trusted SB3 zip or rl-zoo3 run into a model directory of data only "
@@ -177,6 +178,10 @@ def main(argv: list[str] | None = None) -> int:
         from wmr_train.importing import main as import_main
 
         return int(import_main(argv[1:]) or 0)
+    if argv and argv[0] == "distill":
+        from wmr_bench.distill import main as distill_main
+
+        return distill_main(argv[1:])
     if argv and argv[0] == "pareto":
         from wmr_bench.pareto import main as pareto_main
 

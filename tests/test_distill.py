@@ -1,0 +1,158 @@
+"""train/distill.py and train/bc_ppo.py: behaviour cloning and DAgger of an expert, the value targets,
+starting PPO from a distilled model (--init-from), and `wmr distill` end to end."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3.common.vec_env import VecNormalize
+
+import wmr_gym
+from wmr_baselines import make_agent
+from wmr_bench.distill import main as distill_main
+from wmr_gym.observation import Obs
+from wmr_train import hyperparams
+from wmr_train.bc_ppo import BCPPO
+from wmr_train.card import ModelFileError
+from wmr_train.cli import main as train_main
+from wmr_train.cli import make_env
+from wmr_train.distill import DistillSettings, Rollout, collect, discounted_returns, distill, mean_action
+from wmr_train.model_store import CARD, read_model
+
+CONF = Path(__file__).resolve().parent.parent / "train" / "distill.yml"
+SCALE = np.array([6.0, 40.0])
+EXPERT = "fbtc-tuned"
+"""A stateless, smooth expert: the test's claim is about the student's fit, not the expert's quality."""
+HELD_OUT_RMS = 0.05
+"""The stated error: RMS difference of the student's and the expert's actions in the policy's [-1, 1] map."""
+
+
+def build(n_envs: int, seed: int = 0) -> BCPPO:
+    params = hyperparams.load(CONF)
+    env = VecNormalize(make_env("native", n_envs, seed, params), **params.normalize_kwargs)
+    return BCPPO(env=env, seed=seed, device="cpu", **params.ppo_kwargs)
+
+
+class ConstantExpert:
+    """A toy expert commanding (v, omega) = (0.3 m/s, 0 rad/s) whatever it sees, and counting its calls."""
+
+    def __init__(self) -> None:
+        self.seen: list[np.ndarray] = []
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        self.seen.append(np.array(observation))
+        return np.tile(np.array([0.3, 0.0], dtype=np.float32), (len(observation), 1)), None
+
+
+@pytest.fixture(scope="module")
+def distilled() -> tuple[BCPPO, dict]:
+    th.manual_seed(0)
+    model = build(8)
+    settings = DistillSettings(seed=0, n_envs=8, bc_steps=600, dagger_rounds=2, dagger_steps=300, epochs=30, value_epochs=5)
+    record = distill(model, make_agent(EXPERT), SCALE, settings)
+    return model, record
+
+
+def test_distilled_policy_reproduces_the_expert_on_held_out_observations(distilled) -> None:
+    model, record = distilled
+    venv = model.get_vec_normalize_env()
+    venv.training = False
+    held_out = collect(venv, make_agent(EXPERT), SCALE, 300, seed=99_000)  # robots no round was seeded with
+    observations = held_out.observations.reshape(-1, 16)
+    with th.no_grad():
+        student = mean_action(model.policy, th.as_tensor(venv.normalize_obs(observations.astype(np.float64)), dtype=th.float32))
+    error = np.sqrt(np.mean((np.clip(student.numpy(), -1, 1) - held_out.targets.reshape(-1, 2)) ** 2))
+    assert error < HELD_OUT_RMS
+    untrained = build(8)
+    with th.no_grad():
+        before = mean_action(untrained.policy, th.as_tensor(venv.normalize_obs(observations.astype(np.float64)), dtype=th.float32))
+    assert np.sqrt(np.mean((np.clip(before.numpy(), -1, 1) - held_out.targets.reshape(-1, 2)) ** 2)) > 4 * error
+    assert record["dataset_pairs"] == 8 * (600 + 2 * 300) and [r["driver"] for r in record["rounds"]] == ["expert", "student", "student"]
+
+
+def test_dagger_relabels_the_states_the_student_visits() -> None:
+    """The student drives: the applied speed in the stored observations is the student's command
+    (2.4 m/s), never the toy expert's (0.3 m/s), and every stored observation is one the expert was asked about."""
+    model = build(4)
+    venv = model.get_vec_normalize_env()
+    expert = ConstantExpert()
+    rollout = collect(venv, expert, SCALE, 50, seed=5, actor=lambda obs: np.tile([0.4, 0.0], (len(obs), 1)))
+    assert np.allclose(rollout.targets, [0.3 / 6.0, 0.0])
+    assert np.allclose(rollout.observations[1:, :, Obs.APPLIED_SPEED], 2.4, atol=1e-4)
+    assert np.array_equal(np.stack(expert.seen).astype(np.float32), rollout.observations)
+    replay = make_env("native", 4, 5, hyperparams.load(CONF))
+    replay.seed(5)
+    first = replay.reset()
+    assert np.allclose(first, rollout.observations[0], atol=1e-6)
+    second, *_ = replay.step(np.tile([0.4, 0.0], (4, 1)).astype(np.float32))
+    assert np.allclose(second, rollout.observations[1], atol=1e-6)
+
+
+def test_value_targets_are_discounted_returns_with_incomplete_tails_left_out() -> None:
+    rewards = np.ones((400, 2))
+    dones = np.zeros((400, 2), dtype=bool)
+    truncated = np.zeros((400, 2), dtype=bool)
+    dones[99, 0] = truncated[99, 0] = True  # robot 0: a time-limit end at step 99
+    dones[199, 1] = True  # robot 1: a termination at step 199
+    returns, valid = discounted_returns(Rollout(np.zeros((400, 2, 16)), np.zeros((400, 2, 2)), rewards, dones, truncated), 0.98)
+    assert returns[199, 1] == 1.0 and np.isclose(returns[198, 1], 1.98) and np.isclose(returns[0, 1], (1 - 0.98**200) / 0.02)
+    # 250 = 5 / (1 - 0.98) steps of tail needed: robot 0's first episode and the last 250 steps have too few
+    assert not valid[:100, 0].any() and valid[100:150, 0].all() and not valid[150:, 0].any()
+    assert valid[:200, 1].all() and not valid[200:, 1].any()
+
+
+def test_init_from_loads_weights_and_statistics_and_refuses_other_layouts(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert distill_main(["--expert", EXPERT, "--out", str(out), "--n-envs", "4", "--bc-steps", "100", "--dagger-rounds", "1",
+                         "--dagger-steps", "50", "--epochs", "2", "--total-steps", "0"]) == 0  # fmt: skip
+    stored = read_model(out / "distilled")
+    assert stored.card["distillation"]["expert"] == EXPERT and stored.card["distillation"]["dataset_pairs"] == 4 * 150
+    from wmr_train.distill import init_from
+
+    model = build(4)
+    record = init_from(model, out / "distilled", {"kind": "rescale", "scale": [6.0, 40.0]})
+    loaded, saved = model.policy.state_dict(), stored.tensors("policy.pt")
+    assert all(th.equal(loaded[k], saved[k]) for k in saved if k != "log_std")
+    assert th.all(loaded["log_std"] == -2.5) and record["distillation"]["expert"] == EXPERT
+    assert np.array_equal(model.get_vec_normalize_env().obs_rms.mean, stored.normalization().obs_mean)
+    with pytest.raises(ModelFileError, match="action map"):
+        init_from(build(4), out / "distilled", {"kind": "rescale", "scale": [3.0, 10.0]})
+    for field, value, message in (("observation_layout", ["ERROR_X"], "observation layout"),
+                                  ("action_map", {"kind": "rescale", "scale": [3.0, 10.0]}, "action map")):  # fmt: skip
+        other = tmp_path / field
+        shutil.copytree(out / "distilled", other)
+        card = json.loads((other / CARD).read_text())
+        (other / CARD).write_text(json.dumps({**card, field: value}))
+        code = train_main(["--conf-file", str(CONF), "--algo", "bc-ppo", "--init-from", str(other), "--out", str(tmp_path / "x"),
+                           "--total-steps", "512", "--eval-freq", "0", "--no-progress-bar"])  # fmt: skip
+        assert code == 2
+        with pytest.raises(ModelFileError, match=message):
+            init_from(build(4), other, {"kind": "rescale", "scale": [6.0, 40.0]})
+    assert train_main(["--conf-file", str(CONF), "--algo", "bc-ppo", "--out", str(tmp_path / "y"), "--total-steps", "512",
+                       "--eval-freq", "0", "--no-progress-bar"]) == 2  # bc-ppo without a model to anchor to  # fmt: skip
+
+
+def test_wmr_distill_end_to_end_writes_an_agent_that_acts_finite_on_every_scenario(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    fast = ["--expert", EXPERT, "--out", str(out), "--n-envs", "4", "--bc-steps", "100", "--dagger-rounds", "1", "--dagger-steps",
+            "50", "--epochs", "2", "--eval-freq", "4096", "--eval-episodes", "2", "--no-progress-bar"]  # fmt: skip
+    assert distill_main([*fast, "--total-steps", "4096"]) == 0
+    card = read_model(out / "ppo").card
+    assert card["algorithm"] == "BCPPO" and card["init_from"]["distillation"]["expert"] == EXPERT and card["seed"] == 0
+    assert distill_main([*fast, "--total-steps", "8192"]) == 0  # the same command continues the run
+    card = read_model(out / "last_model").card
+    assert card["num_timesteps"] == 8192 and [s["from_step"] for s in card["segments"]] == [0, 4096]
+    agent = make_agent("ppo", model_path=out / "ppo")
+    for scenario in wmr_gym.SCENARIOS:
+        env = wmr_gym.WMRSlipEnv(scenario=scenario)
+        observation, _ = env.reset(seed=1)
+        for _ in range(50):
+            action, _ = agent.predict(observation)
+            assert np.isfinite(action).all()
+            observation, *_ = env.step(action)
+    assert distill_main([*fast, "--expert", "fsmc-tuned", "--total-steps", "0"]) == 2  # another expert into the same run

@@ -1,0 +1,303 @@
+"""Distillation of an expert agent into the actor of a PPO ``MlpPolicy``: behaviour cloning, then DAgger.
+
+The expert is any object with stable-baselines3's ``predict`` on raw WMRSlip-v0 observations,
+returning physical commands (v [m/s], omega [rad/s]) and, if it has one, its state (a classical
+agent of ``wmr_baselines``, a stored learned agent, an MPC): this module never resolves it by name
+(``wmr distill --expert NAME`` does, in ``wmr_bench.distill``). The student acts in the conf file's
+action map, ``scale * clip(a, -1, 1)`` (the YAML's RescaledAction), so the expert's command u is
+mapped to the target ``clip(u / scale, -1, 1)`` (what the env would apply of it).
+
+The recipe (:func:`distill`), all on the conf file's env (its wrappers and reward options):
+
+1. **Behaviour cloning.** The expert drives ``n_envs`` robots for ``bc_steps`` steps; every
+   (observation, target) pair is kept, with the rewards and episode ends.
+2. **DAgger** (Ross, Gordon, Bagnell 2011, with beta = 0 after the first round): for each of
+   ``dagger_rounds`` rounds the student's deterministic policy (the Gaussian's mean, trained on all
+   pairs so far) drives fresh robots for ``dagger_steps`` steps and the expert relabels every state
+   the student visits; the pairs join the data set and the student is trained again on all of it.
+   A stateful expert (STSMC's integrator) carries its state along the student's own rollout: its
+   state at a visited observation is the one its own commands along that path would give, reset at
+   each episode start.
+3. **Value head**: fitted to the expert's discounted returns (the conf file's gamma) on the
+   behaviour-cloning rollouts, in the units PPO's value uses (rewards divided by VecNormalize's
+   running return scale), steps whose discounted tail the rollout does not hold (within
+   ``5 / (1 - gamma)`` steps of a time-limit truncation or of the rollout's end) left out.
+
+The supervised loops are plain torch (Adam on the mean squared error): the ``imitation`` package's
+latest release (1.0.1) requires ``gymnasium~=0.29`` and ``stable-baselines3~=2.2.1``, and this
+project runs Gymnasium 1.x and stable-baselines3 2.9, so it cannot be installed beside them.
+
+Observations enter the network through VecNormalize's statistics, updated by every rollout and
+frozen for training: each stored (raw) observation is normalized with the final statistics, which
+are stored with the model. Robots of round r (round 0: the expert's) are seeded
+``DISTILLATION_SEEDS + 10_000 seed + n_envs r + i``, apart from PPO's training and evaluation
+robots and from the benchmark's held-out seeds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import VecNormalize
+
+from wmr_gym.validation import check_number
+
+DISTILLATION_SEEDS = 3_000_000
+ROBOTS_PER_SEED = 10_000
+TAIL_HORIZONS = 5.0
+"""Value targets need the reward's discounted tail: steps within TAIL_HORIZONS / (1 - gamma) of a
+truncation or of the rollout's end are not value targets (the tail left out weighs gamma^k < 1e-2 at gamma 0.98)."""
+
+
+@dataclass(frozen=True)
+class DistillSettings:
+    """The budget and optimizer of :func:`distill` (every count per robot is in env steps)."""
+
+    seed: int = 0
+    n_envs: int = 32
+    bc_steps: int = 1000
+    dagger_rounds: int = 4
+    dagger_steps: int = 500
+    epochs: int = 15
+    batch_size: int = 512
+    learning_rate: float = 1e-3
+    value_epochs: int = 15
+
+    def __post_init__(self) -> None:
+        for name in ("n_envs", "bc_steps", "epochs", "batch_size", "value_epochs"):
+            if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 1:
+                raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)!r}")
+        for name in ("dagger_rounds", "dagger_steps"):
+            if int(getattr(self, name)) != getattr(self, name) or getattr(self, name) < 0:
+                raise ValueError(f"{name} must be a non-negative integer, got {getattr(self, name)!r}")
+        if self.dagger_rounds and not self.dagger_steps:
+            raise ValueError("dagger_steps must be at least 1 when dagger_rounds > 0")
+        check_number("learning_rate", self.learning_rate)
+
+    def round_seed(self, round_index: int) -> int:
+        """The seed of robot 0 in round ``round_index`` (robot i: this + i)."""
+        return DISTILLATION_SEEDS + ROBOTS_PER_SEED * self.seed + self.n_envs * round_index
+
+
+@dataclass
+class Rollout:
+    """One round's data, arrays (steps, n_envs, ...): raw observations (16), the expert's targets in
+    the policy's action map (2), the env's raw rewards (survival bonus included), episode ends, and
+    which ends were time-limit truncations."""
+
+    observations: np.ndarray
+    targets: np.ndarray
+    rewards: np.ndarray
+    dones: np.ndarray
+    truncated: np.ndarray
+
+
+def expert_targets(expert: Any, raw: np.ndarray, state: Any, starts: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, Any]:
+    """The expert's commands (n, 2) for raw observations (n, 16), as targets clip(u / scale, -1, 1), and its next state."""
+    command, state = expert.predict(raw, state=state, episode_start=starts, deterministic=True)
+    command = np.asarray(command, dtype=np.float64).reshape(len(raw), 2)
+    if not np.isfinite(command).all():
+        raise ValueError("the expert returned a non-finite command")
+    return np.clip(command / scale, -1.0, 1.0).astype(np.float32), state
+
+
+def collect(venv: VecNormalize, expert: Any, scale: np.ndarray, steps: int, seed: int,
+            actor: Callable[[np.ndarray], np.ndarray] | None = None) -> Rollout:  # fmt: skip
+    """Drive ``venv`` (robots reseeded from ``seed``) for ``steps`` steps with ``actor`` (normalized
+    observations (n, 16) -> actions (n, 2) in the policy's map), or with the expert's targets when
+    ``actor`` is None; the expert labels every observation the robots visit, its state carried
+    along this rollout."""
+    venv.seed(seed)
+    observation = venv.reset()
+    n = venv.num_envs
+    starts = np.ones(n, dtype=bool)
+    state = None
+    data: dict[str, list[np.ndarray]] = {key: [] for key in ("observations", "targets", "rewards", "dones", "truncated")}
+    for _ in range(steps):
+        raw = venv.get_original_obs()
+        target, state = expert_targets(expert, raw, state, starts, scale)
+        action = target if actor is None else np.asarray(actor(observation), dtype=np.float32)
+        observation, _, done, infos = venv.step(action)
+        data["observations"].append(np.array(raw, dtype=np.float32))
+        data["targets"].append(target)
+        data["rewards"].append(np.array(venv.get_original_reward(), dtype=np.float64))
+        data["dones"].append(np.array(done, dtype=bool))
+        data["truncated"].append(np.array([bool(info.get("TimeLimit.truncated", False)) for info in infos]))
+        starts = np.array(done, dtype=bool)
+    return Rollout(**{key: np.stack(values) for key, values in data.items()})
+
+
+def discounted_returns(rollout: Rollout, gamma: float) -> tuple[np.ndarray, np.ndarray]:
+    """(returns G_t = r_t + gamma G_t+1 within each episode, (steps, n_envs); the mask of steps whose
+    return the rollout holds: not within TAIL_HORIZONS / (1 - gamma) steps before a truncation or the end)."""
+    steps, n = rollout.rewards.shape
+    returns = np.zeros((steps, n))
+    valid = np.ones((steps, n), dtype=bool)
+    tail = TAIL_HORIZONS / (1.0 - gamma)
+    following = np.zeros(n)
+    to_cut = np.zeros(n)  # steps to the next truncation or the rollout's end in this episode (inf: it terminates first)
+    for t in range(steps - 1, -1, -1):
+        done, truncated = rollout.dones[t], rollout.truncated[t]
+        following = rollout.rewards[t] + gamma * np.where(done, 0.0, following)
+        to_cut = np.where(truncated, 0.0, np.where(done, np.inf, to_cut + 1 if t < steps - 1 else 0.0))
+        returns[t] = following
+        valid[t] = to_cut >= tail
+    return returns, valid
+
+
+def _normalized(venv: VecNormalize, observations: np.ndarray) -> th.Tensor:
+    flat = observations.reshape(-1, observations.shape[-1]).astype(np.float64)
+    return th.as_tensor(venv.normalize_obs(flat), dtype=th.float32)
+
+
+def mean_action(policy: Any, observation: th.Tensor) -> th.Tensor:
+    """The Gaussian's mean (the deterministic action, before SB3 clips it to the action space)."""
+    latent = policy.mlp_extractor.forward_actor(policy.extract_features(observation, policy.pi_features_extractor))
+    return policy.action_net(latent)
+
+
+def state_value(policy: Any, observation: th.Tensor) -> th.Tensor:
+    latent = policy.mlp_extractor.forward_critic(policy.extract_features(observation, policy.vf_features_extractor))
+    return policy.value_net(latent).squeeze(-1)
+
+
+def fit(head: Callable[[th.Tensor], th.Tensor], parameters: list[th.nn.Parameter], inputs: th.Tensor, targets: th.Tensor,
+        settings: DistillSettings, generator: th.Generator, epochs: int) -> float:  # fmt: skip
+    """Adam on the mean squared error of ``head(inputs)`` against ``targets``, minibatches drawn by
+    ``generator``, the learning rate decaying linearly to zero over the epochs (a regression to the
+    millimetre needs the late small steps); returns the last epoch's mean loss."""
+    optimizer = th.optim.Adam(parameters, lr=settings.learning_rate)
+    schedule = th.optim.lr_scheduler.LambdaLR(optimizer, lambda epoch: 1.0 - epoch / epochs)
+    loss_sum = 0.0
+    for _ in range(epochs):
+        order = th.randperm(len(inputs), generator=generator)
+        loss_sum, batches = 0.0, 0
+        for first in range(0, len(inputs), settings.batch_size):
+            rows = order[first:first + settings.batch_size]
+            loss = th.nn.functional.mse_loss(head(inputs[rows]), targets[rows])
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            loss_sum, batches = loss_sum + loss.item(), batches + 1
+        loss_sum /= batches
+        schedule.step()
+    return loss_sum
+
+
+def actor_parameters(policy: Any) -> list[th.nn.Parameter]:
+    """The mean's parameters: the actor's layers and action head (the log-std and the critic excluded)."""
+    extractor = [] if policy.share_features_extractor else list(policy.pi_features_extractor.parameters())
+    return [*extractor, *policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
+
+
+def critic_parameters(policy: Any) -> list[th.nn.Parameter]:
+    return [*policy.mlp_extractor.value_net.parameters(), *policy.value_net.parameters()]
+
+
+def distill(model: PPO, expert: Any, scale: np.ndarray, settings: DistillSettings,
+            progress: Callable[[str], None] | None = None) -> dict[str, Any]:  # fmt: skip
+    """Distil ``expert`` into ``model``'s policy in place (its env: the conf file's, under VecNormalize,
+    whose statistics the rollouts update). Returns the record for the model card: data set size,
+    losses, the expert's and the student's mean return per round, seeds, wall time."""
+    venv = model.get_vec_normalize_env()
+    if venv is None:
+        raise ValueError("the model must train on a VecNormalize env: its statistics are stored with the distilled policy")
+    policy = model.policy
+    generator = th.Generator().manual_seed(settings.seed)
+    began = time.perf_counter()
+    say = progress or (lambda _: None)
+    venv.training = True
+
+    def student(observation: np.ndarray) -> np.ndarray:
+        with th.no_grad():
+            return mean_action(policy, th.as_tensor(observation, dtype=th.float32)).numpy()
+
+    rounds: list[Rollout] = [collect(venv, expert, scale, settings.bc_steps, settings.round_seed(0))]
+    record: dict[str, Any] = {"rounds": []}
+
+    def train_actor() -> float:
+        venv.training = False  # frozen statistics while training (rollouts update them again)
+        observations = np.concatenate([r.observations.reshape(-1, r.observations.shape[-1]) for r in rounds])
+        targets = np.concatenate([r.targets.reshape(-1, 2) for r in rounds])
+        loss = fit(lambda x: mean_action(policy, x), actor_parameters(policy), _normalized(venv, observations),
+                   th.as_tensor(targets), settings, generator, settings.epochs)  # fmt: skip
+        venv.training = True
+        return loss
+
+    for index in range(settings.dagger_rounds + 1):
+        loss = train_actor()
+        latest = rounds[-1]
+        entry = {"round": index, "driver": "expert" if index == 0 else "student", "pairs": int(latest.targets.shape[0] * latest.targets.shape[1]),
+                 "seed": f"{settings.round_seed(index)} + robot index", "mean_reward_per_step": float(latest.rewards.mean()),
+                 "episode_ends": int(latest.dones.sum()), "actor_mse_after": loss}  # fmt: skip
+        record["rounds"].append(entry)
+        say(f"distill: round {index} ({entry['driver']}), {sum(r.targets.shape[0] * r.targets.shape[1] for r in rounds)} pairs, "
+            f"mean reward per step {entry['mean_reward_per_step']:.4f}, {entry['episode_ends']} episode ends, actor MSE {loss:.2e}")
+        if index < settings.dagger_rounds:
+            rounds.append(collect(venv, expert, scale, settings.dagger_steps, settings.round_seed(index + 1), actor=student))
+
+    venv.training = False
+    returns, valid = discounted_returns(rounds[0], model.gamma)
+    scaled = returns / np.sqrt(venv.ret_rms.var + venv.epsilon)  # PPO's value is of VecNormalize's scaled rewards
+    inputs = _normalized(venv, rounds[0].observations)[th.as_tensor(valid.reshape(-1))]
+    value_loss = fit(lambda x: state_value(policy, x), critic_parameters(policy), inputs,
+                     th.as_tensor(scaled.reshape(-1)[valid.reshape(-1)], dtype=th.float32), settings, generator, settings.value_epochs)
+    venv.training = True
+    record.update({
+        "dataset_pairs": int(sum(r.targets.shape[0] * r.targets.shape[1] for r in rounds)),
+        "value_targets": int(valid.sum()),
+        "value_mse": value_loss,
+        "settings": dataclasses.asdict(settings),
+        "wall_time_s": round(time.perf_counter() - began, 1),
+    })  # fmt: skip
+    return record
+
+
+def init_from(model: PPO, directory: Any, action_map: dict[str, Any]) -> dict[str, Any]:
+    """Start ``model`` (built from a conf file, not yet trained) from the stored model ``directory``:
+    its policy weights and its observation and return statistics; the log-std is reset to the conf
+    file's ``log_std_init``, so the conf file sets the initial exploration. Refused, with
+    ModelFileError, unless the stored model reads the same observation layout and acts through the
+    same ``action_map``, and its network has the conf file's shape. Returns the record for the card."""
+    from wmr_train.card import ModelFileError, layout
+    from wmr_train.model_store import POLICY, read_model, sha256
+
+    stored = read_model(directory)
+    if stored.card.get("observation_layout") != layout():
+        raise ModelFileError(f"cannot start from {directory}: it reads the observation layout {stored.card.get('observation_layout')}, "
+                             f"the current env's is {layout()}; distil or train it again")  # fmt: skip
+    if stored.card.get("action_map") != action_map:
+        raise ModelFileError(f"cannot start from {directory}: it acts through action map {stored.card.get('action_map')}, "
+                             f"the conf file's env through {action_map}")  # fmt: skip
+    statistics = stored.normalization(model.observation_space.shape[0])
+    if statistics is None:
+        raise ModelFileError(f"cannot start from {directory}: it holds no observation statistics")
+    log_std_init = float(model.policy_kwargs.get("log_std_init", 0.0))
+    try:
+        model.policy.load_state_dict(stored.tensors(POLICY))
+    except (RuntimeError, ValueError, KeyError) as error:
+        raise ModelFileError(f"cannot start from {directory}: its network differs from the conf file's ({type(error).__name__}: {error})") from None
+    with th.no_grad():
+        model.policy.log_std.fill_(log_std_init)
+    statistics.apply_to(model.get_vec_normalize_env())
+    return {"path": str(directory), "card_sha256": sha256(stored.directory / "card.json"), "log_std_init": log_std_init,
+            "distillation": stored.card.get("distillation")}  # fmt: skip
+
+
+def anchor_policy(record: dict[str, Any]) -> Any:
+    """The policy a bc-ppo run started from, for a resumed run: the model at the card's ``init_from``
+    path, refused unless its card is the one the run started from."""
+    from wmr_train.card import ModelFileError
+    from wmr_train.model_store import read_model, sha256
+
+    stored = read_model(record["path"])
+    if sha256(stored.directory / "card.json") != record["card_sha256"]:
+        raise ModelFileError(f"cannot resume: the model this run started from, {record['path']}, has changed since")
+    return stored.policy()

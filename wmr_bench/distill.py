@@ -1,0 +1,146 @@
+"""``wmr distill``: one seed of the distil-then-fine-tune recipe in one command.
+
+1. The expert, an agent of ``wmr_baselines.make_agent`` by name (``--expert``: a tuned classical agent,
+   a learned agent, any registered name), is distilled into a PPO ``MlpPolicy`` by behaviour cloning
+   and DAgger, its value head fitted to the expert's returns (:mod:`wmr_train.distill`); the result,
+   with its observation statistics, is stored as ``OUT/distilled/``.
+2. PPO fine-tunes it (``wmr train --algo bc-ppo --init-from OUT/distilled``, :mod:`wmr_train.bc_ppo`)
+   on the conf file's effort-aware reward, writing the run directory ``OUT`` as ``wmr train`` does
+   (its selected model ``OUT/ppo/``). ``--total-steps 0`` stops after step 1 (``OUT/ppo/`` is then
+   the distilled model).
+
+Rerunning the same command continues a killed run: a complete ``OUT/distilled/`` is kept (its card
+must name the same expert and seed), and ``OUT/last_model/`` is resumed. The expert is resolved here,
+not in ``wmr_train``, which does not import the agents' package.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import shutil
+import sys
+import time
+from pathlib import Path
+
+DEFAULT_CONF = Path(__file__).resolve().parent.parent / "train" / "distill.yml"
+DISTILLED = "distilled"
+
+
+def parser() -> argparse.ArgumentParser:
+    from wmr_train.distill import DistillSettings
+
+    defaults = DistillSettings()
+    p = argparse.ArgumentParser(prog="wmr distill", formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+                                description="Distil an expert agent into a PPO policy (behaviour cloning, DAgger), then "
+                                            "fine-tune it with PPO anchored to it (one training seed).")  # fmt: skip
+    p.add_argument("--expert", default="bsmc-tuned", help="the expert: any agent name of wmr_baselines.make_agent")
+    p.add_argument("--seed", type=int, default=0, help="seed of the distillation robots, torch, and the fine-tuning run")
+    p.add_argument("--conf-file", type=Path, default=DEFAULT_CONF, help="rl-zoo3 YAML: env, reward, network, fine-tuning PPO")
+    p.add_argument("--out", type=Path, default=Path("runs/distill"), help="run directory")
+    p.add_argument("--n-envs", type=int, default=defaults.n_envs, help="robots per distillation round")
+    p.add_argument("--bc-steps", type=int, default=defaults.bc_steps, help="steps per robot of the expert's round")
+    p.add_argument("--dagger-rounds", type=int, default=defaults.dagger_rounds, help="rounds driven by the student")
+    p.add_argument("--dagger-steps", type=int, default=defaults.dagger_steps, help="steps per robot of each DAgger round")
+    p.add_argument("--epochs", type=int, default=defaults.epochs, help="passes over the data set after each round")
+    p.add_argument("--total-steps", type=int, help="PPO fine-tuning env steps (default: YAML n_timesteps; 0: distil only)")
+    p.add_argument("--eval-freq", type=int, default=100_000, help="env steps between held-out evaluations of the fine-tuning")
+    p.add_argument("--eval-episodes", type=int, default=20, help="held-out episodes per evaluation")
+    p.add_argument("--threads", type=int, default=1, help="torch CPU threads")
+    p.add_argument("--no-progress-bar", action="store_true", help="hide the fine-tuning progress bar")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = parser().parse_args(argv)
+    from wmr_train.card import ModelFileError
+
+    try:
+        distilled = distil(args, "wmr distill " + shlex.join(argv))
+        if args.total_steps == 0:
+            from wmr_gym.atomic import replace_directory_atomically
+
+            replace_directory_atomically(args.out / "ppo", lambda temporary: shutil.copytree(distilled, temporary, dirs_exist_ok=True))
+            print(f"wmr distill: distilled only -> {args.out / 'ppo'}")
+            return 0
+        from wmr_train.cli import LAST
+        from wmr_train.cli import main as train_main
+
+        common = ["--conf-file", str(args.conf_file), "--seed", str(args.seed), "--out", str(args.out), "--algo", "bc-ppo",
+                  "--eval-freq", str(args.eval_freq), "--eval-episodes", str(args.eval_episodes), "--threads", str(args.threads),
+                  *(["--total-steps", str(args.total_steps)] if args.total_steps is not None else []),
+                  *(["--no-progress-bar"] if args.no_progress_bar else [])]  # fmt: skip
+        start = ["--resume", str(args.out / LAST)] if (args.out / LAST).exists() else ["--init-from", str(distilled)]
+        return train_main([*common, *start])
+    except (ValueError, ModelFileError) as error:
+        print(f"wmr distill: error: {error}", file=sys.stderr)
+        return 2
+
+
+def distil(args: argparse.Namespace, command: str) -> Path:
+    """Step 1: ``OUT/distilled/`` (kept if a complete one of the same expert and seed is there)."""
+    import torch
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    import wmr_gym
+    from wmr_baselines import make_agent
+    from wmr_gym.provenance import git_commit
+    from wmr_gym.scenarios import WMRConfig
+    from wmr_train import hyperparams
+    from wmr_train.action_map import action_map_of
+    from wmr_train.bc_ppo import BCPPO
+    from wmr_train.card import CARD_VERSION, fingerprint, layout, library_versions
+    from wmr_train.cli import _action_scale, make_env
+    from wmr_train.distill import DistillSettings, distill
+    from wmr_train.model_store import read_model, save_model
+
+    target = args.out / DISTILLED
+    if (target / "card.json").is_file():
+        card = read_model(target).card
+        made = card.get("distillation", {})
+        if made.get("expert") != args.expert or card.get("seed") != args.seed:
+            raise ValueError(f"{target} holds a distillation of {made.get('expert')!r} with seed {card.get('seed')}, not of "
+                             f"{args.expert!r} with seed {args.seed}; choose another --out")  # fmt: skip
+        print(f"wmr distill: keeping {target}")
+        return target
+    settings = DistillSettings(seed=args.seed, n_envs=args.n_envs, bc_steps=args.bc_steps, dagger_rounds=args.dagger_rounds,
+                               dagger_steps=args.dagger_steps, epochs=args.epochs)  # fmt: skip
+    if args.threads < 1:
+        raise ValueError(f"--threads must be at least 1, got {args.threads}")
+    params = hyperparams.load(args.conf_file)
+    if params.normalize_kwargs is None:
+        raise ValueError(f"{args.conf_file}: normalize must be set: the distilled policy is stored with its observation statistics")
+    torch.set_num_threads(args.threads)
+    set_random_seed(args.seed)
+    expert = make_agent(args.expert, dt=WMRConfig.from_kwargs(**params.env_kwargs).dt)
+    env = make_env("native", settings.n_envs, settings.round_seed(0), params)
+    mapped = action_map_of(env)
+    if mapped is not None:
+        raise ValueError(f"{args.conf_file}: the student must act through a rescale action map, not {mapped.describe()}")
+    scale = _action_scale(env, params)
+    action_map = {"kind": "rescale", "scale": [float(s) for s in scale]}
+    model = BCPPO(env=VecNormalize(env, **params.normalize_kwargs), seed=args.seed, device="cpu", **params.ppo_kwargs)
+    record = distill(model, expert, scale, settings, progress=lambda line: print(line, flush=True))
+    card = {
+        "card_version": CARD_VERSION,
+        "command": command,
+        "seed": args.seed,
+        "n_envs": settings.n_envs,
+        "env_id": wmr_gym.ENV_ID,
+        "env_kwargs": params.env_kwargs,
+        "fingerprint": fingerprint(params.env_kwargs, action_map),
+        "observation_layout": layout(),
+        "action_map": action_map,
+        "hyperparameters": params.raw,
+        "conf_file": str(args.conf_file),
+        "distillation": {"expert": args.expert, "expert_agent": repr(expert), **record},
+        "libraries": library_versions(),
+        "git_commit": git_commit(Path(__file__).parent) or "unknown",
+        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "wall_time_s": record["wall_time_s"],
+    }
+    save_model(model, target, card)
+    print(f"wmr distill: {record['dataset_pairs']} pairs from {args.expert} in {record['wall_time_s']:.0f} s -> {target}")
+    return target
