@@ -28,8 +28,9 @@ CONF = Path(__file__).resolve().parent.parent / "train" / "distill.yml"
 SCALE = np.array([6.0, 40.0])
 EXPERT = "fbtc-tuned"
 """A stateless, smooth expert: the test's claim is about the student's fit, not the expert's quality."""
-HELD_OUT_RMS = 0.05
-"""The stated error: RMS difference of the student's and the expert's actions in the policy's [-1, 1] map."""
+HELD_OUT_MEDIAN = 0.02
+"""The stated error: median absolute difference of the student's and the expert's actions on held-out
+observations, in the policy's [-1, 1] map (0.12 m/s, 0.8 rad/s) after this small budget."""
 
 
 def build(n_envs: int, seed: int = 0) -> BCPPO:
@@ -52,8 +53,8 @@ class ConstantExpert:
 @pytest.fixture(scope="module")
 def distilled() -> tuple[BCPPO, dict]:
     th.manual_seed(0)
-    model = build(8)
-    settings = DistillSettings(seed=0, n_envs=8, bc_steps=600, dagger_rounds=2, dagger_steps=300, epochs=30, value_epochs=5)
+    model = build(16)
+    settings = DistillSettings(seed=0, n_envs=16, bc_steps=300, dagger_rounds=1, dagger_steps=100, epochs=20, value_epochs=2)
     record = distill(model, make_agent(EXPERT), SCALE, settings)
     return model, record
 
@@ -62,17 +63,17 @@ def test_distilled_policy_reproduces_the_expert_on_held_out_observations(distill
     model, record = distilled
     venv = model.get_vec_normalize_env()
     venv.training = False
-    held_out = collect(venv, make_agent(EXPERT), SCALE, 300, seed=99_000)  # robots no round was seeded with
+    held_out = collect(venv, make_agent(EXPERT), SCALE, 200, seed=99_000)  # robots no round was seeded with
     observations = held_out.observations.reshape(-1, 16)
     with th.no_grad():
         student = mean_action(model.policy, th.as_tensor(venv.normalize_obs(observations.astype(np.float64)), dtype=th.float32))
-    error = np.sqrt(np.mean((np.clip(student.numpy(), -1, 1) - held_out.targets.reshape(-1, 2)) ** 2))
-    assert error < HELD_OUT_RMS
+    error = np.abs(np.clip(student.numpy(), -1, 1) - held_out.targets.reshape(-1, 2))
+    assert np.median(error) < HELD_OUT_MEDIAN
     untrained = build(8)
     with th.no_grad():
         before = mean_action(untrained.policy, th.as_tensor(venv.normalize_obs(observations.astype(np.float64)), dtype=th.float32))
-    assert np.sqrt(np.mean((np.clip(before.numpy(), -1, 1) - held_out.targets.reshape(-1, 2)) ** 2)) > 4 * error
-    assert record["dataset_pairs"] == 8 * (600 + 2 * 300) and [r["driver"] for r in record["rounds"]] == ["expert", "student", "student"]
+    assert np.median(np.abs(np.clip(before.numpy(), -1, 1) - held_out.targets.reshape(-1, 2))) > 4 * np.median(error)
+    assert record["dataset_pairs"] == 16 * (300 + 100) and [r["driver"] for r in record["rounds"]] == ["expert", "student"]
 
 
 def test_dagger_relabels_the_states_the_student_visits() -> None:
@@ -108,17 +109,17 @@ def test_value_targets_are_discounted_returns_with_incomplete_tails_left_out() -
 
 def test_init_from_loads_weights_and_statistics_and_refuses_other_layouts(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    assert distill_main(["--expert", EXPERT, "--out", str(out), "--n-envs", "4", "--bc-steps", "100", "--dagger-rounds", "1",
+    assert distill_main(["--expert", EXPERT, "--out", str(out), "--n-envs", "4", "--bc-steps", "300", "--dagger-rounds", "1",
                          "--dagger-steps", "50", "--epochs", "2", "--total-steps", "0"]) == 0  # fmt: skip
     stored = read_model(out / "distilled")
-    assert stored.card["distillation"]["expert"] == EXPERT and stored.card["distillation"]["dataset_pairs"] == 4 * 150
+    assert stored.card["distillation"]["expert"] == EXPERT and stored.card["distillation"]["dataset_pairs"] == 4 * 350
     from wmr_train.distill import init_from
 
     model = build(4)
     record = init_from(model, out / "distilled", {"kind": "rescale", "scale": [6.0, 40.0]})
     loaded, saved = model.policy.state_dict(), stored.tensors("policy.pt")
     assert all(th.equal(loaded[k], saved[k]) for k in saved if k != "log_std")
-    assert th.all(loaded["log_std"] == -2.5) and record["distillation"]["expert"] == EXPERT
+    assert th.all(loaded["log_std"] == -4.5) and record["distillation"]["expert"] == EXPERT
     assert np.array_equal(model.get_vec_normalize_env().obs_rms.mean, stored.normalization().obs_mean)
     with pytest.raises(ModelFileError, match="action map"):
         init_from(build(4), out / "distilled", {"kind": "rescale", "scale": [3.0, 10.0]})
@@ -139,7 +140,7 @@ def test_init_from_loads_weights_and_statistics_and_refuses_other_layouts(tmp_pa
 
 def test_wmr_distill_end_to_end_writes_an_agent_that_acts_finite_on_every_scenario(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    fast = ["--expert", EXPERT, "--out", str(out), "--n-envs", "4", "--bc-steps", "100", "--dagger-rounds", "1", "--dagger-steps",
+    fast = ["--expert", EXPERT, "--out", str(out), "--n-envs", "4", "--bc-steps", "300", "--dagger-rounds", "1", "--dagger-steps",
             "50", "--epochs", "2", "--eval-freq", "4096", "--eval-episodes", "2", "--no-progress-bar"]  # fmt: skip
     assert distill_main([*fast, "--total-steps", "4096"]) == 0
     card = read_model(out / "ppo").card

@@ -61,14 +61,18 @@ class DistillSettings:
     """The budget and optimizer of :func:`distill` (every count per robot is in env steps)."""
 
     seed: int = 0
-    n_envs: int = 32
+    n_envs: int = 128
     bc_steps: int = 1000
-    dagger_rounds: int = 4
+    dagger_rounds: int = 3
     dagger_steps: int = 500
-    epochs: int = 15
+    epochs: int = 10
     batch_size: int = 512
     learning_rate: float = 1e-3
     value_epochs: int = 15
+    speed_weight: float = 10.0
+    """Weight of the speed's squared error against the turn rate's (1): the policy commands v itself,
+    so an error of its v from one step to the next is an acceleration v' = dv / dt, the first term of
+    P_avg (eq. 42); 0.01 of the [-1, 1] box (0.06 m/s) already reads as 6 m/s^2."""
 
     def __post_init__(self) -> None:
         for name in ("n_envs", "bc_steps", "epochs", "batch_size", "value_epochs"):
@@ -80,6 +84,7 @@ class DistillSettings:
         if self.dagger_rounds and not self.dagger_steps:
             raise ValueError("dagger_steps must be at least 1 when dagger_rounds > 0")
         check_number("learning_rate", self.learning_rate)
+        check_number("speed_weight", self.speed_weight)
 
     def round_seed(self, round_index: int) -> int:
         """The seed of robot 0 in round ``round_index`` (robot i: this + i)."""
@@ -169,9 +174,9 @@ def state_value(policy: Any, observation: th.Tensor) -> th.Tensor:
 
 
 def fit(head: Callable[[th.Tensor], th.Tensor], parameters: list[th.nn.Parameter], inputs: th.Tensor, targets: th.Tensor,
-        settings: DistillSettings, generator: th.Generator, epochs: int) -> float:  # fmt: skip
+        settings: DistillSettings, generator: th.Generator, epochs: int, weights: th.Tensor | None = None) -> float:  # fmt: skip
     """Adam on the mean squared error of ``head(inputs)`` against ``targets``, minibatches drawn by
-    ``generator``, the learning rate decaying linearly to zero over the epochs (a regression to the
+    ``generator`` (each output's squared error times its entry of ``weights``), the learning rate decaying linearly to zero over the epochs (a regression to the
     millimetre needs the late small steps); returns the last epoch's mean loss."""
     optimizer = th.optim.Adam(parameters, lr=settings.learning_rate)
     schedule = th.optim.lr_scheduler.LambdaLR(optimizer, lambda epoch: 1.0 - epoch / epochs)
@@ -181,7 +186,8 @@ def fit(head: Callable[[th.Tensor], th.Tensor], parameters: list[th.nn.Parameter
         loss_sum, batches = 0.0, 0
         for first in range(0, len(inputs), settings.batch_size):
             rows = order[first:first + settings.batch_size]
-            loss = th.nn.functional.mse_loss(head(inputs[rows]), targets[rows])
+            squared = (head(inputs[rows]) - targets[rows]) ** 2
+            loss = (squared if weights is None else squared * weights).mean()
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
@@ -227,7 +233,7 @@ def distill(model: PPO, expert: Any, scale: np.ndarray, settings: DistillSetting
         observations = np.concatenate([r.observations.reshape(-1, r.observations.shape[-1]) for r in rounds])
         targets = np.concatenate([r.targets.reshape(-1, 2) for r in rounds])
         loss = fit(lambda x: mean_action(policy, x), actor_parameters(policy), _normalized(venv, observations),
-                   th.as_tensor(targets), settings, generator, settings.epochs)  # fmt: skip
+                   th.as_tensor(targets), settings, generator, settings.epochs, th.tensor([settings.speed_weight, 1.0]))  # fmt: skip
         venv.training = True
         return loss
 
@@ -245,6 +251,9 @@ def distill(model: PPO, expert: Any, scale: np.ndarray, settings: DistillSetting
 
     venv.training = False
     returns, valid = discounted_returns(rounds[0], model.gamma)
+    if not valid.any():
+        raise ValueError(f"bc_steps {settings.bc_steps} leaves no value target: the returns need {TAIL_HORIZONS / (1.0 - model.gamma):.0f} "
+                         f"steps of tail; give more steps")  # fmt: skip
     scaled = returns / np.sqrt(venv.ret_rms.var + venv.epsilon)  # PPO's value is of VecNormalize's scaled rewards
     inputs = _normalized(venv, rounds[0].observations)[th.as_tensor(valid.reshape(-1))]
     value_loss = fit(lambda x: state_value(policy, x), critic_parameters(policy), inputs,

@@ -6,7 +6,9 @@
 #   gradient (1 - tanh(e / 0.5) is flat near 0): error_scale 0.02 m. Effort by the log shape, which prices
 #   each doubling of P = v'^2 + omega^2 the same, so chattering costs and a rare transient spike does not
 #   dominate; weight 0.3 (a halving of P_avg near 140 is worth less than a doubling of a 2 mm error).
-# - log_std_init -2.5 (std 0.08 of the [-1, 1] box, 0.5 m/s and 3.3 rad/s): exploration starts near the expert.
+# - log_std_init -4.5 (std 0.011 of the [-1, 1] box, 0.07 m/s and 0.44 rad/s): exploration starts near the
+#   expert. The policy commands v itself, so a speed noise of sigma reads as an acceleration sigma / dt:
+#   at -2.5 (0.5 m/s) every exploring step would cost P = 2500, far above the expert's P_avg.
 # - learning_rate 1e-4, clip_range 0.1, n_epochs 5: small steps from a good policy.
 # - bc_coef 1, bc_anneal_steps 5e5: the anchor to the distilled policy fades over the first 0.5 M steps.
 WMRSlip-v0:
@@ -36,4 +38,4 @@ WMRSlip-v0:
   clip_range: 0.1
   bc_coef: 1.0
   bc_anneal_steps: !!float 5e5
-  policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), log_std_init=-2.5)"
+  policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), log_std_init=-4.5)"
