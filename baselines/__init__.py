@@ -14,6 +14,7 @@ kanayama       Kanayama et al. 1990                                      :mod:`w
 stsmc          flatness super-twisting sliding mode (Levant)             :mod:`wmr_baselines.stsmc`
 ppo            the shipped PPO model (``wmr_train.agent.LearnedAgent``, imported only when built)
 residual-stsmc learned residual over STSMC, effort-aware (``train/residual_stsmc.yml``, the same)
+distilled      PPO started from an expert's clone (``wmr distill``, ``train/models/distilled/``, the same)
 ============== ========================================================= =================================
 
 Every classical agent also has tuned gains, found by ``wmr tune NAME`` (:mod:`wmr_baselines.tuning`)
@@ -70,6 +71,14 @@ def residual_stsmc(model_path: Any = None, **kwargs: Any) -> Any:
     return LearnedAgent(model, name="residual-stsmc", expected_action_map={"kind": "residual", "base": "stsmc"}, **kwargs)
 
 
+def distilled(model_path: Any = None, **kwargs: Any) -> Any:
+    """``distilled``: a stored model distilled from an expert and fine-tuned by PPO (default the shipped
+    ``train/models/distilled/``; its card names the expert, ``wmr_train.distill``)."""
+    from wmr_train.agent import DISTILLED_MODEL, LearnedAgent
+
+    return LearnedAgent(DISTILLED_MODEL if model_path is None else model_path, name="distilled", **kwargs)
+
+
 AGENTS: dict[str, Callable[..., Any]] = {
     "fbtc": FBTC,
     "fsmc": FSMC,
@@ -80,10 +89,11 @@ AGENTS: dict[str, Callable[..., Any]] = {
     "stsmc": STSMC,
     "ppo": ppo,
     "residual-stsmc": residual_stsmc,
+    "distilled": distilled,
 }
 """Agent name -> factory taking the gains as keyword arguments."""
 
-LEARNED = ("ppo", "residual-stsmc")
+LEARNED = ("ppo", "residual-stsmc", "distilled")
 """Agents whose behaviour comes from a trained model, not from gains."""
 CLASSICAL = tuple(name for name in AGENTS if name not in LEARNED)
 """The control laws: every one has gains that ``wmr tune`` can search."""

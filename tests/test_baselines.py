@@ -23,7 +23,7 @@ from wmr_baselines.flatness import V_MIN, invert_b_rob
 from wmr_baselines.tuning import rollout
 from wmr_gym.observation import OBS_DIM, Obs
 
-CLASSICAL = [name for name in AGENTS if name not in ("ppo", "residual-stsmc")]
+CLASSICAL = [name for name in AGENTS if name not in ("ppo", "residual-stsmc", "distilled")]
 DT = 0.01
 OFFSET = np.array([0.1, 0.05])
 OFFSET_START = {"initial_pose": (1.0 + OFFSET[0], OFFSET[1], math.pi / 2), "initial_action": (1.0, 1.0)}
@@ -76,7 +76,8 @@ def paper_runs():
 
 
 def test_registry_builds_every_agent_by_name():
-    assert set(AGENTS) == {"fbtc", "fsmc", "fsmc-sign", "bsmc", "bsmc-kinematic", "kanayama", "stsmc", "ppo", "residual-stsmc"}
+    assert set(AGENTS) == {"fbtc", "fsmc", "fsmc-sign", "bsmc", "bsmc-kinematic", "kanayama", "stsmc", "ppo", "residual-stsmc",
+                           "distilled"}
     for name in CLASSICAL:
         agent = make_agent(name)
         assert agent.name == name and agent.dt == DT

@@ -33,14 +33,15 @@ from wmr_train.card import ModelFileError
 
 SHIPPED_MODEL = Path(__file__).with_name("models") / "ppo"
 RESIDUAL_STSMC_MODEL = SHIPPED_MODEL.with_name("residual-stsmc")
+DISTILLED_MODEL = SHIPPED_MODEL.with_name("distilled")
 
 
 def shipped_model_available(name: str = "ppo") -> bool:
     """Whether the shipped model's card of the registered learned agent ``name`` (``ppo``,
-    ``residual-stsmc``) is present (its files are checked when it is loaded)."""
+    ``residual-stsmc``, ``distilled``) is present (its files are checked when it is loaded)."""
     from wmr_train.model_store import CARD
 
-    return ({"ppo": SHIPPED_MODEL, "residual-stsmc": RESIDUAL_STSMC_MODEL}[name] / CARD).is_file()
+    return ({"ppo": SHIPPED_MODEL, "residual-stsmc": RESIDUAL_STSMC_MODEL, "distilled": DISTILLED_MODEL}[name] / CARD).is_file()
 
 
 def action_map(card: dict[str, Any]) -> Any:
