@@ -21,7 +21,7 @@ from wmr_train.bc_ppo import BCPPO
 from wmr_train.card import ModelFileError
 from wmr_train.cli import main as train_main
 from wmr_train.cli import make_env
-from wmr_train.distill import DistillSettings, Rollout, collect, discounted_returns, distill, mean_action
+from wmr_train.distill import DistillSettings, Rollout, action_loss, collect, consecutive_pairs, discounted_returns, distill, mean_action
 from wmr_train.model_store import CARD, read_model
 
 CONF = Path(__file__).resolve().parent.parent / "train" / "distill.yml"
@@ -105,6 +105,22 @@ def test_value_targets_are_discounted_returns_with_incomplete_tails_left_out() -
     # 250 = 5 / (1 - 0.98) steps of tail needed: robot 0's first episode and the last 250 steps have too few
     assert not valid[:100, 0].any() and valid[100:150, 0].all() and not valid[150:, 0].any()
     assert valid[:200, 1].all() and not valid[200:, 1].any()
+
+
+def test_the_action_loss_prices_the_change_of_action_apart_from_its_offset() -> None:
+    expert = th.tensor([[[0.1, 0.2], [0.12, 0.1]]])
+    weights = th.tensor([10.0, 1.0])
+    offset = expert + th.tensor([0.01, 0.0])  # the same change, every action 0.01 off in v
+    assert th.isclose(action_loss(offset, expert, weights, 100.0), th.tensor(10.0 * 0.01**2 / 2))
+    jitter = expert + th.tensor([[[0.01, 0.0], [-0.01, 0.0]]])  # the same error size, but the change is 0.02 off
+    assert th.isclose(action_loss(jitter, expert, weights, 100.0), th.tensor(10.0 * 0.01**2 / 2 + 100.0 * 0.02**2))
+    turning = expert + th.tensor([[[0.0, 0.01], [0.0, -0.01]]])  # a switching turn rate: its change is not priced
+    assert th.isclose(action_loss(turning, expert, weights, 100.0), th.tensor(0.01**2 / 2))
+    dones = np.zeros((3, 2), dtype=bool)
+    dones[0, 1] = True  # robot 1's episode ends at step 0: (0, 1) is no pair of robot 1
+    observations = np.arange(3 * 2 * 16, dtype=np.float32).reshape(3, 2, 16)
+    pairs, _ = consecutive_pairs(Rollout(observations, np.zeros((3, 2, 2)), np.zeros((3, 2)), dones, dones))
+    assert pairs.shape == (3, 2, 16) and not any(np.array_equal(p, observations[:2, 1]) for p in pairs)
 
 
 def test_init_from_loads_weights_and_statistics_and_refuses_other_layouts(tmp_path: Path) -> None:

@@ -69,6 +69,9 @@ class DistillSettings:
     batch_size: int = 512
     learning_rate: float = 1e-3
     value_epochs: int = 15
+    difference_weight: float = 100.0
+    """Weight of the error of each step's change of speed (the commanded acceleration, eq. 42's v',
+    times dt) against that of the action (:func:`action_loss`)."""
     speed_weight: float = 10.0
     """Weight of the speed's squared error against the turn rate's (1): the policy commands v itself,
     so an error of its v from one step to the next is an acceleration v' = dv / dt, the first term of
@@ -85,6 +88,7 @@ class DistillSettings:
             raise ValueError("dagger_steps must be at least 1 when dagger_rounds > 0")
         check_number("learning_rate", self.learning_rate)
         check_number("speed_weight", self.speed_weight)
+        check_number("difference_weight", self.difference_weight, positive=False)
 
     def round_seed(self, round_index: int) -> int:
         """The seed of robot 0 in round ``round_index`` (robot i: this + i)."""
@@ -173,21 +177,19 @@ def state_value(policy: Any, observation: th.Tensor) -> th.Tensor:
     return policy.value_net(latent).squeeze(-1)
 
 
-def fit(head: Callable[[th.Tensor], th.Tensor], parameters: list[th.nn.Parameter], inputs: th.Tensor, targets: th.Tensor,
-        settings: DistillSettings, generator: th.Generator, epochs: int, weights: th.Tensor | None = None) -> float:  # fmt: skip
-    """Adam on the mean squared error of ``head(inputs)`` against ``targets``, minibatches drawn by
-    ``generator`` (each output's squared error times its entry of ``weights``), the learning rate decaying linearly to zero over the epochs (a regression to the
-    millimetre needs the late small steps); returns the last epoch's mean loss."""
+def fit(loss_of: Callable[[th.Tensor], th.Tensor], parameters: list[th.nn.Parameter], rows: int, settings: DistillSettings,
+        generator: th.Generator, epochs: int) -> float:  # fmt: skip
+    """Adam on ``loss_of(minibatch row indices)`` over ``rows`` rows, minibatches drawn by ``generator``,
+    the learning rate decaying linearly to zero over the epochs (a regression to the millimetre
+    needs the late small steps); returns the last epoch's mean loss."""
     optimizer = th.optim.Adam(parameters, lr=settings.learning_rate)
     schedule = th.optim.lr_scheduler.LambdaLR(optimizer, lambda epoch: 1.0 - epoch / epochs)
     loss_sum = 0.0
     for _ in range(epochs):
-        order = th.randperm(len(inputs), generator=generator)
+        order = th.randperm(rows, generator=generator)
         loss_sum, batches = 0.0, 0
-        for first in range(0, len(inputs), settings.batch_size):
-            rows = order[first:first + settings.batch_size]
-            squared = (head(inputs[rows]) - targets[rows]) ** 2
-            loss = (squared if weights is None else squared * weights).mean()
+        for first in range(0, rows, settings.batch_size):
+            loss = loss_of(order[first:first + settings.batch_size])
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
@@ -195,6 +197,23 @@ def fit(head: Callable[[th.Tensor], th.Tensor], parameters: list[th.nn.Parameter
         loss_sum /= batches
         schedule.step()
     return loss_sum
+
+
+def consecutive_pairs(rollout: Rollout) -> tuple[np.ndarray, np.ndarray]:
+    """(observations (m, 2, 16), targets (m, 2, 2)) of the consecutive steps (t, t + 1) of one episode."""
+    same_episode = ~rollout.dones[:-1]  # (steps - 1, n_envs): step t + 1 continues step t's episode
+    pair = lambda a: np.stack((a[:-1][same_episode], a[1:][same_episode]), axis=1)  # noqa: E731
+    return pair(rollout.observations), pair(rollout.targets)
+
+
+def action_loss(student: th.Tensor, expert: th.Tensor, weights: th.Tensor, difference_weight: float) -> th.Tensor:
+    """On consecutive pairs (m, 2, 2) of the student's and the expert's actions: the weighted squared
+    error of each action, plus ``difference_weight`` times the squared error of the step's change of
+    speed v_t+1 - v_t (the commanded acceleration v' times dt, eq. 42's first term: matched, the
+    student's v' is the expert's). The turn rate's change is not priced: P_avg holds omega, not its
+    rate, and a sliding-mode expert's omega switches from step to step."""
+    change = (student[:, 1, 0] - student[:, 0, 0]) - (expert[:, 1, 0] - expert[:, 0, 0])
+    return ((student - expert) ** 2 * weights).mean() + difference_weight * (change**2).mean()
 
 
 def actor_parameters(policy: Any) -> list[th.nn.Parameter]:
@@ -228,12 +247,18 @@ def distill(model: PPO, expert: Any, scale: np.ndarray, settings: DistillSetting
     rounds: list[Rollout] = [collect(venv, expert, scale, settings.bc_steps, settings.round_seed(0))]
     record: dict[str, Any] = {"rounds": []}
 
+    weights = th.tensor([settings.speed_weight, 1.0])
+
     def train_actor() -> float:
         venv.training = False  # frozen statistics while training (rollouts update them again)
-        observations = np.concatenate([r.observations.reshape(-1, r.observations.shape[-1]) for r in rounds])
-        targets = np.concatenate([r.targets.reshape(-1, 2) for r in rounds])
-        loss = fit(lambda x: mean_action(policy, x), actor_parameters(policy), _normalized(venv, observations),
-                   th.as_tensor(targets), settings, generator, settings.epochs, th.tensor([settings.speed_weight, 1.0]))  # fmt: skip
+        observations, targets = (np.concatenate(parts) for parts in zip(*(consecutive_pairs(r) for r in rounds), strict=True))
+        inputs, targets = _normalized(venv, observations).reshape(-1, 2, observations.shape[-1]), th.as_tensor(targets)
+
+        def loss_of(rows: th.Tensor) -> th.Tensor:
+            return action_loss(mean_action(policy, inputs[rows].reshape(-1, inputs.shape[-1])).reshape(-1, 2, 2), targets[rows],
+                               weights, settings.difference_weight)  # fmt: skip
+
+        loss = fit(loss_of, actor_parameters(policy), len(inputs), settings, generator, settings.epochs)
         venv.training = True
         return loss
 
@@ -256,8 +281,9 @@ def distill(model: PPO, expert: Any, scale: np.ndarray, settings: DistillSetting
                          f"steps of tail; give more steps")  # fmt: skip
     scaled = returns / np.sqrt(venv.ret_rms.var + venv.epsilon)  # PPO's value is of VecNormalize's scaled rewards
     inputs = _normalized(venv, rounds[0].observations)[th.as_tensor(valid.reshape(-1))]
-    value_loss = fit(lambda x: state_value(policy, x), critic_parameters(policy), inputs,
-                     th.as_tensor(scaled.reshape(-1)[valid.reshape(-1)], dtype=th.float32), settings, generator, settings.value_epochs)
+    values = th.as_tensor(scaled.reshape(-1)[valid.reshape(-1)], dtype=th.float32)
+    value_loss = fit(lambda rows: th.nn.functional.mse_loss(state_value(policy, inputs[rows]), values[rows]), critic_parameters(policy),
+                     len(inputs), settings, generator, settings.value_epochs)  # fmt: skip
     venv.training = True
     record.update({
         "dataset_pairs": int(sum(r.targets.shape[0] * r.targets.shape[1] for r in rounds)),

@@ -8,7 +8,9 @@ against environment steps and against the training wall time at that step (read 
 ``progress.csv``), with the classical agents as horizontal lines, and the base agent of a residual
 learner at its gains among them (what a zero residual would score). The JSON beside the figure
 gives every point and, per run, the first checkpoint that dominates FSMC (mean IAE below FSMC's
-and mean P_avg at or below FSMC's on these episodes).
+and mean P_avg at or below FSMC's on these episodes). A run of ``wmr distill`` starts with its
+distilled model (``RUN/distilled/``) at step 0, at the distillation's wall time, and its PPO wall
+times follow it: its curve's clock starts with the expert's first rollout, a from-scratch run's with PPO's.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from wmr_bench.ranking import episode_row, rank
 from wmr_gym.atomic import save_figure, write_text
 
 CHECKPOINT = re.compile(r"^ppo_(?P<steps>\d+)_steps$")
+DISTILLED = "distilled"
 REFERENCES = ("fsmc", "stsmc")
 EVALUATION_SEED = 1_000_000
 
@@ -38,6 +41,8 @@ def checkpoints(run: Path) -> list[tuple[int, Path]]:
     found = [(int(m["steps"]), path) for path in (run / "checkpoints").glob("ppo_*_steps") if (m := CHECKPOINT.match(path.name))]
     if not found:
         raise ValueError(f"run {run} has no checkpoints (train with --checkpoint-freq > 0)")
+    if (run / DISTILLED / "card.json").is_file():
+        found.append((0, run / DISTILLED))
     return sorted(found)
 
 
@@ -51,8 +56,14 @@ def wall_seconds(run: Path, steps: Sequence[int]) -> np.ndarray:
     if not points:
         raise ValueError(f"run {run} has no progress.csv with time/time_elapsed")
     points.sort()
-    at, elapsed = np.array(points).T
-    return np.interp(steps, at, elapsed)
+    at, elapsed = np.array([(0.0, 0.0), *points]).T
+    return np.interp(steps, at, elapsed) + distillation_seconds(run)
+
+
+def distillation_seconds(run: Path) -> float:
+    """The wall time [s] of a ``wmr distill`` run's distillation (0 for a run of ``wmr train``)."""
+    card = run / DISTILLED / "card.json"
+    return float(json.loads(card.read_text())["distillation"]["wall_time_s"]) if card.is_file() else 0.0
 
 
 def evaluate(runs: Sequence[Path], seeds: list[int]) -> dict[str, Any]:

@@ -43,6 +43,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--dagger-rounds", type=int, default=defaults.dagger_rounds, help="rounds driven by the student")
     p.add_argument("--dagger-steps", type=int, default=defaults.dagger_steps, help="steps per robot of each DAgger round")
     p.add_argument("--epochs", type=int, default=defaults.epochs, help="passes over the data set after each round")
+    p.add_argument("--speed-weight", type=float, default=defaults.speed_weight, help="weight of the speed's error against the turn rate's")
+    p.add_argument("--difference-weight", type=float, default=defaults.difference_weight,
+                   help="weight of the error of each step's change of action (the commanded acceleration)")  # fmt: skip
     p.add_argument("--total-steps", type=int, help="PPO fine-tuning env steps (default: YAML n_timesteps; 0: distil only)")
     p.add_argument("--eval-freq", type=int, default=100_000, help="env steps between held-out evaluations of the fine-tuning")
     p.add_argument("--eval-episodes", type=int, default=20, help="held-out episodes per evaluation")
@@ -106,7 +109,8 @@ def distil(args: argparse.Namespace, command: str) -> Path:
         print(f"wmr distill: keeping {target}")
         return target
     settings = DistillSettings(seed=args.seed, n_envs=args.n_envs, bc_steps=args.bc_steps, dagger_rounds=args.dagger_rounds,
-                               dagger_steps=args.dagger_steps, epochs=args.epochs)  # fmt: skip
+                               dagger_steps=args.dagger_steps, epochs=args.epochs, speed_weight=args.speed_weight,
+                               difference_weight=args.difference_weight)  # fmt: skip
     if args.threads < 1:
         raise ValueError(f"--threads must be at least 1, got {args.threads}")
     params = hyperparams.load(args.conf_file)
