@@ -61,15 +61,15 @@ class DistillSettings:
     """The budget and optimizer of :func:`distill` (every count per robot is in env steps)."""
 
     seed: int = 0
-    n_envs: int = 128
+    n_envs: int = 64
     bc_steps: int = 1000
     dagger_rounds: int = 3
     dagger_steps: int = 500
-    epochs: int = 10
+    epochs: int = 15
     batch_size: int = 512
     learning_rate: float = 1e-3
     value_epochs: int = 15
-    difference_weight: float = 100.0
+    difference_weight: float = 0.0
     """Weight of the error of each step's change of speed (the commanded acceleration, eq. 42's v',
     times dt) against that of the action (:func:`action_loss`)."""
     speed_weight: float = 10.0
