@@ -49,6 +49,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--total-steps", type=int, help="PPO fine-tuning env steps (default: YAML n_timesteps; 0: distil only)")
     p.add_argument("--eval-freq", type=int, default=100_000, help="env steps between held-out evaluations of the fine-tuning")
     p.add_argument("--eval-episodes", type=int, default=20, help="held-out episodes per evaluation")
+    p.add_argument("--checkpoint-freq", type=int, default=250_000, help="env steps between checkpoints of the fine-tuning (0: none)")
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads")
     p.add_argument("--no-progress-bar", action="store_true", help="hide the fine-tuning progress bar")
     return p
@@ -72,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
 
         common = ["--conf-file", str(args.conf_file), "--seed", str(args.seed), "--out", str(args.out), "--algo", "bc-ppo",
                   "--eval-freq", str(args.eval_freq), "--eval-episodes", str(args.eval_episodes), "--threads", str(args.threads),
+                  "--checkpoint-freq", str(args.checkpoint_freq),
                   *(["--total-steps", str(args.total_steps)] if args.total_steps is not None else []),
                   *(["--no-progress-bar"] if args.no_progress_bar else [])]  # fmt: skip
         start = ["--resume", str(args.out / LAST)] if (args.out / LAST).exists() else ["--init-from", str(distilled)]
