@@ -14,7 +14,6 @@ import platform
 import sys
 from pathlib import Path
 
-import numpy as np
 import torch
 
 from benchmarks._timing import interleaved
@@ -26,13 +25,14 @@ def main(argv: list[str]) -> None:
     torch.set_num_threads(1)
     model = Path(argv[0]) if argv else Path(__file__).resolve().parent.parent / "train" / "models" / "distilled"
     student = make_agent("distilled", model_path=model)
-    expert_name = student.card["init_from"]["distillation"]["expert"] if "init_from" in student.card else student.card["distillation"]["expert"]
+    card = student.card
+    expert_name = (card["init_from"]["distillation"] if "init_from" in card else card["distillation"])["expert"]
     expert = make_agent(expert_name)
     print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}, torch {torch.__version__}, 1 thread")
     print(f"{'robots':>6s} {'student [us/robot-step]':>24s} {'expert ' + expert_name + ' [us/robot-step]':>32s} {'ratio':>6s}")
     for robots, calls in ((1, 3000), (128, 300)):
         observation, _ = WMRSlipVectorEnv(num_envs=robots).reset(seed=0)
-        ours, theirs, ratio = interleaved(lambda: student.predict(observation), lambda: expert.predict(observation), calls=calls)
+        ours, theirs, ratio = interleaved(lambda o=observation: student.predict(o), lambda o=observation: expert.predict(o), calls=calls)
         print(f"{robots:6d} {ours / robots * 1e6:24.2f} {theirs / robots * 1e6:32.2f} {ratio:6.2f}")
 
 

@@ -265,7 +265,7 @@ def distill(model: PPO, expert: Any, scale: np.ndarray, settings: DistillSetting
     for index in range(settings.dagger_rounds + 1):
         loss = train_actor()
         latest = rounds[-1]
-        entry = {"round": index, "driver": "expert" if index == 0 else "student", "pairs": int(latest.targets.shape[0] * latest.targets.shape[1]),
+        entry = {"round": index, "driver": "expert" if index == 0 else "student", "pairs": int(latest.targets[..., 0].size),
                  "seed": f"{settings.round_seed(index)} + robot index", "mean_reward_per_step": float(latest.rewards.mean()),
                  "episode_ends": int(latest.dones.sum()), "actor_mse_after": loss}  # fmt: skip
         record["rounds"].append(entry)
@@ -318,7 +318,8 @@ def init_from(model: PPO, directory: Any, action_map: dict[str, Any]) -> dict[st
     try:
         model.policy.load_state_dict(stored.tensors(POLICY))
     except (RuntimeError, ValueError, KeyError) as error:
-        raise ModelFileError(f"cannot start from {directory}: its network differs from the conf file's ({type(error).__name__}: {error})") from None
+        reason = f"{type(error).__name__}: {error}"
+        raise ModelFileError(f"cannot start from {directory}: its network differs from the conf file's ({reason})") from None
     with th.no_grad():
         model.policy.log_std.fill_(log_std_init)
     statistics.apply_to(model.get_vec_normalize_env())
