@@ -10,11 +10,11 @@
 #   expert. The policy commands v itself, so a speed noise of sigma reads as an acceleration sigma / dt:
 #   at -2.5 (0.5 m/s) every exploring step would cost P = 2500, far above the expert's P_avg.
 # - learning_rate 1e-4, clip_range 0.1, n_epochs 5: small steps from a good policy.
-# - bc_coef 1, bc_anneal_steps 2.5e5: the anchor to the distilled policy fades over the first half of the
-#   0.5 M steps (what 30 minutes of a 2-core machine shared with other jobs holds).
+# - bc_coef 1, bc_anneal_steps 1.5e5: the anchor to the distilled policy fades over the first half of the
+#   0.3 M steps (what 30 minutes of a 2-core machine shared by five jobs holds).
 WMRSlip-v0:
   n_envs: 32
-  n_timesteps: !!float 5e5
+  n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   normalize: "dict(norm_obs=True, norm_reward=True)"
   env_wrapper:
@@ -38,5 +38,5 @@ WMRSlip-v0:
   learning_rate: !!float 1e-4
   clip_range: 0.1
   bc_coef: 1.0
-  bc_anneal_steps: !!float 2.5e5
+  bc_anneal_steps: !!float 1.5e5
   policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), log_std_init=-4.5)"
