@@ -37,12 +37,15 @@ EVALUATION_SEED = 1_000_000
 
 
 def checkpoints(run: Path) -> list[tuple[int, Path]]:
-    """(steps, model) of a run's checkpoints, by steps."""
+    """(steps, model) of a run's checkpoints, its last model and a ``wmr distill`` run's distilled model, by steps."""
     found = [(int(m["steps"]), path) for path in (run / "checkpoints").glob("ppo_*_steps") if (m := CHECKPOINT.match(path.name))]
     if not found:
         raise ValueError(f"run {run} has no checkpoints (train with --checkpoint-freq > 0)")
     if (run / DISTILLED / "card.json").is_file():
         found.append((0, run / DISTILLED))
+    last = run / "last_model" / "card.json"
+    if last.is_file() and (steps := int(json.loads(last.read_text())["num_timesteps"])) not in {s for s, _ in found}:
+        found.append((steps, run / "last_model"))  # the run's end, when no checkpoint falls on it
     return sorted(found)
 
 
