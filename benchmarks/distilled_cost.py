@@ -5,7 +5,7 @@ and the student's normalization, MLP and action map are all inside the timed cal
 (the cost of a controller on the robot) and at 128 robots (a vector env's batch). The expert is the
 one the model's card names (``distillation.expert``). One torch thread.
 
-    .venv/bin/python benchmarks/distilled_cost.py [MODEL_DIR]     (default: train/models/distilled)
+    .venv/bin/python -m benchmarks.distilled_cost [MODEL_DIR]     (default: train/models/distilled)
 """
 
 from __future__ import annotations
