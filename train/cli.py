@@ -264,13 +264,18 @@ def _algorithm(name: str) -> type[PPO]:
 
 def _start_from(model: PPO, directory: Path | None, previous: dict[str, Any], action_map: dict[str, Any]) -> dict[str, Any] | None:
     """``--init-from``: load ``directory`` into ``model`` (:func:`wmr_train.distill.init_from`); a bc-ppo
-    run anchors to it, and a resumed bc-ppo run to the model its card started from. Returns the card's record."""
+    run anchors to it, and a resumed bc-ppo run to the model its card started from. A run started so
+    keeps the model's observation and return statistics fixed: the policy it starts from is a function
+    of the inputs those statistics make, and a drift of them would move it on raw observations,
+    which the anchor, comparing normalized inputs, cannot see. Returns the card's record."""
     from wmr_train.bc_ppo import BCPPO
     from wmr_train.distill import anchor_policy, init_from
 
     record = previous.get("init_from")
     if directory is not None:
         record = init_from(model, directory, action_map)
+    if record is not None:
+        model.get_vec_normalize_env().training = False
     if isinstance(model, BCPPO):
         if record is None:
             raise ValueError("--algo bc-ppo anchors to the model it starts from: give --init-from DIR (a distilled model)")
