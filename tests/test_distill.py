@@ -161,6 +161,8 @@ def test_wmr_distill_end_to_end_writes_an_agent_that_acts_finite_on_every_scenar
     assert distill_main([*fast, "--total-steps", "4096"]) == 0
     card = read_model(out / "ppo").card
     assert card["algorithm"] == "BCPPO" and card["init_from"]["distillation"]["expert"] == EXPERT and card["seed"] == 0
+    start, end = (read_model(out / name).normalization() for name in ("distilled", "last_model"))
+    assert np.array_equal(start.obs_mean, end.obs_mean) and start.obs_count == end.obs_count  # fixed while fine-tuning
     assert distill_main([*fast, "--total-steps", "8192"]) == 0  # the same command continues the run
     card = read_model(out / "last_model").card
     assert card["num_timesteps"] == 8192 and [s["from_step"] for s in card["segments"]] == [0, 4096]
