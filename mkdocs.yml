@@ -24,6 +24,7 @@ nav:
       - Learning: learning.md
       - Tuning: tuning.md
       - MPC and the achievable front: mpc.md
+      - A learned agent from an expert: distillation.md
       - Scaling out on Ray: ray.md
       - The model format: model-format.md
       - Security: security.md
