@@ -22,7 +22,7 @@ from wmr_train.card import ModelFileError
 from wmr_train.cli import main as train_main
 from wmr_train.cli import make_env
 from wmr_train.distill import DistillSettings, Rollout, action_loss, collect, consecutive_pairs, discounted_returns, distill, mean_action
-from wmr_train.model_store import CARD, read_model
+from wmr_train.model_store import CARD, CARD_DIGEST, digest_line, read_model
 
 CONF = Path(__file__).resolve().parent.parent / "train" / "distill.yml"
 SCALE = np.array([6.0, 40.0])
@@ -145,6 +145,7 @@ def test_init_from_loads_weights_and_statistics_and_refuses_other_layouts(tmp_pa
         shutil.copytree(out / "distilled", other)
         card = json.loads((other / CARD).read_text())
         (other / CARD).write_text(json.dumps({**card, field: value}))
+        (other / CARD_DIGEST).write_text(digest_line(other / CARD))  # sealed again: the refusal is the field's, not the digest's
         code = train_main(["--conf-file", str(CONF), "--algo", "bc-ppo", "--init-from", str(other), "--out", str(tmp_path / "x"),
                            "--total-steps", "512", "--eval-freq", "0", "--no-progress-bar"])  # fmt: skip
         assert code == 2

@@ -46,6 +46,7 @@ def commands(out: Path, tmp_path: Path) -> list[list[str]]:
         ["train", "--seeds", "0-1", "--total-steps", "256", "--serial", "--out", str(out)],
         ["pareto", "--conf-file", str(SHIPPED_MODEL.parents[1] / "ppo.yml"), "--weights", "0.1", "--total-steps", "256",
          "--out", str(out)],
+        ["distill", "--expert", "fbtc-tuned", "--n-envs", "2", "--total-steps", "0", "--out", str(out)],
         ["import-model", str(SHIPPED_MODEL), str(out)],
         ["import-model", str(zip_file), str(out), "--trusted", "--algo", "PPO"],
     ]

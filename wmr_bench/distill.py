@@ -58,16 +58,20 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser().parse_args(argv)
+    from wmr_gym.output_manifest import claim_run_folder, exclusive
     from wmr_train.card import ModelFileError
 
+    command = "wmr distill " + shlex.join(argv)
     try:
-        distilled = distil(args, "wmr distill " + shlex.join(argv))
-        if args.total_steps == 0:
-            from wmr_gym.atomic import replace_directory_atomically
+        with exclusive(args.out):  # the distillation step; the fine-tuning's wmr train takes the lock itself
+            claim_run_folder(args.out, command)
+            distilled = distil(args, command)
+            if args.total_steps == 0:
+                from wmr_gym.atomic import replace_directory_atomically
 
-            replace_directory_atomically(args.out / "ppo", lambda temporary: shutil.copytree(distilled, temporary, dirs_exist_ok=True))
-            print(f"wmr distill: distilled only -> {args.out / 'ppo'}")
-            return 0
+                replace_directory_atomically(args.out / "ppo", lambda temporary: shutil.copytree(distilled, temporary, dirs_exist_ok=True))
+                print(f"wmr distill: distilled only -> {args.out / 'ppo'}")
+                return 0
         from wmr_train.cli import LAST
         from wmr_train.cli import main as train_main
 
