@@ -12,6 +12,8 @@ bsmc           backstepping sliding mode on the flat outputs (J. Liu)    :mod:`w
 bsmc-kinematic backstepping sliding mode in robot-frame errors (J. Liu)  :mod:`wmr_baselines.bsmc_kinematic`
 kanayama       Kanayama et al. 1990                                      :mod:`wmr_baselines.kanayama`
 stsmc          flatness super-twisting sliding mode (Levant)             :mod:`wmr_baselines.stsmc`
+mpc            nonlinear MPC of eq. 23 from the observation (opt-in)     :mod:`wmr_baselines.mpc` (imports CasADi when built)
+mpc-oracle     the same MPC given the true disturbance (privileged)      :mod:`wmr_baselines.mpc`
 ppo            the shipped PPO model (``wmr_train.agent.LearnedAgent``, imported only when built)
 residual-stsmc learned residual over STSMC, effort-aware (``train/residual_stsmc.yml``, the same)
 ============== ========================================================= =================================
@@ -54,6 +56,20 @@ fsmc_sign.__signature__ = inspect.signature(FSMC).replace(  # type: ignore[attr-
     parameters=[p for p in inspect.signature(FSMC).parameters.values() if p.name != "a_s"])
 
 
+def mpc(**kwargs: Any) -> Any:
+    """``mpc``: nonlinear MPC of eq. 23 from the observation alone (:class:`wmr_baselines.mpc.MPC`)."""
+    from wmr_baselines.mpc import MPC
+
+    return MPC(**kwargs)
+
+
+def mpc_oracle(**kwargs: Any) -> Any:
+    """``mpc-oracle``: the MPC given the true slip, wind and reference over its horizon (privileged; :class:`wmr_baselines.mpc.MPCOracle`)."""
+    from wmr_baselines.mpc import MPCOracle
+
+    return MPCOracle(**kwargs)
+
+
 def ppo(**kwargs: Any) -> Any:
     """``ppo``: the shipped PPO model, or any stored model by ``model_path=`` (``wmr_train.agent.LearnedAgent``; imports torch)."""
     from wmr_train.agent import LearnedAgent
@@ -80,19 +96,29 @@ AGENTS: dict[str, Callable[..., Any]] = {
     "stsmc": STSMC,
     "ppo": ppo,
     "residual-stsmc": residual_stsmc,
+    "mpc": mpc,
+    "mpc-oracle": mpc_oracle,
 }
 """Agent name -> factory taking the gains as keyword arguments."""
 
 LEARNED = ("ppo", "residual-stsmc")
 """Agents whose behaviour comes from a trained model, not from gains."""
-CLASSICAL = tuple(name for name in AGENTS if name not in LEARNED)
+PRIVILEGED = ("mpc-oracle",)
+"""Agents given information no other agent sees (the env's ``privileged_preview``): bounds, never ranked."""
+OPT_IN = ("mpc", "mpc-oracle")
+"""Agents a run without ``--agents`` leaves out (an optimization per robot and period is slow)."""
+CLASSICAL = tuple(name for name in AGENTS if name not in LEARNED and name not in PRIVILEGED)
 """The control laws: every one has gains that ``wmr tune`` can search."""
-SETTINGS = ("dt", "v_min")
+SETTINGS = ("dt", "v_min", "intervals", "max_iterations")
 """Keyword arguments of the classical agents that are settings of the loop, not gains."""
 
 
 def parameters(name: str) -> dict[str, inspect.Parameter]:
     """The keyword parameters of agent ``name``'s factory (gains and settings), by name."""
+    if name in ("mpc", "mpc-oracle"):  # their factories import CasADi only when called
+        from wmr_baselines.mpc import MPC
+
+        return dict(inspect.signature(MPC).parameters)
     return dict(inspect.signature(AGENTS[name]).parameters)
 
 
@@ -148,4 +174,4 @@ def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
     return AGENTS[name](**gains)
 
 
-__all__ = ["AGENTS", "CLASSICAL", "LEARNED", "Agent", "BSMC", "FBTC", "FSMC", "Kanayama", "KinematicBSMC", "STSMC", "make_agent"]
+__all__ = ["AGENTS", "CLASSICAL", "LEARNED", "OPT_IN", "PRIVILEGED", "Agent", "BSMC", "FBTC", "FSMC", "Kanayama", "KinematicBSMC", "STSMC", "make_agent"]

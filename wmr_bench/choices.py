@@ -151,7 +151,7 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
     (name -> stored model directory, or several: :func:`model_directories` of each; ``wmr_train.agent.LearnedAgent``,
     a :class:`Runs` of them for several), and the notes of those skipped.
 
-    ``names=None`` means every agent of ``wmr_baselines.AGENTS``; ``ppo`` is then included only when its shipped
+    ``names=None`` means every agent of ``wmr_baselines.AGENTS`` but the opt-in ones (``wmr_baselines.OPT_IN``); ``ppo`` is then included only when its shipped
     model is present, else skipped with a note. Naming ``ppo`` explicitly without a usable model,
     a model that is missing or not a stored model directory, or a model named like a classical
     agent is a UsageError, raised before any episode runs.
@@ -168,7 +168,7 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
     clashing = [name for name in models if name in valid and name not in LEARNED]
     if clashing:
         raise UsageError(f"--model {clashing[0]}=...: {clashing[0]!r} is a classical agent's name; choose another")
-    chosen = list(names) if names is not None else list(wmr_baselines.AGENTS)
+    chosen = list(names) if names is not None else [name for name in wmr_baselines.AGENTS if name not in wmr_baselines.OPT_IN]
     chosen += [name for name in models if name not in chosen]
     skipped = []
     for name in LEARNED:

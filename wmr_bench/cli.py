@@ -162,6 +162,8 @@ def parser() -> Parser:
     commands.add_parser("train", help="train PPO (arguments forwarded to wmr_train.cli; see `wmr train --help`)", add_help=False)
     commands.add_parser("pareto", help="learned agents over effort weights on the IAE-P_avg plane (see `wmr pareto --help`)",
                         add_help=False)  # fmt: skip
+    commands.add_parser("front", help="the achievable IAE-effort front: mpc and mpc-oracle over effort weights (see `wmr front --help`)",
+                        add_help=False)  # fmt: skip
     commands.add_parser("import-model", help="convert a trusted SB3 zip or rl-zoo3 run into a model directory of data only "
                         "(see `wmr import-model --help`)", add_help=False)  # fmt: skip
     return wmr
@@ -177,6 +179,10 @@ def main(argv: list[str] | None = None) -> int:
         from wmr_train.importing import main as import_main
 
         return int(import_main(argv[1:]) or 0)
+    if argv and argv[0] == "front":
+        from wmr_bench.front import main as front_main
+
+        return front_main(argv[1:])
     if argv and argv[0] == "pareto":
         from wmr_bench.pareto import main as pareto_main
 

@@ -94,6 +94,10 @@ class Episode:
     metrics: dict[str, Any]
     compute_time_us: float
     series: Series | None
+    solver: dict[str, Any] | None = None
+    privileged: bool = False
+    """Whether the agent was given privileged information (``mpc-oracle``): a bound, never ranked first."""
+    """An optimizing agent's (one with ``last_fallbacks``, :mod:`wmr_baselines.mpc`): its fallbacks and per-solve times."""
 
 
 def run_condition(
@@ -154,14 +158,21 @@ def _run_chunk(agents: Mapping[str, Any], condition: Condition, seeds: Sequence[
     episode_start = np.ones(n, dtype=bool)
     ended = np.zeros(n, dtype=bool)
     compute = np.zeros(len(names))
+    solving = {a for a, name in enumerate(names) if hasattr(agents[name], "last_fallbacks")}
+    fallbacks, solve_times = np.zeros(n, dtype=int), [[] for _ in range(n)]
     for step in range(1, horizon + 1):
         action = np.zeros((n, 2))
         for a, name in enumerate(names):
             rows = slice(a * count, (a + 1) * count)
+            privileged = _privileged(agents[name], env, rows)
             started = time.perf_counter()
             action[rows], states[a] = agents[name].predict(observation[rows], state=states[a], episode_start=episode_start[rows],
-                                                           deterministic=True)  # fmt: skip
+                                                           deterministic=True, **privileged)  # fmt: skip
             compute[a] += time.perf_counter() - started
+            if a in solving:
+                fallbacks[rows] += agents[name].last_fallbacks & ~ended[rows]
+                for robot, seconds in zip(range(a * count, (a + 1) * count), agents[name].last_solve_times, strict=True):
+                    solve_times[robot].append(seconds)
         bad = ~np.isfinite(action).all(axis=1)
         if (bad & ~ended).any():
             robot = int(np.flatnonzero(bad & ~ended)[0])
@@ -193,8 +204,22 @@ def _run_chunk(agents: Mapping[str, Any], condition: Condition, seeds: Sequence[
             row, k = a * kept + j, metrics[robot]["steps"] + 1
             t, pose, ref = (record[key][row, :k].copy() for key in SERIES_INPUTS)
             series = Series(t, pose, ref, record["position_error"][robot, :k].copy(), record["applied_action"][robot, :k].copy())
-        episodes[a].append(Episode(names[a], condition, seeds[j], metrics[robot], float(per_step_us[a]), series))
+        solver = None
+        if a in solving:
+            used = 1e6 * np.asarray(solve_times[robot][: metrics[robot]["steps"]])
+            solver = {"fallbacks": int(fallbacks[robot]), "solve_time_median_us": float(np.median(used)),
+                      "solve_time_p99_us": float(np.percentile(used, 99))}  # fmt: skip
+        episodes[a].append(Episode(names[a], condition, seeds[j], metrics[robot], float(per_step_us[a]), series, solver,
+                                   bool(getattr(agents[names[a]], "privileged", False))))
     return episodes
+
+
+def _privileged(agent: Any, env: Any, rows: slice) -> dict[str, Any]:
+    """``preview=`` for a privileged agent (``agent.privileged``, e.g. ``mpc-oracle``): the env's
+    :meth:`~wmr_gym.vector_env.WMRSlipVectorEnv.privileged_preview` of its rows; nothing for any other agent."""
+    if not getattr(agent, "privileged", False):
+        return {}
+    return {"preview": env.unwrapped.privileged_preview(agent.preview_times, rows)}
 
 
 def _store(record: dict[str, np.ndarray], info: dict[str, Any], step: int, series_rows: np.ndarray) -> None:

@@ -9,11 +9,16 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from typing import Any
 
+import numpy as np
+
 from wmr_bench.episodes import Episode
 from wmr_gym.metrics import METRICS, mean_ci
 
 RANKED = (*METRICS, "compute_time_us")
 """Every per-episode number the ranking summarises by its mean and CI."""
+
+SOLVER_FIELDS = ("fallbacks", "solve_time_median_us", "solve_time_p99_us")
+"""An optimizing agent's episode row fields (None for the others): fallbacks to the shifted plan, per-solve times."""
 
 PARETO_AXES = ("iae", "p_avg")
 """The IAE-effort trade-off: tracking error and the paper's effort index, both to be minimised."""
@@ -32,6 +37,8 @@ def episode_row(episode: Episode) -> dict[str, Any]:
         "seed": episode.seed,
         **episode.metrics,
         "compute_time_us": episode.compute_time_us,
+        **(episode.solver or dict.fromkeys(SOLVER_FIELDS)),
+        "privileged": episode.privileged,
     }
 
 
@@ -49,6 +56,12 @@ def summarise(rows: Sequence[dict[str, Any]], confidence: float = 0.95) -> dict[
     mean, low, high = mean_ci([[row[metric] for metric in RANKED] for row in rows], confidence)  # one bootstrap for all
     for i, metric in enumerate(RANKED):
         entry.update({f"{metric}_mean": float(mean[i]), f"{metric}_ci_low": float(low[i]), f"{metric}_ci_high": float(high[i])})
+    entry["privileged"] = bool(rows[0].get("privileged", False))
+    solved = [row for row in rows if row.get("fallbacks") is not None]
+    if solved:  # an optimizing agent: fallbacks in all, per-solve times as the median over its episodes
+        entry["fallbacks"] = int(sum(row["fallbacks"] for row in solved))
+        for name in ("solve_time_median_us", "solve_time_p99_us"):
+            entry[name] = float(np.median([row[name] for row in solved]))
     return entry
 
 
@@ -65,10 +78,14 @@ def rank(rows: Iterable[dict[str, Any]], confidence: float = 0.95) -> dict[str, 
     for condition, by_agent in groups.items():
         entries = sorted((summarise(agent_rows, confidence) for agent_rows in by_agent.values()),
                          key=lambda entry: (entry["iae_mean"], entry["agent"]))  # fmt: skip
-        front = pareto_front([tuple(entry[f"{axis}_mean"] for axis in PARETO_AXES) for entry in entries])
-        for place, (entry, on_front) in enumerate(zip(entries, front, strict=True), start=1):
+        ranked = [entry for entry in entries if not entry["privileged"]]  # a privileged agent is a bound, never ranked
+        front = pareto_front([tuple(entry[f"{axis}_mean"] for axis in PARETO_AXES) for entry in ranked])
+        for place, (entry, on_front) in enumerate(zip(ranked, front, strict=True), start=1):
             entry["rank"], entry["pareto"] = place, on_front
-        ranking[condition] = entries
+        for entry in entries:
+            if entry["privileged"]:
+                entry["rank"], entry["pareto"] = None, False
+        ranking[condition] = ranked + [entry for entry in entries if entry["privileged"]]
     return ranking
 
 

@@ -130,6 +130,29 @@ class WMRSlipVectorEnv(VectorEnv):
         self._follow_first_robot()
         return observation, reward, terminated, truncated, info
 
+    def privileged_preview(self, times: Any, rows: Any = None) -> dict[str, np.ndarray]:
+        """Privileged information, for optimal-control bounds only (``mpc-oracle``), never part of the observation: the
+        true disturbance of robots ``rows`` (default all; a slice or indices) and their reference over ``times``.
+
+        :param times: (M + 1,) increasing times from now [s], the first 0: the nodes of a horizon.
+        :return: ``k_t``, ``k_s``, ``omega_s`` (n,) (eq. 24, 39); ``wind`` (n, M, 2), the wind (p_x, p_y) averaged over each
+            interval of ``times`` (its exact integral divided by the interval, eq. 23); ``reference`` (n, M, 2), the
+            reference position at times[1:] minus its position now [m].
+        """
+        if self._state is None:
+            raise RuntimeError("call reset() before privileged_preview()")
+        times = check_real_array("times", times, (None,))
+        if len(times) < 2 or times[0] != 0.0 or not (np.diff(times) > 0.0).all():
+            raise ValueError(f"times must start at 0 and increase, got {times.tolist()}")
+        index = np.arange(self.num_envs)[slice(None) if rows is None else rows]
+        reference, disturbance, t = robot_slice(self._reference, index), robot_slice(self._disturbance, index), self._state.t[index]
+        now = np.stack(reference.evaluate(t)[:2], axis=-1)
+        ahead = np.stack([np.stack(reference.evaluate(t + tau)[:2], axis=-1) - now for tau in times[1:]], axis=1)
+        wind = np.stack([np.stack(disturbance.wind_displacement(t + start, t + end), axis=-1) / (end - start)
+                         for start, end in zip(times[:-1], times[1:], strict=True)], axis=1)  # fmt: skip
+        return {"k_t": np.asarray(disturbance.k_t), "k_s": np.asarray(disturbance.k_s), "omega_s": np.asarray(disturbance.omega_s),
+                "wind": wind, "reference": ahead}
+
     def _follow_first_robot(self) -> None:
         """Robot 0's trail for the frames: a new episode of it (step count 0) restarts the scene."""
         if self._scene is None:

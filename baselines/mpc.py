@@ -1,0 +1,289 @@
+"""MPC: nonlinear model-predictive control of eq. 23, the optimal-control yardstick (beyond the paper).
+
+Every control period the agent solves, for each robot, the finite-horizon optimal-control problem
+
+    min  sum_i h w_i (rho(x_i - x_ri) + rho(y_i - y_ri))  +  lam sum_i h (u_1i^2 + omega_i^2)
+    s.t. (x, y, theta)' = eq. 23 with slip v_t = k_t v, v_s = k_s v (eq. 24), wind p, omega_s
+         v' = u_1 (the dynamic extension, eq. 12), |v +- b omega| <= r * wheel_speed_limit (eq. 2-3)
+
+over ``intervals`` intervals of h = horizon / intervals; w_i = 1 but for the last node (``terminal_weight``).
+The effort term is the benchmark's P integrand (eq. 42, u = (v', omega)), so the lambda sweep of
+``wmr front`` traces the IAE-P_avg trade-off itself. rho(e) = sqrt(e^2 + s^2) - s is the smoothed |e|
+(s = ``smoothing``, 1 cm by default): IAE integrates |e_x| + |e_y| (eq. 42), so beyond s the cost is the
+benchmark's own |e| and a large error is not squared into dominating the plan; within s it is about
+e^2 / (2 s), smooth for Newton's method. s = 1 mm (closer to |e|) made IPOPT hit 20 iterations on nearly
+every solve (its Hessian grows as 1 / s); s = 1 cm converges in a median of 4.
+
+Decision variables: the speed at the interval ends v_1..v_N (v_0 is the observed applied speed; v is
+piecewise linear, so u_1 = v' is constant per interval) and the turn rate omega_i per interval. The
+wheel limits are linear in them and checked at both ends of every interval, where they are tightest.
+Eq. 23 is integrated by ``RK4_STEPS`` Runge-Kutta steps per interval through
+:func:`wmr_gym.dynamics.ground_velocity` itself (the env's eq. 23, on CasADi symbols). The command
+applied is v = v_0 + u_10 dt (eq. 12 over one period, as the flatness agents integrate it) and
+omega_0.
+
+What the realistic ``mpc`` knows (the observation only, :mod:`wmr_gym.observation`):
+
+- the pose error e and the heading; the reference is extrapolated from p_r', p_r'' at constant
+  tangential acceleration and turn rate (exact on a circle);
+- the disturbance d = p'_measured - v (cos th, sin th): eq. 23's slip and wind as the observation
+  shows them, held constant over the horizon (k_t = k_s = 0 in the model, the wind term = d);
+- the angular slip omega_s estimated from two consecutive headings: (theta_k - theta_k-1) / dt minus the
+  applied omega (eq. 23, third row), 0 on an episode's first step.
+
+``mpc-oracle`` (:class:`MPCOracle`) is the same optimizer given the true k_t, k_s, omega_s, the wind
+averaged over each interval and the true reference at the nodes, by
+:meth:`wmr_gym.vector_env.WMRSlipVectorEnv.privileged_preview`. It is privileged: a bound, never an
+agent to rank first.
+
+Solver: IPOPT through CasADi (``nlpsol``, exact Hessian of the SX expressions, MUMPS), each robot its own
+problem, warm-started from the previous plan shifted by one period. A solve that fails, hits
+``max_iterations`` or returns a non-finite plan is replaced by that shifted plan (never a NaN), and
+counted: :attr:`MPC.last_fallbacks` and :attr:`MPC.last_solve_times` describe the last ``predict``
+call per robot, which ``wmr bench`` turns into each episode's fallback count and solve times.
+
+CasADi is imported when the first MPC agent is built, never by ``import wmr_baselines``.
+"""
+
+from __future__ import annotations
+
+import time
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from wmr_baselines.base import Agent, check_gain
+from wmr_gym.disturbances import Disturbance
+from wmr_gym.dynamics import RobotGeometry, apply_wheel_limits, ground_velocity
+from wmr_gym.observation import Obs
+from wmr_gym.validation import check_integer
+
+RK4_STEPS = 2
+"""Runge-Kutta steps of eq. 23 per interval (an interval turns the heading by omega h, at most 1.5 rad
+at 40 rad/s and h = 37.5 ms; typical turns are a tenth of that)."""
+PARAMETERS = 7
+"""Scalar parameters of a problem before its per-interval ones: x_0, y_0, theta_0, v_0, omega_s, k_t, k_s."""
+GEOMETRY = RobotGeometry()
+"""The model's r, b and wheel limit: the env's defaults (the stressor ``model_mismatch`` makes the truth differ)."""
+
+
+def smoothed_abs(e: Any, smoothing: float) -> Any:
+    """sqrt(e^2 + s^2) - s: |e| within s, smooth at 0."""
+    import casadi
+
+    return casadi.sqrt(e * e + smoothing * smoothing) - smoothing
+
+
+@lru_cache(maxsize=16)
+def build_solver(intervals: int, horizon: float, lam: float, terminal_weight: float, smoothing: float, max_iterations: int) -> Any:
+    """The CasADi solver of one robot's problem (module docstring) and its constant bounds.
+
+    Parameters p: x_0, y_0, theta_0 (pose relative to the reference now), v_0, omega_s, k_t, k_s, then the
+    wind (p_x, p_y) of each interval and the reference (x_r, y_r) at each node 1..N, relative to now.
+    Returns (solver, lbg, ubg): the wheel-speed bounds of the constraints g [rad/s]."""
+    import casadi
+
+    n, h = intervals, horizon / intervals
+    z = casadi.SX.sym("z", 2 * n)
+    p = casadi.SX.sym("p", PARAMETERS + 4 * n)
+    speeds, turns = z[:n], z[n:]
+    x, y, theta, v0, omega_s, k_t, k_s = (p[i] for i in range(PARAMETERS))
+    wind = casadi.reshape(p[PARAMETERS : PARAMETERS + 2 * n], 2, n)
+    ref = casadi.reshape(p[PARAMETERS + 2 * n :], 2, n)
+    slip = Disturbance(k_t, k_s, omega_s, None, None, None, None)
+    tracking, effort, wheels = 0, 0, []
+    v_start = v0
+    for i in range(n):
+        v_end, omega = speeds[i], turns[i]
+        rate = (v_end - v_start) / h  # u_1 of eq. 12 over the interval
+
+        def field(state: Any, tau: Any, i: int = i, omega: Any = omega, v_start: Any = v_start, rate: Any = rate) -> Any:
+            v = v_start + rate * tau
+            dx, dy = ground_velocity(casadi.cos(state[2]), casadi.sin(state[2]), v, slip, wind[0, i], wind[1, i])  # eq. 23
+            return casadi.vertcat(dx, dy, omega + omega_s)
+
+        state, step = casadi.vertcat(x, y, theta), h / RK4_STEPS
+        for k in range(RK4_STEPS):
+            tau = k * step
+            a = field(state, tau)
+            b = field(state + 0.5 * step * a, tau + 0.5 * step)
+            c = field(state + 0.5 * step * b, tau + 0.5 * step)
+            d = field(state + step * c, tau + step)
+            state = state + step / 6.0 * (a + 2 * b + 2 * c + d)
+        x, y, theta = state[0], state[1], state[2]
+        weight = terminal_weight if i == n - 1 else 1.0
+        tracking += weight * h * (smoothed_abs(x - ref[0, i], smoothing) + smoothed_abs(y - ref[1, i], smoothing))
+        effort += h * (rate * rate + omega * omega)
+        for v in (v_start, v_end):  # eq. 2-3: both wheels, at both ends of the interval
+            wheels += [(v + GEOMETRY.b * omega) / GEOMETRY.r, (v - GEOMETRY.b * omega) / GEOMETRY.r]
+        v_start = v_end
+    scale = 1.0 / (horizon * smoothing)  # the objective near 1 for errors near the smoothing: solver tolerances in scale
+    problem = {"x": z, "p": p, "f": scale * (tracking + lam * effort), "g": casadi.vertcat(*wheels)}
+    options = {"print_time": False, "error_on_fail": False,
+               "ipopt": {"print_level": 0, "sb": "yes", "max_iter": max_iterations, "tol": 1e-4, "acceptable_tol": 1e-2, "acceptable_iter": 2,
+                         "warm_start_init_point": "yes", "mu_init": 1e-3, "linear_solver": "mumps"}}
+    solver = casadi.nlpsol("mpc", "ipopt", problem, options)
+    limit = GEOMETRY.wheel_speed_limit
+    bounds = np.full(4 * n, limit)
+    return solver, -bounds, bounds
+
+
+class MPC(Agent):
+    """Nonlinear MPC of eq. 23 (module docstring) from the observation alone.
+
+    lam [-]: weight of the effort integrand v'^2 + omega^2 against the smoothed |e_x| + |e_y| [m];
+    horizon [s]; terminal_weight [-]: weight of the last node's error; smoothing [m]: the |e| smoothing s;
+    intervals: N, the horizon's intervals; max_iterations: SQP iterations per solve (reaching it is a
+    fallback). dt [s]: the control period.
+    """
+
+    name = "mpc"
+    privileged = False
+
+    def __init__(self, lam: float = 3e-6, horizon: float = 0.45, terminal_weight: float = 1.0, smoothing: float = 1e-2,
+                 intervals: int = 12, max_iterations: int = 20, dt: float = 0.01) -> None:  # fmt: skip
+        super().__init__(dt)
+        self.lam = check_gain("lam", lam, positive=False)
+        self.horizon = check_gain("horizon", horizon)
+        self.terminal_weight = check_gain("terminal_weight", terminal_weight, positive=False)
+        self.smoothing = check_gain("smoothing", smoothing)
+        self.intervals = check_integer("intervals", intervals, 1, 200)
+        self.max_iterations = check_integer("max_iterations", max_iterations, 1, 1000)
+        if self.horizon / self.intervals < self.dt:
+            raise ValueError(f"horizon {self.horizon} s in {self.intervals} intervals is shorter than one control period {self.dt} s "
+                             "per interval; use fewer intervals or a longer horizon")  # fmt: skip
+        self.state_dim = 3 + 2 * self.intervals  # previous cos, sin of the heading, started flag, the plan (v_1..v_N, omega_0..)
+        self.last_fallbacks = np.zeros(0, dtype=bool)
+        self.last_solve_times = np.zeros(0)
+
+    @property
+    def interval(self) -> float:
+        """h [s], one interval of the horizon."""
+        return self.horizon / self.intervals
+
+    @property
+    def preview_times(self) -> np.ndarray:
+        """(N + 1,) the nodes' times from now [s]: what :meth:`MPCOracle.predict` needs previewed."""
+        return self.interval * np.arange(self.intervals + 1)
+
+    def solver(self) -> tuple[Any, np.ndarray, np.ndarray]:
+        return build_solver(self.intervals, self.horizon, self.lam, self.terminal_weight, self.smoothing, self.max_iterations)
+
+    def act(self, obs: np.ndarray, state: np.ndarray | None, preview: dict[str, np.ndarray] | None = None):
+        n, count = obs.shape[0], self.intervals
+        cos_th, sin_th, v0 = obs[:, Obs.COS_HEADING], obs[:, Obs.SIN_HEADING], obs[:, Obs.APPLIED_SPEED]
+        started = state[:, 2] > 0.5
+        plan = np.where(started[:, None], state[:, 3:], np.concatenate((np.repeat(v0[:, None], count, 1),
+                                                                         np.repeat(obs[:, [Obs.APPLIED_TURN_RATE]], count, 1)), 1))
+        parameters = self.problem_parameters(obs, state, preview)
+        solver, lbg, ubg = self.solver()
+        plans, fallbacks, times = np.empty((n, 2 * count)), np.zeros(n, dtype=bool), np.zeros(n)
+        for row in range(n):
+            began = time.perf_counter()
+            solution, ok = self.solve(solver, plan[row], parameters[row], lbg, ubg)
+            times[row] = time.perf_counter() - began
+            fallbacks[row] = not ok
+            plans[row] = solution if ok else plan[row]
+        self.last_fallbacks, self.last_solve_times = fallbacks, times
+        v = v0 + (plans[:, 0] - v0) * self.dt / self.interval  # eq. 12 over one period: v' = u_1 of the first interval
+        v, omega, _, _ = apply_wheel_limits(GEOMETRY, v, plans[:, count])  # inside them but for the solver's tolerance
+        next_state = np.concatenate((cos_th[:, None], sin_th[:, None], np.ones((n, 1)), self.shifted(plans)), axis=1)
+        return v, omega, next_state
+
+    def solve(self, solver: Any, guess: np.ndarray, parameters: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> tuple[np.ndarray, bool]:
+        """(the plan, whether it is a converged solve): one robot's problem from ``guess``."""
+        try:
+            result = solver(x0=guess, p=parameters, lbg=lbg, ubg=ubg)
+            solution = np.asarray(result["x"]).reshape(-1)
+        except RuntimeError:
+            return guess, False
+        ok = bool(solver.stats().get("success", False)) and bool(np.isfinite(solution).all())
+        return solution, ok
+
+    def shifted(self, plans: np.ndarray) -> np.ndarray:
+        """The plans (n, 2N) one control period later: v linear between the nodes, omega piecewise constant
+        (sampled at each interval's middle), both held beyond the horizon's end."""
+        count, h = self.intervals, self.interval
+        speeds = plans[:, :count]
+        later = np.concatenate((speeds[:, 1:], speeds[:, -1:]), axis=1)
+        share = min(self.dt / h, 1.0)
+        middles = np.minimum(((np.arange(count) + 0.5) * h + self.dt) // h, count - 1).astype(int)
+        return np.concatenate((speeds + (later - speeds) * share, plans[:, count:][:, middles]), axis=1)
+
+    def problem_parameters(self, obs: np.ndarray, state: np.ndarray, preview: dict[str, np.ndarray] | None) -> np.ndarray:
+        """(n, 7 + 4N) each robot's problem parameters (see :func:`build_solver`) from the observation."""
+        n, count = obs.shape[0], self.intervals
+        cos_th, sin_th = obs[:, Obs.COS_HEADING], obs[:, Obs.SIN_HEADING]
+        v0, omega0 = obs[:, Obs.APPLIED_SPEED], obs[:, Obs.APPLIED_TURN_RATE]
+        turned = np.arctan2(sin_th * state[:, 0] - cos_th * state[:, 1], cos_th * state[:, 0] + sin_th * state[:, 1])
+        omega_s = np.where(state[:, 2] > 0.5, turned / self.dt - omega0, 0.0)  # eq. 23, third row
+        measured_x = obs[:, Obs.VELOCITY_ERROR_X] + obs[:, Obs.REF_VELOCITY_X]
+        measured_y = obs[:, Obs.VELOCITY_ERROR_Y] + obs[:, Obs.REF_VELOCITY_Y]
+        offset = np.stack((measured_x - v0 * cos_th, measured_y - v0 * sin_th), axis=1)  # slip and wind as observed (eq. 23)
+        wind = np.repeat(offset[:, None, :], count, axis=1)
+        reference = extrapolated_reference(obs, self.preview_times[1:])
+        k_t = k_s = np.zeros(n)
+        return np.concatenate((obs[:, [Obs.ERROR_X, Obs.ERROR_Y]], np.arctan2(sin_th, cos_th)[:, None], v0[:, None], omega_s[:, None],
+                               k_t[:, None], k_s[:, None], wind.reshape(n, -1), reference.reshape(n, -1)), axis=1)  # fmt: skip
+
+
+def extrapolated_reference(obs: np.ndarray, times: np.ndarray, substeps: int = 8) -> np.ndarray:
+    """(n, len(times), 2) the reference's position at ``times`` [s] from now, relative to its position now, from its
+    velocity and acceleration now held as a constant tangential acceleration and turn rate (a circle is exact);
+    a reference at rest moves by p_r'' t^2 / 2."""
+    vx, vy = obs[:, Obs.REF_VELOCITY_X], obs[:, Obs.REF_VELOCITY_Y]
+    ax, ay = obs[:, Obs.REF_ACCELERATION_X], obs[:, Obs.REF_ACCELERATION_Y]
+    speed = np.hypot(vx, vy)
+    moving = speed > 1e-6
+    safe = np.where(moving, speed, 1.0)
+    turn_rate = np.where(moving, (vx * ay - vy * ax) / safe**2, 0.0)
+    along = np.where(moving, (vx * ax + vy * ay) / safe, 0.0)
+    heading = np.arctan2(vy, vx)
+    out = np.empty((obs.shape[0], len(times), 2))
+    position, now = np.zeros((obs.shape[0], 2)), 0.0
+    for k, t in enumerate(times):
+        step = (t - now) / substeps
+        for _ in range(substeps):  # midpoint rule on the unicycle of the reference
+            s_mid = np.maximum(speed + along * (now + 0.5 * step), 0.0)
+            th_mid = heading + turn_rate * (now + 0.5 * step)
+            position = position + step * s_mid[:, None] * np.stack((np.cos(th_mid), np.sin(th_mid)), axis=1)
+            now += step
+        out[:, k] = np.where(moving[:, None], position, 0.5 * t * t * np.stack((ax, ay), axis=1))
+    return out
+
+
+class MPCOracle(MPC):
+    """``mpc-oracle``: :class:`MPC` given the true slip ratios, angular slip, wind and reference over the horizon
+    (privileged: ``preview`` from :meth:`wmr_gym.vector_env.WMRSlipVectorEnv.privileged_preview`, never the observation)."""
+
+    name = "mpc-oracle"
+    privileged = True
+
+    def predict(self, observation: np.ndarray, state: np.ndarray | None = None, episode_start: np.ndarray | None = None,
+                deterministic: bool = True, preview: dict[str, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray | None]:  # fmt: skip
+        """:meth:`Agent.predict` with the privileged ``preview`` of the rows (ValueError without it)."""
+        if preview is None:
+            raise ValueError("mpc-oracle needs preview=env.privileged_preview(agent.preview_times, rows): it is privileged")
+        self._preview = preview
+        try:
+            return super().predict(observation, state, episode_start, deterministic)
+        finally:
+            self._preview = None
+
+    def act(self, obs: np.ndarray, state: np.ndarray | None, preview: dict[str, np.ndarray] | None = None):
+        return super().act(obs, state, self._preview)
+
+    def problem_parameters(self, obs: np.ndarray, state: np.ndarray, preview: dict[str, np.ndarray] | None) -> np.ndarray:
+        n = obs.shape[0]
+        parameters = super().problem_parameters(obs, state, None)
+        count = self.intervals
+        parameters[:, 4] = preview["omega_s"]
+        parameters[:, 5] = preview["k_t"]
+        parameters[:, 6] = preview["k_s"]
+        parameters[:, PARAMETERS : PARAMETERS + 2 * count] = preview["wind"].reshape(n, -1)
+        parameters[:, PARAMETERS + 2 * count :] = preview["reference"].reshape(n, -1)
+        return parameters
+
+
+__all__ = ["MPC", "MPCOracle", "build_solver", "extrapolated_reference"]

@@ -1,0 +1,108 @@
+"""``wmr front``: the achievable IAE-effort front, ``mpc`` and ``mpc-oracle`` over effort weights lambda.
+
+Both MPCs (:mod:`wmr_baselines.mpc`) run at every lambda of ``--lambdas`` on the same random-scenario
+episodes (default: the benchmark's held-out seeds 100000..100099), all of them in one vector env, so
+every point meets the same slip, wind, reference and start. Each point is the mean IAE and mean P_avg
+(eq. 42) with 95 % BCa bootstrap intervals (:func:`wmr_bench.ranking.summarise`), its divergences,
+fallbacks and per-solve times. The result is a JSON file of data (:data:`SHIPPED` is the one
+``wmr bench`` reads for its regret columns, :mod:`wmr_bench.regret`); ``mpc-oracle``'s front is
+privileged (it knows the disturbance), the realistic one is what the observation allows.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Sequence
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from wmr_bench.bench import DEFAULT_SEED
+from wmr_bench.choices import UsageError
+from wmr_bench.cli import Parser, lambdas
+from wmr_bench.episodes import Condition, run_condition
+from wmr_bench.ranking import episode_row, summarise
+from wmr_gym import provenance
+from wmr_gym.atomic import write_text
+
+FORMAT, VERSION = "wmr-front", 1
+SHIPPED = Path(__file__).with_name("front.json")
+"""The fronts shipped with the package (``wmr front --out`` this file regenerates them)."""
+FRONTS = {"realistic": "mpc", "oracle": "mpc-oracle"}
+"""Front name -> the agent that traces it."""
+DEFAULT_LAMBDAS = (1e-7, 3e-7, 1e-6, 3e-6, 1e-5, 3e-5, 1e-4, 1e-3)
+
+
+def parser() -> Parser:
+    p = Parser(prog="wmr front", description=__doc__.splitlines()[0].replace("``", ""))
+    p.add_argument("--lambdas", type=lambdas, default=list(DEFAULT_LAMBDAS), help="comma-separated effort weights (default: %(default)s)")
+    p.add_argument("--episodes", type=int, default=100, help="random-scenario episodes (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="their first seed (default: %(default)s, the benchmark's held-out ones)")
+    p.add_argument("--fronts", default=",".join(FRONTS), help="which fronts (default: %(default)s)")
+    p.add_argument("--out", type=Path, default=SHIPPED, help="the JSON to write (default: the shipped %(default)s)")
+    return p
+
+
+def measure(names: Sequence[str], lams: Sequence[float], seeds: Sequence[int], gains: dict[str, Any] | None = None) -> dict[str, list]:
+    """front name -> one entry per lambda (mean and CI of every metric, ``lam``, solver figures) on ``seeds``."""
+    from wmr_baselines import make_agent
+
+    agents = {f"{FRONTS[name]}@lam={lam:g}": make_agent(FRONTS[name], lam=lam, **(gains or {})) for name in names for lam in lams}
+    rows = [episode_row(e) for e in run_condition(agents, Condition("random"), list(seeds), keep_series=0)]
+    fronts: dict[str, list] = {}
+    for name in names:
+        fronts[name] = []
+        for lam in lams:
+            label = f"{FRONTS[name]}@lam={lam:g}"
+            entry = summarise([row for row in rows if row["agent"] == label])
+            fronts[name].append({"lam": lam, **entry})
+    return fronts
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = parser().parse_args(argv)
+    try:
+        names = [name.strip() for name in args.fronts.split(",") if name.strip()]
+        unknown = [name for name in names if name not in FRONTS]
+        if unknown or not names:
+            raise UsageError(f"--fronts: unknown front {unknown[0] if unknown else ''!r}; valid choices: {', '.join(FRONTS)}")
+        if not isinstance(args.episodes, int) or args.episodes < 1:
+            raise UsageError(f"--episodes must be a positive integer, got {args.episodes}")
+        if len(args.lambdas) < 2:
+            raise UsageError("--lambdas needs two or more effort weights for a front")
+    except UsageError as error:
+        print(f"wmr front: error: {error}", file=sys.stderr)
+        return 2
+    seeds = list(range(args.seed, args.seed + args.episodes))
+    started = time.perf_counter()
+    fronts = measure(names, sorted(args.lambdas), seeds)
+    document = {"format": FORMAT, "version": VERSION, "command": "wmr front " + " ".join(argv), "scenario": "random",
+                "seeds": [seeds[0], seeds[-1]], "episodes": len(seeds), "lambdas": sorted(args.lambdas),
+                "privileged": {name: name == "oracle" for name in names}, "fronts": fronts,
+                "elapsed_s": round(time.perf_counter() - started, 1), "machine": provenance.machine(),
+                "versions": provenance.versions(), "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}  # fmt: skip
+    write_text(args.out, json.dumps(document, indent=1, allow_nan=False) + "\n")
+    for name, entries in fronts.items():
+        for e in entries:
+            print(f"{name:>9} lam {e['lam']:<8g} IAE {e['iae_mean']:.4f} [{e['iae_ci_low']:.4f}, {e['iae_ci_high']:.4f}]  "
+                  f"P_avg {e['p_avg_mean']:.1f} [{e['p_avg_ci_low']:.1f}, {e['p_avg_ci_high']:.1f}]  fallbacks {e['fallbacks']}  "
+                  f"solve {e['solve_time_median_us']:.0f} us (p99 {e['solve_time_p99_us']:.0f})")
+    print(f"wrote {args.out} in {document['elapsed_s']} s")
+    return 0
+
+
+def read_front(path: str | Path = SHIPPED) -> dict[str, Any] | None:
+    """A ``wmr front`` JSON (None if the file is absent); ValueError for a file of another format."""
+    path = Path(path)
+    if not path.is_file():
+        return None
+    try:
+        document = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"front file {path} is unreadable ({error})") from None
+    if not isinstance(document, dict) or document.get("format") != FORMAT or document.get("version") != VERSION:
+        raise ValueError(f"front file {path} is not a {FORMAT} version {VERSION} file")
+    return document

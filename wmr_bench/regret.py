@@ -1,0 +1,56 @@
+"""Regret: how far an agent is from the achievable IAE-effort front (``wmr front``, :mod:`wmr_bench.front`).
+
+An agent's regret against a front is its mean IAE divided by the front's IAE at the agent's mean P_avg:
+1 on the front, 2 for twice the error the optimizer reaches with the same effort, below 1 for an agent
+that beats the front there. The front is the lower envelope of its points (mean P_avg, mean IAE), one
+per effort weight lambda, interpolated linearly in log P_avg and log IAE (both fronts fall roughly as
+a power law: a straight line on log-log axes). Beyond the front's largest P_avg its smallest IAE holds
+(more effort cannot do worse than the optimizer with less); below its smallest P_avg the front says
+nothing and the regret is None.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+
+def envelope(points: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
+    """The (P_avg, IAE) points no other point beats on both axes, by increasing P_avg (decreasing IAE)."""
+    kept: list[tuple[float, float]] = []
+    for p, iae in sorted(points):
+        if not kept or iae < kept[-1][1]:
+            kept.append((p, iae))
+    return kept
+
+
+def front_iae(points: Sequence[tuple[float, float]], p_avg: float) -> float | None:
+    """The front's IAE at effort ``p_avg`` (module docstring), None below its smallest P_avg or for an empty front."""
+    front = envelope([(p, iae) for p, iae in points if p > 0.0 and iae > 0.0])
+    if not front or not p_avg >= front[0][0]:
+        return None
+    for (p0, i0), (p1, i1) in zip(front, front[1:]):  # noqa: B905 (pairs of neighbours)
+        if p_avg <= p1:
+            share = (math.log(p_avg) - math.log(p0)) / (math.log(p1) - math.log(p0))
+            return math.exp(math.log(i0) + share * (math.log(i1) - math.log(i0)))
+    return front[-1][1]
+
+
+def regret(iae: float, p_avg: float, points: Sequence[tuple[float, float]]) -> float | None:
+    """Mean IAE over the front's IAE at the agent's mean P_avg (None where the front says nothing)."""
+    reference = front_iae(points, p_avg)
+    return None if reference is None else iae / reference
+
+
+def front_points(entries: Sequence[dict[str, Any]]) -> list[tuple[float, float]]:
+    """(mean P_avg, mean IAE) of a front's entries (``wmr front``'s JSON, one per lambda)."""
+    return [(entry["p_avg_mean"], entry["iae_mean"]) for entry in entries]
+
+
+def add_regrets(entries: Sequence[dict[str, Any]], fronts: dict[str, Sequence[dict[str, Any]]]) -> None:
+    """Set ``regret_<front>`` (``regret_oracle``, ``regret_realistic``) on each ranking entry, in place."""
+    for name, front in fronts.items():
+        points = front_points(front)
+        for entry in entries:
+            entry[f"regret_{name}"] = regret(entry["iae_mean"], entry["p_avg_mean"], points)
