@@ -24,7 +24,8 @@ import wmr_baselines
 from wmr_bench import bench, choices
 from wmr_bench.cli import main
 from wmr_bench.episodes import Condition, run_condition
-from wmr_bench.ranking import pareto_front, rank
+from wmr_bench.bench import SCHEMA
+from wmr_bench.ranking import SOLVER_FIELDS, pareto_front, rank
 from wmr_bench.results import read_results
 from wmr_gym import REALISTIC_STRESSORS, WMRConfig
 from wmr_gym.atomic import atomic_write, write_text
@@ -80,7 +81,7 @@ def tiny_bench(out: Path) -> dict:
 
 def test_tiny_bench_writes_results_matching_the_schema(stand_ins, tmp_path, capsys):
     results = tiny_bench(tmp_path)
-    assert results["schema"] == 2 and results["env_id"] == "WMRSlip-v0"
+    assert results["schema"] == SCHEMA and results["env_id"] == "WMRSlip-v0"
     assert all(row["training_seed"] is None for row in results["episodes"]) and results["per_seed"] == {}
     assert set(results["statistics"]["random"]["agents"]) == {"standin", "runaway"}  # IQM and profiles of every agent
     assert read_results(tmp_path / "results.json") == results
@@ -486,7 +487,8 @@ def test_a_streamed_run_reproduces_the_rows_and_ranking_of_the_unchunked_runner(
     argv = ["bench", "--agents", "fsmc,kanayama", "--scenarios", "paper,random", "--episodes", "24", "--difficulties", "0.5,1",
             "--json-only", "--no-progress"]  # fmt: skip
     drop = lambda entry: {k: v for k, v in entry.items() if not k.startswith("compute_time_us")  # noqa: E731
-                          and k != "training_seed"}  # schema 2's; the stored rows are schema 1's
+                          and k not in ("training_seed", *SOLVER_FIELDS, "privileged") and not k.startswith("regret_")}
+    # schema 2's and 3's; the stored rows are schema 1's
     documents = []
     for robots, out in ((48, tmp_path / "one"), (10, tmp_path / "chunked")):
         monkeypatch.setattr(runner, "ROBOTS_PER_CHUNK", robots)

@@ -14,7 +14,12 @@ results.csv, report.md and results.json go into a new folder beside the output f
 replaces it whole (``wmr_gym.atomic.replace_directory_atomically``), so the output folder holds the
 complete previous set or the complete new one, whenever the run is stopped.
 
-results.json schema 2 (:data:`SCHEMA`; :mod:`wmr_bench.results` reads 1 and 2): schema 1 plus each
+results.json schema 3 (:data:`SCHEMA`; :mod:`wmr_bench.results` reads 1 to 3): schema 2 plus, on the ``random``
+condition's ranking entries, ``regret_oracle`` and ``regret_realistic`` (mean IAE over the achievable front's IAE at
+the entry's P_avg, :mod:`wmr_bench.regret`, from the front file :data:`wmr_bench.front.SHIPPED` unless
+``BenchSettings.front`` names another; ``front`` says which), ``privileged`` on every entry and row (``mpc-oracle``:
+never ranked, rank null), and on every episode row ``fallbacks``, ``solve_time_median_us``, ``solve_time_p99_us``
+(an optimizing agent's, else null). Schema 2 is schema 1 plus each
 episode row's ``training_seed`` (a learned agent's, else null), ``per_seed`` (per condition, each
 learned agent's ranking entry per training seed), ``statistics`` (rliable, per random condition) and
 ``settings.tuned`` (the tuned agents run beside).
@@ -45,7 +50,7 @@ from wmr_gym.atomic import FIGURE_FORMATS, replace_directory_atomically, write_t
 from wmr_gym.disturbances import MAX_DIFFICULTY
 from wmr_gym.metrics import RESAMPLES
 
-SCHEMA = 2
+SCHEMA = 3
 DEFAULT_EPISODES = 100
 MAX_EPISODES = 10_000
 """Most held-out episodes per condition. The run streams (memory flat in the episodes), but results.json
@@ -93,6 +98,8 @@ class BenchSettings:
     tuned: bool = True
     engine: Any = None
     """None: this process; else a :mod:`wmr_bench.engine` engine, each condition a task."""
+    front: Path | None = None
+    """The ``wmr front`` file of the regret columns (None: the shipped :data:`wmr_bench.front.SHIPPED`)."""
 
     def __post_init__(self) -> None:
         """Every setting checked before anything runs (UsageError naming the option)."""
@@ -173,7 +180,7 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
 
     config = WMRConfig()
     random_conditions = [c for c in dict.fromkeys(row["condition"] for row in rows) if c in settings.scenarios and c not in DETERMINISTIC]
-    return {
+    document = {
         "schema": SCHEMA,
         "env_id": settings.env_id,
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -196,6 +203,8 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
             "ci_method": f"BCa bootstrap of the mean (scipy.stats.bootstrap), {RESAMPLES} resamples from numpy.random.default_rng(0) "
                          "(wmr_gym.metrics.mean_ci); a single episode or equal values: the point (mean, mean)",
             "compute_time_us": "agent predict wall time per robot and period, amortised over the batch of the condition's episodes",
+            "solve_time_us": "an optimizing agent's wall time per robot-step solve: median and 99th percentile per episode "
+                             "(rows), their medians over the episodes (ranking)",
             "tuned": list(tuned),
             "learned": list(learned),
             "engine": {"engine": "this process"} if settings.engine is None else settings.engine.describe(),
@@ -206,10 +215,29 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
         "per_seed": rank_per_seed(rows, learned),
         "statistics": {condition: across_runs(rows, condition, learned) for condition in random_conditions},
     }
+    add_front(document, settings)
+    return document
+
+
+def add_front(document: dict[str, Any], settings: BenchSettings) -> None:
+    """The regret columns (:mod:`wmr_bench.regret`) on the ranking of the condition the front was measured on (the
+    random scenario at difficulty 1 of WMRSlip-v0), and ``front``: which file, its command and episodes (None: no front)."""
+    from wmr_bench.front import SHIPPED, read_front
+    from wmr_bench.regret import add_regrets
+
+    path = Path(settings.front) if settings.front is not None else SHIPPED
+    front = read_front(path)
+    document["front"] = None
+    if front is None or settings.env_id != ENV_ID or "random" not in document["ranking"]:
+        return
+    add_regrets(document["ranking"]["random"], front["fronts"])
+    document["front"] = {"file": str(path), "command": front["command"], "episodes": front["episodes"], "seeds": front["seeds"],
+                         "fronts": front["fronts"], "privileged": front["privileged"]}  # fmt: skip
 
 
 def write_figures(out: Path, episodes: Sequence[Episode], ranking: dict[str, Any], main: Sequence[str], sweep: dict[float, str],
-                  statistics: dict[str, Any], stressor_sweeps: dict[str, dict[float, str]]) -> list[tuple[str, str]]:  # fmt: skip
+                  statistics: dict[str, Any], stressor_sweeps: dict[str, dict[float, str]],
+                  fronts: dict[str, Any] | None = None) -> list[tuple[str, str]]:  # fmt: skip
     """Every figure of the run (PNG, with its PDF beside); returns (PNG file name, caption) pairs for report.md."""
     from wmr_bench import plots
 
@@ -226,6 +254,10 @@ def write_figures(out: Path, episodes: Sequence[Episode], ranking: dict[str, Any
             name = f"{kind}_{condition}.png"
             draw(series, caption, out / name)
             figures.append((name, caption))
+    if "random" in ranking and fronts:
+        caption = "IAE against P_avg (random scenario), mean and 95% BCa CI, with the achievable fronts of `wmr front`"
+        plots.iae_against_effort(ranking["random"], fronts, caption, out / "iae_vs_p_avg_random.png")
+        figures.append(("iae_vs_p_avg_random.png", caption))
     for metric, label in (("iae", "IAE [m s]"), ("p_avg", "P_avg")):
         name = f"{metric}_per_agent.png"
         plots.metric_dots(ranking, main, metric, label, out / name)
@@ -295,8 +327,8 @@ def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str
 
     def write_set(folder: Path) -> None:
         if not settings.json_only:
-            figures = write_figures(folder, episodes, results["ranking"], main, sweep, results["statistics"],
-                                    stressor_sweeps) if settings.plots else []  # fmt: skip
+            figures = write_figures(folder, episodes, results["ranking"], main, sweep, results["statistics"], stressor_sweeps,
+                                    (results["front"] or {}).get("fronts")) if settings.plots else []  # fmt: skip
             written.extend(str(Path(name).with_suffix(f".{kind}")) for name, _ in figures for kind in FIGURE_FORMATS)
             results["elapsed_s"] = time.perf_counter() - started
             written.append(write_text(folder / "results.csv", report.episodes_csv(rows)).name)

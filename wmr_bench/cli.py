@@ -131,6 +131,8 @@ def parser() -> Parser:
                        help=f"the env every condition runs on: {' or '.join(ENV_IDS)} (default: %(default)s)")  # fmt: skip
     bench.add_argument("--out", type=Path, default=Path("results"),
                        help="output folder, replaced whole by the new result set (default: %(default)s)")  # fmt: skip
+    bench.add_argument("--front", type=Path, default=None,
+                       help="the `wmr front` JSON of the regret columns (default: the shipped wmr_bench/front.json)")
     bench.add_argument("--no-plots", action="store_true", help="write no PNG plots")
     bench.add_argument("--json-only", action="store_true", help="write results.json only (no CSV, report or plots)")
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -206,6 +208,7 @@ def main(argv: list[str] | None = None) -> int:
                 command="wmr " + " ".join(argv),
                 progress=not args.no_progress,
                 tuned=not args.no_tuned,
+                front=args.front,
             )
             if args.ray or args.ray_address:
                 from wmr_bench.engine import RayEngine

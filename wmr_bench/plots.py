@@ -197,3 +197,32 @@ def performance_profiles(statistics: Mapping[str, Any], title: str, path: Path) 
 def iae_vs_difficulty(ranking: Mapping[str, Sequence[dict[str, Any]]], sweep: Mapping[float, str], path: Path) -> Path:
     return metric_against_level(ranking, sweep, "iae", "IAE [m s]", "difficulty (disturbance scale; 1 = paper level)",
                                 "IAE against disturbance level, random scenario", path)  # fmt: skip
+
+
+def iae_against_effort(entries: Sequence[dict[str, Any]], fronts: Mapping[str, Sequence[dict[str, Any]]], caption: str, path: Path) -> Path:
+    """Each agent's mean IAE against its mean P_avg with 95 % CIs on both axes (log-log), and the achievable fronts of
+    ``wmr front`` (:mod:`wmr_bench.front`) as lines through their lambda points: the oracle's (privileged) dashed, the
+    realistic MPC's solid. A privileged agent's point is hollow and labelled so."""
+    figure = Figure(figsize=(8.5, 5.0), dpi=DPI, layout="constrained")
+    axes = figure.subplots()
+    for name, points in fronts.items():
+        ordered = sorted(points, key=lambda e: e["p_avg_mean"])
+        axes.plot([e["p_avg_mean"] for e in ordered], [e["iae_mean"] for e in ordered], "--" if name == "oracle" else "-", color="0.3",
+                  marker=".", linewidth=1.0, label=f"{name} front{' (privileged)' if name == 'oracle' else ''}")  # fmt: skip
+    for entry in entries:
+        style = agent_style(entry["agent"])
+        x, y = entry["p_avg_mean"], entry["iae_mean"]
+        xerr = [[x - entry["p_avg_ci_low"]], [entry["p_avg_ci_high"] - x]]
+        yerr = [[y - entry["iae_ci_low"]], [entry["iae_ci_high"] - y]]
+        privileged = entry.get("privileged", False)
+        axes.errorbar(x, y, xerr=xerr, yerr=yerr, fmt=style.marker, color=style.colour, markersize=5, capsize=2, linewidth=0.8,
+                      markerfacecolor="white" if privileged else style.face,
+                      label=f"{entry['agent']} (privileged)" if privileged else entry["agent"])  # fmt: skip
+    axes.set_xscale("log")
+    axes.set_yscale("log")
+    axes.set_xlabel(f"P_avg (eq. 42, u = (v', ω)), {interval_label(entries[0]['n'])}")
+    axes.set_ylabel("IAE [m s] (eq. 42)")
+    axes.set_title(caption, fontsize=9)
+    axes.grid(alpha=0.3, which="both")
+    axes.legend(**OUTSIDE)
+    return save_figure(figure, path, bbox_inches="tight")

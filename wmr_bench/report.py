@@ -57,11 +57,33 @@ def ranking_cells(entries: Sequence[dict[str, Any]], intervals: Collection[str] 
     """Header and rows of one condition's ranking table; the metrics in ``intervals`` show their CI."""
     header = ["#", "agent", *(label for _, label in COLUMNS), "diverged", "µs/step", "Pareto"]
     rows = [
-        [str(entry["rank"]), entry["agent"], *(cell(entry, metric, metric in intervals) for metric, _ in COLUMNS),
+        [str(entry["rank"]) if entry.get("rank") is not None else "-", agent_label(entry),
+         *(cell(entry, metric, metric in intervals) for metric, _ in COLUMNS),
          diverged(entry), f"{entry['compute_time_us_mean']:.1f}", "*" if entry["pareto"] else ""]
         for entry in entries
     ]  # fmt: skip
+    if any("solve_time_median_us" in entry for entry in entries):  # an optimizing agent: per-solve times and fallbacks
+        header += ["µs/solve (p99)", "fallbacks"]
+        for entry, row in zip(entries, rows, strict=True):
+            solved = "solve_time_median_us" in entry
+            row += [f"{entry['solve_time_median_us']:.0f} ({entry['solve_time_p99_us']:.0f})" if solved else "",
+                    str(entry["fallbacks"]) if solved else ""]  # fmt: skip
+    for front in REGRET_FRONTS:
+        if any(f"regret_{front}" in entry for entry in entries):
+            header.append(f"regret ({front})")
+            for entry, row in zip(entries, rows, strict=True):
+                value = entry.get(f"regret_{front}")
+                row.append("" if value is None else f"{value:.3g}")
     return header, rows
+
+
+REGRET_FRONTS = ("oracle", "realistic")
+"""The fronts whose regret columns a ranking shows (:mod:`wmr_bench.regret`)."""
+
+
+def agent_label(entry: dict[str, Any]) -> str:
+    """An entry's agent name, marked when it was given privileged information (a bound, not a competitor)."""
+    return f"{entry['agent']} (privileged)" if entry.get("privileged") else entry["agent"]
 
 
 def text_table(header: Sequence[str], rows: Sequence[Sequence[str]], keep: int = 1, width: int = TERMINAL_WIDTH) -> str:
@@ -118,6 +140,9 @@ def terminal_ranking(ranking: dict[str, list[dict[str, Any]]], conditions: Seque
         header, rows = ranking_cells(ranking[condition], TERMINAL_INTERVALS)
         blocks.append(f"== {condition_title(condition, ranking[condition])}\n{text_table(header, rows, keep=2)}")
     legend = "Pareto *: no other agent has both a lower mean IAE and a lower mean P_avg (IAE-effort front)."
+    if any(f"regret_{front}" in entry for entries in ranking.values() for entry in entries for front in REGRET_FRONTS):
+        legend += ("\nregret: mean IAE / the achievable front's IAE at the agent's P_avg (wmr front; oracle: MPC given the true "
+                   "disturbance, privileged; realistic: MPC from the observation); blank: P_avg below the front's.")
     return "\n\n".join(blocks) + "\n" + legend
 
 

@@ -1,7 +1,7 @@
-"""Reading a ``wmr bench`` results.json: schema 2 (this code's) and schema 1 (before per-seed statistics).
+"""Reading a ``wmr bench`` results.json: schema 3 (this code's), 2 (before the regret columns) and 1 (before per-seed statistics).
 
-:func:`read_results` returns a schema-2 document. A schema-1 file is upgraded on reading: its episode
-rows gain ``training_seed`` (null: schema 1 recorded no training seed), ``per_seed`` is empty, and
+:func:`read_results` returns a schema-3 document. A schema-2 file gains ``front`` (null: no regret
+columns). A schema-1 file is upgraded on reading: its episode rows gain ``training_seed`` (null: schema 1 recorded no training seed), ``per_seed`` is empty, and
 ``statistics`` is null with ``statistics_note`` saying why (a schema-1 file does not say which agents
 were learned, so the rliable statistics cannot be recomputed from it). Any other schema is refused with
 a ValueError naming it and the schemas this code reads.
@@ -15,24 +15,26 @@ from typing import Any
 
 from wmr_bench.bench import SCHEMA
 
-READABLE = (1, SCHEMA)
+READABLE = (1, 2, SCHEMA)
 
 
 def upgrade(document: dict[str, Any]) -> dict[str, Any]:
-    """A schema-1 document as schema 2 (see the module docstring); a schema-2 one unchanged."""
+    """A schema-1 or -2 document as schema 3 (see the module docstring); a schema-3 one unchanged."""
     schema = document.get("schema")
     if schema == SCHEMA:
         return document
+    if schema == 2:  # schema 3 only adds: no front, no privileged agent, no solver
+        return {**document, "schema": SCHEMA, "upgraded_from_schema": 2, "front": None}
     if schema != 1:
         raise ValueError(f"results schema {schema!r} is not one this code reads (schemas {', '.join(map(str, READABLE))})")
     settings = {**document.get("settings", {}), "tuned": [], "learned": None}
-    return {**document, "schema": SCHEMA, "upgraded_from_schema": 1, "settings": settings,
+    return {**document, "schema": SCHEMA, "upgraded_from_schema": 1, "settings": settings, "front": None,
             "episodes": [{**row, "training_seed": None} for row in document.get("episodes", [])], "per_seed": {},
             "statistics": None, "statistics_note": "schema 1 records neither training seeds nor which agents were learned"}  # fmt: skip
 
 
 def read_results(path: str | Path) -> dict[str, Any]:
-    """A results.json as a schema-2 document; ValueError for an unreadable file or a schema this code does not read."""
+    """A results.json as a schema-3 document; ValueError for an unreadable file or a schema this code does not read."""
     path = Path(path)
     try:
         document = json.loads(path.read_text(encoding="utf-8"))
