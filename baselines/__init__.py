@@ -12,7 +12,7 @@ bsmc           backstepping sliding mode on the flat outputs (J. Liu)    :mod:`w
 bsmc-kinematic backstepping sliding mode in robot-frame errors (J. Liu)  :mod:`wmr_baselines.bsmc_kinematic`
 kanayama       Kanayama et al. 1990                                      :mod:`wmr_baselines.kanayama`
 stsmc          flatness super-twisting sliding mode (Levant)             :mod:`wmr_baselines.stsmc`
-mpc            nonlinear MPC of eq. 23 from the observation (opt-in)     :mod:`wmr_baselines.mpc` (imports CasADi when built)
+mpc            nonlinear MPC of eq. 23 from the observation (opt-in)     :mod:`wmr_baselines.mpc` (CasADi, imported when solving)
 mpc-oracle     the same MPC given the true disturbance (privileged)      :mod:`wmr_baselines.mpc`
 ppo            the shipped PPO model (``wmr_train.agent.LearnedAgent``, imported only when built)
 residual-stsmc learned residual over STSMC, effort-aware (``train/residual_stsmc.yml``, the same)
@@ -42,6 +42,7 @@ from wmr_baselines.bsmc_kinematic import KinematicBSMC
 from wmr_baselines.fbtc import FBTC
 from wmr_baselines.fsmc import FSMC
 from wmr_baselines.kanayama import Kanayama
+from wmr_baselines.mpc import MPC, MPCOracle
 from wmr_baselines.stsmc import STSMC
 
 
@@ -54,20 +55,6 @@ def fsmc_sign(**gains: Any) -> FSMC:
 
 fsmc_sign.__signature__ = inspect.signature(FSMC).replace(  # type: ignore[attr-defined]
     parameters=[p for p in inspect.signature(FSMC).parameters.values() if p.name != "a_s"])
-
-
-def mpc(**kwargs: Any) -> Any:
-    """``mpc``: nonlinear MPC of eq. 23 from the observation alone (:class:`wmr_baselines.mpc.MPC`)."""
-    from wmr_baselines.mpc import MPC
-
-    return MPC(**kwargs)
-
-
-def mpc_oracle(**kwargs: Any) -> Any:
-    """``mpc-oracle``: the MPC given the true slip, wind and reference over its horizon (privileged; :class:`wmr_baselines.mpc.MPCOracle`)."""
-    from wmr_baselines.mpc import MPCOracle
-
-    return MPCOracle(**kwargs)
 
 
 def ppo(**kwargs: Any) -> Any:
@@ -96,8 +83,8 @@ AGENTS: dict[str, Callable[..., Any]] = {
     "stsmc": STSMC,
     "ppo": ppo,
     "residual-stsmc": residual_stsmc,
-    "mpc": mpc,
-    "mpc-oracle": mpc_oracle,
+    "mpc": MPC,
+    "mpc-oracle": MPCOracle,
 }
 """Agent name -> factory taking the gains as keyword arguments."""
 
@@ -115,10 +102,6 @@ SETTINGS = ("dt", "v_min", "intervals", "max_iterations")
 
 def parameters(name: str) -> dict[str, inspect.Parameter]:
     """The keyword parameters of agent ``name``'s factory (gains and settings), by name."""
-    if name in ("mpc", "mpc-oracle"):  # their factories import CasADi only when called
-        from wmr_baselines.mpc import MPC
-
-        return dict(inspect.signature(MPC).parameters)
     return dict(inspect.signature(AGENTS[name]).parameters)
 
 
@@ -174,4 +157,5 @@ def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
     return AGENTS[name](**gains)
 
 
-__all__ = ["AGENTS", "CLASSICAL", "LEARNED", "OPT_IN", "PRIVILEGED", "Agent", "BSMC", "FBTC", "FSMC", "Kanayama", "KinematicBSMC", "STSMC", "make_agent"]
+__all__ = ["AGENTS", "CLASSICAL", "LEARNED", "OPT_IN", "PRIVILEGED", "Agent", "BSMC", "FBTC", "FSMC", "Kanayama", "KinematicBSMC", "MPC",
+           "MPCOracle", "STSMC", "make_agent"]

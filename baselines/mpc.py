@@ -121,7 +121,8 @@ def build_solver(intervals: int, horizon: float, lam: float, terminal_weight: fl
     scale = 1.0 / (horizon * smoothing)  # the objective near 1 for errors near the smoothing: solver tolerances in scale
     problem = {"x": z, "p": p, "f": scale * (tracking + lam * effort), "g": casadi.vertcat(*wheels)}
     options = {"print_time": False, "error_on_fail": False,
-               "ipopt": {"print_level": 0, "sb": "yes", "max_iter": max_iterations, "tol": 1e-4, "acceptable_tol": 1e-2, "acceptable_iter": 2,
+               "ipopt": {"print_level": 0, "sb": "yes", "max_iter": max_iterations, "tol": 1e-4, "acceptable_tol": 1e-2,
+                         "acceptable_iter": 2,
                          "warm_start_init_point": "yes", "mu_init": 1e-3, "linear_solver": "mumps"}}
     solver = casadi.nlpsol("mpc", "ipopt", problem, options)
     limit = GEOMETRY.wheel_speed_limit
@@ -261,7 +262,8 @@ class MPCOracle(MPC):
     privileged = True
 
     def predict(self, observation: np.ndarray, state: np.ndarray | None = None, episode_start: np.ndarray | None = None,
-                deterministic: bool = True, preview: dict[str, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray | None]:  # fmt: skip
+                deterministic: bool = True, preview: dict[str, np.ndarray] | None = None
+                ) -> tuple[np.ndarray, np.ndarray | None]:  # fmt: skip
         """:meth:`Agent.predict` with the privileged ``preview`` of the rows (ValueError without it)."""
         if preview is None:
             raise ValueError("mpc-oracle needs preview=env.privileged_preview(agent.preview_times, rows): it is privileged")

@@ -22,9 +22,9 @@ from scipy import stats
 
 import wmr_baselines
 from wmr_bench import bench, choices
+from wmr_bench.bench import SCHEMA
 from wmr_bench.cli import main
 from wmr_bench.episodes import Condition, run_condition
-from wmr_bench.bench import SCHEMA
 from wmr_bench.ranking import SOLVER_FIELDS, pareto_front, rank
 from wmr_bench.results import read_results
 from wmr_gym import REALISTIC_STRESSORS, WMRConfig

@@ -151,8 +151,8 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
     (name -> stored model directory, or several: :func:`model_directories` of each; ``wmr_train.agent.LearnedAgent``,
     a :class:`Runs` of them for several), and the notes of those skipped.
 
-    ``names=None`` means every agent of ``wmr_baselines.AGENTS`` but the opt-in ones (``wmr_baselines.OPT_IN``); ``ppo`` is then included only when its shipped
-    model is present, else skipped with a note. Naming ``ppo`` explicitly without a usable model,
+    ``names=None`` means every agent of ``wmr_baselines.AGENTS`` but the opt-in ones (``wmr_baselines.OPT_IN``); ``ppo``
+    is then included only when its shipped model is present, else skipped with a note. Naming ``ppo`` explicitly without a usable model,
     a model that is missing or not a stored model directory, or a model named like a classical
     agent is a UsageError, raised before any episode runs.
     """

@@ -81,7 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     fronts = measure(names, sorted(args.lambdas), seeds)
     document = {"format": FORMAT, "version": VERSION, "command": "wmr front " + " ".join(argv), "scenario": "random",
                 "seeds": [seeds[0], seeds[-1]], "episodes": len(seeds), "lambdas": sorted(args.lambdas),
-                "privileged": {name: name == "oracle" for name in names}, "fronts": fronts,
+                "privileged": {name: name == "oracle" for name in names}, "settings": mpc_settings(), "fronts": fronts,
                 "elapsed_s": round(time.perf_counter() - started, 1), "machine": provenance.machine(),
                 "versions": provenance.versions(), "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}  # fmt: skip
     write_text(args.out, json.dumps(document, indent=1, allow_nan=False) + "\n")
@@ -92,6 +92,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                   f"solve {e['solve_time_median_us']:.0f} us (p99 {e['solve_time_p99_us']:.0f})")
     print(f"wrote {args.out} in {document['elapsed_s']} s")
     return 0
+
+
+def mpc_settings() -> dict[str, Any]:
+    """The MPCs' arguments but lambda, as the front ran them (their defaults)."""
+    import inspect
+
+    from wmr_baselines.mpc import MPC
+
+    return {name: p.default for name, p in inspect.signature(MPC).parameters.items() if name != "lam"}
 
 
 def read_front(path: str | Path = SHIPPED) -> dict[str, Any] | None:

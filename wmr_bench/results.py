@@ -1,9 +1,10 @@
 """Reading a ``wmr bench`` results.json: schema 3 (this code's), 2 (before the regret columns) and 1 (before per-seed statistics).
 
 :func:`read_results` returns a schema-3 document. A schema-2 file gains ``front`` (null: no regret
-columns). A schema-1 file is upgraded on reading: its episode rows gain ``training_seed`` (null: schema 1 recorded no training seed), ``per_seed`` is empty, and
-``statistics`` is null with ``statistics_note`` saying why (a schema-1 file does not say which agents
-were learned, so the rliable statistics cannot be recomputed from it). Any other schema is refused with
+columns). A schema-1 file is upgraded on reading: its episode rows gain ``training_seed`` (null: schema 1
+recorded no training seed), ``per_seed`` is empty, and ``statistics`` is null with ``statistics_note``
+saying why (a schema-1 file does not say which agents were learned, so the rliable statistics cannot be
+recomputed from it). Any other schema is refused with
 a ValueError naming it and the schemas this code reads.
 """
 

@@ -1,0 +1,34 @@
+"""``wmr front`` (wmr_bench.front): a tiny front written as data and read back; bad options exit 2."""
+
+from __future__ import annotations
+
+import json
+
+from wmr_bench.cli import main
+from wmr_bench.front import FORMAT, SHIPPED, read_front
+
+
+def test_a_tiny_front_is_written_as_data_with_intervals_and_read_back(tmp_path):
+    out = tmp_path / "front.json"
+    assert main(["front", "--episodes", "2", "--lambdas", "1e-5,1e-2", "--fronts", "oracle", "--out", str(out)]) == 0
+    document = read_front(out)
+    assert document["format"] == FORMAT and document["privileged"] == {"oracle": True} and document["seeds"] == [100000, 100001]
+    points = document["fronts"]["oracle"]
+    assert [p["lam"] for p in points] == [1e-5, 1e-2]
+    for p in points:
+        assert p["iae_ci_low"] <= p["iae_mean"] <= p["iae_ci_high"] and p["n"] == 2 and p["fallbacks"] >= 0
+    assert points[1]["p_avg_mean"] < points[0]["p_avg_mean"]  # more weight on effort, less effort
+    assert json.loads(out.read_text())["settings"]["horizon"] > 0
+
+
+def test_bad_options_exit_2_with_one_line(tmp_path, capsys):
+    for argv in (["--fronts", "nope"], ["--episodes", "0"], ["--lambdas", "1e-3"]):
+        assert main(["front", *argv, "--out", str(tmp_path / "x.json")]) == 2
+        assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert not (tmp_path / "x.json").exists()
+
+
+def test_the_shipped_front_holds_both_fronts_at_eight_lambdas_or_more():
+    document = read_front(SHIPPED)
+    assert document is not None and set(document["fronts"]) == {"realistic", "oracle"} and len(document["lambdas"]) >= 8
+    assert document["privileged"] == {"realistic": False, "oracle": True}

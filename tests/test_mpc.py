@@ -1,0 +1,136 @@
+"""The MPC yardstick (wmr_baselines.mpc): tracking without disturbance, wheel limits, the effort weight's trade-off,
+the oracle against the realistic MPC, and the fallback of a failed solve."""
+
+from __future__ import annotations
+
+import gymnasium
+import numpy as np
+import pytest
+
+import wmr_gym  # noqa: F401  (registers the env)
+from wmr_baselines import make_agent
+from wmr_baselines.mpc import GEOMETRY, MPC, MPCOracle, extrapolated_reference
+from wmr_baselines.tuning import rollout
+from wmr_gym.dynamics import body_to_wheels
+from wmr_gym.observation import Obs
+
+
+def run(agent, n, seed, steps, **env_kwargs):
+    """Commands, infos and the env of ``agent`` over ``steps`` periods of ``n`` robots (privileged preview when asked)."""
+    env = gymnasium.make_vec("WMRSlip-v0", num_envs=n, vectorization_mode="vector_entry_point", max_episode_steps=steps, **env_kwargs)
+    obs, info = env.reset(seed=seed)
+    state, commands, errors = None, [], []
+    for _ in range(steps):
+        extra = {"preview": env.unwrapped.privileged_preview(agent.preview_times)} if agent.privileged else {}
+        action, state = agent.predict(obs, state, **extra)
+        commands.append(action)
+        obs, _, _, _, info = env.step(action)
+        errors.append(info["position_error"])
+    return np.array(commands), np.array(errors)
+
+
+def test_without_disturbance_from_the_reference_the_error_stays_below_a_tenth_of_a_millimetre_second():
+    iae = rollout(MPC(), num_envs=1, scenario="nominal").iae()
+    assert iae[0] < 1e-4, iae
+
+
+def test_commands_are_finite_and_inside_the_wheel_limits_through_v_zero_and_from_standing_starts():
+    agent = MPC()
+    commands, _ = run(agent, 2, 3, 120, standing_start_probability=1.0)
+    assert np.isfinite(commands).all()
+    paper, _ = run(MPC(), 1, 0, 250, scenario="paper")  # the paper's wind pushes the commanded v through 0 (FSMC's too)
+    assert np.isfinite(paper).all() and (np.diff(np.sign(paper[:, 0, 0])) != 0).any()
+    for batch in (commands, paper):
+        right, left = body_to_wheels(GEOMETRY, batch[..., 0].astype(float), batch[..., 1].astype(float))
+        assert np.abs(right).max() <= GEOMETRY.wheel_speed_limit * (1 + 1e-6)
+        assert np.abs(left).max() <= GEOMETRY.wheel_speed_limit * (1 + 1e-6)
+
+
+def test_a_larger_effort_weight_gives_less_effort_and_more_error_on_the_same_episodes():
+    figures = [rollout(MPC(lam=lam), num_envs=2, seed=100000, max_episode_steps=200) for lam in (1e-7, 1e-5, 1e-3)]
+    iae, p_avg = [run.iae().mean() for run in figures], [run.p_avg().mean() for run in figures]
+    assert iae == sorted(iae) and p_avg == sorted(p_avg, reverse=True), (iae, p_avg)
+
+
+def test_the_oracle_is_no_worse_than_the_realistic_mpc_on_the_same_episodes():
+    _, realistic = run(MPC(), 3, 100000, 200)
+    _, oracle = run(MPCOracle(), 3, 100000, 200)
+    iae = lambda errors: np.abs(errors).sum(axis=(0, 2)) * 0.01  # noqa: E731  (rectangle rule: the same for both)
+    assert (iae(oracle) <= iae(realistic) * 1.02).all() and iae(oracle).mean() < iae(realistic).mean(), (iae(oracle), iae(realistic))
+
+
+def test_the_oracle_refuses_to_act_without_its_preview():
+    obs = np.zeros((1, len(Obs)))
+    obs[:, Obs.COS_HEADING] = 1.0
+    with pytest.raises(ValueError, match="privileged"):
+        MPCOracle().predict(obs)
+
+
+class FailingSolver:
+    """A solver that raises (as IPOPT's interface does on a crash) or returns a NaN plan claimed as a success."""
+
+    def __init__(self, how):
+        self.how = how
+
+    def __call__(self, **_):
+        if self.how == "raise":
+            raise RuntimeError("injected solver failure")
+        return {"x": np.full(24, np.nan)}
+
+    def stats(self):
+        return {"success": True}
+
+
+@pytest.mark.parametrize("how", ["raise", "nan"])
+def test_an_injected_solver_failure_falls_back_to_the_shifted_plan_and_is_counted(how, monkeypatch):
+    agent = MPC()
+    env = gymnasium.make_vec("WMRSlip-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    obs, _ = env.reset(seed=5)
+    action, state = agent.predict(obs)
+    obs, *_ = env.step(action)
+    _, lbg, ubg = agent.solver()
+    monkeypatch.setattr(agent, "solver", lambda: (FailingSolver(how), lbg, ubg))
+    fallback, _ = agent.predict(obs, state)
+    assert agent.last_fallbacks.all() and np.isfinite(fallback).all()
+    plan = state[:, 3:]  # the shifted previous plan: its first interval's ramp and turn rate
+    v0 = obs[:, Obs.APPLIED_SPEED].astype(float)
+    expected = np.stack((v0 + (plan[:, 0] - v0) * agent.dt / agent.interval, plan[:, agent.intervals]), axis=1)
+    np.testing.assert_allclose(fallback, expected, rtol=1e-5, atol=1e-6)
+
+
+def test_fallbacks_are_counted_in_the_episode_rows(monkeypatch):
+    from wmr_bench.episodes import Condition, run_condition
+    from wmr_bench.ranking import episode_row
+
+    agent = make_agent("mpc")
+    _, lbg, ubg = agent.solver()
+    monkeypatch.setattr(agent, "solver", lambda: (FailingSolver("raise"), lbg, ubg))
+    rows = [episode_row(e) for e in run_condition({"mpc": agent, "fsmc": make_agent("fsmc")}, Condition("random"), [7], keep_series=0)]
+    mpc, fsmc = rows
+    assert mpc["fallbacks"] == mpc["steps"] and mpc["solve_time_p99_us"] >= mpc["solve_time_median_us"] > 0
+    assert fsmc["fallbacks"] is None and not mpc["privileged"]
+
+
+def test_the_reference_extrapolation_is_exact_on_a_circle():
+    radius, rate, t = 2.0, 0.7, np.array([0.1, 0.3, 0.45])
+    obs = np.zeros((1, len(Obs)))
+    obs[0, [Obs.REF_VELOCITY_X, Obs.REF_VELOCITY_Y]] = (0.0, radius * rate)  # at (R, 0), turning left
+    obs[0, [Obs.REF_ACCELERATION_X, Obs.REF_ACCELERATION_Y]] = (-radius * rate**2, 0.0)
+    exact = np.stack((radius * np.cos(rate * t) - radius, radius * np.sin(rate * t)), axis=1)
+    np.testing.assert_allclose(extrapolated_reference(obs, t, substeps=64)[0], exact, atol=1e-5)
+
+
+def test_the_privileged_preview_is_the_reference_and_wind_the_env_then_shows():
+    env = gymnasium.make_vec("WMRSlip-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    _, info = env.reset(seed=11)
+    times = np.array([0.0, 0.05, 0.1])
+    preview = env.unwrapped.privileged_preview(times)
+    start, winds = info["ref"].copy(), []
+    for k in range(10):
+        _, _, _, _, info = env.step(np.zeros((2, 2)))
+        winds.append(np.stack((info["disturbance"]["p_x"], info["disturbance"]["p_y"]), axis=1))
+        if k in (4, 9):
+            np.testing.assert_allclose(preview["reference"][:, k // 5], info["ref"] - start, atol=1e-12)
+    np.testing.assert_allclose(preview["wind"][:, 1], np.mean(winds[5:], axis=0), atol=0.02)  # samples' mean vs the exact mean
+    with pytest.raises(ValueError, match="times"):
+        env.unwrapped.privileged_preview([0.1, 0.2])
