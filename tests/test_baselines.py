@@ -18,12 +18,12 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 
 import wmr_gym
-from wmr_baselines import AGENTS, FSMC, make_agent
+from wmr_baselines import AGENTS, FSMC, OPT_IN, make_agent
 from wmr_baselines.flatness import V_MIN, invert_b_rob
 from wmr_baselines.tuning import rollout
 from wmr_gym.observation import OBS_DIM, Obs
 
-CLASSICAL = [name for name in AGENTS if name not in ("ppo", "residual-stsmc")]
+CLASSICAL = [name for name in AGENTS if name not in ("ppo", "residual-stsmc", *OPT_IN)]  # the MPCs: tests/test_mpc.py
 DT = 0.01
 OFFSET = np.array([0.1, 0.05])
 OFFSET_START = {"initial_pose": (1.0 + OFFSET[0], OFFSET[1], math.pi / 2), "initial_action": (1.0, 1.0)}
@@ -76,7 +76,8 @@ def paper_runs():
 
 
 def test_registry_builds_every_agent_by_name():
-    assert set(AGENTS) == {"fbtc", "fsmc", "fsmc-sign", "bsmc", "bsmc-kinematic", "kanayama", "stsmc", "ppo", "residual-stsmc"}
+    assert set(AGENTS) == {"fbtc", "fsmc", "fsmc-sign", "bsmc", "bsmc-kinematic", "kanayama", "stsmc", "ppo", "residual-stsmc",
+                           "mpc", "mpc-oracle"}
     for name in CLASSICAL:
         agent = make_agent(name)
         assert agent.name == name and agent.dt == DT

@@ -27,7 +27,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from wmr_baselines import CLASSICAL, make_agent
+from wmr_baselines import CLASSICAL, OPT_IN, make_agent
 from wmr_gym import OBS_DIM, SCENARIOS
 from wmr_gym.env import WMRSlipEnv
 from wmr_gym.trajectories import TRAJECTORIES
@@ -264,7 +264,7 @@ def test_constructor_reset_and_actions(data):
 
 
 @FUZZ
-@given(name=st.sampled_from(CLASSICAL), exponent=st.floats(-300, 300), batch=st.integers(1, 5), data=st.data())
+@given(name=st.sampled_from([name for name in CLASSICAL if name not in OPT_IN]), exponent=st.floats(-300, 300), batch=st.integers(1, 5), data=st.data())
 def test_agents_give_finite_actions_for_finite_observations_and_refuse_the_rest(name, exponent, batch, data):
     agent = make_agent(name)
     entries = st.floats(-1.0, 1.0).map(lambda u: u * 10.0**exponent)

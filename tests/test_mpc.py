@@ -134,3 +134,20 @@ def test_the_privileged_preview_is_the_reference_and_wind_the_env_then_shows():
     np.testing.assert_allclose(preview["wind"][:, 1], np.mean(winds[5:], axis=0), atol=0.02)  # samples' mean vs the exact mean
     with pytest.raises(ValueError, match="times"):
         env.unwrapped.privileged_preview([0.1, 0.2])
+
+
+@pytest.mark.parametrize("magnitude", [1e-300, 1e10, 1e300])
+def test_extreme_finite_observations_give_finite_commands(magnitude):
+    """A problem IPOPT cannot solve (parameters at 1e300) falls back, still a finite command inside the wheel limits."""
+    rng = np.random.default_rng(0)
+    obs = magnitude * rng.choice((-1.0, 1.0), (3, len(Obs)))
+    obs[:, [Obs.COS_HEADING, Obs.SIN_HEADING, Obs.SIN_HEADING_ERROR, Obs.COS_HEADING_ERROR]] = np.clip(
+        obs[:, [Obs.COS_HEADING, Obs.SIN_HEADING, Obs.SIN_HEADING_ERROR, Obs.COS_HEADING_ERROR]], -1.0, 1.0)
+    for agent in (MPC(), MPCOracle()):
+        extra = {} if not agent.privileged else {"preview": {"k_t": np.zeros(3), "k_s": np.zeros(3), "omega_s": np.zeros(3),
+                                                             "wind": np.zeros((3, 12, 2)), "reference": np.zeros((3, 12, 2))}}
+        action, state = agent.predict(obs, **extra)
+        action, _ = agent.predict(obs, state, **extra)
+        assert np.isfinite(action).all()
+        right, left = body_to_wheels(GEOMETRY, action[:, 0].astype(float), action[:, 1].astype(float))
+        assert max(np.abs(right).max(), np.abs(left).max()) <= GEOMETRY.wheel_speed_limit * (1 + 1e-6)

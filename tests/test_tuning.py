@@ -10,7 +10,7 @@ import math
 import pytest
 
 import wmr_baselines
-from wmr_baselines import CLASSICAL, make_agent
+from wmr_baselines import CLASSICAL, OPT_IN, make_agent
 from wmr_baselines.tuned import TUNED_DIR, read_tuned, shipped_names, tuned_agents, tuned_name
 from wmr_baselines.tuning import GRIDS, TUNING_SEED, Objective, TuneSettings, evaluate_gains, open_study, run_study, search_space, tune
 from wmr_bench.engine import SerialEngine
@@ -186,8 +186,9 @@ def test_a_tuned_gains_file_with_a_bad_field_is_refused_naming_the_field(tuned_f
 
 def test_every_classical_agent_ships_gains_tuned_with_one_budget():
     shipped = tuned_agents()
-    assert {tuned_name(name) for name in CLASSICAL} <= set(shipped), sorted(shipped)
-    budgets = {json.dumps(shipped[tuned_name(name)].document["card"]["budget"]["trials"]) for name in CLASSICAL}
-    episodes = {shipped[tuned_name(name)].document["card"]["seeds"]["count"] for name in CLASSICAL}
+    laws = [name for name in CLASSICAL if name not in OPT_IN]  # mpc ships no tuned gains yet (docs/mpc.md)
+    assert {tuned_name(name) for name in laws} <= set(shipped), sorted(shipped)
+    budgets = {json.dumps(shipped[tuned_name(name)].document["card"]["budget"]["trials"]) for name in laws}
+    episodes = {shipped[tuned_name(name)].document["card"]["seeds"]["count"] for name in laws}
     assert len(budgets) == 1 and len(episodes) == 1
     assert set(shipped_names()) == set(shipped) and TUNED_DIR.name == "tuned"
