@@ -18,7 +18,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 
 import wmr_gym
-from wmr_baselines import AGENTS, FSMC, OPT_IN, make_agent
+from wmr_baselines import AGENTS, FSMC, OPT_IN, PRIVILEGED, make_agent
 from wmr_baselines.flatness import V_MIN, invert_b_rob
 from wmr_baselines.tuning import rollout
 from wmr_gym.observation import OBS_DIM, Obs
@@ -630,7 +630,7 @@ def test_rollout_iae_matches_a_single_env_loop():
     assert rollout(agent, scenario="paper").iae()[0] == pytest.approx(iae, rel=1e-6)
 
 
-@pytest.mark.parametrize("name", list(AGENTS))
+@pytest.mark.parametrize("name", [name for name in AGENTS if name not in PRIVILEGED])  # the oracle needs the env's preview
 def test_evaluate_policy_runs_each_agent_on_an_sb3_vec_env(name):
     if name == "ppo":
         agent_module = pytest.importorskip("wmr_train.agent")

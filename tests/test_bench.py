@@ -149,7 +149,18 @@ def test_an_episode_row_holds_its_identity_condition_metrics_and_compute_time():
     metrics = {metric: float(k) for k, metric in enumerate(METRICS)} | {"diverged": False, "steps": 1000}
     row = episode_row(Episode("fsmc", condition, 100003, metrics, 7.5, None))
     assert row == {"agent": "fsmc", "condition": "random@d=0.5+latency=2", "scenario": "random", "difficulty": 0.5,
-                   "stressor": "latency", "stressor_level": 2.0, "seed": 100003, **metrics, "compute_time_us": 7.5}  # fmt: skip
+                   "stressor": "latency", "stressor_level": 2.0, "seed": 100003, **metrics, "compute_time_us": 7.5,
+                   **dict.fromkeys(SOLVER_FIELDS), "privileged": False}  # fmt: skip
+    solver = {"fallbacks": 3, "solve_time_median_us": 900.0, "solve_time_p99_us": 4000.0}
+    row = episode_row(Episode("mpc-oracle", condition, 100003, metrics, 7.5, None, solver, privileged=True))
+    assert {key: row[key] for key in (*SOLVER_FIELDS, "privileged")} == {**solver, "privileged": True}
+
+
+def test_a_privileged_agent_is_never_ranked_nor_on_the_pareto_front():
+    rows = [{"agent": agent, "condition": "c", "diverged": False, "compute_time_us": 1.0, "privileged": agent == "oracle",
+             **{metric: value for metric in METRICS}, "p_avg": 1.0} for agent, value in (("a", 3.0), ("oracle", 0.5), ("b", 2.0))]
+    entries = rank(rows)["c"]
+    assert [(e["agent"], e["rank"], e["pareto"]) for e in entries] == [("b", 1, True), ("a", 2, False), ("oracle", None, False)]
 
 
 def test_per_seed_entries_come_in_seed_order_untagged_last_at_the_confidence_asked():
