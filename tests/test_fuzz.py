@@ -263,8 +263,11 @@ def test_constructor_reset_and_actions(data):
             env.reset()
 
 
+LAWS = [name for name in CLASSICAL if name not in OPT_IN]  # the MPCs' extreme observations: tests/test_mpc.py
+
+
 @FUZZ
-@given(name=st.sampled_from([name for name in CLASSICAL if name not in OPT_IN]), exponent=st.floats(-300, 300), batch=st.integers(1, 5), data=st.data())
+@given(name=st.sampled_from(LAWS), exponent=st.floats(-300, 300), batch=st.integers(1, 5), data=st.data())
 def test_agents_give_finite_actions_for_finite_observations_and_refuse_the_rest(name, exponent, batch, data):
     agent = make_agent(name)
     entries = st.floats(-1.0, 1.0).map(lambda u: u * 10.0**exponent)
