@@ -42,9 +42,16 @@ def interval_label(n: int) -> str:
     return "one deterministic episode, no interval" if n == 1 else f"mean and 95 % BCa CI over {n} episodes"
 
 
+def shown_name(name: str) -> str:
+    """An agent's name in a figure: a privileged one (``wmr_baselines.PRIVILEGED``, e.g. ``mpc-oracle``) marked so."""
+    from wmr_baselines import PRIVILEGED
+
+    return f"{name} (privileged)" if name in PRIVILEGED else name
+
+
 def _line(name: str, **extra: Any) -> dict[str, Any]:
     style = agent_style(name)
-    return {"color": style.colour, "linestyle": style.linestyle, "label": name, **extra}
+    return {"color": style.colour, "linestyle": style.linestyle, "label": shown_name(name), **extra}
 
 
 def _square(arrays: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -93,7 +100,7 @@ def control_signals(series: Mapping[str, Series], title: str, path: Path) -> Pat
         s = series[agent]
         speed.plot(s.t, s.applied[:, 0], **_line(agent, linewidth=0.7))
         turn.plot(s.t, s.applied[:, 1], **_line(agent, linewidth=0.7))
-        speed.set_ylabel(f"{agent}\nv [m/s]")
+        speed.set_ylabel(f"{shown_name(agent)}\nv [m/s]")
         turn.set_ylabel("ω [rad/s]")
         for axes in (speed, turn):
             axes.grid(alpha=0.3)
@@ -143,7 +150,7 @@ def metric_dots(ranking: Mapping[str, Sequence[dict[str, Any]]], conditions: Seq
         axes.set_xlabel(f"{label}\n{interval_label(entries[0]['n'])}", fontsize=8)
         axes.grid(alpha=0.3, which="both", axis="x")
         axes.grid(alpha=0.15, axis="y")
-    panels[0].set_yticks(range(len(names)), names, fontsize=8)
+    panels[0].set_yticks(range(len(names)), [shown_name(name) for name in names], fontsize=8)
     panels[0].set_ylim(len(names) - 0.5, -0.5)  # the first agent on top
     return save_figure(figure, path, bbox_inches="tight")
 
@@ -217,7 +224,7 @@ def iae_against_effort(entries: Sequence[dict[str, Any]], fronts: Mapping[str, S
         privileged = entry.get("privileged", False)
         axes.errorbar(x, y, xerr=xerr, yerr=yerr, fmt=style.marker, color=style.colour, markersize=5, capsize=2, linewidth=0.8,
                       markerfacecolor="white" if privileged else style.face,
-                      label=f"{entry['agent']} (privileged)" if privileged else entry["agent"])  # fmt: skip
+                      label=shown_name(entry["agent"]))  # fmt: skip
     axes.set_xscale("log")
     axes.set_yscale("log")
     axes.set_xlabel(f"P_avg (eq. 42, u = (v', ω)), {interval_label(entries[0]['n'])}")
