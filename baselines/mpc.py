@@ -37,12 +37,13 @@ averaged over each interval and the true reference at the nodes, by
 agent to rank first.
 
 Solver: IPOPT through CasADi (``nlpsol``, exact Hessian of the SX expressions, MUMPS), each robot its own
-problem, warm-started from the previous plan shifted by one period. A solve that fails, hits
-``max_iterations`` or returns a non-finite plan is replaced by that shifted plan (never a NaN), and
-counted: :attr:`MPC.last_fallbacks` and :attr:`MPC.last_solve_times` describe the last ``predict``
-call per robot, which ``wmr bench`` turns into each episode's fallback count and solve times.
+problem, warm-started from the previous solve's iterate shifted by one period (an episode's first solve, from
+the held last command, may take 5 x ``max_iterations``). A solve that fails, hits ``max_iterations`` or returns a
+non-finite plan is replaced by the shifted previous plan (never a NaN), and counted:
+:attr:`MPC.last_fallbacks` and :attr:`MPC.last_solve_times` describe the last ``predict`` call per robot,
+which ``wmr bench`` turns into each episode's fallback count and solve times.
 
-CasADi is imported when the first MPC agent is built, never by ``import wmr_baselines``.
+CasADi is imported when the first problem is solved, never by ``import wmr_baselines``.
 """
 
 from __future__ import annotations
@@ -64,6 +65,8 @@ RK4_STEPS = 2
 at 40 rad/s and h = 37.5 ms; typical turns are a tenth of that)."""
 PARAMETERS = 7
 """Scalar parameters of a problem before its per-interval ones: x_0, y_0, theta_0, v_0, omega_s, k_t, k_s."""
+COLD_START_ITERATIONS = 5
+"""An episode's first solve may take this many times ``max_iterations``: it starts from the held last command, not a plan."""
 GEOMETRY = RobotGeometry()
 """The model's r, b and wheel limit: the env's defaults (the stressor ``model_mismatch`` makes the truth differ)."""
 
@@ -154,7 +157,8 @@ class MPC(Agent):
         if self.horizon / self.intervals < self.dt:
             raise ValueError(f"horizon {self.horizon} s in {self.intervals} intervals is shorter than one control period {self.dt} s "
                              "per interval; use fewer intervals or a longer horizon")  # fmt: skip
-        self.state_dim = 3 + 2 * self.intervals  # previous cos, sin of the heading, started flag, the plan (v_1..v_N, omega_0..)
+        self.state_dim = 3 + 4 * self.intervals  # previous cos, sin of the heading, started flag, the plan (v_1..v_N, omega_0..),
+        # the last iterate (the same layout)
         self.last_fallbacks = np.zeros(0, dtype=bool)
         self.last_solve_times = np.zeros(0)
 
@@ -168,39 +172,46 @@ class MPC(Agent):
         """(N + 1,) the nodes' times from now [s]: what :meth:`MPCOracle.predict` needs previewed."""
         return self.interval * np.arange(self.intervals + 1)
 
-    def solver(self) -> tuple[Any, np.ndarray, np.ndarray]:
-        return build_solver(self.intervals, self.horizon, self.lam, self.terminal_weight, self.smoothing, self.max_iterations)
+    def solver(self, cold: bool = False) -> tuple[Any, np.ndarray, np.ndarray]:
+        """The solver and its bounds; ``cold``: for an episode's first solve, which has no plan to start from and may
+        take :data:`COLD_START_ITERATIONS` times ``max_iterations``."""
+        iterations = self.max_iterations * (COLD_START_ITERATIONS if cold else 1)
+        return build_solver(self.intervals, self.horizon, self.lam, self.terminal_weight, self.smoothing, iterations)
 
     def act(self, obs: np.ndarray, state: np.ndarray | None, preview: dict[str, np.ndarray] | None = None):
         n, count = obs.shape[0], self.intervals
         cos_th, sin_th, v0 = obs[:, Obs.COS_HEADING], obs[:, Obs.SIN_HEADING], obs[:, Obs.APPLIED_SPEED]
         started = state[:, 2] > 0.5
-        plan = np.where(started[:, None], state[:, 3:], np.concatenate((np.repeat(v0[:, None], count, 1),
-                                                                         np.repeat(obs[:, [Obs.APPLIED_TURN_RATE]], count, 1)), 1))
+        held = np.concatenate((np.repeat(v0[:, None], count, 1), np.repeat(obs[:, [Obs.APPLIED_TURN_RATE]], count, 1)), 1)
+        plan = np.where(started[:, None], state[:, 3 : 3 + 2 * count], held)  # the shifted previous plan: the fallback
+        guess = np.where(started[:, None], state[:, 3 + 2 * count :], held)  # the shifted last iterate: the warm start
         parameters = self.problem_parameters(obs, state, preview)
-        solver, lbg, ubg = self.solver()
-        plans, fallbacks, times = np.empty((n, 2 * count)), np.zeros(n, dtype=bool), np.zeros(n)
+        plans, iterates, fallbacks, times = np.empty((n, 2 * count)), np.empty((n, 2 * count)), np.zeros(n, dtype=bool), np.zeros(n)
         for row in range(n):
+            solver, lbg, ubg = self.solver(cold=not started[row])
             began = time.perf_counter()
-            solution, ok = self.solve(solver, plan[row], parameters[row], lbg, ubg)
+            iterates[row], ok = self.solve(solver, guess[row], parameters[row], lbg, ubg)
             times[row] = time.perf_counter() - began
             fallbacks[row] = not ok
-            plans[row] = solution if ok else plan[row]
+            plans[row] = iterates[row] if ok else plan[row]
         self.last_fallbacks, self.last_solve_times = fallbacks, times
         v = v0 + (plans[:, 0] - v0) * self.dt / self.interval  # eq. 12 over one period: v' = u_1 of the first interval
         v, omega, _, _ = apply_wheel_limits(GEOMETRY, v, plans[:, count])  # inside them but for the solver's tolerance
-        next_state = np.concatenate((cos_th[:, None], sin_th[:, None], np.ones((n, 1)), self.shifted(plans)), axis=1)
+        next_state = np.concatenate((cos_th[:, None], sin_th[:, None], np.ones((n, 1)), self.shifted(plans), self.shifted(iterates)), 1)
         return v, omega, next_state
 
     def solve(self, solver: Any, guess: np.ndarray, parameters: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> tuple[np.ndarray, bool]:
-        """(the plan, whether it is a converged solve): one robot's problem from ``guess``."""
+        """(the last iterate, or ``guess`` if it is not finite; whether it is a converged solve): one robot's problem.
+        An unconverged iterate is never applied, but the next period's solve starts from it: a run of failures then
+        continues IPOPT's progress instead of restarting it from the same stale plan."""
         try:
             result = solver(x0=guess, p=parameters, lbg=lbg, ubg=ubg)
             solution = np.asarray(result["x"]).reshape(-1)
         except RuntimeError:
             return guess, False
-        ok = bool(solver.stats().get("success", False)) and bool(np.isfinite(solution).all())
-        return solution, ok
+        if not np.isfinite(solution).all():
+            return guess, False
+        return solution, bool(solver.stats().get("success", False))
 
     def shifted(self, plans: np.ndarray) -> np.ndarray:
         """The plans (n, 2N) one control period later: v linear between the nodes, omega piecewise constant

@@ -89,10 +89,10 @@ def test_an_injected_solver_failure_falls_back_to_the_shifted_plan_and_is_counte
     action, state = agent.predict(obs)
     obs, *_ = env.step(action)
     _, lbg, ubg = agent.solver()
-    monkeypatch.setattr(agent, "solver", lambda: (FailingSolver(how), lbg, ubg))
+    monkeypatch.setattr(agent, "solver", lambda cold=False: (FailingSolver(how), lbg, ubg))
     fallback, _ = agent.predict(obs, state)
     assert agent.last_fallbacks.all() and np.isfinite(fallback).all()
-    plan = state[:, 3:]  # the shifted previous plan: its first interval's ramp and turn rate
+    plan = state[:, 3 : 3 + 2 * agent.intervals]  # the shifted previous plan: its first interval's ramp and turn rate
     v0 = obs[:, Obs.APPLIED_SPEED].astype(float)
     expected = np.stack((v0 + (plan[:, 0] - v0) * agent.dt / agent.interval, plan[:, agent.intervals]), axis=1)
     np.testing.assert_allclose(fallback, expected, rtol=1e-5, atol=1e-6)
@@ -104,7 +104,7 @@ def test_fallbacks_are_counted_in_the_episode_rows(monkeypatch):
 
     agent = make_agent("mpc")
     _, lbg, ubg = agent.solver()
-    monkeypatch.setattr(agent, "solver", lambda: (FailingSolver("raise"), lbg, ubg))
+    monkeypatch.setattr(agent, "solver", lambda cold=False: (FailingSolver("raise"), lbg, ubg))
     rows = [episode_row(e) for e in run_condition({"mpc": agent, "fsmc": make_agent("fsmc")}, Condition("random"), [7], keep_series=0)]
     mpc, fsmc = rows
     assert mpc["fallbacks"] == mpc["steps"] and mpc["solve_time_p99_us"] >= mpc["solve_time_median_us"] > 0
