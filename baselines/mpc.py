@@ -62,7 +62,7 @@ from wmr_gym.validation import check_integer
 
 RK4_STEPS = 2
 """Runge-Kutta steps of eq. 23 per interval (an interval turns the heading by omega h, at most 1.5 rad
-at 40 rad/s and h = 37.5 ms; typical turns are a tenth of that)."""
+at 40 rad/s and h = 37.5 ms, 0.5 rad at the default h = 12.5 ms; typical turns are a tenth of that)."""
 PARAMETERS = 7
 """Scalar parameters of a problem before its per-interval ones: x_0, y_0, theta_0, v_0, omega_s, k_t, k_s."""
 COLD_START_ITERATIONS = 5
@@ -145,7 +145,7 @@ class MPC(Agent):
     name = "mpc"
     privileged = False
 
-    def __init__(self, lam: float = 3e-6, horizon: float = 0.45, terminal_weight: float = 1.0, smoothing: float = 1e-2,
+    def __init__(self, lam: float = 3e-6, horizon: float = 0.15, terminal_weight: float = 1.0, smoothing: float = 1e-2,
                  intervals: int = 12, max_iterations: int = 20, dt: float = 0.01) -> None:  # fmt: skip
         super().__init__(dt)
         self.lam = check_gain("lam", lam, positive=False)
