@@ -39,7 +39,8 @@ def test_commands_are_finite_and_inside_the_wheel_limits_through_v_zero_and_from
     commands, _ = run(agent, 2, 3, 120, standing_start_probability=1.0)
     assert np.isfinite(commands).all()
     paper, _ = run(MPC(), 1, 0, 250, scenario="paper")  # the paper's wind pushes the commanded v through 0 (FSMC's too)
-    assert np.isfinite(paper).all() and (np.diff(np.sign(paper[:, 0, 0])) != 0).any()
+    speeds = np.concatenate(([1.0], paper[:, 0, 0]))  # the paper's start: applied v = 1 m/s
+    assert np.isfinite(paper).all() and (np.diff(np.sign(speeds)) != 0).any()
     for batch in (commands, paper):
         right, left = body_to_wheels(GEOMETRY, batch[..., 0].astype(float), batch[..., 1].astype(float))
         assert np.abs(right).max() <= GEOMETRY.wheel_speed_limit * (1 + 1e-6)
