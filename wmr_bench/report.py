@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+import textwrap
 from collections.abc import Callable, Collection, Sequence
 from typing import Any
 
@@ -141,8 +142,9 @@ def terminal_ranking(ranking: dict[str, list[dict[str, Any]]], conditions: Seque
         blocks.append(f"== {condition_title(condition, ranking[condition])}\n{text_table(header, rows, keep=2)}")
     legend = "Pareto *: no other agent has both a lower mean IAE and a lower mean P_avg (IAE-effort front)."
     if any(f"regret_{front}" in entry for entries in ranking.values() for entry in entries for front in REGRET_FRONTS):
-        legend += ("\nregret: mean IAE / the achievable front's IAE at the agent's P_avg (wmr front; oracle: MPC given the true "
-                   "disturbance, privileged; realistic: MPC from the observation); blank: P_avg below the front's.")
+        legend += "\n" + textwrap.fill("regret: mean IAE / the achievable front's IAE at the agent's P_avg (wmr front; oracle: MPC "
+                                       "given the true disturbance, privileged; realistic: MPC from the observation); blank: "
+                                       "P_avg below the front's.", TERMINAL_WIDTH)  # fmt: skip
     return "\n\n".join(blocks) + "\n" + legend
 
 
