@@ -12,6 +12,8 @@ bsmc           backstepping sliding mode on the flat outputs (J. Liu)    :mod:`w
 bsmc-kinematic backstepping sliding mode in robot-frame errors (J. Liu)  :mod:`wmr_baselines.bsmc_kinematic`
 kanayama       Kanayama et al. 1990                                      :mod:`wmr_baselines.kanayama`
 stsmc          flatness super-twisting sliding mode (Levant)             :mod:`wmr_baselines.stsmc`
+mpc            nonlinear MPC of eq. 23 from the observation (opt-in)     :mod:`wmr_baselines.mpc` (CasADi, imported when solving)
+mpc-oracle     the same MPC given the true disturbance (privileged)      :mod:`wmr_baselines.mpc`
 ppo            the shipped PPO model (``wmr_train.agent.LearnedAgent``, imported only when built)
 residual-stsmc learned residual over STSMC, effort-aware (``train/residual_stsmc.yml``, the same)
 distilled      PPO started from an expert's clone (``wmr distill``, ``train/models/distilled/``, the same)
@@ -41,6 +43,7 @@ from wmr_baselines.bsmc_kinematic import KinematicBSMC
 from wmr_baselines.fbtc import FBTC
 from wmr_baselines.fsmc import FSMC
 from wmr_baselines.kanayama import Kanayama
+from wmr_baselines.mpc import MPC, MPCOracle
 from wmr_baselines.stsmc import STSMC
 
 
@@ -90,14 +93,20 @@ AGENTS: dict[str, Callable[..., Any]] = {
     "ppo": ppo,
     "residual-stsmc": residual_stsmc,
     "distilled": distilled,
+    "mpc": MPC,
+    "mpc-oracle": MPCOracle,
 }
 """Agent name -> factory taking the gains as keyword arguments."""
 
 LEARNED = ("ppo", "residual-stsmc", "distilled")
 """Agents whose behaviour comes from a trained model, not from gains."""
-CLASSICAL = tuple(name for name in AGENTS if name not in LEARNED)
+PRIVILEGED = ("mpc-oracle",)
+"""Agents given information no other agent sees (the env's ``privileged_preview``): bounds, never ranked."""
+OPT_IN = ("mpc", "mpc-oracle")
+"""Agents a run without ``--agents`` leaves out (an optimization per robot and period is slow)."""
+CLASSICAL = tuple(name for name in AGENTS if name not in LEARNED and name not in PRIVILEGED)
 """The control laws: every one has gains that ``wmr tune`` can search."""
-SETTINGS = ("dt", "v_min")
+SETTINGS = ("dt", "v_min", "intervals", "max_iterations")
 """Keyword arguments of the classical agents that are settings of the loop, not gains."""
 
 
@@ -158,4 +167,5 @@ def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
     return AGENTS[name](**gains)
 
 
-__all__ = ["AGENTS", "CLASSICAL", "LEARNED", "Agent", "BSMC", "FBTC", "FSMC", "Kanayama", "KinematicBSMC", "STSMC", "make_agent"]
+__all__ = ["AGENTS", "CLASSICAL", "LEARNED", "OPT_IN", "PRIVILEGED", "Agent", "BSMC", "FBTC", "FSMC", "Kanayama", "KinematicBSMC", "MPC",
+           "MPCOracle", "STSMC", "make_agent"]

@@ -18,12 +18,12 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 
 import wmr_gym
-from wmr_baselines import AGENTS, FSMC, make_agent
+from wmr_baselines import AGENTS, FSMC, OPT_IN, PRIVILEGED, make_agent
 from wmr_baselines.flatness import V_MIN, invert_b_rob
 from wmr_baselines.tuning import rollout
 from wmr_gym.observation import OBS_DIM, Obs
 
-CLASSICAL = [name for name in AGENTS if name not in ("ppo", "residual-stsmc", "distilled")]
+CLASSICAL = [name for name in AGENTS if name not in ("ppo", "residual-stsmc", "distilled", *OPT_IN)]  # the MPCs: tests/test_mpc.py
 DT = 0.01
 OFFSET = np.array([0.1, 0.05])
 OFFSET_START = {"initial_pose": (1.0 + OFFSET[0], OFFSET[1], math.pi / 2), "initial_action": (1.0, 1.0)}
@@ -77,7 +77,7 @@ def paper_runs():
 
 def test_registry_builds_every_agent_by_name():
     assert set(AGENTS) == {"fbtc", "fsmc", "fsmc-sign", "bsmc", "bsmc-kinematic", "kanayama", "stsmc", "ppo", "residual-stsmc",
-                           "distilled"}
+                           "distilled", "mpc", "mpc-oracle"}
     for name in CLASSICAL:
         agent = make_agent(name)
         assert agent.name == name and agent.dt == DT
@@ -630,7 +630,7 @@ def test_rollout_iae_matches_a_single_env_loop():
     assert rollout(agent, scenario="paper").iae()[0] == pytest.approx(iae, rel=1e-6)
 
 
-@pytest.mark.parametrize("name", list(AGENTS))
+@pytest.mark.parametrize("name", [name for name in AGENTS if name not in PRIVILEGED])  # the oracle needs the env's preview
 def test_evaluate_policy_runs_each_agent_on_an_sb3_vec_env(name):
     if name == "ppo":
         agent_module = pytest.importorskip("wmr_train.agent")

@@ -22,9 +22,10 @@ from scipy import stats
 
 import wmr_baselines
 from wmr_bench import bench, choices
+from wmr_bench.bench import SCHEMA
 from wmr_bench.cli import main
 from wmr_bench.episodes import Condition, run_condition
-from wmr_bench.ranking import pareto_front, rank
+from wmr_bench.ranking import SOLVER_FIELDS, pareto_front, rank
 from wmr_bench.results import read_results
 from wmr_gym import REALISTIC_STRESSORS, WMRConfig
 from wmr_gym.atomic import atomic_write, write_text
@@ -80,7 +81,7 @@ def tiny_bench(out: Path) -> dict:
 
 def test_tiny_bench_writes_results_matching_the_schema(stand_ins, tmp_path, capsys):
     results = tiny_bench(tmp_path)
-    assert results["schema"] == 3 and results["env_id"] == "WMRSlip-v0"
+    assert results["schema"] == SCHEMA and results["env_id"] == "WMRSlip-v0"
     assert results["protocol"]["seeds"] == [100_000, 100_001] and results["protocol"]["conditions"] == ["random"]
     assert all(row["training_seed"] is None for row in results["episodes"]) and results["per_seed"] == {}
     assert set(results["statistics"]["random"]["agents"]) == {"standin", "runaway"}  # IQM and profiles of every agent
@@ -149,7 +150,18 @@ def test_an_episode_row_holds_its_identity_condition_metrics_and_compute_time():
     metrics = {metric: float(k) for k, metric in enumerate(METRICS)} | {"diverged": False, "steps": 1000}
     row = episode_row(Episode("fsmc", condition, 100003, metrics, 7.5, None))
     assert row == {"agent": "fsmc", "condition": "random@d=0.5+latency=2", "scenario": "random", "difficulty": 0.5,
-                   "stressor": "latency", "stressor_level": 2.0, "seed": 100003, **metrics, "compute_time_us": 7.5}  # fmt: skip
+                   "stressor": "latency", "stressor_level": 2.0, "seed": 100003, **metrics, "compute_time_us": 7.5,
+                   **dict.fromkeys(SOLVER_FIELDS), "privileged": False}  # fmt: skip
+    solver = {"fallbacks": 3, "solve_time_median_us": 900.0, "solve_time_p99_us": 4000.0}
+    row = episode_row(Episode("mpc-oracle", condition, 100003, metrics, 7.5, None, solver, privileged=True))
+    assert {key: row[key] for key in (*SOLVER_FIELDS, "privileged")} == {**solver, "privileged": True}
+
+
+def test_a_privileged_agent_is_never_ranked_nor_on_the_pareto_front():
+    rows = [{"agent": agent, "condition": "c", "diverged": False, "compute_time_us": 1.0, "privileged": agent == "oracle",
+             **{metric: value for metric in METRICS}, "p_avg": 1.0} for agent, value in (("a", 3.0), ("oracle", 0.5), ("b", 2.0))]
+    entries = rank(rows)["c"]
+    assert [(e["agent"], e["rank"], e["pareto"]) for e in entries] == [("b", 1, True), ("a", 2, False), ("oracle", None, False)]
 
 
 def test_per_seed_entries_come_in_seed_order_untagged_last_at_the_confidence_asked():
@@ -491,7 +503,8 @@ def test_a_streamed_run_reproduces_the_rows_and_ranking_of_the_unchunked_runner(
     argv = ["bench", "--agents", "fsmc,kanayama", "--scenarios", "paper,random", "--episodes", "24", "--difficulties", "0.5,1",
             "--json-only", "--no-progress"]  # fmt: skip
     drop = lambda entry: {k: v for k, v in entry.items() if not k.startswith("compute_time_us")  # noqa: E731
-                          and k != "training_seed"}  # schema 2's; the stored rows are schema 1's
+                          and k not in ("training_seed", *SOLVER_FIELDS, "privileged") and not k.startswith("regret_")}
+    # schema 2's and 3's; the stored rows are schema 1's
     documents = []
     for robots, out in ((48, tmp_path / "one"), (10, tmp_path / "chunked")):
         monkeypatch.setattr(runner, "ROBOTS_PER_CHUNK", robots)

@@ -14,7 +14,12 @@ results.csv, report.md and results.json go into a new folder beside the output f
 replaces it whole (``wmr_gym.atomic.replace_directory_atomically``), so the output folder holds the
 complete previous set or the complete new one, whenever the run is stopped.
 
-results.json schema 3 (:data:`SCHEMA`; :mod:`wmr_bench.results` reads 1 to 3): schema 2 plus the ``protocol`` block
+results.json schema 4 (:data:`SCHEMA`; :mod:`wmr_bench.results` reads 1 to 4): schema 3 plus, on the ``random``
+condition's ranking entries, ``regret_oracle`` and ``regret_realistic`` (mean IAE over the achievable front's IAE at
+the entry's P_avg, :mod:`wmr_bench.regret`, from the front file :data:`wmr_bench.front.SHIPPED` unless
+``BenchSettings.front`` names another; ``front`` says which), ``privileged`` on every entry and row (``mpc-oracle``:
+never ranked, rank null), and on every episode row ``fallbacks``, ``solve_time_median_us``, ``solve_time_p99_us``
+(an optimizing agent's, else null). Schema 3 is schema 2 plus the ``protocol`` block
 (:mod:`wmr_bench.protocol`: what two result files must share to be merged by ``wmr compare``) and
 ``settings.user_agents`` (your own agents' specs). Schema 2 was schema 1 plus each
 episode row's ``training_seed`` (a learned agent's, else null), ``per_seed`` (per condition, each
@@ -54,7 +59,7 @@ from wmr_gym.disturbances import MAX_DIFFICULTY
 from wmr_gym.metrics import RESAMPLES
 from wmr_gym.output_manifest import RESULT_SET, exclusive, write_manifest
 
-SCHEMA = 3
+SCHEMA = 4
 DEFAULT_EPISODES = 100
 MAX_EPISODES = 10_000
 """Most held-out episodes per condition. The run streams (memory flat in the episodes), but results.json
@@ -111,6 +116,8 @@ class BenchSettings:
     tuned: bool = True
     engine: Any = None
     """None: this process; else a :mod:`wmr_bench.engine` engine, each condition a task."""
+    front: Path | None = None
+    """The ``wmr front`` file of the regret columns (None: the shipped :data:`wmr_bench.front.SHIPPED`)."""
 
     def __post_init__(self) -> None:
         """Every setting checked before anything runs (UsageError naming the option)."""
@@ -230,6 +237,8 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
             "ci_method": f"BCa bootstrap of the mean (scipy.stats.bootstrap), {RESAMPLES} resamples from numpy.random.default_rng(0) "
                          "(wmr_gym.metrics.mean_ci); a single episode or equal values: the point (mean, mean)",
             "compute_time_us": "agent predict wall time per robot and period, amortised over the batch of the condition's episodes",
+            "solve_time_us": "an optimizing agent's wall time per robot-step solve: median and 99th percentile per episode "
+                             "(rows), their medians over the episodes (ranking)",
             "tuned": list(tuned),
             "learned": list(learned),
             "engine": {"engine": "this process"} if settings.engine is None else settings.engine.describe(),
@@ -242,7 +251,25 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
     }
     randomized = any(scenario not in DETERMINISTIC for scenario in settings.scenarios)
     block = {**document["settings"], "seeds": settings.seeds if randomized else []}
-    return {**document, "protocol": protocol(block, settings.env_id, [condition.name for condition, _ in plan(settings)])}
+    document = {**document, "protocol": protocol(block, settings.env_id, [condition.name for condition, _ in plan(settings)])}
+    add_front(document, settings)
+    return document
+
+
+def add_front(document: dict[str, Any], settings: BenchSettings) -> None:
+    """The regret columns (:mod:`wmr_bench.regret`) on the ranking of the condition the front was measured on (the
+    random scenario at difficulty 1 of WMRSlip-v0), and ``front``: which file, its command and episodes (None: no front)."""
+    from wmr_bench.front import SHIPPED, read_front
+    from wmr_bench.regret import add_regrets
+
+    path = Path(settings.front) if settings.front is not None else SHIPPED
+    front = read_front(path)
+    document["front"] = None
+    if front is None or settings.env_id != ENV_ID or "random" not in document["ranking"]:
+        return
+    add_regrets(document["ranking"]["random"], front["fronts"])
+    document["front"] = {"file": str(path), "command": front["command"], "episodes": front["episodes"], "seeds": front["seeds"],
+                         "fronts": front["fronts"], "privileged": front["privileged"]}  # fmt: skip
 
 
 FigureJob = tuple[str, str, Callable[..., Any], tuple[Any, ...]]
@@ -397,7 +424,8 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
             futures = [engine.submit(draw, function, args) for _, _, function, args in jobs]  # drawn while the statistics run
             rank_all()
             if draws:
-                more = summary_figures(folder, results["ranking"], main, sweep, results["statistics"], stressor_sweeps)
+                more = summary_figures(folder, results["ranking"], main, sweep, results["statistics"], stressor_sweeps,
+                                       (results["front"] or {}).get("fronts"))
                 futures += [engine.submit(draw, function, args) for _, _, function, args in more]
                 jobs += more
             waited = time.perf_counter()

@@ -180,8 +180,8 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
     object: :func:`wmr_bench.agent_spec.user_agent`, checked on ``env_id``) and the installed plug-ins named in ``names``,
     and the notes of those skipped.
 
-    ``names=None`` means every agent of ``wmr_baselines.AGENTS``; ``ppo`` is then included only when its shipped
-    model is present, else skipped with a note. Naming ``ppo`` explicitly without a usable model,
+    ``names=None`` means every agent of ``wmr_baselines.AGENTS`` but the opt-in ones (``wmr_baselines.OPT_IN``); ``ppo``
+    is then included only when its shipped model is present, else skipped with a note. Naming ``ppo`` explicitly without a usable model,
     a model that is missing or not a stored model directory, or a model named like a classical
     agent is a UsageError, raised before any episode runs.
     """
@@ -205,7 +205,7 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
     if clashing:
         raise UsageError(f"--agent {clashing[0]}=...: {clashing[0]!r} is already an agent's name; choose another")
     plugins = {name: point for name, point in agent_spec.entry_points().items() if name not in own_agents()}
-    chosen = list(names) if names is not None else list(wmr_baselines.AGENTS)
+    chosen = list(names) if names is not None else [name for name in wmr_baselines.AGENTS if name not in wmr_baselines.OPT_IN]
     chosen += [name for name in [*models, *user] if name not in chosen]
     skipped = []
     for name in LEARNED:

@@ -185,6 +185,8 @@ def parser() -> Parser:
                        help=f"the env every condition runs on: {' or '.join(ENV_IDS)} (default: %(default)s)")  # fmt: skip
     bench.add_argument("--out", type=Path, default=Path("results"),
                        help="output folder, replaced whole by the new result set (default: %(default)s)")  # fmt: skip
+    bench.add_argument("--front", type=Path, default=None,
+                       help="the `wmr front` JSON of the regret columns (default: the shipped wmr_bench/front.json)")
     bench.add_argument("--no-plots", action="store_true", help="write no PNG plots")
     bench.add_argument("--plot-agents", metavar="NAMES",
                        help="comma-separated agents of the control-signal figures, at most 8 (default: the laws without their tuned twins)")
@@ -223,6 +225,8 @@ def parser() -> Parser:
                         add_help=False)  # fmt: skip
     commands.add_parser("compare", help="rank the agents of several results.json files of the same protocol together "
                         "(see `wmr compare --help`)", add_help=False)  # fmt: skip
+    commands.add_parser("front", help="the achievable IAE-effort front: mpc and mpc-oracle over effort weights (see `wmr front --help`)",
+                        add_help=False)  # fmt: skip
     commands.add_parser("import-model", help="convert a trusted SB3 zip or rl-zoo3 run into a model directory of data only "
                         "(see `wmr import-model --help`)", add_help=False)  # fmt: skip
     return wmr
@@ -246,6 +250,10 @@ def main(argv: list[str] | None = None) -> int:
         from wmr_bench.distill import main as distill_main
 
         return distill_main(argv[1:])
+    if argv and argv[0] == "front":
+        from wmr_bench.front import main as front_main
+
+        return front_main(argv[1:])
     if argv and argv[0] == "pareto":
         from wmr_bench.pareto import main as pareto_main
 
@@ -277,6 +285,7 @@ def main(argv: list[str] | None = None) -> int:
                 command="wmr " + " ".join(argv),
                 progress=not args.no_progress,
                 tuned=not args.no_tuned,
+                front=args.front,
             )
             if args.ray or args.ray_address:
                 from wmr_bench.agent_spec import ship_by_value

@@ -1,10 +1,12 @@
-"""Reading a ``wmr bench`` results.json: schema 3 (this code's), 2 (before the protocol block) and 1 (before per-seed statistics).
+"""Reading a ``wmr bench`` results.json: schema 4 (this code's), 3 (before the regret columns), 2 (before the protocol
+block) and 1 (before per-seed statistics).
 
-:func:`read_results` returns a schema-3 document. A schema-2 file is upgraded on reading: its ``protocol`` is null
-(``wmr compare`` refuses to merge it: rerun it) and ``settings.user_agents`` empty. A schema-1 file is first
-upgraded to schema 2: its episode rows gain ``training_seed`` (null: schema 1 recorded no training seed),
-``per_seed`` is empty, and ``statistics`` is null with ``statistics_note`` saying why (a schema-1 file does not say
-which agents were learned, so the rliable statistics cannot be recomputed from it). Any other schema is refused with
+:func:`read_results` returns a schema-4 document. A schema-3 file gains ``front`` (null: no regret columns). A
+schema-2 file is first upgraded to schema 3: its ``protocol`` is null (``wmr compare`` refuses to merge it: rerun it)
+and ``settings.user_agents`` empty. A schema-1 file is first upgraded to schema 2: its episode rows gain
+``training_seed`` (null: schema 1 recorded no training seed), ``per_seed`` is empty, and ``statistics`` is null with
+``statistics_note`` saying why (a schema-1 file does not say which agents were learned, so the rliable statistics
+cannot be recomputed from it). Any other schema is refused with
 a ValueError naming it and the schemas this code reads.
 """
 
@@ -16,17 +18,19 @@ from typing import Any
 
 from wmr_bench.bench import SCHEMA
 
-READABLE = (1, 2, SCHEMA)
+READABLE = (1, 2, 3, SCHEMA)
 
 
 def upgrade(document: dict[str, Any]) -> dict[str, Any]:
-    """A schema-1 or schema-2 document as schema 3 (see the module docstring); a schema-3 one unchanged."""
+    """A schema-1, -2 or -3 document as schema 4 (see the module docstring); a schema-4 one unchanged."""
     schema = document.get("schema")
     if schema == SCHEMA:
         return document
+    if schema == 3:  # schema 4 only adds: no front, no privileged agent, no solver
+        return {"upgraded_from_schema": 3, **document, "schema": SCHEMA, "front": None}
     if schema == 2:
         settings = {**document.get("settings", {}), "user_agents": {}}
-        return {"upgraded_from_schema": 2, **document, "schema": SCHEMA, "settings": settings, "protocol": None}
+        return upgrade({"upgraded_from_schema": 2, **document, "schema": 3, "settings": settings, "protocol": None})
     if schema != 1:
         raise ValueError(f"results schema {schema!r} is not one this code reads (schemas {', '.join(map(str, READABLE))})")
     settings = {**document.get("settings", {}), "tuned": [], "learned": None}
