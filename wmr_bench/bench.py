@@ -296,11 +296,16 @@ def series_figures(out: Path, episodes: Sequence[Episode], main: Sequence[str],
 
 
 def summary_figures(out: Path, ranking: dict[str, Any], main: Sequence[str], sweep: dict[float, str], statistics: dict[str, Any],
-                    stressor_sweeps: dict[str, dict[float, str]]) -> list[FigureJob]:  # fmt: skip
-    """The figures drawn from the ranking and the statistics: per-agent dots, performance profiles, the sweeps."""
+                    stressor_sweeps: dict[str, dict[float, str]], fronts: dict[str, Any] | None = None) -> list[FigureJob]:  # fmt: skip
+    """The figures drawn from the ranking and the statistics: per-agent dots, performance profiles, the sweeps, and
+    IAE against P_avg with the achievable ``fronts`` (:mod:`wmr_bench.front`) where there are some."""
     from wmr_bench import plots
 
     jobs: list[FigureJob] = []
+    if "random" in ranking and fronts:
+        caption = "IAE against P_avg (random scenario), mean and 95% BCa CI, with the achievable fronts of `wmr front`"
+        jobs.append(("iae_vs_p_avg_random.png", caption, plots.iae_against_effort,
+                     (ranking["random"], fronts, caption, out / "iae_vs_p_avg_random.png")))  # fmt: skip
     for metric, label in (("iae", "IAE [m s]"), ("p_avg", "P_avg")):
         name = f"{metric}_per_agent.png"
         caption = f"{label} per agent and scenario: mean (dot) and 95% BCa CI (whiskers) where there are several episodes"

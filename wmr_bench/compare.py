@@ -29,6 +29,7 @@ from wmr_bench.bench import DETERMINISTIC, SCHEMA
 from wmr_bench.choices import UsageError, check_result_set_folder
 from wmr_bench.protocol import mismatch
 from wmr_bench.ranking import rank, rank_per_seed
+from wmr_bench.regret import add_regrets
 from wmr_bench.results import read_results
 
 MEASURED = ("compute_time_us",)
@@ -54,6 +55,9 @@ def merge(documents: Sequence[tuple[str, dict[str, Any]]]) -> dict[str, Any]:
         difference = mismatch(first["protocol"], document["protocol"])
         if difference:
             raise UsageError(f"{path} cannot be ranked with {first_path}: {difference}")
+        if document.get("front") != first.get("front"):
+            raise UsageError(f"{path} cannot be ranked with {first_path}: field 'front' differs (their regrets are against "
+                             "different wmr front files)")  # fmt: skip
     rows: list[dict[str, Any]] = []
     owner: dict[str, str] = {}
     learned: list[str] = []
@@ -76,6 +80,9 @@ def merge(documents: Sequence[tuple[str, dict[str, Any]]]) -> dict[str, Any]:
     rows.sort(key=lambda row: first["protocol"]["conditions"].index(row["condition"]))  # condition order of a joint run
     protocol = first["protocol"]
     random_conditions = [c for c in protocol["conditions"] if c in protocol["scenarios"] and c not in DETERMINISTIC]
+    ranking = rank(rows, protocol["intervals"]["confidence"])
+    if first.get("front") is not None and "random" in ranking:  # the regret columns, as the joint run computes them
+        add_regrets(ranking["random"], first["front"]["fronts"])
     return {
         "schema": SCHEMA,
         "env_id": protocol["env_id"],
@@ -87,9 +94,10 @@ def merge(documents: Sequence[tuple[str, dict[str, Any]]]) -> dict[str, Any]:
         "settings": {"agents": list(owner), "learned": learned, "tuned": tuned, "scenarios": protocol["scenarios"],
                      "seeds": protocol["seeds"], "command": "wmr compare " + " ".join(path for path, _ in documents)},  # fmt: skip
         "episodes": rows,
-        "ranking": rank(rows, protocol["intervals"]["confidence"]),
+        "ranking": ranking,
         "per_seed": rank_per_seed(rows, learned, protocol["intervals"]["confidence"]),
         "statistics": {condition: across_runs(rows, condition, learned) for condition in random_conditions},
+        "front": first.get("front"),
     }
 
 
