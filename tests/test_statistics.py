@@ -88,18 +88,21 @@ def test_rank_per_seed_summarises_each_training_seed_apart():
     assert per_seed[1]["iae_mean"] == pytest.approx(21.3 / 4)
 
 
-def test_the_reader_upgrades_schemas_1_and_2_and_refuses_an_unknown_schema(tmp_path):
+def test_the_reader_upgrades_schemas_1_to_3_and_refuses_an_unknown_schema(tmp_path):
     old = {"schema": 1, "settings": {"agents": ["fsmc"]}, "episodes": [{"agent": "fsmc", "condition": "paper", "seed": None, "iae": 0.4}],
            "ranking": {}}  # fmt: skip
     (tmp_path / "old.json").write_text(json.dumps(old))
     upgraded = read_results(tmp_path / "old.json")
-    assert upgraded["schema"] == 3 and upgraded["upgraded_from_schema"] == 1 and upgraded["protocol"] is None
+    assert upgraded["schema"] == 4 and upgraded["upgraded_from_schema"] == 1 and upgraded["protocol"] is None and upgraded["front"] is None
     assert upgraded["episodes"][0]["training_seed"] is None and upgraded["statistics"] is None and "schema 1" in upgraded["statistics_note"]
     (tmp_path / "two.json").write_text(json.dumps({**old, "schema": 2, "per_seed": {}}))
     two = read_results(tmp_path / "two.json")
-    assert two["schema"] == 3 and two["upgraded_from_schema"] == 2 and two["protocol"] is None and two["settings"]["user_agents"] == {}
-    (tmp_path / "new.json").write_text(json.dumps({**old, "schema": 4}))
-    with pytest.raises(ValueError, match="schema 4 is not one this code reads"):
+    assert two["schema"] == 4 and two["upgraded_from_schema"] == 2 and two["protocol"] is None and two["settings"]["user_agents"] == {}
+    (tmp_path / "three.json").write_text(json.dumps({**old, "schema": 3, "per_seed": {}, "protocol": {"seeds": [1]}}))
+    three = read_results(tmp_path / "three.json")
+    assert three["schema"] == 4 and three["upgraded_from_schema"] == 3 and three["protocol"] == {"seeds": [1]} and three["front"] is None
+    (tmp_path / "new.json").write_text(json.dumps({**old, "schema": 5}))
+    with pytest.raises(ValueError, match="schema 5 is not one this code reads"):
         read_results(tmp_path / "new.json")
     (tmp_path / "other.json").write_text("[1, 2]")
     with pytest.raises(ValueError, match="no 'schema' field"):

@@ -1,6 +1,6 @@
 """The protocol of a result set: everything two ``results.json`` files must share for their agents to be ranked together.
 
-A results.json (schema 3) carries it as its ``protocol`` block:
+A results.json (schema 3 and later) carries it as its ``protocol`` block:
 
 ==================== ==========================================================================================
 field                what
