@@ -29,6 +29,7 @@ from wmr_train.action_map import (
 from wmr_train.agent import LearnedAgent
 from wmr_train.card import ModelFileError
 from wmr_train.cli import main
+from wmr_train.model_store import CARD_DIGEST, digest_line
 
 FAST = ["--n-envs", "4", "--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar"]
 
@@ -160,6 +161,7 @@ def test_a_card_with_another_base_bound_or_mode_is_refused(tmp_path: Path) -> No
     card = json.loads((model / "card.json").read_text())
     card["action_map"]["bound"] = [0.5, 2.0]  # a bound the policy was not trained with
     (model / "card.json").write_text(json.dumps(card))
+    (model / CARD_DIGEST).write_text(digest_line(model / "card.json"))  # sealed again: the fingerprint, not the digest, refuses it
     with pytest.raises(ModelFileError, match="fingerprint"):
         LearnedAgent(model)
     # resuming into an env with another base is refused
