@@ -25,6 +25,7 @@ import torch as th
 from stable_baselines3 import PPO
 
 from wmr_gym.validation import check_number
+from wmr_train.caps import added_to_each_update
 
 
 class BCPPO(PPO):
@@ -62,21 +63,15 @@ class BCPPO(PPO):
         observations = th.as_tensor(buffer.observations.reshape(-1, buffer.observations.shape[-1]), device=self.device)
         with th.no_grad():
             anchored = mean_action(self.anchor, observations)
-        optimizer = self.policy.optimizer
-        plain_zero_grad = optimizer.zero_grad
         recorded: list[float] = []
 
-        def zero_grad_then_anchor(*args: Any, **kwargs: Any) -> None:
-            plain_zero_grad(*args, **kwargs)
+        def anchor_gradient() -> None:
             rows = th.randint(len(observations), (min(self.batch_size, len(observations)),), device=self.device)
             loss = th.sum((mean_action(self.policy, observations[rows]) - anchored[rows]) ** 2, dim=-1).mean()
             (coefficient * loss).backward()
             recorded.append(loss.item())
 
-        optimizer.zero_grad = zero_grad_then_anchor
-        try:
+        with added_to_each_update(self.policy.optimizer, anchor_gradient):
             super().train()
-        finally:
-            del optimizer.zero_grad  # back to the class's method
         if recorded:
             self.logger.record("train/bc_loss", float(np.mean(recorded)))

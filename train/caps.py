@@ -22,7 +22,8 @@ caps-ppo``): ``caps_temporal`` (lambda_T), ``caps_spatial`` (lambda_S), ``caps_s
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import contextlib
+from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
@@ -30,6 +31,23 @@ import torch as th
 from stable_baselines3 import PPO
 
 from wmr_gym.validation import check_number
+
+
+@contextlib.contextmanager
+def added_to_each_update(optimizer: th.optim.Optimizer, add_gradient: Callable[[], None]) -> Iterator[None]:
+    """While the block runs (PPO's ``train``), every ``optimizer.zero_grad()`` is followed by ``add_gradient()``,
+    which backpropagates an extra loss term: its gradient joins PPO's loss in the minibatch's step."""
+    plain_zero_grad = optimizer.zero_grad
+
+    def zero_grad_then_add(*args: Any, **kwargs: Any) -> None:
+        plain_zero_grad(*args, **kwargs)
+        add_gradient()
+
+    optimizer.zero_grad = zero_grad_then_add
+    try:
+        yield
+    finally:
+        del optimizer.zero_grad  # back to the class's method
 
 
 def caps_terms(mean_action: Callable[[th.Tensor], th.Tensor], observation: th.Tensor, next_observation: th.Tensor,
@@ -67,12 +85,9 @@ class CAPSPPO(PPO):
         if self.caps_temporal == 0.0 and self.caps_spatial == 0.0:
             return super().train()
         current, following = self._consecutive_pairs()  # before PPO's train() flattens the buffer
-        optimizer = self.policy.optimizer
-        plain_zero_grad = optimizer.zero_grad
         recorded: list[tuple[float, float]] = []
 
-        def zero_grad_then_caps(*args: Any, **kwargs: Any) -> None:
-            plain_zero_grad(*args, **kwargs)
+        def caps_gradient() -> None:
             rows = th.randint(len(current), (min(self.batch_size, len(current)),), device=self.device)
             observation = current[rows]
             perturbed = observation + self.caps_sigma * th.randn_like(observation)
@@ -80,11 +95,8 @@ class CAPSPPO(PPO):
             (self.caps_temporal * temporal + self.caps_spatial * spatial).backward()
             recorded.append((temporal.item(), spatial.item()))
 
-        optimizer.zero_grad = zero_grad_then_caps
-        try:
+        with added_to_each_update(self.policy.optimizer, caps_gradient):
             super().train()
-        finally:
-            del optimizer.zero_grad  # back to the class's method
         if recorded:
             temporal, spatial = np.mean(recorded, axis=0)
             self.logger.record("train/caps_temporal", float(temporal))
