@@ -178,26 +178,12 @@ def train(args: argparse.Namespace, command: str) -> Path:
     if total_steps <= start_steps:
         raise ValueError(f"--total-steps {total_steps} must exceed the resumed model's {start_steps} steps")
 
-    commit = git_commit(Path(__file__).parent) or "unknown"  # the code that trains, not what is committed meanwhile
     card = {
-        "card_version": CARD_VERSION,
-        "command": command,
-        "seed": args.seed,
-        "n_envs": n_envs,
+        **training_card(command, args.seed, n_envs, params, args.conf_file, action_map),
         "vec_env": args.vec_env,
         "training_seeds": f"{TRAINING_SEEDS + args.seed} + robot index",
         "evaluation_seeds": f"{EVALUATION_SEEDS + args.seed} + robot index",
-        "env_id": wmr_gym.ENV_ID,
-        "env_kwargs": params.env_kwargs,
-        "fingerprint": fingerprint(params.env_kwargs, action_map),
-        "observation_layout": layout(),
-        "action_map": action_map,
-        "hyperparameters": params.raw,
-        "conf_file": str(args.conf_file),
         **({"init_from": started_from} if started_from else {}),
-        "libraries": library_versions(),
-        "git_commit": commit,
-        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
     segments = completed_segments(previous.get("segments", []), start_steps)
     card["segments"] = [*segments, {"command": command, "from_step": start_steps, "to_step": None, "wall_time_s": None}]  # in progress
@@ -243,6 +229,28 @@ def completed_segments(segments: list[dict[str, Any]], resumed_at: int) -> list[
     if segments and segments[-1].get("to_step") is None:
         return [*segments[:-1], {**segments[-1], "to_step": int(resumed_at), "interrupted": True}]
     return list(segments)
+
+
+def training_card(command: str, seed: int, n_envs: int, params: hyperparams.Hyperparameters, conf_file: Path,
+                  action_map: dict[str, Any]) -> dict[str, Any]:  # fmt: skip
+    """The card fields of every model a training command writes: its command and seed, the env it learned on (kwargs,
+    fingerprint, observation layout, action map), its hyperparameters, and the code and libraries that trained it."""
+    return {
+        "card_version": CARD_VERSION,
+        "command": command,
+        "seed": seed,
+        "n_envs": n_envs,
+        "env_id": wmr_gym.ENV_ID,
+        "env_kwargs": params.env_kwargs,
+        "fingerprint": fingerprint(params.env_kwargs, action_map),
+        "observation_layout": layout(),
+        "action_map": action_map,
+        "hyperparameters": params.raw,
+        "conf_file": str(conf_file),
+        "libraries": library_versions(),
+        "git_commit": git_commit(Path(__file__).parent) or "unknown",  # the code that trains, not what is committed meanwhile
+        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }
 
 
 def make_env(kind: str, n_envs: int, seed: int, params: hyperparams.Hyperparameters) -> VecEnv:

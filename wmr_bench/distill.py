@@ -20,7 +20,6 @@ import argparse
 import shlex
 import shutil
 import sys
-import time
 from pathlib import Path
 
 DEFAULT_CONF = Path(__file__).resolve().parent.parent / "train" / "distill.yml"
@@ -93,15 +92,12 @@ def distil(args: argparse.Namespace, command: str) -> Path:
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
-    import wmr_gym
     from wmr_baselines import make_agent
-    from wmr_gym.provenance import git_commit
     from wmr_gym.scenarios import WMRConfig
     from wmr_train import hyperparams
     from wmr_train.action_map import action_map_of
     from wmr_train.bc_ppo import BCPPO
-    from wmr_train.card import CARD_VERSION, fingerprint, layout, library_versions
-    from wmr_train.cli import _action_scale, make_env
+    from wmr_train.cli import _action_scale, make_env, training_card
     from wmr_train.distill import DistillSettings, distill
     from wmr_train.model_store import read_model, save_model
 
@@ -134,21 +130,8 @@ def distil(args: argparse.Namespace, command: str) -> Path:
     model = BCPPO(env=VecNormalize(env, **params.normalize_kwargs), seed=args.seed, device="cpu", **params.ppo_kwargs)
     record = distill(model, expert, scale, settings, progress=lambda line: print(line, flush=True))
     card = {
-        "card_version": CARD_VERSION,
-        "command": command,
-        "seed": args.seed,
-        "n_envs": settings.n_envs,
-        "env_id": wmr_gym.ENV_ID,
-        "env_kwargs": params.env_kwargs,
-        "fingerprint": fingerprint(params.env_kwargs, action_map),
-        "observation_layout": layout(),
-        "action_map": action_map,
-        "hyperparameters": params.raw,
-        "conf_file": str(args.conf_file),
+        **training_card(command, args.seed, settings.n_envs, params, args.conf_file, action_map),
         "distillation": {"expert": args.expert, "expert_agent": repr(expert), **record},
-        "libraries": library_versions(),
-        "git_commit": git_commit(Path(__file__).parent) or "unknown",
-        "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "wall_time_s": record["wall_time_s"],
     }
     save_model(model, target, card)
