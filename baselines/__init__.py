@@ -106,7 +106,7 @@ OPT_IN = ("mpc", "mpc-oracle")
 """Agents a run without ``--agents`` leaves out (an optimization per robot and period is slow)."""
 CLASSICAL = tuple(name for name in AGENTS if name not in LEARNED and name not in PRIVILEGED)
 """The control laws: every one has gains that ``wmr tune`` can search."""
-SETTINGS = ("dt", "v_min", "intervals", "max_iterations")
+SETTINGS = ("dt", "v_min", "intervals", "max_iterations", "compiled")
 """Keyword arguments of the classical agents that are settings of the loop, not gains."""
 
 

@@ -36,10 +36,13 @@ averaged over each interval and the true reference at the nodes, by
 :meth:`wmr_gym.vector_env.WMRSlipVectorEnv.privileged_preview`. It is privileged: a bound, never an
 agent to rank first.
 
-Solver: IPOPT through CasADi (``nlpsol``, exact Hessian of the SX expressions, MUMPS), each robot its own
-problem, warm-started from the previous solve's iterate shifted by one period (an episode's first solve, from
-the held last command, may take 5 x ``max_iterations``). A solve that fails, hits ``max_iterations`` or returns a
-non-finite plan is replaced by the shifted previous plan (never a NaN), and counted:
+Solver: IPOPT through CasADi (``nlpsol``, exact Hessian, MUMPS), each robot its own problem; the problem's
+functions and derivatives are generated as C by CasADi and compiled once per process and interval count
+(:func:`compiled_problem`; lambda, the horizon, the terminal weight and the smoothing are parameters, so one
+library serves a whole ``wmr front`` sweep), warm-started from the previous solve's iterate shifted by one
+period (an episode's first solve, from the held last command, may take 5 x ``max_iterations``). A solve that
+fails, hits ``max_iterations`` or returns a non-finite plan is replaced by the shifted previous plan (never a
+NaN), and counted:
 :attr:`MPC.last_fallbacks` and :attr:`MPC.last_solve_times` describe the last ``predict`` call per robot,
 which ``wmr bench`` turns into each episode's fallback count and solve times.
 
@@ -50,6 +53,7 @@ from __future__ import annotations
 
 import time
 from functools import lru_cache
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -63,35 +67,39 @@ from wmr_gym.validation import check_integer
 RK4_STEPS = 2
 """Runge-Kutta steps of eq. 23 per interval (an interval turns the heading by omega h, at most 1.5 rad
 at 40 rad/s and h = 37.5 ms, 0.5 rad at the default h = 12.5 ms; typical turns are a tenth of that)."""
-PARAMETERS = 7
-"""Scalar parameters of a problem before its per-interval ones: x_0, y_0, theta_0, v_0, omega_s, k_t, k_s."""
+SCALARS = ("x_0", "y_0", "theta_0", "v_0", "omega_s", "k_t", "k_s", "lam", "horizon", "terminal_weight", "smoothing")
+"""A problem's scalar parameters, before the wind of each interval and the reference at each node: the state
+and disturbance now, then the cost's settings (parameters, so one compiled solver serves every lambda, horizon,
+terminal weight and smoothing of an interval count)."""
+PARAMETERS = len(SCALARS)
 COLD_START_ITERATIONS = 5
 """An episode's first solve may take this many times ``max_iterations``: it starts from the held last command, not a plan."""
 GEOMETRY = RobotGeometry()
 """The model's r, b and wheel limit: the env's defaults (the stressor ``model_mismatch`` makes the truth differ)."""
+COMPILER_FLAGS = ("-O1",)
+"""gcc's flags for the generated C of a problem (1.8 MB at 12 intervals, mostly the exact Hessian): -O1 compiles it
+in about 8 s here and solves as fast as -O2, which takes 22 s."""
 
 
-def smoothed_abs(e: Any, smoothing: float) -> Any:
+def smoothed_abs(e: Any, smoothing: Any) -> Any:
     """sqrt(e^2 + s^2) - s: |e| within s, smooth at 0."""
     import casadi
 
     return casadi.sqrt(e * e + smoothing * smoothing) - smoothing
 
 
-@lru_cache(maxsize=16)
-def build_solver(intervals: int, horizon: float, lam: float, terminal_weight: float, smoothing: float, max_iterations: int) -> Any:
-    """The CasADi solver of one robot's problem (module docstring) and its constant bounds.
-
-    Parameters p: x_0, y_0, theta_0 (pose relative to the reference now), v_0, omega_s, k_t, k_s, then the
-    wind (p_x, p_y) of each interval and the reference (x_r, y_r) at each node 1..N, relative to now.
-    Returns (solver, lbg, ubg): the wheel-speed bounds of the constraints g [rad/s]."""
+def problem(intervals: int) -> dict[str, Any]:
+    """One robot's problem (module docstring) as CasADi SX: decision variables x (2N), parameters p
+    (:data:`SCALARS`, then the wind (p_x, p_y) of each interval and the reference (x_r, y_r) at each node 1..N,
+    relative to now), objective f and the wheel speeds g [rad/s]."""
     import casadi
 
-    n, h = intervals, horizon / intervals
+    n = intervals
     z = casadi.SX.sym("z", 2 * n)
     p = casadi.SX.sym("p", PARAMETERS + 4 * n)
     speeds, turns = z[:n], z[n:]
-    x, y, theta, v0, omega_s, k_t, k_s = (p[i] for i in range(PARAMETERS))
+    x, y, theta, v0, omega_s, k_t, k_s, lam, horizon, terminal_weight, smoothing = (p[i] for i in range(PARAMETERS))
+    h = horizon / n
     wind = casadi.reshape(p[PARAMETERS : PARAMETERS + 2 * n], 2, n)
     ref = casadi.reshape(p[PARAMETERS + 2 * n :], 2, n)
     slip = Disturbance(k_t, k_s, omega_s, None, None, None, None)
@@ -117,19 +125,54 @@ def build_solver(intervals: int, horizon: float, lam: float, terminal_weight: fl
         x, y, theta = state[0], state[1], state[2]
         weight = terminal_weight if i == n - 1 else 1.0
         tracking += weight * h * (smoothed_abs(x - ref[0, i], smoothing) + smoothed_abs(y - ref[1, i], smoothing))
-        effort += h * (rate * rate + omega * omega)
+        effort += h * (rate * rate + omega * omega)  # eq. 42's P integrand, u = (v', omega)
         for v in (v_start, v_end):  # eq. 2-3: both wheels, at both ends of the interval
             wheels += [(v + GEOMETRY.b * omega) / GEOMETRY.r, (v - GEOMETRY.b * omega) / GEOMETRY.r]
         v_start = v_end
     scale = 1.0 / (horizon * smoothing)  # the objective near 1 for errors near the smoothing: solver tolerances in scale
-    problem = {"x": z, "p": p, "f": scale * (tracking + lam * effort), "g": casadi.vertcat(*wheels)}
+    return {"x": z, "p": p, "f": scale * (tracking + lam * effort), "g": casadi.vertcat(*wheels)}
+
+
+@lru_cache(maxsize=4)
+def compiled_problem(intervals: int) -> str | None:
+    """The path of a shared library of the problem's functions and their derivatives (CasADi's C code generation,
+    compiled by gcc with :data:`COMPILER_FLAGS`) in a temporary folder of this process, removed at its exit; None
+    when no C compiler works here (the problem is then evaluated by CasADi's SX virtual machine, about 2 x slower)."""
+    import atexit
+    import shutil
+    import subprocess
+    import tempfile
+
+    import casadi
+
+    folder = tempfile.mkdtemp(prefix="wmr_mpc_")
+    atexit.register(shutil.rmtree, folder, True)
+    source, library = Path(folder) / "mpc_nlp.c", Path(folder) / "mpc_nlp.so"
+    reference = casadi.nlpsol("mpc", "ipopt", problem(intervals), {"print_time": False})
+    generated = reference.generate_dependencies("mpc_nlp.c", {"with_header": False})
+    shutil.move(generated, source)
+    compiler = shutil.which("gcc") or shutil.which("cc")
+    if compiler is None:
+        return None
+    built = subprocess.run([compiler, "-shared", "-fPIC", *COMPILER_FLAGS, str(source), "-o", str(library)], capture_output=True, text=True)
+    return str(library) if built.returncode == 0 else None
+
+
+@lru_cache(maxsize=16)
+def build_solver(intervals: int, max_iterations: int, compiled: bool = True) -> tuple[Any, np.ndarray, np.ndarray]:
+    """IPOPT on one robot's problem (:func:`problem`) and its constant constraint bounds.
+
+    ``compiled``: from the compiled functions of :func:`compiled_problem` where a C compiler works, else (and when
+    False) from the SX expressions. Returns (solver, lbg, ubg): the wheel-speed bounds of g [rad/s]."""
+    import casadi
+
     options = {"print_time": False, "error_on_fail": False,
                "ipopt": {"print_level": 0, "sb": "yes", "max_iter": max_iterations, "tol": 1e-4, "acceptable_tol": 1e-2,
-                         "acceptable_iter": 2,
-                         "warm_start_init_point": "yes", "mu_init": 1e-3, "linear_solver": "mumps"}}
-    solver = casadi.nlpsol("mpc", "ipopt", problem, options)
+                         "acceptable_iter": 2, "warm_start_init_point": "yes", "mu_init": 1e-3, "linear_solver": "mumps"}}
+    library = compiled_problem(intervals) if compiled else None
+    solver = casadi.nlpsol("mpc", "ipopt", library if library is not None else problem(intervals), options)
     limit = GEOMETRY.wheel_speed_limit
-    bounds = np.full(4 * n, limit)
+    bounds = np.full(4 * intervals, limit)
     return solver, -bounds, bounds
 
 
@@ -138,15 +181,16 @@ class MPC(Agent):
 
     lam [-]: weight of the effort integrand v'^2 + omega^2 against the smoothed |e_x| + |e_y| [m];
     horizon [s]; terminal_weight [-]: weight of the last node's error; smoothing [m]: the |e| smoothing s;
-    intervals: N, the horizon's intervals; max_iterations: SQP iterations per solve (reaching it is a
-    fallback). dt [s]: the control period.
+    intervals: N, the horizon's intervals; max_iterations: IPOPT iterations per solve (reaching it is a
+    fallback); compiled: solve with the problem compiled to C (:func:`compiled_problem`; the same
+    solution, about 2 x faster). dt [s]: the control period.
     """
 
     name = "mpc"
     privileged = False
 
     def __init__(self, lam: float = 3e-6, horizon: float = 0.15, terminal_weight: float = 1.0, smoothing: float = 1e-2,
-                 intervals: int = 12, max_iterations: int = 20, dt: float = 0.01) -> None:  # fmt: skip
+                 intervals: int = 12, max_iterations: int = 20, compiled: bool = True, dt: float = 0.01) -> None:  # fmt: skip
         super().__init__(dt)
         self.lam = check_gain("lam", lam, positive=False)
         self.horizon = check_gain("horizon", horizon)
@@ -154,6 +198,9 @@ class MPC(Agent):
         self.smoothing = check_gain("smoothing", smoothing)
         self.intervals = check_integer("intervals", intervals, 1, 200)
         self.max_iterations = check_integer("max_iterations", max_iterations, 1, 1000)
+        if not isinstance(compiled, bool):
+            raise ValueError(f"compiled must be True or False, got {compiled!r}")
+        self.compiled = compiled
         if self.horizon / self.intervals < self.dt:
             raise ValueError(f"horizon {self.horizon} s in {self.intervals} intervals is shorter than one control period {self.dt} s "
                              "per interval; use fewer intervals or a longer horizon")  # fmt: skip
@@ -168,6 +215,11 @@ class MPC(Agent):
         return self.horizon / self.intervals
 
     @property
+    def cost_settings(self) -> tuple[float, float, float, float]:
+        """lam, horizon, terminal_weight, smoothing: the last of :data:`SCALARS`, the same for every robot."""
+        return self.lam, self.horizon, self.terminal_weight, self.smoothing
+
+    @property
     def preview_times(self) -> np.ndarray:
         """(N + 1,) the nodes' times from now [s]: what :meth:`MPCOracle.predict` needs previewed."""
         return self.interval * np.arange(self.intervals + 1)
@@ -176,7 +228,7 @@ class MPC(Agent):
         """The solver and its bounds; ``cold``: for an episode's first solve, which has no plan to start from and may
         take :data:`COLD_START_ITERATIONS` times ``max_iterations``."""
         iterations = self.max_iterations * (COLD_START_ITERATIONS if cold else 1)
-        return build_solver(self.intervals, self.horizon, self.lam, self.terminal_weight, self.smoothing, iterations)
+        return build_solver(self.intervals, iterations, self.compiled)
 
     def act(self, obs: np.ndarray, state: np.ndarray | None, preview: dict[str, np.ndarray] | None = None):
         n, count = obs.shape[0], self.intervals
@@ -237,7 +289,8 @@ class MPC(Agent):
         reference = extrapolated_reference(obs, self.preview_times[1:])
         k_t = k_s = np.zeros(n)
         return np.concatenate((obs[:, [Obs.ERROR_X, Obs.ERROR_Y]], np.arctan2(sin_th, cos_th)[:, None], v0[:, None], omega_s[:, None],
-                               k_t[:, None], k_s[:, None], wind.reshape(n, -1), reference.reshape(n, -1)), axis=1)  # fmt: skip
+                               k_t[:, None], k_s[:, None], np.repeat([self.cost_settings], n, 0), wind.reshape(n, -1),
+                               reference.reshape(n, -1)), axis=1)  # fmt: skip
 
 
 def extrapolated_reference(obs: np.ndarray, times: np.ndarray, substeps: int = 8) -> np.ndarray:
@@ -291,9 +344,8 @@ class MPCOracle(MPC):
         n = obs.shape[0]
         parameters = super().problem_parameters(obs, state, None)
         count = self.intervals
-        parameters[:, 4] = preview["omega_s"]
-        parameters[:, 5] = preview["k_t"]
-        parameters[:, 6] = preview["k_s"]
+        for name in ("omega_s", "k_t", "k_s"):
+            parameters[:, SCALARS.index(name)] = preview[name]
         parameters[:, PARAMETERS : PARAMETERS + 2 * count] = preview["wind"].reshape(n, -1)
         parameters[:, PARAMETERS + 2 * count :] = preview["reference"].reshape(n, -1)
         return parameters

@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 
 from wmr_bench.cli import main
-from wmr_bench.front import FORMAT, SHIPPED, read_front
+from wmr_bench.engine import SerialEngine
+from wmr_bench.front import FORMAT, SHIPPED, measure, read_front, seed_groups
 
 
 def test_a_tiny_front_is_written_as_data_with_intervals_and_read_back(tmp_path):
@@ -32,3 +33,20 @@ def test_the_shipped_front_holds_both_fronts_at_eight_lambdas_or_more():
     document = read_front(SHIPPED)
     assert document is not None and set(document["fronts"]) == {"realistic", "oracle"} and len(document["lambdas"]) >= 8
     assert document["privileged"] == {"realistic": False, "oracle": True}
+
+
+class TwoSlotEngine(SerialEngine):
+    """This process, describing itself as two workers: the seeds are split as a two-CPU pool would split them."""
+
+    def describe(self):
+        return {"engine": "test", "cpus": 2}
+
+
+def test_seeds_split_over_workers_give_the_figures_of_one_run():
+    assert seed_groups(list(range(10)), 2) == [[0, 1, 2], [3, 4, 5], [6, 7, 8], [9]]
+    assert seed_groups([5], 8) == [[5]] and seed_groups(list(range(4)), 1) == [[0, 1, 2, 3]]
+    together = measure(["oracle"], [1e-5], [100000, 100001, 100002])
+    split = measure(["oracle"], [1e-5], [100000, 100001, 100002], engine=TwoSlotEngine())
+    timing = ("solve_time_median_us", "solve_time_p99_us", "compute")
+    strip = lambda entry: {k: v for k, v in entry.items() if not k.startswith(timing)}  # noqa: E731
+    assert [strip(e) for e in split["oracle"]] == [strip(e) for e in together["oracle"]]

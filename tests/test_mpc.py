@@ -47,6 +47,16 @@ def test_commands_are_finite_and_inside_the_wheel_limits_through_v_zero_and_from
         assert np.abs(left).max() <= GEOMETRY.wheel_speed_limit * (1 + 1e-6)
 
 
+def test_the_compiled_problem_solves_as_casadis_own_evaluation_of_it():
+    """The C that CasADi generates and gcc compiles (the default) against CasADi's SX virtual machine on the same
+    problem: the same commands over 150 periods of 2 disturbed robots (IPOPT's path differs by round-off only)."""
+    compiled, _ = run(MPC(), 2, 1000, 150)
+    interpreted, _ = run(MPC(compiled=False), 2, 1000, 150)
+    np.testing.assert_allclose(compiled, interpreted, rtol=0, atol=1e-6)
+    with pytest.raises(ValueError, match="compiled"):
+        MPC(compiled=1)
+
+
 def test_a_larger_effort_weight_gives_less_effort_and_more_error_on_the_same_episodes():
     figures = [rollout(MPC(lam=lam), num_envs=2, seed=100000, max_episode_steps=200) for lam in (1e-7, 1e-5, 1e-3)]
     iae, p_avg = [run.iae().mean() for run in figures], [run.p_avg().mean() for run in figures]

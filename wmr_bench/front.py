@@ -21,7 +21,8 @@ from typing import Any
 
 from wmr_bench.bench import DEFAULT_SEED
 from wmr_bench.choices import UsageError
-from wmr_bench.cli import Parser, lambdas
+from wmr_bench.cli import Parser, add_engine_arguments, lambdas
+from wmr_bench.engine import make_engine
 from wmr_bench.episodes import Condition, run_condition
 from wmr_bench.ranking import episode_row, summarise
 from wmr_gym import provenance
@@ -42,15 +43,26 @@ def parser() -> Parser:
     p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="their first seed (default: %(default)s, the benchmark's held-out ones)")
     p.add_argument("--fronts", default=",".join(FRONTS), help="which fronts (default: %(default)s)")
     p.add_argument("--out", type=Path, default=SHIPPED, help="the JSON to write (default: the shipped %(default)s)")
+    add_engine_arguments(p)
     return p
 
 
-def measure(names: Sequence[str], lams: Sequence[float], seeds: Sequence[int], gains: dict[str, Any] | None = None) -> dict[str, list]:
-    """front name -> one entry per lambda (mean and CI of every metric, ``lam``, solver figures) on ``seeds``."""
+def measure(names: Sequence[str], lams: Sequence[float], seeds: Sequence[int], gains: dict[str, Any] | None = None,
+            engine: Any = None) -> dict[str, list]:  # fmt: skip
+    """front name -> one entry per lambda (mean and CI of every metric, ``lam``, solver figures) on ``seeds``.
+
+    ``engine`` (:mod:`wmr_bench.engine`; None: this process) runs the seeds in :func:`seed_groups`, each group all
+    the agents in one vector env; an episode depends on its seed alone, so the split changes no figure."""
     from wmr_baselines import make_agent
 
     agents = {f"{FRONTS[name]}@lam={lam:g}": make_agent(FRONTS[name], lam=lam, **(gains or {})) for name in names for lam in lams}
-    rows = [episode_row(e) for e in run_condition(agents, Condition("random"), list(seeds), keep_series=0)]
+    groups = seed_groups(list(seeds), 1 if engine is None else engine.describe()["cpus"])
+    if engine is None:
+        ran = [run_condition(agents, Condition("random"), group, keep_series=0) for group in groups]
+    else:
+        ran = [future.result() for future in [engine.submit(run_condition, agents, Condition("random"), group, keep_series=0)
+                                              for group in groups]]  # fmt: skip
+    rows = [episode_row(e) for episodes in ran for e in episodes]
     fronts: dict[str, list] = {}
     for name in names:
         fronts[name] = []
@@ -59,6 +71,14 @@ def measure(names: Sequence[str], lams: Sequence[float], seeds: Sequence[int], g
             entry = summarise([row for row in rows if row["agent"] == label])
             fronts[name].append({"lam": lam, **entry})
     return fronts
+
+
+def seed_groups(seeds: list[int], workers: int) -> list[list[int]]:
+    """``seeds`` in consecutive groups, two per worker (so a slow group leaves no worker idle for long), at most one
+    group per seed."""
+    count = max(1, min(len(seeds), 2 * workers if workers > 1 else 1))
+    size = -(-len(seeds) // count)
+    return [seeds[first : first + size] for first in range(0, len(seeds), size)]
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -78,11 +98,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     seeds = list(range(args.seed, args.seed + args.episodes))
     started = time.perf_counter()
-    fronts = measure(names, sorted(args.lambdas), seeds)
+    try:
+        engine = make_engine(args.serial, args.ray_address, args.num_cpus, args.ray)
+    except ValueError as error:
+        print(f"wmr front: error: {error}", file=sys.stderr)
+        return 2
+    try:
+        fronts = measure(names, sorted(args.lambdas), seeds, engine=engine)
+    finally:
+        engine.close()
     document = {"format": FORMAT, "version": VERSION, "command": "wmr front " + " ".join(argv), "scenario": "random",
                 "seeds": [seeds[0], seeds[-1]], "episodes": len(seeds), "lambdas": sorted(args.lambdas),
                 "privileged": {name: name == "oracle" for name in names}, "settings": mpc_settings(), "fronts": fronts,
-                "elapsed_s": round(time.perf_counter() - started, 1), "machine": provenance.machine(),
+                "elapsed_s": round(time.perf_counter() - started, 1),
+                "engine": engine.describe(), "machine": provenance.machine(),
                 "versions": provenance.versions(), "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}  # fmt: skip
     write_text(args.out, json.dumps(document, indent=1, allow_nan=False) + "\n")
     for name, entries in fronts.items():
