@@ -107,6 +107,17 @@ def test_acceleration_command_integrates_v_and_is_the_effort_it_commands() -> No
     assert AccelerationMap(4.0, 10.0).describe() == {"kind": "acceleration", "max_acceleration": 4.0, "max_turn_rate": 10.0}
 
 
+def test_the_acceleration_maps_inverse_gives_the_action_of_a_command() -> None:
+    """action_of (the targets of a distillation through this map) inverts command inside the box, clips outside it."""
+    mapping, rng = AccelerationMap(4.0, 10.0), np.random.default_rng(3)
+    observation = rng.normal(size=(64, 16))
+    actions = rng.uniform(-1, 1, size=(64, 2))
+    commands = mapping.command(observation, None, actions).astype(np.float64)
+    np.testing.assert_allclose(mapping.action_of(observation, commands), actions, atol=1e-4)  # float32 commands
+    far = mapping.action_of(observation, commands + [[1.0, 20.0]])  # v' 100 m/s^2 and omega 20 rad/s beyond the box
+    assert (far == 1.0).all()
+
+
 def conf(tmp_path: Path, wrapper: dict, extra: dict | None = None) -> Path:
     document = yaml.safe_load(Path("train/ppo.yml").read_text())
     entry = document[wmr_gym.ENV_ID]

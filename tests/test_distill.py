@@ -17,14 +17,26 @@ from wmr_baselines import make_agent
 from wmr_bench.distill import main as distill_main
 from wmr_gym.observation import Obs
 from wmr_train import hyperparams
+from wmr_train.action_map import action_map_of
 from wmr_train.bc_ppo import BCPPO
 from wmr_train.card import ModelFileError
 from wmr_train.cli import main as train_main
 from wmr_train.cli import make_env
-from wmr_train.distill import DistillSettings, Rollout, action_loss, collect, consecutive_pairs, discounted_returns, distill, mean_action
+from wmr_train.distill import (
+    DistillSettings,
+    Rollout,
+    action_loss,
+    collect,
+    consecutive_pairs,
+    discounted_returns,
+    distill,
+    mean_action,
+    rescale_inverse,
+)
 from wmr_train.model_store import CARD, CARD_DIGEST, digest_line, read_model
 
 CONF = Path(__file__).resolve().parent.parent / "train" / "distill.yml"
+MPC_CONF = CONF.with_name("distill_mpc.yml")
 SCALE = np.array([6.0, 40.0])
 EXPERT = "fbtc-tuned"
 """A stateless, smooth expert: the test's claim is about the student's fit, not the expert's quality."""
@@ -55,7 +67,7 @@ def distilled() -> tuple[BCPPO, dict]:
     th.manual_seed(0)
     model = build(16)
     settings = DistillSettings(seed=0, n_envs=16, bc_steps=300, dagger_rounds=1, dagger_steps=100, epochs=20, value_epochs=2)
-    record = distill(model, make_agent(EXPERT), SCALE, settings)
+    record = distill(model, make_agent(EXPERT), rescale_inverse(SCALE), settings)
     return model, record
 
 
@@ -63,7 +75,7 @@ def test_distilled_policy_reproduces_the_expert_on_held_out_observations(distill
     model, record = distilled
     venv = model.get_vec_normalize_env()
     venv.training = False
-    held_out = collect(venv, make_agent(EXPERT), SCALE, 200, seed=99_000)  # robots no round was seeded with
+    held_out = collect(venv, make_agent(EXPERT), rescale_inverse(SCALE), 200, seed=99_000)  # robots no round was seeded with
     observations = held_out.observations.reshape(-1, 16)
     with th.no_grad():
         student = mean_action(model.policy, th.as_tensor(venv.normalize_obs(observations.astype(np.float64)), dtype=th.float32))
@@ -82,7 +94,7 @@ def test_dagger_relabels_the_states_the_student_visits() -> None:
     model = build(4)
     venv = model.get_vec_normalize_env()
     expert = ConstantExpert()
-    rollout = collect(venv, expert, SCALE, 50, seed=5, actor=lambda obs: np.tile([0.4, 0.0], (len(obs), 1)))
+    rollout = collect(venv, expert, rescale_inverse(SCALE), 50, seed=5, actor=lambda obs: np.tile([0.4, 0.0], (len(obs), 1)))
     assert np.allclose(rollout.targets, [0.3 / 6.0, 0.0])
     assert np.allclose(rollout.observations[1:, :, Obs.APPLIED_SPEED], 2.4, atol=1e-4)
     assert np.array_equal(np.stack(expert.seen).astype(np.float32), rollout.observations)
@@ -176,3 +188,38 @@ def test_wmr_distill_end_to_end_writes_an_agent_that_acts_finite_on_every_scenar
             assert np.isfinite(action).all()
             observation, *_ = env.step(action)
     assert distill_main([*fast, "--expert", "fsmc-tuned", "--total-steps", "0"]) == 2  # another expert into the same run
+
+
+def test_through_the_acceleration_map_the_targets_are_the_v_rate_that_gives_the_experts_command() -> None:
+    """The expert (0.3 m/s whatever it sees) drives robots whose policy commands v' (train/distill_mpc.yml, max 30 m/s^2):
+    each target is clip((0.3 - applied v) / dt / 30, -1, 1), and driven by its targets every robot reaches 0.3 m/s."""
+    params = hyperparams.load(MPC_CONF)
+    venv = VecNormalize(make_env("native", 4, 7, params), **params.normalize_kwargs)
+    mapping = action_map_of(venv)
+    rollout = collect(venv, ConstantExpert(), mapping.action_of, 40, seed=7)
+    applied = rollout.observations[..., Obs.APPLIED_SPEED]
+    np.testing.assert_allclose(rollout.targets[..., 0], np.clip((0.3 - applied) / 0.01 / 30.0, -1, 1), atol=1e-5)
+    np.testing.assert_allclose(rollout.targets[..., 1], 0.0, atol=1e-7)
+    assert np.abs(applied[-1] - 0.3).max() < 1e-5 and np.abs(applied[0] - 0.3).max() > 0.3  # reached from a start far from it
+
+
+def test_wmr_distill_through_the_acceleration_map_targets_the_experts_v_rate(tmp_path: Path) -> None:
+    """train/distill_mpc.yml (the MPC's recipe: the policy commands v', eq. 12), here with a fast expert and its gains."""
+    out = tmp_path / "run"
+    argv = ["--expert", "fbtc", "--expert-gains", '{"m_x": 2.0}', "--conf-file", str(MPC_CONF), "--out", str(out),
+            "--n-envs", "4", "--bc-steps", "300", "--dagger-rounds", "1", "--dagger-steps", "50", "--epochs", "2",
+            "--total-steps", "0"]  # fmt: skip
+    assert distill_main(argv) == 0
+    stored = read_model(out / "ppo")
+    assert stored.card["action_map"] == {"kind": "acceleration", "max_acceleration": 30.0, "max_turn_rate": 40.0}
+    assert stored.card["distillation"]["expert_gains"] == {"m_x": 2.0}
+    agent = make_agent("ppo", model_path=out / "ppo")
+    env = wmr_gym.WMRSlipEnv(scenario="random")
+    observation, _ = env.reset(seed=99_000)
+    for _ in range(50):
+        action, _ = agent.predict(observation)
+        assert np.isfinite(action).all()
+        observation, *_ = env.step(action)
+    assert distill_main([*argv[:2], "--expert-gains", '{"m_x": 3.0}', *argv[4:]]) == 2  # other gains into the same run
+    assert distill_main(["--expert", "stsmc", "--expert-gains", '{"no_such_gain": 1}', "--out", str(tmp_path / "x"),
+                         "--total-steps", "0"]) == 2  # fmt: skip

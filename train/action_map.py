@@ -107,6 +107,12 @@ class AccelerationMap:
         v = observation[:, Obs.APPLIED_SPEED] + u[:, 0] * self.dt  # eq. 12, explicit Euler
         return np.stack((v, u[:, 1]), axis=1).astype(np.float32)
 
+    def action_of(self, observation: np.ndarray, command: np.ndarray) -> np.ndarray:
+        """The inverse of :meth:`command`: the action (n, 2) in [-1, 1]^2 whose command is ``command`` (v, omega)
+        (n, 2) from ``observation``, v' = (v - applied v) / dt (eq. 12), clipped where a command is out of reach."""
+        rate = (command[:, 0] - observation[:, Obs.APPLIED_SPEED]) / self.dt
+        return np.clip(np.stack((rate, command[:, 1]), axis=1) / self.scale, -1.0, 1.0)
+
 
 MAPS = {ResidualMap.kind: ResidualMap, AccelerationMap.kind: AccelerationMap}
 

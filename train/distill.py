@@ -4,8 +4,10 @@ The expert is any object with stable-baselines3's ``predict`` on raw WMRSlip-v0 
 returning physical commands (v [m/s], omega [rad/s]) and, if it has one, its state (a classical
 agent of ``wmr_baselines``, a stored learned agent, an MPC): this module never resolves it by name
 (``wmr distill --expert NAME`` does, in ``wmr_bench.distill``). The student acts in the conf file's
-action map, ``scale * clip(a, -1, 1)`` (the YAML's RescaledAction), so the expert's command u is
-mapped to the target ``clip(u / scale, -1, 1)`` (what the env would apply of it).
+action map, and the expert's command u becomes the target through that map's inverse (``ToAction``):
+for the YAML's RescaledAction, ``scale * clip(a, -1, 1)``, the target is ``clip(u / scale, -1, 1)``
+(:func:`rescale_inverse`); for the acceleration map of eq. 12 (the policy commands v'), the v' that
+takes the observed applied speed to the expert's v in one period (``AccelerationMap.action_of``).
 
 The recipe (:func:`distill`), all on the conf file's env (its wrappers and reward options):
 
@@ -108,16 +110,28 @@ class Rollout:
     truncated: np.ndarray
 
 
-def expert_targets(expert: Any, raw: np.ndarray, state: Any, starts: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, Any]:
-    """The expert's commands (n, 2) for raw observations (n, 16), as targets clip(u / scale, -1, 1), and its next state."""
+ToAction = Callable[[np.ndarray, np.ndarray], np.ndarray]
+"""The student's action map inverted: (raw observations (n, 16), the env's commands (v, omega) (n, 2)) -> the
+policy's actions in [-1, 1]^2 that the map turns into those commands (:func:`rescale_inverse`,
+``wmr_train.action_map.AccelerationMap.action_of``)."""
+
+
+def rescale_inverse(scale: np.ndarray) -> ToAction:
+    """The inverse of the RescaledAction map u = scale * clip(a, -1, 1): a = clip(u / scale, -1, 1)."""
+    return lambda raw, command: np.clip(command / scale, -1.0, 1.0)
+
+
+def expert_targets(expert: Any, raw: np.ndarray, state: Any, starts: np.ndarray, to_action: ToAction) -> tuple[np.ndarray, Any]:
+    """The expert's commands (n, 2) for raw observations (n, 16) as targets in the student's map (``to_action``), and
+    its next state."""
     command, state = expert.predict(raw, state=state, episode_start=starts, deterministic=True)
     command = np.asarray(command, dtype=np.float64).reshape(len(raw), 2)
     if not np.isfinite(command).all():
         raise ValueError("the expert returned a non-finite command")
-    return np.clip(command / scale, -1.0, 1.0).astype(np.float32), state
+    return np.asarray(to_action(raw.astype(np.float64), command), dtype=np.float32), state
 
 
-def collect(venv: VecNormalize, expert: Any, scale: np.ndarray, steps: int, seed: int,
+def collect(venv: VecNormalize, expert: Any, to_action: ToAction, steps: int, seed: int,
             actor: Callable[[np.ndarray], np.ndarray] | None = None) -> Rollout:  # fmt: skip
     """Drive ``venv`` (robots reseeded from ``seed``) for ``steps`` steps with ``actor`` (normalized
     observations (n, 16) -> actions (n, 2) in the policy's map), or with the expert's targets when
@@ -131,7 +145,7 @@ def collect(venv: VecNormalize, expert: Any, scale: np.ndarray, steps: int, seed
     data: dict[str, list[np.ndarray]] = {key: [] for key in ("observations", "targets", "rewards", "dones", "truncated")}
     for _ in range(steps):
         raw = venv.get_original_obs()
-        target, state = expert_targets(expert, raw, state, starts, scale)
+        target, state = expert_targets(expert, raw, state, starts, to_action)
         action = target if actor is None else np.asarray(actor(observation), dtype=np.float32)
         observation, _, done, infos = venv.step(action)
         data["observations"].append(np.array(raw, dtype=np.float32))
@@ -226,11 +240,11 @@ def critic_parameters(policy: Any) -> list[th.nn.Parameter]:
     return [*policy.mlp_extractor.value_net.parameters(), *policy.value_net.parameters()]
 
 
-def distill(model: PPO, expert: Any, scale: np.ndarray, settings: DistillSettings,
+def distill(model: PPO, expert: Any, to_action: ToAction, settings: DistillSettings,
             progress: Callable[[str], None] | None = None) -> dict[str, Any]:  # fmt: skip
     """Distil ``expert`` into ``model``'s policy in place (its env: the conf file's, under VecNormalize,
-    whose statistics the rollouts update). Returns the record for the model card: data set size,
-    losses, the expert's and the student's mean return per round, seeds, wall time."""
+    whose statistics the rollouts update; ``to_action``: the inverse of that env's action map). Returns the
+    record for the model card: data set size, losses, the expert's and the student's mean return per round, seeds, wall time."""
     venv = model.get_vec_normalize_env()
     if venv is None:
         raise ValueError("the model must train on a VecNormalize env: its statistics are stored with the distilled policy")
@@ -244,7 +258,7 @@ def distill(model: PPO, expert: Any, scale: np.ndarray, settings: DistillSetting
         with th.no_grad():
             return mean_action(policy, th.as_tensor(observation, dtype=th.float32)).numpy()
 
-    rounds: list[Rollout] = [collect(venv, expert, scale, settings.bc_steps, settings.round_seed(0))]
+    rounds: list[Rollout] = [collect(venv, expert, to_action, settings.bc_steps, settings.round_seed(0))]
     record: dict[str, Any] = {"rounds": []}
 
     weights = th.tensor([settings.speed_weight, 1.0])
@@ -272,7 +286,7 @@ def distill(model: PPO, expert: Any, scale: np.ndarray, settings: DistillSetting
         say(f"distill: round {index} ({entry['driver']}), {sum(r.targets.shape[0] * r.targets.shape[1] for r in rounds)} pairs, "
             f"mean reward per step {entry['mean_reward_per_step']:.4f}, {entry['episode_ends']} episode ends, actor MSE {loss:.2e}")
         if index < settings.dagger_rounds:
-            rounds.append(collect(venv, expert, scale, settings.dagger_steps, settings.round_seed(index + 1), actor=student))
+            rounds.append(collect(venv, expert, to_action, settings.dagger_steps, settings.round_seed(index + 1), actor=student))
 
     venv.training = False
     returns, valid = discounted_returns(rounds[0], model.gamma)

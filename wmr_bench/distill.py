@@ -28,12 +28,14 @@ DISTILLED = "distilled"
 
 def parser() -> argparse.ArgumentParser:
     from wmr_train.distill import DistillSettings
+    from wmr_train.importing import json_object
 
     defaults = DistillSettings()
     p = argparse.ArgumentParser(prog="wmr distill", formatter_class=argparse.ArgumentDefaultsHelpFormatter,
                                 description="Distil an expert agent into a PPO policy (behaviour cloning, DAgger), then "
                                             "fine-tune it with PPO anchored to it (one training seed).")  # fmt: skip
     p.add_argument("--expert", default="bsmc-tuned", help="the expert: any agent name of wmr_baselines.make_agent")
+    p.add_argument("--expert-gains", type=json_object, default={}, help="JSON keyword arguments of the expert (e.g. '{\"lam\": 1e-7}')")
     p.add_argument("--seed", type=int, default=0, help="seed of the distillation robots, torch, and the fine-tuning run")
     p.add_argument("--conf-file", type=Path, default=DEFAULT_CONF, help="rl-zoo3 YAML: env, reward, network, fine-tuning PPO")
     p.add_argument("--out", type=Path, default=Path("runs/distill"), help="run directory")
@@ -95,19 +97,20 @@ def distil(args: argparse.Namespace, command: str) -> Path:
     from wmr_baselines import make_agent
     from wmr_gym.scenarios import WMRConfig
     from wmr_train import hyperparams
-    from wmr_train.action_map import action_map_of
+    from wmr_train.action_map import AccelerationMap, action_map_of
     from wmr_train.bc_ppo import BCPPO
     from wmr_train.cli import _action_scale, make_env, training_card
-    from wmr_train.distill import DistillSettings, distill
+    from wmr_train.distill import DistillSettings, distill, rescale_inverse
     from wmr_train.model_store import read_model, save_model
 
     target = args.out / DISTILLED
     if (target / "card.json").is_file():
         card = read_model(target).card
         made = card.get("distillation", {})
-        if made.get("expert") != args.expert or card.get("seed") != args.seed:
-            raise ValueError(f"{target} holds a distillation of {made.get('expert')!r} with seed {card.get('seed')}, not of "
-                             f"{args.expert!r} with seed {args.seed}; choose another --out")  # fmt: skip
+        if made.get("expert") != args.expert or made.get("expert_gains", {}) != args.expert_gains or card.get("seed") != args.seed:
+            raise ValueError(f"{target} holds a distillation of {made.get('expert')!r} {made.get('expert_gains', {})} with seed "
+                             f"{card.get('seed')}, not of {args.expert!r} {args.expert_gains} with seed {args.seed}; "
+                             "choose another --out")  # fmt: skip
         print(f"wmr distill: keeping {target}")
         return target
     settings = DistillSettings(seed=args.seed, n_envs=args.n_envs, bc_steps=args.bc_steps, dagger_rounds=args.dagger_rounds,
@@ -120,18 +123,24 @@ def distil(args: argparse.Namespace, command: str) -> Path:
         raise ValueError(f"{args.conf_file}: normalize must be set: the distilled policy is stored with its observation statistics")
     torch.set_num_threads(args.threads)
     set_random_seed(args.seed)
-    expert = make_agent(args.expert, dt=WMRConfig.from_kwargs(**params.env_kwargs).dt)
+    try:
+        expert = make_agent(args.expert, dt=WMRConfig.from_kwargs(**params.env_kwargs).dt, **args.expert_gains)
+    except TypeError as error:
+        raise ValueError(f"--expert-gains: {error}") from None
     env = make_env("native", settings.n_envs, settings.round_seed(0), params)
     mapped = action_map_of(env)
-    if mapped is not None:
-        raise ValueError(f"{args.conf_file}: the student must act through a rescale action map, not {mapped.describe()}")
-    scale = _action_scale(env, params)
-    action_map = {"kind": "rescale", "scale": [float(s) for s in scale]}
+    if mapped is None:
+        scale = _action_scale(env, params)
+        action_map, to_action = {"kind": "rescale", "scale": [float(s) for s in scale]}, rescale_inverse(scale)
+    elif isinstance(mapped, AccelerationMap):
+        action_map, to_action = mapped.describe(), mapped.action_of
+    else:
+        raise ValueError(f"{args.conf_file}: the student must act through a rescale or an acceleration action map, not {mapped.describe()}")
     model = BCPPO(env=VecNormalize(env, **params.normalize_kwargs), seed=args.seed, device="cpu", **params.ppo_kwargs)
-    record = distill(model, expert, scale, settings, progress=lambda line: print(line, flush=True))
+    record = distill(model, expert, to_action, settings, progress=lambda line: print(line, flush=True))
     card = {
         **training_card(command, args.seed, settings.n_envs, params, args.conf_file, action_map),
-        "distillation": {"expert": args.expert, "expert_agent": repr(expert), **record},
+        "distillation": {"expert": args.expert, "expert_gains": args.expert_gains, "expert_agent": repr(expert), **record},
         "wall_time_s": record["wall_time_s"],
     }
     save_model(model, target, card)
