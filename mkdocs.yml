@@ -10,6 +10,7 @@ exclude_docs: |
   results/*/report.md
   results/*/paper.md
   results/tables/
+  hooks.py
 
 nav:
   - Home: index.md
@@ -64,6 +65,9 @@ markdown_extensions:
   - pymdownx.snippets:
       check_paths: true
       base_path: ["."]
+
+hooks:
+  - docs/hooks.py
 
 plugins:
   - search

@@ -73,3 +73,14 @@ def test_every_page_is_in_the_site_navigation():
     pages = [p.name for p in (ROOT / "docs").glob("*.md")]
     missing = [name for name in pages if f" {name}" not in nav]
     assert not missing, f"pages missing from mkdocs.yml's nav: {missing}"
+
+
+def test_the_sites_hook_renders_sphinx_roles_as_code():
+    """mkdocstrings shows the docstrings' Sphinx roles literally; docs/hooks.py keeps the code and drops the role."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("docs_hooks", ROOT / "docs" / "hooks.py")
+    hooks = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hooks)
+    html = "see :func:<code>wmr_bench.evaluate</code>, :class:<code>~wmr_gym.observation.Obs</code> and :py:meth:<code>a.b</code>"
+    assert hooks.on_page_content(html) == "see <code>wmr_bench.evaluate</code>, <code>Obs</code> and <code>a.b</code>"
