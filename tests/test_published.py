@@ -86,3 +86,15 @@ def test_the_slice_kept_is_every_agent_s_first_episodes_of_each_scenario():
         assert {(agent, "random", seed) for seed in seeds} <= kept and (agent, "paper", None) in kept
     assert len(kept) == len(document["episodes"]) == len(document["settings"]["agents"]) * (published.SLICE_EPISODES + 2)
     assert all(row["condition"] in document["settings"]["scenarios"] for row in document["episodes"])
+
+
+def test_the_regret_table_names_the_front_points_that_dominate_an_agent():
+    point = lambda lam, iae, p_avg: {"lam": lam, "iae_mean": iae, "p_avg_mean": p_avg}  # noqa: E731
+    front = {"fronts": {"realistic": [point(1e-7, 0.018, 100.0), point(1e-6, 0.020, 70.0), point(1e-5, 0.030, 50.0)]}}
+    entry = lambda agent, iae, p_avg, realistic: {"agent": agent, "n": 1, "iae_mean": iae, "p_avg_mean": p_avg,  # noqa: E731
+                                                  "regret_oracle": None, "regret_realistic": realistic}
+    results = {"ranking": {"random": [entry("a", 0.021, 140.0, 1.17), entry("b", 0.021, 66.0, 1.02), entry("c", 0.5, 10.0, None)]}}
+    rows = {line.split(" | ")[0].strip("| "): line.split(" | ") for line in published.regret_table(results, front).splitlines()[2:]}
+    assert rows["a"][5:] == ["no", "1e-07, 1e-06 |"]  # both points have lower IAE at less effort
+    assert rows["b"][5:] == ["yes", "none |"]  # 1e-6's IAE is lower, but at more effort
+    assert rows["c"][3:6] == ["", "", ""]  # below the front's smallest P_avg: no regret

@@ -12,9 +12,9 @@ stressor sweep, the realistic env, ``wmr paper``), then ``python -m wmr_bench.pu
    include (``--8<-- "docs/results/tables/NAME.md"``).
 
 The tables are a pure function of the committed files (the result sets, the shipped tuned-gains cards of
-``baselines/tuned/`` and ``docs/pareto.json``), so a test can regenerate them and compare, and no benchmark
-number is typed into a page by hand. Machine timings (the ranking's compute time per step) are left out: they
-belong on the performance page with their machine and date.
+``baselines/tuned/``, ``docs/pareto.json`` and the fronts ``wmr_bench/front.json``), so a test can regenerate
+them and compare, and no benchmark number is typed into a page by hand. Machine timings (the ranking's compute
+time per step) are left out: they belong on the performance page with their machine and date.
 """
 
 from __future__ import annotations
@@ -52,6 +52,8 @@ FIGURES = {
 }  # fmt: skip
 """The figures published beside each set's result file (each with its PDF)."""
 PARETO = ROOT / "docs" / "pareto.json"
+FRONT = ROOT / "wmr_bench" / "front.json"
+"""The shipped fronts (``wmr front``), which the benchmark's regret columns read."""
 TUNED = ROOT / "baselines" / "tuned"
 MACHINE_COLUMNS = ("µs/step",)
 """Ranking columns that are machine timings, left out of the published tables."""
@@ -169,6 +171,41 @@ def pareto_table(document: dict[str, Any]) -> str:
     return report.markdown_table(header, rows)
 
 
+def front_table(document: dict[str, Any]) -> str:
+    """``wmr front``'s points: per lambda, each front's IAE and P_avg with their intervals, fallbacks and divergences."""
+    names = list(document["fronts"])
+    header = ["lambda"]
+    for name in names:
+        label = f"{name} (privileged)" if document["privileged"][name] else name
+        header += [f"{label} IAE [m s]", f"{name} P_avg", f"{name} fallbacks"]
+    rows = []
+    for index, lam in enumerate(document["lambdas"]):
+        row = [f"{lam:g}"]
+        for name in names:
+            entry = document["fronts"][name][index]
+            row += [report.with_interval(entry, "iae"), report.with_interval(entry, "p_avg"),
+                    f"{entry['fallbacks']} ({report.diverged(entry)} div.)"]  # fmt: skip
+        rows.append(row)
+    return report.markdown_table(header, rows)
+
+
+def regret_table(results: dict[str, Any], front: dict[str, Any]) -> str:
+    """Per agent of the random ranking: IAE, P_avg, regret to each front, whether its IAE is within 10 % of the
+    realistic front's at its P_avg, and the realistic points that dominate it (lower IAE at no more P_avg)."""
+    realistic = front["fronts"]["realistic"]
+    header = ["agent", "IAE [m s]", "P_avg", "regret (oracle)", "regret (realistic)", "within 10 % of the realistic front",
+              "dominated by realistic points (lambda)"]  # fmt: skip
+    rows = []
+    for entry in results["ranking"]["random"]:
+        regrets = [entry.get(f"regret_{name}") for name in ("oracle", "realistic")]
+        within = "" if regrets[1] is None else ("yes" if regrets[1] <= 1.1 else "no")
+        dominating = [f"{point['lam']:g}" for point in realistic
+                      if point["iae_mean"] < entry["iae_mean"] and point["p_avg_mean"] <= entry["p_avg_mean"]]  # fmt: skip
+        rows.append([entry["agent"], report.with_interval(entry, "iae"), report.with_interval(entry, "p_avg"),
+                     *("" if r is None else f"{r:.3g}" for r in regrets), within, ", ".join(dominating) or "none"])  # fmt: skip
+    return report.markdown_table(header, rows)
+
+
 def trimmed(document: dict[str, Any], episodes: int = SLICE_EPISODES) -> dict[str, Any]:
     """A benchmark document with its per-episode rows cut to the scenarios' first ``episodes`` held-out seeds."""
     settings = document["settings"]
@@ -204,9 +241,10 @@ def load_sets(root: Path = RESULTS) -> dict[str, dict[str, Any]]:
     return documents
 
 
-def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUNED) -> dict[str, str]:
+def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUNED, front: Path = FRONT) -> dict[str, str]:
     """Table name -> Markdown table, every table the pages include, from the committed files."""
     sets = load_sets(root)
+    fronts = json.loads(front.read_text())
     bench, realistic, paper = sets["bench"], sets["realistic"], sets["paper"]
     made: dict[str, Callable[[], str]] = {
         "ranking_random": lambda: ranking_table(bench, "random"),
@@ -220,6 +258,8 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
         "claims": lambda: claims_table(paper),
         "claims_tuned": lambda: claims_tuned_table(paper),
         "pareto": lambda: pareto_table(json.loads(pareto.read_text())),
+        "front": lambda: front_table(fronts),
+        "regret": lambda: regret_table(bench, fronts),
         **{f"gains_{agent}": functools.partial(gains_table, agent, tuned_folder) for agent in tuned_agents(tuned_folder)},
     }
     return {name: make() + "\n" for name, make in made.items()}
