@@ -188,6 +188,9 @@ class MPC(Agent):
 
     name = "mpc"
     privileged = False
+    TUNING_RANGES = {"horizon": (0.12, 1.5)}
+    """``wmr tune``'s range of the horizon [s]: from 12 intervals of one control period (a shorter one has intervals
+    shorter than a period) to the usual 10 x the default."""
 
     def __init__(self, lam: float = 3e-6, horizon: float = 0.15, terminal_weight: float = 1.0, smoothing: float = 1e-2,
                  intervals: int = 12, max_iterations: int = 20, compiled: bool = True, dt: float = 0.01) -> None:  # fmt: skip

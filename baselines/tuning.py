@@ -161,13 +161,18 @@ def build_law(law: Callable[..., Any], dt: float, **gains: Any) -> Any:
 
 def search_space(agent: str, law: Callable[..., Any] | None = None) -> dict[str, Any]:
     """Optuna distributions of ``agent``'s gains (or of your own ``law``'s, :func:`law_defaults`): log-uniform
-    [default / SPAN, default x SPAN] for every gain with a positive default (see the module docstring)."""
+    [default / SPAN, default x SPAN] for every gain with a positive default (see the module docstring), but over
+    the agent class's ``TUNING_RANGES`` (gain -> (low, high)) where it narrows a gain to where the law is defined."""
     from optuna.distributions import FloatDistribution
 
+    from wmr_baselines import AGENTS
+
+    ranges = getattr(AGENTS.get(agent), "TUNING_RANGES", {}) if law is None else getattr(law, "TUNING_RANGES", {})
     space = {}
     for gain, default in (gain_defaults(agent) if law is None else law_defaults(law)).items():
         if isinstance(default, (int, float)) and not isinstance(default, bool) and default > 0:
-            space[gain] = FloatDistribution(default / SPAN, default * SPAN, log=True)
+            low, high = ranges.get(gain, (default / SPAN, default * SPAN))
+            space[gain] = FloatDistribution(low, high, log=True)
     if not space:
         raise ValueError(f"agent {agent!r} has no gain with a positive default to search")
     return space

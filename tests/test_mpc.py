@@ -162,3 +162,14 @@ def test_extreme_finite_observations_give_finite_commands(magnitude):
         assert np.isfinite(action).all()
         right, left = body_to_wheels(GEOMETRY, action[:, 0].astype(float), action[:, 1].astype(float))
         assert max(np.abs(right).max(), np.abs(left).max()) <= GEOMETRY.wheel_speed_limit * (1 + 1e-6)
+
+
+def test_the_tuners_horizon_range_holds_only_horizons_the_mpc_accepts():
+    from wmr_baselines.tuning import search_space
+
+    horizon = search_space("mpc")["horizon"]
+    assert (horizon.low, horizon.high) == MPC.TUNING_RANGES["horizon"]
+    MPC(horizon=horizon.low)  # 12 intervals of exactly one period
+    with pytest.raises(ValueError, match="shorter than one control period"):
+        MPC(horizon=0.9 * horizon.low)
+    assert search_space("mpc")["lam"].low == pytest.approx(3e-7)  # the other gains keep the default / 10 .. x 10 rule
