@@ -34,7 +34,8 @@ SHIPPED = Path(__file__).with_name("front.json")
 FRONTS = {"realistic": "mpc", "oracle": "mpc-oracle"}
 """Front name -> the agent that traces it."""
 DEFAULT_LAMBDAS = (1e-7, 3e-7, 1e-6, 2e-6, 3e-6, 5e-6, 1e-5, 3e-5, 1e-4, 1e-3)
-"""Half a decade apart, a third where the classical agents lie (P_avg 30-150), to 1e-3 where tracking is given up."""
+"""Half a decade apart, with 2e-6 and 5e-6 between where the classical agents lie (P_avg 30-150), up to 1e-3, where
+tracking is given up."""
 
 
 def parser() -> Parser:
