@@ -1,8 +1,10 @@
-"""Per-solve time of ``mpc`` (IPOPT on eq. 23, one robot-step) against one STSMC ``predict`` of the same batch, in one process.
+"""Per-solve time of ``mpc`` (IPOPT on eq. 23, one robot-step), compiled and interpreted, against one STSMC ``predict``.
 
-Robots of the random scenario (seeds from 100000) are driven by the MPC for ``--steps`` periods; every solve is
-timed (median and 99th percentile per robot-step), and the same observations' STSMC predict is timed interleaved
-with it, so load on a shared machine hits both; the ratio is what carries to another machine.
+Robots of the random scenario (seeds from 100000) are driven by the compiled MPC (the default) for ``--steps``
+periods; every solve is timed (median and 99th percentile per robot-step). On the same observations, interleaved
+so that load on a shared machine hits all three, the same MPC evaluated by CasADi's virtual machine
+(``compiled=False``, its own plan and warm start) and STSMC are timed: the ratios are what carries to another
+machine. The two MPCs' commands are compared too (they solve the same problem).
 
     .venv/bin/python benchmarks/mpc_solve_time.py --robots 4 --steps 200
 """
@@ -27,23 +29,31 @@ def main() -> None:
     args = parser.parse_args()
     env = gymnasium.make_vec("WMRSlip-v0", num_envs=args.robots, vectorization_mode="vector_entry_point")
     obs, _ = env.reset(seed=100000)
-    mpc, stsmc = make_agent("mpc"), make_agent("stsmc")
-    state, solves, fallbacks, mpc_calls, stsmc_calls = None, [], 0, [], []
+    compiled, interpreted, stsmc = make_agent("mpc"), make_agent("mpc", compiled=False), make_agent("stsmc")
+    compiled.predict(obs), interpreted.predict(obs)  # build (and compile) both before timing
+    obs, _ = env.reset(seed=100000)
+    state, shadow, solves, fallbacks, calls, gaps = None, None, [], 0, {"compiled": [], "interpreted": [], "stsmc": []}, []
     for _ in range(args.steps):
         began = time.perf_counter()
-        action, state = mpc.predict(obs, state)
-        mpc_calls.append(time.perf_counter() - began)
+        action, state = compiled.predict(obs, state)
+        calls["compiled"].append(time.perf_counter() - began)
+        began = time.perf_counter()
+        other, shadow = interpreted.predict(obs, shadow)
+        calls["interpreted"].append(time.perf_counter() - began)
         began = time.perf_counter()
         stsmc.predict(obs)
-        stsmc_calls.append(time.perf_counter() - began)
-        solves.extend(mpc.last_solve_times)
-        fallbacks += int(mpc.last_fallbacks.sum())
+        calls["stsmc"].append(time.perf_counter() - began)
+        solves.extend(compiled.last_solve_times)
+        fallbacks += int(compiled.last_fallbacks.sum())
+        gaps.append(np.abs(action - other).max())
         obs, *_ = env.step(action)
     solves_ms = 1e3 * np.array(solves)
-    ratio = np.median(np.array(mpc_calls) / np.array(stsmc_calls))
+    ratio = lambda a, b: np.median(np.array(calls[a]) / np.array(calls[b]))  # noqa: E731
     print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}")
-    print(f"{args.robots} robots x {args.steps} periods: per-solve median {np.median(solves_ms):.2f} ms, p99 "
-          f"{np.percentile(solves_ms, 99):.2f} ms, fallbacks {fallbacks}; mpc predict / stsmc predict (same batch): {ratio:.0f}x")
+    print(f"{args.robots} robots x {args.steps} periods: compiled per-solve median {np.median(solves_ms):.2f} ms, p99 "
+          f"{np.percentile(solves_ms, 99):.2f} ms, fallbacks {fallbacks}")
+    print(f"same observations, interleaved: interpreted / compiled predict {ratio('interpreted', 'compiled'):.2f}x; "
+          f"compiled mpc / stsmc predict {ratio('compiled', 'stsmc'):.0f}x; largest command difference {max(gaps):.1e}")
 
 
 if __name__ == "__main__":
