@@ -46,7 +46,7 @@ deterministic ones), every agent."""
 STRESSOR_FIGURES = tuple(f"{metric}_vs_{name}.png" for name in STRESSOR_LEVELS for metric in ("iae", "p_avg"))
 FIGURES = {
     "bench": ("xy_paths_paper.png", "control_signals_paper.png", "iae_per_agent.png", "p_avg_per_agent.png",
-              "iae_vs_difficulty.png", "performance_profile_random.png", *STRESSOR_FIGURES),
+              "iae_vs_difficulty.png", "performance_profile_random.png", "iae_vs_p_avg_random.png", *STRESSOR_FIGURES),
     "realistic": ("iae_per_agent.png",),
     "paper": ("fig2_xy_paths.png", "fig3_control_signals.png"),
 }  # fmt: skip
