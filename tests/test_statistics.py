@@ -15,9 +15,9 @@ HAND_IQM = (0.3 + 0.4 + 0.7 + 0.9) / 4  # 0.575
 HAND_MEAN = SCORES.sum() / 8  # 3.45
 
 
-def rows_of(matrix, agent, seeds):
-    return [{"agent": agent, "condition": "random", "training_seed": seed, "seed": 100_000 + episode, "iae": float(value)}
-            for seed, line in zip(seeds, matrix, strict=True) for episode, value in enumerate(line)]  # fmt: skip
+def rows_of(matrix, agent, seeds, p_avg=10.0):
+    return [{"agent": agent, "condition": "random", "training_seed": seed, "seed": 100_000 + episode, "iae": float(value),
+             "p_avg": p_avg} for seed, line in zip(seeds, matrix, strict=True) for episode, value in enumerate(line)]  # fmt: skip
 
 
 def test_rliable_iqm_and_mean_of_a_fixed_score_matrix_match_the_hand_computation():
@@ -66,7 +66,7 @@ def test_performance_profile_is_the_fraction_of_scores_below_tau():
 
 def test_across_runs_compares_each_learned_agent_with_fsmc_and_the_best_classical_agent():
     rows = rows_of(SCORES, "ppo", [0, 1]) + rows_of([[1.0, 1.0, 1.0, 1.0]], "fsmc", [None]) \
-        + rows_of([[0.05, 0.05, 0.05, 50.0]], "stsmc", [None])  # fmt: skip
+        + rows_of([[0.05, 0.05, 0.05, 50.0]], "stsmc", [None], p_avg=5.0)  # fmt: skip (less effort: ppo does not dominate it)
     found = across_runs(rows, "random", learned=["ppo"], reps=200)
     assert found["best_classical"] == "fsmc"  # mean 1.0 against stsmc's 12.5
     ppo = found["agents"]["ppo"]
@@ -78,6 +78,16 @@ def test_across_runs_compares_each_learned_agent_with_fsmc_and_the_best_classica
     assert len(ppo["performance_profile"]["fraction"]) == len(TAU) == len(found["tau"])
     with pytest.raises(ValueError, match="training seed 1 lacks episode 100003"):
         across_runs(rows[:7] + rows[8:], "random", learned=["ppo"])
+
+
+def test_each_learned_agent_is_also_compared_with_every_classical_agent_it_dominates():
+    """A higher mean IAE at no less mean P_avg: kanayama (IAE 30, P_avg 50) is dominated by ppo (mean 3.45, P_avg 10);
+    bsmc (IAE 30 at P_avg 5) spends less, so it is not."""
+    rows = rows_of(SCORES, "ppo", [0, 1]) + rows_of([[1.0] * 4], "fsmc", [None]) + rows_of([[30.0] * 4], "kanayama", [None], 50.0) \
+        + rows_of([[30.0] * 4], "bsmc", [None], 5.0)  # fmt: skip
+    ppo = across_runs(rows, "random", learned=["ppo"], reps=200)["agents"]["ppo"]
+    assert ppo["dominates"] == ["kanayama"] and list(ppo["probability_of_improvement"]) == ["fsmc", "kanayama"]
+    assert ppo["probability_of_improvement"]["kanayama"]["value"] == pytest.approx(1.0)  # every score of ppo is below 30
 
 
 def test_rank_per_seed_summarises_each_training_seed_apart():

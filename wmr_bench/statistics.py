@@ -10,8 +10,9 @@ matters (probability of improvement, performance profiles); IQM and mean are com
   and mean of every agent; a learned agent's with 95 % stratified-bootstrap intervals over runs *and*
   episodes (``task_bootstrap=True``: a new draw of training seeds and of held-out episodes). A
   classical agent's interval over episodes is the ranking's (``wmr_gym.metrics.mean_ci``).
-- Probability of improvement P(X < Y) of each learned agent over FSMC and over the best classical
-  agent (lowest mean IAE, tuned gains included): per episode the Mann-Whitney probability that a run
+- Probability of improvement P(X < Y) of each learned agent over FSMC, over the best classical
+  agent (lowest mean IAE, tuned gains included) and over every classical agent it dominates (``dominates``:
+  a higher mean IAE at no less mean P_avg): per episode the Mann-Whitney probability that a run
   of X scores a lower IAE than a run of Y (ties count half), averaged over episodes
   (``rliable.metrics.probability_of_improvement``, computed here with numpy over all episodes at once:
   :func:`improvement_probability`, checked equal to it in the tests), with the 95 % stratified
@@ -124,6 +125,7 @@ def across_runs(rows: Sequence[dict[str, Any]], condition: str, learned: Sequenc
     """
     agents = list(dict.fromkeys(row["agent"] for row in rows if row["condition"] == condition))
     matrices = {agent: score_matrix(rows, agent, condition) for agent in agents}
+    effort = {agent: float(score_matrix(rows, agent, condition, "p_avg")[0].mean()) for agent in agents}
     classical = [agent for agent in agents if agent not in learned]
     best = min(classical, key=lambda agent: (float(matrices[agent][0].mean()), agent)) if classical else None
     entries: dict[str, Any] = {}
@@ -137,11 +139,14 @@ def across_runs(rows: Sequence[dict[str, Any]], condition: str, learned: Sequenc
             entry.update(aggregates(matrix, reps, seed))
             entry["per_seed"] = [{"training_seed": run, "iae_mean": float(matrix[i].mean()), "iae_iqm": float(_iqm(matrix[i]))}
                                  for i, run in enumerate(runs)]  # fmt: skip
+            dominated = [other for other in classical if float(matrices[other][0].mean()) > float(matrix.mean())
+                         and effort[other] >= effort[agent]]  # fmt: skip
             entry["probability_of_improvement"] = {
                 other: {"over": other, **probability_of_improvement(matrix, matrices[other][0], reps, seed)}
-                for other in dict.fromkeys(name for name in (reference, best) if name in matrices)
+                for other in dict.fromkeys(name for name in (reference, best, *dominated) if name in matrices)
             }
             entry["best_classical"] = best
+            entry["dominates"] = dominated
         entry["performance_profile"] = performance_profile(matrix, band=agent in learned, reps=reps, seed=seed)
         entries[agent] = entry
     return {
