@@ -40,6 +40,9 @@ SCRATCH = ROOT / "results" / "published"
 """Where ``make results`` runs the benchmark, one folder per set, before publishing."""
 SETS = {"bench": "results.json", "realistic": "results.json", "paper": "paper.json"}
 """Result set folder -> its result file (``make results`` writes them)."""
+DISTILLATION = RESULTS / "distillation" / "results.json"
+"""The distilled agent's training seeds evaluated together (``wmr bench --model``; its ``command`` field says how), trimmed
+as the sets are; the runs it reads are made by ``wmr distill``, outside ``make results``."""
 SLICE_EPISODES = 3
 """Per-episode rows kept in a published benchmark file: each scenario's first held-out episodes (and the
 deterministic ones), every agent."""
@@ -206,6 +209,31 @@ def regret_table(results: dict[str, Any], front: dict[str, Any]) -> str:
     return report.markdown_table(header, rows)
 
 
+def seeds_table(results: dict[str, Any]) -> str:
+    """Each learned agent's runs of a multi-seed evaluation (``wmr bench --model NAME=DIR,DIR,...``): per training
+    seed, its IAE and P_avg on the random scenario's episodes."""
+    rows = [[agent, str(run["training_seed"]), report.with_interval(run, "iae"), report.with_interval(run, "p_avg"), report.diverged(run)]
+            for agent, runs in results["per_seed"]["random"].items() for run in runs]  # fmt: skip
+    return report.markdown_table(["agent", "training seed", "IAE [m s]", "P_avg", "diverged"], rows)
+
+
+def statistics_table(results: dict[str, Any]) -> str:
+    """rliable's statistics of each learned agent over its training seeds and the episodes: IQM and mean IAE with
+    their stratified-bootstrap intervals, and the probability of improvement over each classical agent it is
+    compared with (FSMC, the best classical agent, and every classical agent it dominates: marked *)."""
+    interval = lambda entry: f"{report.number(entry['value'])} [{report.number(entry['ci_low'])}, {report.number(entry['ci_high'])}]"  # noqa: E731
+    rows = []
+    for agent, entry in results["statistics"]["random"]["agents"].items():
+        if not entry["learned"]:
+            continue
+        dominated = set(entry.get("dominates", []))
+        for other, p in entry["probability_of_improvement"].items():
+            value = report.number(p["value"]) if p["ci_low"] is None else interval(p)
+            rows.append([agent, ", ".join(map(str, entry["training_seeds"])), interval(entry["iqm"]), interval(entry["mean"]),
+                         f"{other}{' *' if other in dominated else ''}", value])  # fmt: skip
+    return report.markdown_table(["agent", "training seeds", "IQM IAE [m s]", "mean IAE [m s]", "over", "P(improvement)"], rows)
+
+
 def trimmed(document: dict[str, Any], episodes: int = SLICE_EPISODES) -> dict[str, Any]:
     """A benchmark document with its per-episode rows cut to the scenarios' first ``episodes`` held-out seeds."""
     settings = document["settings"]
@@ -245,6 +273,7 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
     """Table name -> Markdown table, every table the pages include, from the committed files."""
     sets = load_sets(root)
     fronts = json.loads(front.read_text())
+    distillation = read_results(root / DISTILLATION.relative_to(RESULTS))
     bench, realistic, paper = sets["bench"], sets["realistic"], sets["paper"]
     made: dict[str, Callable[[], str]] = {
         "ranking_random": lambda: ranking_table(bench, "random"),
@@ -260,6 +289,9 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
         "pareto": lambda: pareto_table(json.loads(pareto.read_text())),
         "front": lambda: front_table(fronts),
         "regret": lambda: regret_table(bench, fronts),
+        "distillation_ranking": lambda: ranking_table(distillation, "random"),
+        "distillation_seeds": lambda: seeds_table(distillation),
+        "distillation_statistics": lambda: statistics_table(distillation),
         **{f"gains_{agent}": functools.partial(gains_table, agent, tuned_folder) for agent in tuned_agents(tuned_folder)},
     }
     return {name: make() + "\n" for name, make in made.items()}
