@@ -40,9 +40,10 @@ SCRATCH = ROOT / "results" / "published"
 """Where ``make results`` runs the benchmark, one folder per set, before publishing."""
 SETS = {"bench": "results.json", "realistic": "results.json", "paper": "paper.json"}
 """Result set folder -> its result file (``make results`` writes them)."""
-DISTILLATION = RESULTS / "distillation" / "results.json"
-"""The distilled agent's training seeds evaluated together (``wmr bench --model``; its ``command`` field says how), trimmed
-as the sets are; the runs it reads are made by ``wmr distill``, outside ``make results``."""
+DISTILLATION = ROOT / "docs" / "distillation_results.json"
+"""The distilled agent's training seeds evaluated together: the ranking, per-seed figures and rliable statistics of a
+``wmr bench --model NAME=DIR,DIR,DIR`` run (its ``command`` field), whose runs ``wmr distill`` makes, outside
+``make results``."""
 SLICE_EPISODES = 3
 """Per-episode rows kept in a published benchmark file: each scenario's first held-out episodes (and the
 deterministic ones), every agent."""
@@ -209,28 +210,25 @@ def regret_table(results: dict[str, Any], front: dict[str, Any]) -> str:
     return report.markdown_table(header, rows)
 
 
-def seeds_table(results: dict[str, Any]) -> str:
-    """Each learned agent's runs of a multi-seed evaluation (``wmr bench --model NAME=DIR,DIR,...``): per training
-    seed, its IAE and P_avg on the random scenario's episodes."""
-    rows = [[agent, str(run["training_seed"]), report.with_interval(run, "iae"), report.with_interval(run, "p_avg"), report.diverged(run)]
-            for agent, runs in results["per_seed"]["random"].items() for run in runs]  # fmt: skip
+def seeds_table(summary: dict[str, Any]) -> str:
+    """Each learned agent's runs of a multi-seed evaluation (:data:`DISTILLATION`): per training seed, its IAE and
+    P_avg with their intervals on the random scenario's held-out episodes."""
+    cell = lambda run, metric: (f"{report.number(run[f'{metric}_mean'])} [{report.number(run[f'{metric}_ci_low'])}, "  # noqa: E731
+                                f"{report.number(run[f'{metric}_ci_high'])}]")
+    rows = [[agent, str(run["training_seed"]), cell(run, "iae"), cell(run, "p_avg"), str(run["n_diverged"])]
+            for agent, runs in summary["per_seed"].items() if len(runs) > 1 for run in runs]  # fmt: skip
     return report.markdown_table(["agent", "training seed", "IAE [m s]", "P_avg", "diverged"], rows)
 
 
-def statistics_table(results: dict[str, Any]) -> str:
-    """rliable's statistics of each learned agent over its training seeds and the episodes: IQM and mean IAE with
-    their stratified-bootstrap intervals, and the probability of improvement over each classical agent it is
-    compared with (FSMC, the best classical agent, and every classical agent it dominates: marked *)."""
+def statistics_table(summary: dict[str, Any]) -> str:
+    """rliable's statistics of each learned agent of several training seeds over its seeds and the episodes: IQM and
+    mean IAE with their stratified-bootstrap intervals, and the probability of improvement over each classical agent
+    it is compared with."""
     interval = lambda entry: f"{report.number(entry['value'])} [{report.number(entry['ci_low'])}, {report.number(entry['ci_high'])}]"  # noqa: E731
-    rows = []
-    for agent, entry in results["statistics"]["random"]["agents"].items():
-        if not entry["learned"]:
-            continue
-        dominated = set(entry.get("dominates", []))
-        for other, p in entry["probability_of_improvement"].items():
-            value = report.number(p["value"]) if p["ci_low"] is None else interval(p)
-            rows.append([agent, ", ".join(map(str, entry["training_seeds"])), interval(entry["iqm"]), interval(entry["mean"]),
-                         f"{other}{' *' if other in dominated else ''}", value])  # fmt: skip
+    rows = [[agent, ", ".join(map(str, entry["training_seeds"])), interval(entry["iqm"]), interval(entry["mean"]), other,
+             interval(p) if p["ci_low"] is not None else report.number(p["value"])]
+            for agent, entry in summary["statistics"].items() if entry["learned"] and len(entry["training_seeds"]) > 1
+            for other, p in entry["probability_of_improvement"].items()]  # fmt: skip
     return report.markdown_table(["agent", "training seeds", "IQM IAE [m s]", "mean IAE [m s]", "over", "P(improvement)"], rows)
 
 
@@ -273,7 +271,7 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
     """Table name -> Markdown table, every table the pages include, from the committed files."""
     sets = load_sets(root)
     fronts = json.loads(front.read_text())
-    distillation = read_results(root / DISTILLATION.relative_to(RESULTS))
+    distillation = json.loads(DISTILLATION.read_text())
     bench, realistic, paper = sets["bench"], sets["realistic"], sets["paper"]
     made: dict[str, Callable[[], str]] = {
         "ranking_random": lambda: ranking_table(bench, "random"),
@@ -289,7 +287,7 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
         "pareto": lambda: pareto_table(json.loads(pareto.read_text())),
         "front": lambda: front_table(fronts),
         "regret": lambda: regret_table(bench, fronts),
-        "distillation_ranking": lambda: ranking_table(distillation, "random"),
+        "distillation_ranking": lambda: pareto_table({"entries": distillation["ranking"]}),
         "distillation_seeds": lambda: seeds_table(distillation),
         "distillation_statistics": lambda: statistics_table(distillation),
         **{f"gains_{agent}": functools.partial(gains_table, agent, tuned_folder) for agent in tuned_agents(tuned_folder)},
