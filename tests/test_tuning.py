@@ -76,11 +76,15 @@ def test_an_env_steps_budget_stops_the_study(tmp_path):
 
 
 def test_the_search_space_spans_a_decade_each_side_of_every_positive_default():
+    """... but where the agent's TUNING_RANGES narrows a gain to where its law is defined (the MPC's horizon)."""
     for name in CLASSICAL:
         space = search_space(name)
+        ranges = getattr(wmr_baselines.AGENTS[name], "TUNING_RANGES", {})
         for gain, distribution in space.items():
             default = wmr_baselines.gain_defaults(name)[gain]
-            assert distribution.log and math.isclose(distribution.low * 10, default) and math.isclose(distribution.high, 10 * default)
+            low, high = ranges.get(gain, (default / 10, default * 10))
+            assert distribution.log and math.isclose(distribution.low, low) and math.isclose(distribution.high, high)
+            assert low <= default <= high
     assert "a_s" not in search_space("fsmc-sign") and "a_s" in search_space("fsmc")
     assert "k_1" not in search_space("stsmc")  # derived from the disturbance rate bound by default
 
