@@ -139,6 +139,7 @@ def compiled_problem(intervals: int) -> str | None:
     compiled by gcc with :data:`COMPILER_FLAGS`) in a temporary folder of this process, removed at its exit; None
     when no C compiler works here (the problem is then evaluated by CasADi's SX virtual machine, about 2 x slower)."""
     import atexit
+    import contextlib
     import shutil
     import subprocess
     import tempfile
@@ -149,8 +150,8 @@ def compiled_problem(intervals: int) -> str | None:
     atexit.register(shutil.rmtree, folder, True)
     source, library = Path(folder) / "mpc_nlp.c", Path(folder) / "mpc_nlp.so"
     reference = casadi.nlpsol("mpc", "ipopt", problem(intervals), {"print_time": False})
-    generated = reference.generate_dependencies("mpc_nlp.c", {"with_header": False})
-    shutil.move(generated, source)
+    with contextlib.chdir(folder):  # CasADi writes the file into the working folder and refuses a path in its name
+        reference.generate_dependencies(source.name, {"with_header": False})
     compiler = shutil.which("gcc") or shutil.which("cc")
     if compiler is None:
         return None

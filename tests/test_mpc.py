@@ -57,6 +57,20 @@ def test_the_compiled_problem_solves_as_casadis_own_evaluation_of_it():
         MPC(compiled=1)
 
 
+def test_compiling_the_problem_touches_nothing_in_the_working_folder(tmp_path, monkeypatch):
+    """The generated C goes straight into the compiler's own temporary folder: a user's file of the same name in the
+    working folder is left as it was, and two processes compiling in one folder (``wmr tune``'s workers) cannot take
+    each other's file."""
+    from wmr_baselines.mpc import compiled_problem
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mpc_nlp.c").write_text("a user's file\n")
+    library = compiled_problem(2)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mpc_nlp.c"]
+    assert (tmp_path / "mpc_nlp.c").read_text() == "a user's file\n"
+    assert library is None or not library.startswith(str(tmp_path))
+
+
 def test_a_larger_effort_weight_gives_less_effort_and_more_error_on_the_same_episodes():
     figures = [rollout(MPC(lam=lam), num_envs=2, seed=100000, max_episode_steps=200) for lam in (1e-7, 1e-5, 1e-3)]
     iae, p_avg = [run.iae().mean() for run in figures], [run.p_avg().mean() for run in figures]
