@@ -138,8 +138,8 @@ def compiled_problem(intervals: int) -> str | None:
     """The path of a shared library of the problem's functions and their derivatives (CasADi's C code generation,
     compiled by gcc with :data:`COMPILER_FLAGS`) in a temporary folder of this process, removed at its exit; None
     when no C compiler works here (the problem is then evaluated by CasADi's SX virtual machine, about 2 x slower)."""
-    import atexit
     import contextlib
+    import multiprocessing.util
     import shutil
     import subprocess
     import tempfile
@@ -147,7 +147,8 @@ def compiled_problem(intervals: int) -> str | None:
     import casadi
 
     folder = tempfile.mkdtemp(prefix="wmr_mpc_")
-    atexit.register(shutil.rmtree, folder, True)
+    # removed at this process's exit, a forked worker's too (multiprocessing ends those without atexit)
+    multiprocessing.util.Finalize(None, shutil.rmtree, (folder, True), exitpriority=0)
     source, library = Path(folder) / "mpc_nlp.c", Path(folder) / "mpc_nlp.so"
     reference = casadi.nlpsol("mpc", "ipopt", problem(intervals), {"print_time": False})
     with contextlib.chdir(folder):  # CasADi writes the file into the working folder and refuses a path in its name

@@ -71,6 +71,26 @@ def test_compiling_the_problem_touches_nothing_in_the_working_folder(tmp_path, m
     assert library is None or not library.startswith(str(tmp_path))
 
 
+def _compile_in_worker(intervals):
+    from wmr_baselines.mpc import compiled_problem
+
+    compiled_problem.cache_clear()  # a library the parent compiled is the parent's: compile this worker's own
+    return compiled_problem(intervals)
+
+
+def test_the_compiled_library_is_removed_when_a_forked_worker_ends():
+    """``wmr bench`` runs conditions in forked workers, which multiprocessing ends without atexit: the worker's
+    compiled problem is removed at its end all the same."""
+    import multiprocessing
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
+        library = pool.submit(_compile_in_worker, 2).result()
+        assert library is not None and os.path.exists(library)
+    assert not os.path.exists(os.path.dirname(library))
+
+
 def test_a_larger_effort_weight_gives_less_effort_and_more_error_on_the_same_episodes():
     figures = [rollout(MPC(lam=lam), num_envs=2, seed=100000, max_episode_steps=200) for lam in (1e-7, 1e-5, 1e-3)]
     iae, p_avg = [run.iae().mean() for run in figures], [run.p_avg().mean() for run in figures]
