@@ -665,3 +665,51 @@ def test_a_broken_tuned_file_drops_only_its_own_companion(tmp_path, monkeypatch,
     results = json.loads((tmp_path / "out" / "results.json").read_text())
     assert "fsmc-tuned" not in results["settings"]["agents"] and {"fsmc", "fbtc-tuned", "stsmc-tuned"} <= set(results["settings"]["agents"])
     assert any("fsmc-tuned.json is nested deeper than" in note for note in results["skipped"])
+
+
+def test_conditions_run_in_forked_workers_give_this_process_rows_bit_for_bit(monkeypatch, tmp_path):
+    """``wmr bench`` forks a worker per CPU, each running whole conditions: the rows equal a ``--serial`` run's but
+    for the compute times, and an agent class that cannot be pickled (defined here) runs, being inherited, not sent."""
+
+    class Local(StandIn):  # a class local to this test: pickle cannot name it
+        name = "local"
+
+    monkeypatch.setitem(wmr_baselines.AGENTS, "local", Local)
+    monkeypatch.setitem(wmr_baselines.AGENTS, "runaway", Runaway)
+    results = {}
+    for label, extra in (("serial", ["--serial"]), ("forked", ["--num-cpus", "2"])):
+        argv = ["bench", "--agents", "local,runaway", "--scenarios", "paper,nominal,random", "--episodes", "2", "--difficulties",
+                "0,1", "--no-plots", "--no-progress", "--out", str(tmp_path / label), *extra]  # fmt: skip
+        assert main(argv) == 0
+        results[label] = json.loads((tmp_path / label / "results.json").read_text())
+    assert results["serial"]["settings"]["engine"] == {"engine": "this process"}
+    assert results["forked"]["settings"]["engine"] == {"engine": "forked processes", "cpus": 2}
+
+    def rows(document):
+        return [{key: value for key, value in row.items() if key != "compute_time_us"} for row in document["episodes"]]
+
+    assert rows(results["forked"]) == rows(results["serial"])
+    assert [row["condition"] for row in results["forked"]["episodes"]][::2] == ["paper", "nominal", *["random@d=0"] * 2, *["random"] * 2]
+    assert main(["bench", "--serial", "--ray", "--out", str(tmp_path / "x")]) == 2 and not (tmp_path / "x").exists()
+
+
+def test_sigint_stops_the_forked_workers_at_once(tmp_path):
+    """Ctrl-C on a run whose conditions are in worker processes: the run ends within seconds (each episode of the
+    slow agent takes 10 s), with the one-line message, and no worker outlives it."""
+    out = tmp_path / "results"
+    command = [sys.executable, "-c", SLOW_BENCH, "bench", "--agents", "slow", "--scenarios", "paper,nominal", "--num-cpus", "2",
+               "--out", str(out)]  # fmt: skip
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                               preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
+    seen, deadline = b"", time.monotonic() + 120
+    while b"wmr bench" not in seen and process.poll() is None and time.monotonic() < deadline:
+        seen += os.read(process.stderr.fileno(), 4096)
+    time.sleep(1.0)
+    process.send_signal(signal.SIGINT)
+    sent = time.monotonic()
+    rest = process.communicate(timeout=60)[1]
+    assert process.returncode == 130 and time.monotonic() - sent < 5, (seen + rest).decode()
+    assert f"wmr bench: interrupted; {out} left as it was" in rest.decode()
+    time.sleep(0.5)
+    survivors = [path for path in Path("/proc").glob("[0-9]*/cmdline") if str(out).encode() in path.read_bytes()]
+    assert survivors == [] and not out.exists()

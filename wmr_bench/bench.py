@@ -34,12 +34,13 @@ import functools
 import json
 import multiprocessing
 import os
+import signal
 import sys
 import textwrap
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -50,6 +51,7 @@ from tqdm import tqdm
 from wmr_baselines import LEARNED
 from wmr_bench import report
 from wmr_bench.choices import DEFAULT_SCENARIOS, Runs, UsageError, build_agents, check_result_set_folder, training_seed, tuned_companions
+from wmr_bench.engine import MAX_WORKERS
 from wmr_bench.episodes import Condition, Episode, run_condition
 from wmr_bench.ranking import episode_row, rank, rank_per_seed
 from wmr_bench.styles import MAX_SMALL_MULTIPLES
@@ -115,7 +117,10 @@ class BenchSettings:
     progress: bool = True
     tuned: bool = True
     engine: Any = None
-    """None: this process; else a :mod:`wmr_bench.engine` engine, each condition a task."""
+    """None: local (``workers``); else a :mod:`wmr_bench.engine` engine, each condition a task."""
+    workers: int = 1
+    """Without ``engine``: processes forked from this one that run the conditions, each a task
+    (:func:`run_episodes`); 1: this process. ``wmr bench`` gives one per CPU (``--num-cpus``, ``--serial``)."""
     front: Path | None = None
     """The ``wmr front`` file of the regret columns (None: the shipped :data:`wmr_bench.front.SHIPPED`)."""
 
@@ -148,6 +153,8 @@ class BenchSettings:
             raise UsageError("--stressors sweeps the random scenario's episodes; add random to --scenarios")
         if self.plot_agents is not None and not 1 <= len(self.plot_agents) <= MAX_SMALL_MULTIPLES:
             raise UsageError(f"--plot-agents takes 1 to {MAX_SMALL_MULTIPLES} agents, got {len(self.plot_agents)}")
+        if not isinstance(self.workers, int) or not 1 <= self.workers <= MAX_WORKERS:
+            raise UsageError(f"--num-cpus must be an integer in [1, {MAX_WORKERS}], got {self.workers!r}")
         if self.out is not None:
             check_result_set_folder(Path(self.out))
 
@@ -185,24 +192,76 @@ def stressor_sweeps_of(conditions: Sequence[Condition]) -> dict[str, dict[float,
 
 
 def run_episodes(agents: dict[str, Any], conditions: Sequence[tuple[Condition, list[int | None]]], progress: bool,
-                 beside: Sequence[str] = (), main: Sequence[str] = (), engine: Any = None) -> list[Episode]:  # fmt: skip
+                 beside: Sequence[str] = (), main: Sequence[str] = (), engine: Any = None, workers: int = 1) -> list[Episode]:  # fmt: skip
     """Every agent on every condition's episodes, except the ``beside`` agents, which run on the ``main`` conditions only;
-    on ``engine`` (one task per condition) when given, else here."""
+    on ``engine`` (one task per condition) when given, else on ``workers`` forked processes (:func:`forked_workers`),
+    else here. The episodes come back in the order of the conditions, wherever they ran: each condition is computed
+    by the same code on the same agents, so the results are the same bit for bit (compute times aside)."""
     work = [({name: agent for name, agent in agents.items() if name not in beside or condition.name in main}, condition, seeds)
             for condition, seeds in conditions]  # fmt: skip
     episodes: list[Episode] = []
     with tqdm(total=sum(len(a) * len(seeds) for a, _, seeds in work), unit="episode", desc="wmr bench", disable=not progress,
               file=sys.stderr) as bar:  # fmt: skip
-        if engine is None:
+        if engine is None and min(workers, len(work)) < 2:
             for chosen, condition, seeds in work:
                 bar.set_postfix_str(condition.name)
                 episodes += run_condition(chosen, condition, seeds, on_done=bar.update)
             return episodes
-        futures = [engine.submit(run_condition, chosen, condition, seeds) for chosen, condition, seeds in work]
-        for future, (chosen, _, seeds) in zip(futures, work, strict=True):
-            episodes += future.result()
-            bar.update(len(chosen) * len(seeds))
+        with forked_workers(work, min(workers, len(work))) if engine is None else nullcontext(engine) as runner:
+            longest_first = sorted(range(len(work)), key=lambda i: -len(work[i][0]) * len(work[i][2]))
+            futures = {i: runner.submit(run_work, i) if engine is None else runner.submit(run_condition, *work[i])
+                       for i in longest_first}  # fmt: skip
+            for i in range(len(work)):
+                episodes += futures[i].result()
+                bar.update(len(work[i][0]) * len(work[i][2]))
     return episodes
+
+
+_WORK: list[tuple[dict[str, Any], Condition, list[int | None]]] = []
+"""In a worker of :func:`forked_workers`: the run's conditions with their agents, inherited at the fork."""
+
+
+def _inherit(work: list[tuple[dict[str, Any], Condition, list[int | None]]]) -> None:
+    """A worker's start: keep the run's work, and leave Ctrl-C to the parent, which stops the workers."""
+    global _WORK
+    _WORK = work
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def run_work(index: int) -> list[Episode]:
+    """A task of :func:`forked_workers`: the episodes of the ``index``-th condition."""
+    chosen, condition, seeds = _WORK[index]
+    return run_condition(chosen, condition, seeds)
+
+
+@contextmanager
+def forked_workers(work: list[tuple[dict[str, Any], Condition, list[int | None]]], workers: int) -> Iterator[ProcessPoolExecutor]:
+    """``workers`` processes forked from this one, each holding ``work`` (the agents as built here, never pickled: an
+    agent defined in a script or a test runs there as here); a task names a condition by its index
+    (:func:`run_work`), and only its episodes are sent back. Torch runs one thread in them, as here. If the run
+    stops (Ctrl-C, an agent's error), the workers are ended at once, their pending conditions dropped."""
+    before = set(multiprocessing.active_children())
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"), initializer=_inherit, initargs=(work,))
+    try:
+        yield pool
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        for process in set(multiprocessing.active_children()) - before:
+            process.terminate()
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def local_workers(requested: int) -> int:
+    """The processes a local bench can fork: ``requested``, or 1 where forking is unsafe or unavailable (no ``fork``
+    start method, or CUDA initialized in this process: a forked child cannot use it)."""
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return 1
+    torch = sys.modules.get("torch")
+    if torch is not None and torch.cuda.is_initialized():
+        return 1
+    return requested
 
 
 def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Sequence[str], rows: list[dict[str, Any]],
@@ -241,7 +300,8 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
                              "(rows), their medians over the episodes (ranking)",
             "tuned": list(tuned),
             "learned": list(learned),
-            "engine": {"engine": "this process"} if settings.engine is None else settings.engine.describe(),
+            "engine": settings.engine.describe() if settings.engine is not None else {"engine": "this process"}
+                      if local_workers(settings.workers) < 2 else {"engine": "forked processes", "cpus": local_workers(settings.workers)},
         },
         "skipped": list(skipped),
         "episodes": rows,
@@ -400,7 +460,8 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
     conditions = plan(settings)
     names = [c.name for c, _ in conditions]
     main = [name for name in names if name in settings.scenarios]
-    ran = run_episodes(runs, conditions, settings.progress, beside=tuned, main=main, engine=settings.engine)
+    ran = run_episodes(runs, conditions, settings.progress, beside=tuned, main=main, engine=settings.engine,
+                       workers=local_workers(settings.workers))  # fmt: skip
     labels: dict[str, list[str]] = {}  # each agent's run labels, in order
     for label, (name, _) in identity.items():
         labels.setdefault(name, []).append(label)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -195,6 +196,9 @@ def parser() -> Parser:
     bench.add_argument("--no-tuned", action="store_true", help="without --agents: no shipped tuned gains beside the classical agents")
     bench.add_argument("--ray", action="store_true", help="run each condition as a task on a local Ray instance")
     bench.add_argument("--ray-address", help="run each condition as a task on this Ray cluster (HOST:PORT or 'auto')")
+    bench.add_argument("--num-cpus", type=int, default=os.cpu_count() or 1,
+                       help="processes forked from this one that run the conditions (default: every CPU, here %(default)s)")
+    bench.add_argument("--serial", action="store_true", help="run every condition in this process")
     paper = commands.add_parser("paper", help="reproduce the paper's Table I and Fig. 2-3, check its claims", description=(
         "Run FBTC, both BSMC stand-ins and FSMC on the paper scenario; write Table I beside the paper's values, the assumptions made "
         "where the paper is silent, the check of its qualitative claims, and Fig. 2-3 style plots."))  # fmt: skip
@@ -286,7 +290,10 @@ def main(argv: list[str] | None = None) -> int:
                 progress=not args.no_progress,
                 tuned=not args.no_tuned,
                 front=args.front,
+                workers=1 if args.serial else args.num_cpus,
             )
+            if args.serial and (args.ray or args.ray_address):
+                raise UsageError("--serial excludes --ray and --ray-address")
             if args.ray or args.ray_address:
                 from wmr_bench.agent_spec import ship_by_value
                 from wmr_bench.engine import make_engine
