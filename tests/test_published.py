@@ -98,3 +98,10 @@ def test_the_regret_table_names_the_front_points_that_dominate_an_agent():
     assert rows["a"][5:] == ["no", "1e-07, 1e-06 |"]  # both points have lower IAE at less effort
     assert rows["b"][5:] == ["yes", "none |"]  # 1e-6's IAE is lower, but at more effort
     assert rows["c"][3:6] == ["", "", ""]  # below the front's smallest P_avg: no regret
+
+
+def test_the_curves_table_gives_each_run_its_first_last_and_lowest_iae_models():
+    point = lambda steps, iae, p_avg: {"n": 1, "steps": steps, "iae_mean": iae, "p_avg_mean": p_avg}  # noqa: E731
+    document = {"runs": {"run-a": {"points": [point(0, 0.03, 300.0), point(1000, 0.02, 200.0), point(2000, 0.04, 100.0)]}}}
+    row = published.curves_table(document).splitlines()[2]
+    assert row == "| run-a | 0 | 0.03 | 300 | 2,000 | 0.04 | 100 | 1,000 | 0.02 |"

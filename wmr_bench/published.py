@@ -44,6 +44,9 @@ DISTILLATION = ROOT / "docs" / "distillation_results.json"
 """The distilled agent's training seeds evaluated together: the ranking, per-seed figures and rliable statistics of a
 ``wmr bench --model NAME=DIR,DIR,DIR`` run (its ``command`` field), whose runs ``wmr distill`` makes, outside
 ``make results``."""
+DISTILLATION_CURVES = ROOT / "docs" / "distillation_curves.json"
+"""The learning curves of the distillation runs and of from-scratch PPO on the training-time evaluation range
+(``python -m wmr_bench.curves``, its ``command`` field)."""
 SLICE_EPISODES = 3
 """Per-episode rows kept in a published benchmark file: each scenario's first held-out episodes (and the
 deterministic ones), every agent."""
@@ -232,6 +235,20 @@ def statistics_table(summary: dict[str, Any]) -> str:
     return report.markdown_table(["agent", "training seeds", "IQM IAE [m s]", "mean IAE [m s]", "over", "P(improvement)"], rows)
 
 
+def curves_table(document: dict[str, Any]) -> str:
+    """Per run of a learning-curves file (:data:`DISTILLATION_CURVES`): its first and last evaluated models and the one
+    of lowest mean IAE, each with its env steps, IAE and P_avg (intervals over the curve's episodes)."""
+    header = ["run", "first: steps", "IAE [m s]", "P_avg", "last: steps", "IAE [m s]", "P_avg", "lowest IAE: steps", "IAE [m s]"]
+    rows = []
+    for run, curve in document["runs"].items():
+        first, last = curve["points"][0], curve["points"][-1]
+        best = min(curve["points"], key=lambda point: point["iae_mean"])
+        rows.append([run, *(cell for point in (first, last) for cell in (f"{point['steps']:,}", report.with_interval(point, "iae"),
+                                                                            report.with_interval(point, "p_avg"))),
+                     f"{best['steps']:,}", report.number(best["iae_mean"])])  # fmt: skip
+    return report.markdown_table(header, rows)
+
+
 def trimmed(document: dict[str, Any], episodes: int = SLICE_EPISODES) -> dict[str, Any]:
     """A benchmark document with its per-episode rows cut to the scenarios' first ``episodes`` held-out seeds."""
     settings = document["settings"]
@@ -272,6 +289,7 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
     sets = load_sets(root)
     fronts = json.loads(front.read_text())
     distillation = json.loads(DISTILLATION.read_text())
+    curves = json.loads(DISTILLATION_CURVES.read_text())
     bench, realistic, paper = sets["bench"], sets["realistic"], sets["paper"]
     made: dict[str, Callable[[], str]] = {
         "ranking_random": lambda: ranking_table(bench, "random"),
@@ -290,6 +308,7 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
         "distillation_ranking": lambda: pareto_table({"entries": distillation["ranking"]}),
         "distillation_seeds": lambda: seeds_table(distillation),
         "distillation_statistics": lambda: statistics_table(distillation),
+        "distillation_curves": lambda: curves_table(curves),
         **{f"gains_{agent}": functools.partial(gains_table, agent, tuned_folder) for agent in tuned_agents(tuned_folder)},
     }
     return {name: make() + "\n" for name, make in made.items()}
