@@ -693,6 +693,41 @@ def test_conditions_run_in_forked_workers_give_this_process_rows_bit_for_bit(mon
     assert main(["bench", "--serial", "--ray", "--out", str(tmp_path / "x")]) == 2 and not (tmp_path / "x").exists()
 
 
+def running_with(text: str) -> list[int]:
+    """The live processes (not zombies) whose command line holds ``text`` (Linux's /proc)."""
+    found = []
+    for folder in Path("/proc").glob("[0-9]*"):
+        try:
+            if text.encode() in (folder / "cmdline").read_bytes() and (folder / "stat").read_text().rsplit(")", 1)[1].split()[0] != "Z":
+                found.append(int(folder.name))
+        except OSError:  # ended while being read
+            pass
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc/self/cmdline").exists(), reason="reads the process table from /proc (Linux)")
+def test_the_forked_workers_end_when_the_run_is_killed(tmp_path):
+    """A run killed outright (SIGKILL: nothing of it runs again) cannot stop its workers; they end by themselves within
+    about a second (wmr_bench.engine.end_with_parent) instead of blocking for ever on a queue nobody reads."""
+    out = tmp_path / "results"
+    command = [sys.executable, "-c", SLOW_BENCH, "bench", "--agents", "slow", "--scenarios", "paper,nominal", "--num-cpus", "2",
+               "--out", str(out)]  # fmt: skip
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while len(running_with(str(out))) < 3 and time.monotonic() < deadline:  # the run and its two workers
+        time.sleep(0.1)
+    assert len(running_with(str(out))) == 3
+    process.kill()
+    process.wait()
+    deadline = time.monotonic() + 10
+    while running_with(str(out)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    survivors = running_with(str(out))
+    for pid in survivors:  # not left behind by a failing run of this test
+        os.kill(pid, signal.SIGKILL)
+    assert survivors == []
+
+
 def test_sigint_stops_the_forked_workers_at_once(tmp_path):
     """Ctrl-C on a run whose conditions are in worker processes: the run ends within seconds (each episode of the
     slow agent takes 10 s), with the one-line message, and no worker outlives it."""
@@ -711,5 +746,4 @@ def test_sigint_stops_the_forked_workers_at_once(tmp_path):
     assert process.returncode == 130 and time.monotonic() - sent < 5, (seen + rest).decode()
     assert f"wmr bench: interrupted; {out} left as it was" in rest.decode()
     time.sleep(0.5)
-    survivors = [path for path in Path("/proc").glob("[0-9]*/cmdline") if str(out).encode() in path.read_bytes()]
-    assert survivors == [] and not out.exists()
+    assert running_with(str(out)) == [] and not out.exists()

@@ -99,3 +99,40 @@ def test_an_address_that_does_not_answer_times_out(monkeypatch) -> None:
 def test_bench_ray_address_is_checked_before_any_episode(tmp_path: Path, capsys) -> None:
     assert main(["bench", "--agents", "fbtc", "--scenarios", "paper", "--ray-address", "x:y", "--out", str(tmp_path / "r")]) == 2
     assert "--ray-address must be HOST:PORT" in capsys.readouterr().err
+
+
+POOL_OF_A_KILLED_PARENT = """
+import os, sys, time
+from wmr_bench.engine import ProcessPoolEngine
+pool = ProcessPoolEngine(2)
+futures = [pool.submit(os.getpid) for _ in range(8)]
+print(*sorted({future.result() for future in futures}), flush=True)
+pool.submit(time.sleep, 600)
+time.sleep(600)
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process table from /proc (Linux)")
+def test_the_pool_workers_end_when_their_parent_is_killed() -> None:
+    """``wmr tune``'s and ``wmr front``'s workers (spawned) end by themselves within about a second of a SIGKILL of the
+    command that started them, one of them in the middle of a task (end_with_parent)."""
+    process = subprocess.Popen([sys.executable, "-c", POOL_OF_A_KILLED_PARENT], stdout=subprocess.PIPE, text=True)
+    workers = [int(pid) for pid in process.stdout.readline().split()]
+    assert workers and process.pid not in workers
+    time.sleep(0.5)  # the sleeping task has started
+    process.kill()
+    process.wait()
+
+    def alive(pid: int) -> bool:
+        try:
+            return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+        except OSError:
+            return False
+
+    deadline = time.monotonic() + 10
+    while any(map(alive, workers)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    survivors = [pid for pid in workers if alive(pid)]
+    for pid in survivors:  # not left behind by a failing run of this test
+        os.kill(pid, 9)
+    assert survivors == []

@@ -51,7 +51,7 @@ from tqdm import tqdm
 from wmr_baselines import LEARNED
 from wmr_bench import report
 from wmr_bench.choices import DEFAULT_SCENARIOS, Runs, UsageError, build_agents, check_result_set_folder, training_seed, tuned_companions
-from wmr_bench.engine import MAX_WORKERS
+from wmr_bench.engine import MAX_WORKERS, end_with_parent
 from wmr_bench.episodes import Condition, Episode, run_condition
 from wmr_bench.ranking import episode_row, rank, rank_per_seed
 from wmr_bench.styles import MAX_SMALL_MULTIPLES
@@ -221,11 +221,13 @@ _WORK: list[tuple[dict[str, Any], Condition, list[int | None]]] = []
 """In a worker of :func:`forked_workers`: the run's conditions with their agents, inherited at the fork."""
 
 
-def _inherit(work: list[tuple[dict[str, Any], Condition, list[int | None]]]) -> None:
-    """A worker's start: keep the run's work, and leave Ctrl-C to the parent, which stops the workers."""
+def _inherit(work: list[tuple[dict[str, Any], Condition, list[int | None]]], parent: int) -> None:
+    """A worker's start: keep the run's work, leave Ctrl-C to the parent, which stops the workers, and end with the
+    parent if it is killed (:func:`wmr_bench.engine.end_with_parent`)."""
     global _WORK
     _WORK = work
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    end_with_parent(parent)
 
 
 def run_work(index: int) -> list[Episode]:
@@ -241,7 +243,7 @@ def forked_workers(work: list[tuple[dict[str, Any], Condition, list[int | None]]
     (:func:`run_work`), and only its episodes are sent back. Torch runs one thread in them, as here. If the run
     stops (Ctrl-C, an agent's error), the workers are ended at once, their pending conditions dropped."""
     before = set(multiprocessing.active_children())
-    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"), initializer=_inherit, initargs=(work,))
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"), initializer=_inherit, initargs=(work, os.getpid()))
     try:
         yield pool
     except BaseException:
@@ -411,7 +413,8 @@ def figure_engine() -> Iterator[Any]:
     if count < 2:
         yield SerialEngine()
         return
-    with ProcessPoolExecutor(count, mp_context=multiprocessing.get_context("fork")) as pool:
+    with ProcessPoolExecutor(count, mp_context=multiprocessing.get_context("fork"), initializer=end_with_parent,
+                             initargs=(os.getpid(),)) as pool:  # fmt: skip
         yield pool
 
 

@@ -25,6 +25,8 @@ from __future__ import annotations
 import os
 import re
 import socket
+import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import Future
 from typing import Any
@@ -64,7 +66,7 @@ class ProcessPoolEngine:
 
         self.slots = workers or os.cpu_count() or 1
         self._pool = ProcessPoolExecutor(max_workers=self.slots, mp_context=multiprocessing.get_context("spawn"),
-                                         initializer=_one_thread)  # fmt: skip
+                                         initializer=_one_thread, initargs=(os.getpid(),))  # fmt: skip
 
     def submit(self, function: Callable[..., Any], *args: Any, **kwargs: Any) -> Future:
         return self._pool.submit(function, *args, **kwargs)
@@ -76,10 +78,33 @@ class ProcessPoolEngine:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _one_thread() -> None:
-    """A worker's BLAS and torch use one thread: the pool already uses every CPU (Ray does the same in its workers)."""
+def _one_thread(parent: int) -> None:
+    """A worker's BLAS and torch use one thread: the pool already uses every CPU (Ray does the same in its workers);
+    it ends with ``parent`` (:func:`end_with_parent`)."""
     for name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[name] = "1"
+    end_with_parent(parent)
+
+
+PARENT_POLL_S = 0.5
+"""How often a local worker process looks whether the process that started it is still there."""
+
+
+def end_with_parent(parent: int) -> None:
+    """In a worker process started by process ``parent``: end this process (``os._exit``) once ``parent`` is gone.
+
+    A parent killed outright (SIGKILL, the out-of-memory killer) cannot stop its pool, and its workers would
+    otherwise run on, or block for ever on a result queue nobody reads. A daemon thread compares this process's
+    parent with ``parent`` every :data:`PARENT_POLL_S` (``os.getppid`` changes when the parent dies, on every
+    POSIX system; no Linux-only ``prctl``). Called in a pool's initializer, with the parent's pid as its argument
+    (taken in the parent, so a parent that dies before the worker starts is seen too)."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="end-with-parent", daemon=True).start()
 
 
 def check_address(address: str) -> str:
