@@ -8,7 +8,11 @@ from __future__ import annotations
 import errno
 import hashlib
 import json
+import os
 import shutil
+import signal
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -114,6 +118,40 @@ def test_a_second_run_on_a_locked_folder_is_refused(tmp_path: Path, capsys) -> N
             pass
     assert not out.exists() and list(tmp_path.iterdir()) == []  # the lock file goes with its holder
     assert main([*BENCH, "--out", str(out)]) == 0
+
+
+HOLDER_WITH_A_FORKED_CHILD = """
+import os, sys, time
+from pathlib import Path
+from wmr_gym.output_manifest import exclusive
+with exclusive(Path(sys.argv[1])):
+    child = os.fork()
+    if child == 0:
+        print("started", file=sys.stderr, flush=True)  # past the fork's hooks
+        time.sleep(60)
+        os._exit(0)
+    print(child, flush=True)
+    time.sleep(60)
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="POSIX fork")
+def test_a_killed_holders_forked_child_does_not_keep_the_lock(tmp_path: Path) -> None:
+    """A command killed outright (SIGKILL) leaves its lock file; a worker it forked, still alive, must not hold the
+    lock, or every later run on the folder is refused as long as the worker lives."""
+    out = tmp_path / "results"
+    holder = subprocess.Popen([sys.executable, "-c", HOLDER_WITH_A_FORKED_CHILD, str(out)], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True)  # fmt: skip
+    child = int(holder.stdout.readline())
+    assert holder.stderr.readline() == "started\n"
+    holder.kill()
+    holder.wait()
+    try:
+        os.kill(child, 0)  # the child lives on
+        with exclusive(out):
+            pass
+    finally:
+        os.kill(child, signal.SIGKILL)
 
 
 @pytest.mark.parametrize("command", ["bench", "paper"])

@@ -137,11 +137,29 @@ def claim_run_folder(folder: Path, command: str, option: str = "--out") -> Path:
     return folder
 
 
+_HELD: set[int] = set()
+"""The lock descriptors :func:`exclusive` holds in this process."""
+
+
+def _close_held_locks() -> None:
+    """In a child just forked: close its copies of the parent's lock descriptors. The lock stays the parent's (an
+    ``flock`` lasts while any descriptor of it is open, so a worker outliving a killed parent would hold it), and
+    closing a copy does not release it."""
+    for descriptor in _HELD:
+        with contextlib.suppress(OSError):
+            os.close(descriptor)
+    _HELD.clear()
+
+
+if hasattr(os, "register_at_fork"):  # POSIX
+    os.register_at_fork(after_in_child=_close_held_locks)
+
+
 @contextlib.contextmanager
 def exclusive(folder: Path, option: str = "--out") -> Iterator[None]:
     """Hold the lock of ``folder`` (``.<name>.lock`` beside it, removed on release) while the block runs;
-    OutputFolderError at once if another process holds it. Where ``fcntl`` does not exist (Windows) the block
-    runs unlocked."""
+    OutputFolderError at once if another process holds it. A process forked inside the block (a worker) does not
+    hold it (:func:`_close_held_locks`). Where ``fcntl`` does not exist (Windows) the block runs unlocked."""
     try:
         import fcntl
     except ImportError:  # pragma: no cover - not POSIX
@@ -167,8 +185,10 @@ def exclusive(folder: Path, option: str = "--out") -> Iterator[None]:
         except FileNotFoundError:
             pass
         os.close(descriptor)
+    _HELD.add(descriptor)
     try:
         yield
     finally:
+        _HELD.discard(descriptor)
         lock.unlink(missing_ok=True)
         os.close(descriptor)
