@@ -18,6 +18,7 @@ from pathlib import Path
 import gymnasium
 import numpy as np
 import pytest
+from processes import running_with
 from scipy import stats
 
 import wmr_baselines
@@ -691,18 +692,6 @@ def test_conditions_run_in_forked_workers_give_this_process_rows_bit_for_bit(mon
     assert rows(results["forked"]) == rows(results["serial"])
     assert [row["condition"] for row in results["forked"]["episodes"]][::2] == ["paper", "nominal", *["random@d=0"] * 2, *["random"] * 2]
     assert main(["bench", "--serial", "--ray", "--out", str(tmp_path / "x")]) == 2 and not (tmp_path / "x").exists()
-
-
-def running_with(text: str) -> list[int]:
-    """The live processes (not zombies) whose command line holds ``text`` (Linux's /proc)."""
-    found = []
-    for folder in Path("/proc").glob("[0-9]*"):
-        try:
-            if text.encode() in (folder / "cmdline").read_bytes() and (folder / "stat").read_text().rsplit(")", 1)[1].split()[0] != "Z":
-                found.append(int(folder.name))
-        except OSError:  # ended while being read
-            pass
-    return found
 
 
 @pytest.mark.skipif(not Path("/proc/self/cmdline").exists(), reason="reads the process table from /proc (Linux)")

@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
+from processes import alive
 
 from wmr_bench import engine as engines
 from wmr_bench.cli import main
@@ -122,12 +123,6 @@ def test_the_pool_workers_end_when_their_parent_is_killed() -> None:
     time.sleep(0.5)  # the sleeping task has started
     process.kill()
     process.wait()
-
-    def alive(pid: int) -> bool:
-        try:
-            return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
-        except OSError:
-            return False
 
     deadline = time.monotonic() + 10
     while any(map(alive, workers)) and time.monotonic() < deadline:
