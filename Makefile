@@ -38,6 +38,9 @@ bench: install
 docs: install-docs
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
 
+# The model-predictive agents (opt-in) and the tuned laws they are compared with on the MPC page (docs/mpc.md).
+MPC_SET = mpc,mpc-tuned,mpc-oracle,bsmc-tuned,stsmc-tuned,fsmc-tuned
+
 # The result files under docs/results/ and the site's tables generated from them (docs/development.md, "The results on
 # this site"): the runs go to results/published/, wmr_bench.published keeps their aggregates, a slice of their episodes
 # and the figures the pages show. Long (minutes): run it when a change moves the results; commit docs/results/ with it.
@@ -45,6 +48,7 @@ results: install
 	$(VENV)/bin/wmr bench --stressors all --no-progress --out results/published/bench
 	$(VENV)/bin/wmr bench --env WMRSlipRealistic-v0 --scenarios random --difficulties 1 --no-progress --out results/published/realistic
 	$(VENV)/bin/wmr paper --out results/published/paper
+	$(VENV)/bin/wmr bench --agents $(MPC_SET) --scenarios paper,random --difficulties 1 --no-progress --out results/published/mpc
 	$(PY) -m wmr_bench.published
 
 paper: install

@@ -6,7 +6,8 @@ import math
 
 import pytest
 
-from wmr_baselines import LEARNED
+from wmr_baselines import LEARNED, OPT_IN
+from wmr_baselines.tuned import shipped_names, tuned_gains
 from wmr_bench import published
 from wmr_bench.bench import BenchSettings, run_bench
 from wmr_bench.paper import run_paper
@@ -19,6 +20,9 @@ in the last digits (docs/reproducibility.md), never in the figures the tables pr
 LEARNED_AGREEMENT = 1e-5
 """The same for a torch policy: its matrix products round differently with the batch's size (a slice runs fewer robots
 at once than the full run), a few 1e-7 relative on an episode's metrics."""
+OPTIMIZER_AGREEMENT = 1e-4
+"""The same for a model-predictive agent: IPOPT stops at a tolerance, and the round-off of another CPU (or batch)
+can end a solve one iteration earlier or later, which moves its commands by up to 1e-6 (tests/test_mpc.py)."""
 
 
 def committed(name: str) -> dict:
@@ -26,7 +30,9 @@ def committed(name: str) -> dict:
 
 
 def agree(ours: dict, theirs: dict, keys=METRICS) -> list[str]:
-    tolerance = LEARNED_AGREEMENT if ours.get("agent") in LEARNED else AGREEMENT
+    agent = str(ours.get("agent"))
+    law = tuned_gains(agent).agent if agent in shipped_names() else agent
+    tolerance = LEARNED_AGREEMENT if law in LEARNED else OPTIMIZER_AGREEMENT if law in OPT_IN else AGREEMENT
     return [f"{key}: {ours[key]!r} != committed {theirs[key]!r}" for key in keys
             if not math.isclose(float(ours[key]), float(theirs[key]), rel_tol=tolerance, abs_tol=1e-15)]  # fmt: skip
 
@@ -37,7 +43,7 @@ def test_the_committed_tables_are_what_the_committed_result_files_give():
     assert set(on_disk) == set(tables), "docs/results/tables/ holds other tables than wmr_bench.published writes"
     stale = [name for name, text in tables.items() if on_disk[name] != text]
     assert not stale, f"stale tables {stale}: run `python -m wmr_bench.published --tables-only` (or `make results`) and commit"
-    assert all("µs/step" not in text for text in tables.values())  # machine timings stay on the performance page
+    assert all("µs/" not in text for text in tables.values())  # machine timings stay on the performance page
 
 
 def test_every_figure_a_page_shows_is_published_with_its_pdf():
@@ -50,6 +56,7 @@ def test_every_figure_a_page_shows_is_published_with_its_pdf():
 @pytest.mark.parametrize(("name", "settings"), [
     ("bench", {"agents": ["fsmc", "bsmc", "fbtc-tuned", "ppo"], "scenarios": ("random", "paper")}),
     ("realistic", {"agents": ["stsmc"], "scenarios": ("random",), "env_id": "WMRSlipRealistic-v0"}),
+    ("mpc", {"agents": ["mpc-tuned", "mpc-oracle"], "scenarios": ("random",)}),
 ])  # fmt: skip
 def test_a_rerun_slice_of_the_benchmark_gives_the_committed_episodes(name, settings, tmp_path):
     document = committed(name)
@@ -105,3 +112,17 @@ def test_the_curves_table_gives_each_run_its_first_last_and_lowest_iae_models():
     document = {"runs": {"run-a": {"points": [point(0, 0.03, 300.0), point(1000, 0.02, 200.0), point(2000, 0.04, 100.0)]}}}
     row = published.curves_table(document).splitlines()[2]
     assert row == "| run-a | 0 | 0.03 | 300 | 2,000 | 0.04 | 100 | 1,000 | 0.02 |"
+
+
+def test_what_the_mpc_page_says_of_the_tuned_mpc_holds_in_the_committed_set():
+    """docs/mpc.md, "The MPC agents beside the tuned laws": each sentence's comparison, on the committed data."""
+    document, front = committed("mpc"), json.loads(published.FRONT.read_text())
+    random = {entry["agent"]: entry for entry in document["ranking"]["random"]}
+    dominates = lambda a, b: a["iae_mean"] < b["iae_mean"] and a["p_avg_mean"] <= b["p_avg_mean"]  # noqa: E731
+    tuned, default = random["mpc-tuned"], random["mpc"]
+    assert dominates(tuned, random["bsmc-tuned"]) and tuned["regret_realistic"] < 1 and tuned["fallbacks"] > default["fallbacks"]
+    assert math.isclose(default["regret_realistic"], 1.0, rel_tol=1e-9) and dominates(default, random["stsmc-tuned"])
+    assert not any(dominates(point, random["fsmc-tuned"]) for point in front["fronts"]["realistic"])
+    assert not any(dominates(random[name], random["fsmc-tuned"]) for name in ("mpc", "mpc-tuned"))
+    paper = {entry["agent"]: entry for entry in document["ranking"]["paper"]}
+    assert paper["mpc-tuned"]["iae_mean"] < paper["mpc"]["iae_mean"] and paper["mpc-tuned"]["p_avg_mean"] > 3 * paper["mpc"]["p_avg_mean"]

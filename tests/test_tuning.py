@@ -190,12 +190,39 @@ def test_a_tuned_gains_file_with_a_bad_field_is_refused_naming_the_field(tuned_f
 
 def test_every_classical_agent_ships_gains_tuned_with_one_budget():
     shipped = tuned_agents()
-    laws = [name for name in CLASSICAL if name not in OPT_IN]  # mpc ships no tuned gains yet (docs/mpc.md)
+    laws = list(CLASSICAL)  # the control laws and the realistic MPC
     assert {tuned_name(name) for name in laws} <= set(shipped), sorted(shipped)
     budgets = {json.dumps(shipped[tuned_name(name)].document["card"]["budget"]["trials"]) for name in laws}
     episodes = {shipped[tuned_name(name)].document["card"]["seeds"]["count"] for name in laws}
     assert len(budgets) == 1 and len(episodes) == 1
     assert set(shipped_names()) == set(shipped) and TUNED_DIR.name == "tuned"
+
+
+def test_the_shipped_mpc_tuned_is_the_best_trial_of_its_committed_study():
+    optuna = pytest.importorskip("optuna")
+    study_folder = TUNED_DIR / "mpc-study"
+    written = study_folder / "mpc" / "mpc-tuned.json"
+    assert (TUNED_DIR / "mpc-tuned.json").read_bytes() == written.read_bytes()  # shipped as the command wrote it
+    tuned = tuned_agents()["mpc-tuned"]
+    storage = optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(str(study_folder / "mpc" / "study.journal")))
+    study = optuna.load_study(study_name=tuned.document["card"]["study"]["name"], storage=storage)
+    completed = [trial for trial in study.trials if trial.state == optuna.trial.TrialState.COMPLETE]
+    assert len(completed) == tuned.document["card"]["budget"]["trials_completed"] == 120
+    assert study.best_trial.number == tuned.document["result"]["best_trial"]
+    assert study.best_trial.params == tuned.gains and study.best_value == tuned.document["result"]["value"]
+    assert completed[0].params == tuned.document["result"]["defaults"]  # the first trial is the agent's defaults
+    agent = make_agent("mpc-tuned")
+    assert (agent.lam, agent.horizon, agent.terminal_weight, agent.smoothing) == tuple(tuned.gains[k] for k in
+                                                                                       ("lam", "horizon", "terminal_weight", "smoothing"))
+
+
+def test_opt_in_agents_and_their_tuned_gains_stay_out_of_the_default_run():
+    from wmr_bench.choices import tuned_companions
+
+    default = [name for name in wmr_baselines.AGENTS if name not in OPT_IN]
+    companions = tuned_companions(default)
+    assert "mpc-tuned" in shipped_names() and "mpc-tuned" not in companions
+    assert {tuned_name(name) for name in default if name in CLASSICAL} == set(companions)
 
 
 LAW = '''

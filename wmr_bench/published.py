@@ -2,7 +2,8 @@
 tables of the pages generated from them.
 
 ``make results`` runs the benchmark into ``results/published/`` (:data:`SETS`: the default run with every
-stressor sweep, the realistic env, ``wmr paper``), then ``python -m wmr_bench.published``, which
+stressor sweep, the realistic env, ``wmr paper``, and the model-predictive agents beside the tuned laws), then
+``python -m wmr_bench.published``, which
 
 1. publishes each set into ``docs/results/<set>/``: its result file with the aggregates whole (rankings,
    statistics, settings, machine and versions) and, of the per-episode rows, only the slice
@@ -38,7 +39,7 @@ RESULTS = ROOT / "docs" / "results"
 """The committed result sets, one folder each, and ``tables/``, the generated tables."""
 SCRATCH = ROOT / "results" / "published"
 """Where ``make results`` runs the benchmark, one folder per set, before publishing."""
-SETS = {"bench": "results.json", "realistic": "results.json", "paper": "paper.json"}
+SETS = {"bench": "results.json", "realistic": "results.json", "paper": "paper.json", "mpc": "results.json"}
 """Result set folder -> its result file (``make results`` writes them)."""
 DISTILLATION = ROOT / "docs" / "distillation_results.json"
 """The distilled agent's training seeds evaluated together: the ranking, per-seed figures and rliable statistics of a
@@ -56,13 +57,14 @@ FIGURES = {
               "iae_vs_difficulty.png", "performance_profile_random.png", "iae_vs_p_avg_random.png", *STRESSOR_FIGURES),
     "realistic": ("iae_per_agent.png",),
     "paper": ("fig2_xy_paths.png", "fig3_control_signals.png"),
+    "mpc": ("iae_vs_p_avg_random.png", "xy_paths_paper.png"),
 }  # fmt: skip
 """The figures published beside each set's result file (each with its PDF)."""
 PARETO = ROOT / "docs" / "pareto.json"
 FRONT = ROOT / "wmr_bench" / "front.json"
 """The shipped fronts (``wmr front``), which the benchmark's regret columns read."""
 TUNED = ROOT / "baselines" / "tuned"
-MACHINE_COLUMNS = ("µs/step",)
+MACHINE_COLUMNS = ("µs/step", "µs/solve (p99)")
 """Ranking columns that are machine timings, left out of the published tables."""
 
 
@@ -134,14 +136,16 @@ def tuning_table(results: dict[str, Any], tuned_folder: Path = TUNED) -> str:
 
 
 def gains_table(agent: str, tuned_folder: Path = TUNED) -> str:
-    """``agent``'s gains: its defaults, its shipped tuned gains (mean IAE) and its front point (IAE + 0.01 P_avg), from
-    the tuned-gains files' cards."""
+    """``agent``'s gains: its defaults, its shipped tuned gains (mean IAE) and its front point (IAE + 0.01 P_avg, a
+    column only where that file is shipped: an MPC's effort weight is one of its gains), from the tuned-gains files'
+    cards."""
     cards = {path.stem: json.loads(path.read_text()) for path in sorted(tuned_folder.glob(f"{agent}-tuned*.json"))}
     tuned, front = cards.get(f"{agent}-tuned"), cards.get(f"{agent}-tuned-lam0.01")
     defaults = (tuned or front)["result"]["defaults"]
-    rows = [[f"`{gain}`", f"{value:.4g}", *(f"{card['gains'][gain]:.4g}" if card else "" for card in (tuned, front))]
+    columns = [("tuned (mean IAE)", tuned), *([("front point (IAE + 0.01 P_avg)", front)] if front else [])]
+    rows = [[f"`{gain}`", f"{value:.4g}", *(f"{card['gains'][gain]:.4g}" if card else "" for _, card in columns)]
             for gain, value in defaults.items()]  # fmt: skip
-    return report.markdown_table(["gain", "default", "tuned (mean IAE)", "front point (IAE + 0.01 P_avg)"], rows)
+    return report.markdown_table(["gain", "default", *(label for label, _ in columns)], rows)
 
 
 def tuned_agents(tuned_folder: Path = TUNED) -> list[str]:
@@ -208,7 +212,7 @@ def regret_table(results: dict[str, Any], front: dict[str, Any]) -> str:
         within = "" if regrets[1] is None else ("yes" if regrets[1] <= 1.1 else "no")
         dominating = [f"{point['lam']:g}" for point in realistic
                       if point["iae_mean"] < entry["iae_mean"] and point["p_avg_mean"] <= entry["p_avg_mean"]]  # fmt: skip
-        rows.append([entry["agent"], report.with_interval(entry, "iae"), report.with_interval(entry, "p_avg"),
+        rows.append([report.agent_label(entry), report.with_interval(entry, "iae"), report.with_interval(entry, "p_avg"),
                      *("" if r is None else f"{r:.3g}" for r in regrets), within, ", ".join(dominating) or "none"])  # fmt: skip
     return report.markdown_table(header, rows)
 
@@ -258,10 +262,11 @@ def trimmed(document: dict[str, Any], episodes: int = SLICE_EPISODES) -> dict[st
     return {**document, "episodes": rows, "episodes_kept": f"the first {episodes} held-out episodes of each scenario (wmr_bench.published)"}
 
 
-def publish(source: Path = SCRATCH, target: Path = RESULTS) -> list[Path]:
-    """Each set of ``source`` into ``target`` (module docstring); returns the files written."""
+def publish(source: Path = SCRATCH, target: Path = RESULTS, names: Sequence[str] = tuple(SETS)) -> list[Path]:
+    """The sets ``names`` of ``source`` into ``target`` (module docstring); returns the files written."""
     written = []
-    for name, file in SETS.items():
+    for name in names:
+        file = SETS[name]
         folder = target / name
         folder.mkdir(parents=True, exist_ok=True)
         document = json.loads((source / name / file).read_text())
@@ -290,7 +295,7 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
     fronts = json.loads(front.read_text())
     distillation = json.loads(DISTILLATION.read_text())
     curves = json.loads(DISTILLATION_CURVES.read_text())
-    bench, realistic, paper = sets["bench"], sets["realistic"], sets["paper"]
+    bench, realistic, paper, mpc = sets["bench"], sets["realistic"], sets["paper"], sets["mpc"]
     made: dict[str, Callable[[], str]] = {
         "ranking_random": lambda: ranking_table(bench, "random"),
         "ranking_paper": lambda: ranking_table(bench, "paper"),
@@ -305,6 +310,9 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
         "pareto": lambda: pareto_table(json.loads(pareto.read_text())),
         "front": lambda: front_table(fronts),
         "regret": lambda: regret_table(bench, fronts),
+        "ranking_mpc": lambda: ranking_table(mpc, "random"),
+        "ranking_mpc_paper": lambda: ranking_table(mpc, "paper"),
+        "regret_mpc": lambda: regret_table(mpc, fronts),
         "distillation_ranking": lambda: pareto_table({"entries": distillation["ranking"]}),
         "distillation_seeds": lambda: seeds_table(distillation),
         "distillation_statistics": lambda: statistics_table(distillation),
@@ -324,8 +332,13 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m wmr_bench.published", description=__doc__.split("\n\n")[0])
     parser.add_argument("--source", type=Path, default=SCRATCH, help="the benchmark's result sets (default: results/published)")
     parser.add_argument("--tables-only", action="store_true", help="only regenerate the tables from the committed files")
+    parser.add_argument("--sets", type=lambda text: text.split(","), default=list(SETS), metavar="NAMES",
+                        help=f"comma-separated result sets to publish, of {', '.join(SETS)} (default: all)")
     args = parser.parse_args(argv)
-    published = [] if args.tables_only else publish(args.source)
+    unknown = sorted(set(args.sets) - set(SETS))
+    if unknown:
+        parser.error(f"--sets: unknown set(s) {', '.join(unknown)}; the sets are {', '.join(SETS)}")
+    published = [] if args.tables_only else publish(args.source, names=args.sets)
     written = write_tables()
     print(f"wrote {len(published)} result files and figures and {len(written)} tables under {RESULTS}")
 
