@@ -118,6 +118,25 @@ def test_the_acceleration_maps_inverse_gives_the_action_of_a_command() -> None:
     assert (far == 1.0).all()
 
 
+def test_the_acceleration_maps_error_features_are_linear_within_the_scale_and_logarithmic_beyond() -> None:
+    mapping, rng = AccelerationMap(4.0, 10.0, error_scale=0.002), np.random.default_rng(4)
+    observation = rng.normal(size=(8, 16))
+    observation[:, Obs.ERROR_X] = [1e-5, -1e-5, 0.1, 1.0, -1.0, 1e9, 0.0, 2e-3]
+    policy_input, context, state = mapping.prepare(observation, "kept", None)
+    assert policy_input.shape == (8, 16 + 6) and context is None and state == "kept"
+    np.testing.assert_array_equal(policy_input[:, :16], observation)  # the observation itself, then the features
+    x = policy_input[:, 16]
+    assert x[0] == pytest.approx(1e-5 / 0.002, rel=1e-5) and x[1] == -x[0]  # linear near 0
+    assert x[3] - x[2] == pytest.approx(np.log(10.0), rel=1e-3)  # far beyond the scale, a decade more is log(10) more
+    low, high = mapping.extra_bounds(None)
+    assert x[5] == pytest.approx(high[0]) and (low == -high).all()  # the saturated observation is the box's edge
+    np.testing.assert_allclose(policy_input[:, 20], np.arcsinh(observation[:, Obs.VELOCITY_ERROR_X] / 0.02))  # ERROR_RATE 10 /s
+    assert mapping.describe()["error_scale"] == 0.002 and "error_scale" not in AccelerationMap(4.0, 10.0).describe()
+    assert from_description(mapping.describe(), 0.01).extra_observations == 6
+    with pytest.raises(ValueError, match="error_scale"):
+        AccelerationMap(4.0, 10.0, error_scale=-1.0)
+
+
 def conf(tmp_path: Path, wrapper: dict, extra: dict | None = None) -> Path:
     document = yaml.safe_load(Path("train/ppo.yml").read_text())
     entry = document[wmr_gym.ENV_ID]
@@ -132,6 +151,8 @@ def conf(tmp_path: Path, wrapper: dict, extra: dict | None = None) -> Path:
 LEARNERS = {
     "residual": ({"wmr_train.action_map.ResidualAction": {"base": "stsmc", "bound": [0.2, 2.0], "observe_base": True}}, "ppo", None),
     "acceleration": ({"wmr_train.action_map.AccelerationAction": {"max_acceleration": 10.0, "max_turn_rate": 10.0}}, "ppo", None),
+    "acceleration-features": ({"wmr_train.action_map.AccelerationAction": {"max_acceleration": 10.0, "max_turn_rate": 10.0,
+                                                                           "error_scale": 0.002}}, "ppo", None),  # fmt: skip
     "caps": ({"wmr_train.action_scaling.RescaledAction": {}}, "caps-ppo", {"caps_temporal": 0.1, "caps_spatial": 0.1, "caps_sigma": 0.05}),
 }
 
@@ -144,7 +165,7 @@ def test_each_new_learner_trains_and_its_model_acts_finite_everywhere(learner: s
     assert main(argv) == 0
     card = json.loads((out / "ppo" / "card.json").read_text())
     assert card["algorithm"] == {"ppo": "PPO", "caps-ppo": "CAPSPPO"}[algo] and card["env_kwargs"]["reward"]["effort_shape"] == "linear"
-    assert card["action_map"]["kind"] == {"caps": "rescale"}.get(learner, learner)
+    assert card["action_map"]["kind"] == {"caps": "rescale", "acceleration-features": "acceleration"}.get(learner, learner)
     agent = make_agent("ppo", model_path=out / "ppo")
     for scenario in SCENARIOS:
         env = gym.make_vec(wmr_gym.ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", scenario=scenario)

@@ -17,7 +17,8 @@ env), and by the trained agent, which rebuilds the map from its card (:func:`fro
   v_k = v_{k-1} + v' dt by explicit Euler from the observed applied speed (``Obs.APPLIED_SPEED``),
   as the flatness agents do (assumption 11), so wheel saturation cannot wind it up. The effort
   P_avg of eq. 42 is then the mean of what the policy commands, |u|^2, wherever the wheel limits
-  do not cut in.
+  do not cut in. With ``error_scale`` the policy's input is the observation followed by its errors
+  in log scale (``AccelerationMap.features``).
 
 A map turns a raw observation batch into the policy's input and a context (``prepare``, which
 advances the base agent's state) and the policy's action into the env's command (``command``).
@@ -35,7 +36,7 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from wmr_gym.actions import normalized_action_space
-from wmr_gym.observation import Obs
+from wmr_gym.observation import OBSERVATION_LIMIT, Obs
 from wmr_gym.validation import check_number
 from wmr_train.action_scaling import physical_config
 
@@ -68,6 +69,10 @@ class ResidualMap:
         self.base_gains = dict(base_gains or {})
         self.base = make_agent(base, dt=dt, **self.base_gains)
 
+    def extra_bounds(self, action_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
+        """The box of the base's command the policy sees with ``observe_base``: the env's action space."""
+        return action_space.low, action_space.high
+
     def describe(self) -> dict[str, Any]:
         described = {"kind": self.kind, "base": self.base_name, "base_gains": self.base_gains, "bound": [float(b) for b in self.bound]}
         return {**described, "observe_base": True} if self.observe_base else described
@@ -84,23 +89,51 @@ class ResidualMap:
         return (context + self.bound * np.clip(action, -1.0, 1.0)).astype(np.float32)
 
 
+ERROR_FEATURES = (Obs.ERROR_X, Obs.ERROR_Y, Obs.ROBOT_ERROR_X, Obs.ROBOT_ERROR_Y, Obs.VELOCITY_ERROR_X, Obs.VELOCITY_ERROR_Y)
+"""The observation entries an acceleration map with an ``error_scale`` adds in log scale (:meth:`AccelerationMap.features`)."""
+ERROR_RATE = 10.0
+"""[1/s]: the velocity errors' scale is ``error_scale`` times this rate (an error closed in a tenth of a second)."""
+
+
 class AccelerationMap:
     """u = (v', omega) = clip(a, -1, 1) * (max_acceleration [m/s^2], max_turn_rate [rad/s]);
-    v = observed applied v + v' dt (eq. 12)."""
+    v = observed applied v + v' dt (eq. 12).
+
+    With ``error_scale`` [m] the policy also sees the errors in log scale (:meth:`features`), so that one
+    network resolves the millimetres an expert holds in steady state and the decimetres of a start alike
+    (normalized linearly, a 0.5 mm error is a hundredth of the errors' spread)."""
 
     kind = "acceleration"
-    extra_observations = 0
 
-    def __init__(self, max_acceleration: float = 10.0, max_turn_rate: float = 40.0, dt: float = 0.01) -> None:
+    def __init__(self, max_acceleration: float = 10.0, max_turn_rate: float = 40.0, error_scale: float | None = None,
+                 dt: float = 0.01) -> None:  # fmt: skip
         self.scale = np.array([check_number("max_acceleration", max_acceleration), check_number("max_turn_rate", max_turn_rate)])
+        self.error_scale = None if error_scale is None else check_number("error_scale", error_scale)
+        self.extra_observations = 0 if error_scale is None else len(ERROR_FEATURES)
         self.dt = check_number("dt", dt)
 
     def describe(self) -> dict[str, Any]:
-        return {"kind": self.kind, "max_acceleration": float(self.scale[0]), "max_turn_rate": float(self.scale[1])}
+        described = {"kind": self.kind, "max_acceleration": float(self.scale[0]), "max_turn_rate": float(self.scale[1])}
+        return described if self.error_scale is None else {**described, "error_scale": self.error_scale}
+
+    def features(self, observation: np.ndarray) -> np.ndarray:
+        """(n, 6): asinh(e / error_scale) of the world- and robot-frame position errors, and asinh(e' / (error_scale
+        :data:`ERROR_RATE`)) of the velocity errors: linear within the scale, logarithmic beyond."""
+        scales = np.array([self.error_scale] * 4 + [self.error_scale * ERROR_RATE] * 2)
+        return np.arcsinh(observation[:, list(ERROR_FEATURES)] / scales)
+
+    def extra_bounds(self, action_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
+        """The box of :meth:`features`: asinh of the saturated observation (``OBSERVATION_LIMIT``) over its scale."""
+        scales = np.array([self.error_scale] * 4 + [self.error_scale * ERROR_RATE] * 2)
+        high = np.arcsinh(OBSERVATION_LIMIT / scales)
+        return -high, high
 
     def prepare(self, observation: np.ndarray, state: Any, episode_start: np.ndarray | None):
-        """(the observation itself as the policy's input, no context, no state)."""
-        return observation, None, state
+        """(the observation, followed by its :meth:`features` with an ``error_scale``, as the policy's input; no context,
+        no state)."""
+        if self.error_scale is None:
+            return observation, None, state
+        return np.concatenate((observation, self.features(observation)), axis=1), None, state
 
     def command(self, observation: np.ndarray, context: Any, action: np.ndarray) -> np.ndarray:
         u = np.clip(action, -1.0, 1.0) * self.scale
@@ -134,11 +167,13 @@ def _check_action_space(space: spaces.Box) -> None:
 
 
 def policy_observation_space(observation_space: spaces.Box, action_space: spaces.Box, action_map: Any) -> spaces.Box:
-    """The policy's input space: the env's, followed by the base's command's box when the map adds it."""
+    """The policy's input space: the env's, followed by the box of what the map adds (the base's command, the errors
+    in log scale)."""
     if action_map.extra_observations == 0:
         return observation_space
-    low = np.concatenate((observation_space.low, action_space.low)).astype(np.float32)
-    high = np.concatenate((observation_space.high, action_space.high)).astype(np.float32)
+    extra_low, extra_high = action_map.extra_bounds(action_space)
+    low = np.concatenate((observation_space.low, extra_low)).astype(np.float32)
+    high = np.concatenate((observation_space.high, extra_high)).astype(np.float32)
     return spaces.Box(low, high, dtype=np.float32)
 
 
@@ -231,13 +266,13 @@ class VecResidualAction(VecMappedAction):
 class AccelerationAction(MappedAction):
     """``MappedAction`` with an :class:`AccelerationMap` (YAML: ``wmr_train.action_map.AccelerationAction``)."""
 
-    def __init__(self, env: gym.Env, max_acceleration: float = 10.0, max_turn_rate: float = 40.0) -> None:
-        super().__init__(env, AccelerationMap(max_acceleration, max_turn_rate, dt=_dt(env)))
+    def __init__(self, env: gym.Env, max_acceleration: float = 10.0, max_turn_rate: float = 40.0, error_scale: float | None = None) -> None:
+        super().__init__(env, AccelerationMap(max_acceleration, max_turn_rate, error_scale, dt=_dt(env)))
 
 
 class VecAccelerationAction(VecMappedAction):
-    def __init__(self, venv: VecEnv, max_acceleration: float = 10.0, max_turn_rate: float = 40.0) -> None:
-        super().__init__(venv, AccelerationMap(max_acceleration, max_turn_rate, dt=_dt(venv)))
+    def __init__(self, venv: VecEnv, max_acceleration: float = 10.0, max_turn_rate: float = 40.0, error_scale: float | None = None) -> None:
+        super().__init__(venv, AccelerationMap(max_acceleration, max_turn_rate, error_scale, dt=_dt(venv)))
 
 
 VEC_FORMS = {ResidualAction: VecResidualAction, AccelerationAction: VecAccelerationAction}

@@ -49,6 +49,7 @@ import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
 
+from wmr_gym.observation import OBS_DIM
 from wmr_gym.validation import check_number
 
 DISTILLATION_SEEDS = 3_000_000
@@ -99,7 +100,8 @@ class DistillSettings:
 
 @dataclass
 class Rollout:
-    """One round's data, arrays (steps, n_envs, ...): raw observations (16), the expert's targets in
+    """One round's data, arrays (steps, n_envs, ...): the policy's inputs unnormalized (the 16 observations, then what
+    the action map adds), the expert's targets in
     the policy's action map (2), the env's raw rewards (survival bonus included), episode ends, and
     which ends were time-limit truncations."""
 
@@ -144,8 +146,8 @@ def collect(venv: VecNormalize, expert: Any, to_action: ToAction, steps: int, se
     state = None
     data: dict[str, list[np.ndarray]] = {key: [] for key in ("observations", "targets", "rewards", "dones", "truncated")}
     for _ in range(steps):
-        raw = venv.get_original_obs()
-        target, state = expert_targets(expert, raw, state, starts, to_action)
+        raw = venv.get_original_obs()  # the policy's input unnormalized: the observation, then what the map adds
+        target, state = expert_targets(expert, raw[:, :OBS_DIM], state, starts, to_action)
         action = target if actor is None else np.asarray(actor(observation), dtype=np.float32)
         observation, _, done, infos = venv.step(action)
         data["observations"].append(np.array(raw, dtype=np.float32))
