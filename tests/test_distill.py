@@ -191,14 +191,17 @@ def test_wmr_distill_end_to_end_writes_an_agent_that_acts_finite_on_every_scenar
 
 
 def test_through_the_acceleration_map_the_targets_are_the_v_rate_that_gives_the_experts_command() -> None:
-    """The expert (0.3 m/s whatever it sees) drives robots whose policy commands v' (train/distill_mpc.yml, max 30 m/s^2):
-    each target is clip((0.3 - applied v) / dt / 30, -1, 1), and driven by its targets every robot reaches 0.3 m/s."""
+    """The expert (0.3 m/s whatever it sees) drives robots whose policy commands v' (train/distill_mpc.yml, max 100 m/s^2):
+    each target is clip((0.3 - applied v) / dt / 100, -1, 1), and driven by its targets every robot reaches 0.3 m/s; the
+    expert is handed the 16 observations, not the policy's input with the error features."""
     params = hyperparams.load(MPC_CONF)
     venv = VecNormalize(make_env("native", 4, 7, params), **params.normalize_kwargs)
     mapping = action_map_of(venv)
-    rollout = collect(venv, ConstantExpert(), mapping.action_of, 40, seed=7)
+    expert = ConstantExpert()
+    rollout = collect(venv, expert, mapping.action_of, 40, seed=7)
     applied = rollout.observations[..., Obs.APPLIED_SPEED]
-    np.testing.assert_allclose(rollout.targets[..., 0], np.clip((0.3 - applied) / 0.01 / 30.0, -1, 1), atol=1e-5)
+    np.testing.assert_allclose(rollout.targets[..., 0], np.clip((0.3 - applied) / 0.01 / 100.0, -1, 1), atol=1e-5)
+    assert rollout.observations.shape[-1] == 16 + 6 and {seen.shape[-1] for seen in expert.seen} == {16}
     np.testing.assert_allclose(rollout.targets[..., 1], 0.0, atol=1e-7)
     assert np.abs(applied[-1] - 0.3).max() < 1e-5 and np.abs(applied[0] - 0.3).max() > 0.3  # reached from a start far from it
 
@@ -211,7 +214,7 @@ def test_wmr_distill_through_the_acceleration_map_targets_the_experts_v_rate(tmp
             "--total-steps", "0"]  # fmt: skip
     assert distill_main(argv) == 0
     stored = read_model(out / "ppo")
-    assert stored.card["action_map"] == {"kind": "acceleration", "max_acceleration": 30.0, "max_turn_rate": 40.0}
+    assert stored.card["action_map"] == {"kind": "acceleration", "max_acceleration": 100.0, "max_turn_rate": 40.0, "error_scale": 0.002}
     assert stored.card["distillation"]["expert_gains"] == {"m_x": 2.0}
     agent = make_agent("ppo", model_path=out / "ppo")
     env = wmr_gym.WMRSlipEnv(scenario="random")
