@@ -106,6 +106,22 @@ def test_dagger_relabels_the_states_the_student_visits() -> None:
     assert np.allclose(second, rollout.observations[1], atol=1e-6)
 
 
+def test_a_dagger_mixture_drives_each_robot_step_by_the_expert_with_probability_beta() -> None:
+    """beta 1: the student's rollout is the expert's own (the same states); beta 0.5: about half of the robot-steps take
+    the expert's 0.3 m/s, the others the student's 2.4 m/s (read back from the applied speed)."""
+    student = lambda obs: np.tile([0.4, 0.0], (len(obs), 1))  # noqa: E731
+    by_expert = collect(build(4).get_vec_normalize_env(), ConstantExpert(), rescale_inverse(SCALE), 30, seed=5)
+    mixed_fully = collect(build(4).get_vec_normalize_env(), ConstantExpert(), rescale_inverse(SCALE), 30, seed=5, actor=student, beta=1.0)
+    np.testing.assert_array_equal(mixed_fully.observations, by_expert.observations)
+    half = collect(build(16).get_vec_normalize_env(), ConstantExpert(), rescale_inverse(SCALE), 60, seed=5, actor=student, beta=0.5)
+    applied = half.observations[1:, :, Obs.APPLIED_SPEED]
+    expert_steps = np.isclose(applied, 0.3, atol=1e-4)
+    assert (expert_steps | np.isclose(applied, 2.4, atol=1e-4)).all()
+    assert 0.4 < expert_steps.mean() < 0.6
+    with pytest.raises(ValueError, match="dagger_beta"):
+        DistillSettings(dagger_beta=1.5)
+
+
 def test_value_targets_are_discounted_returns_with_incomplete_tails_left_out() -> None:
     rewards = np.ones((400, 2))
     dones = np.zeros((400, 2), dtype=bool)

@@ -68,6 +68,10 @@ class DistillSettings:
     bc_steps: int = 1000
     dagger_rounds: int = 3
     dagger_steps: int = 500
+    dagger_beta: float = 0.0
+    """p of DAgger's mixture: in round i (1, 2, ...) each robot-step is driven by the expert's command with
+    probability p^i, else by the student's (Ross et al. 2011, beta_i = p^(i-1) with their round 1 our round 0);
+    0: every DAgger round is the student's alone."""
     epochs: int = 15
     batch_size: int = 512
     learning_rate: float = 1e-3
@@ -92,6 +96,8 @@ class DistillSettings:
         check_number("learning_rate", self.learning_rate)
         check_number("speed_weight", self.speed_weight)
         check_number("difference_weight", self.difference_weight, positive=False)
+        if not 0.0 <= check_number("dagger_beta", self.dagger_beta, positive=False) <= 1.0:
+            raise ValueError(f"dagger_beta must be in [0, 1], got {self.dagger_beta!r}")
 
     def round_seed(self, round_index: int) -> int:
         """The seed of robot 0 in round ``round_index`` (robot i: this + i)."""
@@ -134,21 +140,25 @@ def expert_targets(expert: Any, raw: np.ndarray, state: Any, starts: np.ndarray,
 
 
 def collect(venv: VecNormalize, expert: Any, to_action: ToAction, steps: int, seed: int,
-            actor: Callable[[np.ndarray], np.ndarray] | None = None) -> Rollout:  # fmt: skip
+            actor: Callable[[np.ndarray], np.ndarray] | None = None, beta: float = 0.0) -> Rollout:  # fmt: skip
     """Drive ``venv`` (robots reseeded from ``seed``) for ``steps`` steps with ``actor`` (normalized
     observations (n, 16) -> actions (n, 2) in the policy's map), or with the expert's targets when
-    ``actor`` is None; the expert labels every observation the robots visit, its state carried
-    along this rollout."""
+    ``actor`` is None; with ``beta``, each robot-step takes the expert's target instead of the actor's
+    with that probability (drawn from ``numpy.random.default_rng(seed)``). The expert labels every observation
+    the robots visit, its state carried along this rollout."""
     venv.seed(seed)
     observation = venv.reset()
     n = venv.num_envs
     starts = np.ones(n, dtype=bool)
     state = None
+    mixing = np.random.default_rng(seed)
     data: dict[str, list[np.ndarray]] = {key: [] for key in ("observations", "targets", "rewards", "dones", "truncated")}
     for _ in range(steps):
         raw = venv.get_original_obs()  # the policy's input unnormalized: the observation, then what the map adds
         target, state = expert_targets(expert, raw[:, :OBS_DIM], state, starts, to_action)
         action = target if actor is None else np.asarray(actor(observation), dtype=np.float32)
+        if actor is not None and beta > 0.0:
+            action = np.where(mixing.random((n, 1)) < beta, target, action)
         observation, _, done, infos = venv.step(action)
         data["observations"].append(np.array(raw, dtype=np.float32))
         data["targets"].append(target)
@@ -281,14 +291,16 @@ def distill(model: PPO, expert: Any, to_action: ToAction, settings: DistillSetti
     for index in range(settings.dagger_rounds + 1):
         loss = train_actor()
         latest = rounds[-1]
-        entry = {"round": index, "driver": "expert" if index == 0 else "student", "pairs": int(latest.targets[..., 0].size),
+        entry = {"round": index, "driver": "expert" if index == 0 else "student", "expert_share": settings.dagger_beta ** index,
+                 "pairs": int(latest.targets[..., 0].size),
                  "seed": f"{settings.round_seed(index)} + robot index", "mean_reward_per_step": float(latest.rewards.mean()),
                  "episode_ends": int(latest.dones.sum()), "actor_mse_after": loss}  # fmt: skip
         record["rounds"].append(entry)
         say(f"distill: round {index} ({entry['driver']}), {sum(r.targets.shape[0] * r.targets.shape[1] for r in rounds)} pairs, "
             f"mean reward per step {entry['mean_reward_per_step']:.4f}, {entry['episode_ends']} episode ends, actor MSE {loss:.2e}")
         if index < settings.dagger_rounds:
-            rounds.append(collect(venv, expert, to_action, settings.dagger_steps, settings.round_seed(index + 1), actor=student))
+            rounds.append(collect(venv, expert, to_action, settings.dagger_steps, settings.round_seed(index + 1), actor=student,
+                                  beta=settings.dagger_beta ** (index + 1)))  # fmt: skip
 
     venv.training = False
     returns, valid = discounted_returns(rounds[0], model.gamma)

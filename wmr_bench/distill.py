@@ -43,6 +43,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--bc-steps", type=int, default=defaults.bc_steps, help="steps per robot of the expert's round")
     p.add_argument("--dagger-rounds", type=int, default=defaults.dagger_rounds, help="rounds driven by the student")
     p.add_argument("--dagger-steps", type=int, default=defaults.dagger_steps, help="steps per robot of each DAgger round")
+    p.add_argument("--dagger-beta", type=float, default=defaults.dagger_beta,
+                   help="DAgger's mixture: in round i the expert drives each robot-step with probability BETA^i (0: the student alone)")
     p.add_argument("--epochs", type=int, default=defaults.epochs, help="passes over the data set after each round")
     p.add_argument("--speed-weight", type=float, default=defaults.speed_weight, help="weight of the speed's error against the turn rate's")
     p.add_argument("--difference-weight", type=float, default=defaults.difference_weight,
@@ -114,8 +116,8 @@ def distil(args: argparse.Namespace, command: str) -> Path:
         print(f"wmr distill: keeping {target}")
         return target
     settings = DistillSettings(seed=args.seed, n_envs=args.n_envs, bc_steps=args.bc_steps, dagger_rounds=args.dagger_rounds,
-                               dagger_steps=args.dagger_steps, epochs=args.epochs, speed_weight=args.speed_weight,
-                               difference_weight=args.difference_weight)  # fmt: skip
+                               dagger_steps=args.dagger_steps, dagger_beta=args.dagger_beta, epochs=args.epochs,
+                               speed_weight=args.speed_weight, difference_weight=args.difference_weight)  # fmt: skip
     if args.threads < 1:
         raise ValueError(f"--threads must be at least 1, got {args.threads}")
     params = hyperparams.load(args.conf_file)
