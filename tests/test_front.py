@@ -22,6 +22,22 @@ def test_a_tiny_front_is_written_as_data_with_intervals_and_read_back(tmp_path):
     assert json.loads(out.read_text())["settings"]["horizon"] > 0
 
 
+def test_a_front_around_a_tuned_mpcs_gains_runs_with_them_and_records_them(tmp_path):
+    from wmr_baselines.tuned import tuned_gains
+
+    out = tmp_path / "front.json"
+    argv = ["front", "--episodes", "1", "--lambdas", "1e-5,1e-2", "--fronts", "realistic", "--gains-of", "mpc-tuned"]
+    assert main([*argv, "--out", str(out)]) == 0
+    document = read_front(out)
+    gains = tuned_gains("mpc-tuned").gains
+    assert document["gains_of"] == "mpc-tuned" and [p["lam"] for p in document["fronts"]["realistic"]] == [1e-5, 1e-2]
+    assert {key: document["settings"][key] for key in gains if key != "lam"} == {k: v for k, v in gains.items() if k != "lam"}
+    assert measure(["realistic"], [1e-5], [100000], {k: v for k, v in gains.items() if k != "lam"})["realistic"][0]["iae_mean"] == \
+        document["fronts"]["realistic"][0]["iae_mean"]  # the same episode as measured with those gains
+    assert main(["front", "--gains-of", "fsmc-tuned", "--out", str(tmp_path / "y.json")]) == 2  # not an MPC's gains
+    assert not (tmp_path / "y.json").exists()
+
+
 def test_bad_options_exit_2_with_one_line(tmp_path, capsys):
     for argv in (["--fronts", "nope"], ["--episodes", "0"], ["--lambdas", "1e-3"]):
         assert main(["front", *argv, "--out", str(tmp_path / "x.json")]) == 2

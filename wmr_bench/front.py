@@ -44,6 +44,8 @@ def parser() -> Parser:
     p.add_argument("--episodes", type=int, default=100, help="random-scenario episodes (default: %(default)s)")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="their first seed (default: %(default)s, the benchmark's held-out ones)")
     p.add_argument("--fronts", default=",".join(FRONTS), help="which fronts (default: %(default)s)")
+    p.add_argument("--gains-of", metavar="NAME", help="run both MPCs with the gains (all but lambda) of this shipped tuned-gains "
+                   "file, e.g. mpc-tuned (default: the MPCs' own defaults)")
     p.add_argument("--out", type=Path, default=SHIPPED, help="the JSON to write (default: the shipped %(default)s)")
     add_engine_arguments(p)
     return p
@@ -95,6 +97,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise UsageError(f"--episodes must be a positive integer, got {args.episodes}")
         if len(args.lambdas) < 2:
             raise UsageError("--lambdas needs two or more effort weights for a front")
+        gains = front_gains(args.gains_of)
     except UsageError as error:
         print(f"wmr front: error: {error}", file=sys.stderr)
         return 2
@@ -106,12 +109,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"wmr front: error: {error}", file=sys.stderr)
         return 2
     try:
-        fronts = measure(names, sorted(args.lambdas), seeds, engine=engine)
+        fronts = measure(names, sorted(args.lambdas), seeds, gains, engine=engine)
     finally:
         engine.close()
     document = {"format": FORMAT, "version": VERSION, "command": "wmr front " + " ".join(argv), "scenario": "random",
                 "seeds": [seeds[0], seeds[-1]], "episodes": len(seeds), "lambdas": sorted(args.lambdas),
-                "privileged": {name: name == "oracle" for name in names}, "settings": mpc_settings(), "fronts": fronts,
+                "privileged": {name: name == "oracle" for name in names}, "settings": mpc_settings(gains),
+                "gains_of": args.gains_of, "fronts": fronts,
                 "elapsed_s": round(time.perf_counter() - started, 1),
                 "engine": engine.describe(), "machine": provenance.machine(),
                 "versions": provenance.versions(), "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}  # fmt: skip
@@ -125,13 +129,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
-def mpc_settings() -> dict[str, Any]:
-    """The MPCs' arguments but lambda, as the front ran them (their defaults)."""
+def front_gains(name: str | None) -> dict[str, Any]:
+    """The gains but lambda of the shipped tuned-gains file ``name`` of the realistic MPC (none for None); UsageError
+    for another file."""
+    if name is None:
+        return {}
+    from wmr_baselines.tuned import shipped_names, tuned_gains
+
+    if name not in shipped_names() or tuned_gains(name).agent != FRONTS["realistic"]:
+        mpcs = [n for n in shipped_names() if tuned_gains(n).agent == FRONTS["realistic"]]
+        raise UsageError(f"--gains-of: {name!r} is not a shipped tuned-gains file of {FRONTS['realistic']!r} (shipped: {', '.join(mpcs)})")
+    return {key: value for key, value in tuned_gains(name).gains.items() if key != "lam"}
+
+
+def mpc_settings(gains: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The MPCs' arguments but lambda, as the front ran them (their defaults, and ``gains``)."""
     import inspect
 
     from wmr_baselines.mpc import MPC
 
-    return {name: p.default for name, p in inspect.signature(MPC).parameters.items() if name != "lam"}
+    return {name: (gains or {}).get(name, p.default) for name, p in inspect.signature(MPC).parameters.items() if name != "lam"}
 
 
 def read_front(path: str | Path = SHIPPED) -> dict[str, Any] | None:
