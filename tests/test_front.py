@@ -49,6 +49,10 @@ def test_the_shipped_front_holds_both_fronts_at_eight_lambdas_or_more():
     document = read_front(SHIPPED)
     assert document is not None and set(document["fronts"]) == {"realistic", "oracle"} and len(document["lambdas"]) >= 8
     assert document["privileged"] == {"realistic": False, "oracle": True}
+    from wmr_baselines.tuned import tuned_gains
+
+    assert document["gains_of"] == "mpc-tuned"  # swept around the tuned MPC's other gains (docs/mpc.md)
+    assert all(document["settings"][key] == value for key, value in tuned_gains("mpc-tuned").gains.items() if key != "lam")
 
 
 class TwoSlotEngine(SerialEngine):

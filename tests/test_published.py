@@ -114,15 +114,21 @@ def test_the_curves_table_gives_each_run_its_first_last_and_lowest_iae_models():
     assert row == "| run-a | 0 | 0.03 | 300 | 2,000 | 0.04 | 100 | 1,000 | 0.02 |"
 
 
-def test_what_the_mpc_page_says_of_the_tuned_mpc_holds_in_the_committed_set():
-    """docs/mpc.md, "The MPC agents beside the tuned laws": each sentence's comparison, on the committed data."""
+def test_what_the_mpc_page_says_of_the_tuned_mpc_and_the_front_holds_in_the_committed_files():
+    """docs/mpc.md, "Regret of every agent in the default run" and "The MPC agents beside the tuned laws": each
+    sentence's comparison, on the committed data."""
     document, front = committed("mpc"), json.loads(published.FRONT.read_text())
-    random = {entry["agent"]: entry for entry in document["ranking"]["random"]}
     dominates = lambda a, b: a["iae_mean"] < b["iae_mean"] and a["p_avg_mean"] <= b["p_avg_mean"]  # noqa: E731
+    bench = {entry["agent"]: entry for entry in committed("bench")["ranking"]["random"]}
+    for law in ("bsmc-tuned", "stsmc-tuned", "fsmc-tuned", "bsmc"):
+        assert any(dominates(point, bench[law]) for point in front["fronts"]["realistic"]), law
+        assert bench[law]["regret_realistic"] > 1.1, law
+    for law in ("stsmc", "fsmc"):  # the thin low-effort end
+        assert not any(dominates(point, bench[law]) for point in front["fronts"]["realistic"]) and bench[law]["regret_realistic"] < 1
+    assert any(dominates(point, bench["stsmc"]) for point in front["fronts"]["oracle"])
+    random = {entry["agent"]: entry for entry in document["ranking"]["random"]}
     tuned, default = random["mpc-tuned"], random["mpc"]
     assert dominates(tuned, random["bsmc-tuned"]) and tuned["regret_realistic"] < 1 and tuned["fallbacks"] > default["fallbacks"]
-    assert math.isclose(default["regret_realistic"], 1.0, rel_tol=1e-9) and dominates(default, random["stsmc-tuned"])
-    assert not any(dominates(point, random["fsmc-tuned"]) for point in front["fronts"]["realistic"])
-    assert not any(dominates(random[name], random["fsmc-tuned"]) for name in ("mpc", "mpc-tuned"))
+    assert dominates(default, random["stsmc-tuned"]) and default["regret_realistic"] > 1
     paper = {entry["agent"]: entry for entry in document["ranking"]["paper"]}
     assert paper["mpc-tuned"]["iae_mean"] < paper["mpc"]["iae_mean"] and paper["mpc-tuned"]["p_avg_mean"] > 3 * paper["mpc"]["p_avg_mean"]
