@@ -110,6 +110,8 @@ class AccelerationMap:
         self.scale = np.array([check_number("max_acceleration", max_acceleration), check_number("max_turn_rate", max_turn_rate)])
         self.error_scale = None if error_scale is None else check_number("error_scale", error_scale)
         self.extra_observations = 0 if error_scale is None else len(ERROR_FEATURES)
+        # each of ERROR_FEATURES' scale: error_scale [m] for the positions, times ERROR_RATE for the velocities [m/s]
+        self.feature_scales = None if error_scale is None else np.array([error_scale] * 4 + [error_scale * ERROR_RATE] * 2)
         self.dt = check_number("dt", dt)
 
     def describe(self) -> dict[str, Any]:
@@ -119,13 +121,11 @@ class AccelerationMap:
     def features(self, observation: np.ndarray) -> np.ndarray:
         """(n, 6): asinh(e / error_scale) of the world- and robot-frame position errors, and asinh(e' / (error_scale
         :data:`ERROR_RATE`)) of the velocity errors: linear within the scale, logarithmic beyond."""
-        scales = np.array([self.error_scale] * 4 + [self.error_scale * ERROR_RATE] * 2)
-        return np.arcsinh(observation[:, list(ERROR_FEATURES)] / scales)
+        return np.arcsinh(observation[:, list(ERROR_FEATURES)] / self.feature_scales)
 
     def extra_bounds(self, action_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
         """The box of :meth:`features`: asinh of the saturated observation (``OBSERVATION_LIMIT``) over its scale."""
-        scales = np.array([self.error_scale] * 4 + [self.error_scale * ERROR_RATE] * 2)
-        high = np.arcsinh(OBSERVATION_LIMIT / scales)
+        high = np.arcsinh(OBSERVATION_LIMIT / self.feature_scales)
         return -high, high
 
     def prepare(self, observation: np.ndarray, state: Any, episode_start: np.ndarray | None):

@@ -136,10 +136,11 @@ def front_gains(name: str | None) -> dict[str, Any]:
         return {}
     from wmr_baselines.tuned import shipped_names, tuned_gains
 
-    if name not in shipped_names() or tuned_gains(name).agent != FRONTS["realistic"]:
+    tuned = tuned_gains(name) if name in shipped_names() else None
+    if tuned is None or tuned.agent != FRONTS["realistic"]:
         mpcs = [n for n in shipped_names() if tuned_gains(n).agent == FRONTS["realistic"]]
         raise UsageError(f"--gains-of: {name!r} is not a shipped tuned-gains file of {FRONTS['realistic']!r} (shipped: {', '.join(mpcs)})")
-    return {key: value for key, value in tuned_gains(name).gains.items() if key != "lam"}
+    return {key: value for key, value in tuned.gains.items() if key != "lam"}
 
 
 def mpc_settings(gains: dict[str, Any] | None = None) -> dict[str, Any]:
