@@ -93,6 +93,22 @@ def test_residual_is_added_and_bounded() -> None:
         from_description({"kind": "teleport"}, 0.01)
 
 
+def test_the_residual_maps_inverse_gives_the_action_of_a_command_from_the_base_it_observes() -> None:
+    """action_of (the targets of a distillation through a residual) inverts command inside the residual's reach, clips
+    beyond it, reads the base's command from the policy's input, and needs observe_base to find it there."""
+    env, rng = gym.make(wmr_gym.ENV_ID), np.random.default_rng(5)
+    batch = np.stack([env.reset(seed=seed)[0] for seed in range(32)]).astype(np.float64)
+    seeing = ResidualMap("bsmc", [0.2, 1.5], observe_base=True)
+    policy_input, context, _ = seeing.prepare(batch, None, None)
+    actions = rng.uniform(-1, 1, size=(32, 2))
+    commands = seeing.command(batch, context, actions).astype(np.float64)
+    np.testing.assert_allclose(seeing.action_of(policy_input, commands), actions, atol=1e-4)  # float32 commands
+    far = seeing.action_of(policy_input, commands + [[1.0, -10.0]])  # beyond the reach of 0.2 m/s, 1.5 rad/s
+    assert (far[:, 0] == 1.0).all() and (far[:, 1] == -1.0).all()
+    with pytest.raises(ValueError, match="observe_base"):
+        ResidualMap("bsmc", [0.2, 1.5]).action_of(batch, commands)
+
+
 def test_acceleration_command_integrates_v_and_is_the_effort_it_commands() -> None:
     env = AccelerationAction(gym.make(wmr_gym.ENV_ID, scenario="nominal"), max_acceleration=4.0, max_turn_rate=10.0)
     observation, _ = env.reset()

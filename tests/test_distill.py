@@ -37,6 +37,7 @@ from wmr_train.model_store import CARD, CARD_DIGEST, digest_line, read_model
 
 CONF = Path(__file__).resolve().parent.parent / "train" / "distill.yml"
 MPC_CONF = CONF.with_name("distill_mpc.yml")
+RESIDUAL_CONF = CONF.with_name("distill_residual.yml")
 SCALE = np.array([6.0, 40.0])
 EXPERT = "fbtc-tuned"
 """A stateless, smooth expert: the test's claim is about the student's fit, not the expert's quality."""
@@ -222,15 +223,37 @@ def test_through_the_acceleration_map_the_targets_are_the_v_rate_that_gives_the_
     assert np.abs(applied[-1] - 0.3).max() < 1e-5 and np.abs(applied[0] - 0.3).max() > 0.3  # reached from a start far from it
 
 
-def test_wmr_distill_through_the_acceleration_map_targets_the_experts_v_rate(tmp_path: Path) -> None:
-    """train/distill_mpc.yml (the MPC's recipe: the policy commands v', eq. 12), here with a fast expert and its gains."""
+def test_through_a_residual_the_targets_are_the_experts_command_less_the_bases_over_the_bound() -> None:
+    """The expert (0.3 m/s, 0 rad/s whatever it sees) drives robots whose policy adds a residual to BSMC's command
+    (train/distill_residual.yml, bound 0.5 m/s, 5 rad/s): each target is clip((expert - BSMC) / bound, -1, 1), BSMC's
+    command computed apart on the same observations; the expert is handed the 16 observations."""
+    params = hyperparams.load(RESIDUAL_CONF)
+    venv = VecNormalize(make_env("native", 4, 7, params), **params.normalize_kwargs)
+    mapping = action_map_of(venv)
+    expert = ConstantExpert()
+    rollout = collect(venv, expert, mapping.action_of, 40, seed=7)
+    observations = rollout.observations.reshape(-1, 18).astype(np.float64)
+    base, _ = make_agent("bsmc").predict(observations[:, :16])  # BSMC holds no state
+    expected = np.clip(([0.3, 0.0] - base) / [0.5, 5.0], -1.0, 1.0)
+    np.testing.assert_allclose(rollout.targets.reshape(-1, 2), expected, atol=1e-5)
+    assert {seen.shape[-1] for seen in expert.seen} == {16}
+    assert (np.abs(expected) < 1.0).any() and (np.abs(expected) == 1.0).any()  # commands within the residual's reach and beyond
+
+
+@pytest.mark.parametrize("conf, action_map", [
+    (MPC_CONF, {"kind": "acceleration", "max_acceleration": 100.0, "max_turn_rate": 40.0, "error_scale": 0.002}),
+    (RESIDUAL_CONF, {"kind": "residual", "base": "bsmc", "base_gains": {}, "bound": [0.5, 5.0], "observe_base": True}),
+], ids=["acceleration", "residual"])  # fmt: skip
+def test_wmr_distill_through_another_action_map_targets_the_experts_command(tmp_path: Path, conf: Path, action_map: dict) -> None:
+    """train/distill_mpc.yml (the policy commands v', eq. 12) and train/distill_residual.yml (a residual over BSMC), here
+    with a fast expert and its gains."""
     out = tmp_path / "run"
-    argv = ["--expert", "fbtc", "--expert-gains", '{"m_x": 2.0}', "--conf-file", str(MPC_CONF), "--out", str(out),
+    argv = ["--expert", "fbtc", "--expert-gains", '{"m_x": 2.0}', "--conf-file", str(conf), "--out", str(out),
             "--n-envs", "4", "--bc-steps", "300", "--dagger-rounds", "1", "--dagger-steps", "50", "--epochs", "2",
             "--total-steps", "0"]  # fmt: skip
     assert distill_main(argv) == 0
     stored = read_model(out / "ppo")
-    assert stored.card["action_map"] == {"kind": "acceleration", "max_acceleration": 100.0, "max_turn_rate": 40.0, "error_scale": 0.002}
+    assert stored.card["action_map"] == action_map
     assert stored.card["distillation"]["expert_gains"] == {"m_x": 2.0}
     agent = make_agent("ppo", model_path=out / "ppo")
     env = wmr_gym.WMRSlipEnv(scenario="random")

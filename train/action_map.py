@@ -88,6 +88,16 @@ class ResidualMap:
         """The env's (v, omega) (n, 2) float32: the base's command plus the bounded residual."""
         return (context + self.bound * np.clip(action, -1.0, 1.0)).astype(np.float32)
 
+    def action_of(self, policy_input: np.ndarray, command: np.ndarray) -> np.ndarray:
+        """The inverse of :meth:`command`: the action (n, 2) in [-1, 1]^2 whose command is ``command`` (v, omega) (n, 2),
+        (command - base) / bound, clipped where a command is beyond the residual's reach. The base's command is read
+        from the policy's input (its last two entries), so the map must observe it (``observe_base``): a stateful
+        base's command along a rollout is the wrapper's, not one recomputed here."""
+        if not self.observe_base:
+            raise ValueError("a residual map is inverted only with observe_base: true (the base's command is then in the policy's input)")
+        base = policy_input[:, -2:]
+        return np.clip((command - base) / self.bound, -1.0, 1.0)
+
 
 ERROR_FEATURES = (Obs.ERROR_X, Obs.ERROR_Y, Obs.ROBOT_ERROR_X, Obs.ROBOT_ERROR_Y, Obs.VELOCITY_ERROR_X, Obs.VELOCITY_ERROR_Y)
 """The observation entries an acceleration map with an ``error_scale`` adds in log scale (:meth:`AccelerationMap.features`)."""

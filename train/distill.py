@@ -7,7 +7,9 @@ agent of ``wmr_baselines``, a stored learned agent, an MPC): this module never r
 action map, and the expert's command u becomes the target through that map's inverse (``ToAction``):
 for the YAML's RescaledAction, ``scale * clip(a, -1, 1)``, the target is ``clip(u / scale, -1, 1)``
 (:func:`rescale_inverse`); for the acceleration map of eq. 12 (the policy commands v'), the v' that
-takes the observed applied speed to the expert's v in one period (``AccelerationMap.action_of``).
+takes the observed applied speed to the expert's v in one period (``AccelerationMap.action_of``); for a
+residual over a classical base that the policy observes, the expert's command less the base's, over the
+residual's bound (``ResidualMap.action_of``).
 
 The recipe (:func:`distill`), all on the conf file's env (its wrappers and reward options):
 
@@ -119,9 +121,9 @@ class Rollout:
 
 
 ToAction = Callable[[np.ndarray, np.ndarray], np.ndarray]
-"""The student's action map inverted: (raw observations (n, 16), the env's commands (v, omega) (n, 2)) -> the
-policy's actions in [-1, 1]^2 that the map turns into those commands (:func:`rescale_inverse`,
-``wmr_train.action_map.AccelerationMap.action_of``)."""
+"""The student's action map inverted: (the policy's unnormalized inputs (n, 16 + what the map adds), the env's commands
+(v, omega) (n, 2)) -> the policy's actions in [-1, 1]^2 that the map turns into those commands (:func:`rescale_inverse`,
+``wmr_train.action_map.AccelerationMap.action_of``, ``ResidualMap.action_of``, which reads the base's command there)."""
 
 
 def rescale_inverse(scale: np.ndarray) -> ToAction:
@@ -130,9 +132,9 @@ def rescale_inverse(scale: np.ndarray) -> ToAction:
 
 
 def expert_targets(expert: Any, raw: np.ndarray, state: Any, starts: np.ndarray, to_action: ToAction) -> tuple[np.ndarray, Any]:
-    """The expert's commands (n, 2) for raw observations (n, 16) as targets in the student's map (``to_action``), and
-    its next state."""
-    command, state = expert.predict(raw, state=state, episode_start=starts, deterministic=True)
+    """The expert's commands (n, 2) for the policy's unnormalized inputs (n, 16 + what the map adds; the expert sees the
+    16 observations) as targets in the student's map (``to_action``), and its next state."""
+    command, state = expert.predict(raw[:, :OBS_DIM], state=state, episode_start=starts, deterministic=True)
     command = np.asarray(command, dtype=np.float64).reshape(len(raw), 2)
     if not np.isfinite(command).all():
         raise ValueError("the expert returned a non-finite command")
@@ -155,7 +157,7 @@ def collect(venv: VecNormalize, expert: Any, to_action: ToAction, steps: int, se
     data: dict[str, list[np.ndarray]] = {key: [] for key in ("observations", "targets", "rewards", "dones", "truncated")}
     for _ in range(steps):
         raw = venv.get_original_obs()  # the policy's input unnormalized: the observation, then what the map adds
-        target, state = expert_targets(expert, raw[:, :OBS_DIM], state, starts, to_action)
+        target, state = expert_targets(expert, raw, state, starts, to_action)
         action = target if actor is None else np.asarray(actor(observation), dtype=np.float32)
         if actor is not None and beta > 0.0:
             action = np.where(mixing.random((n, 1)) < beta, target, action)

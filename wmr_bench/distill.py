@@ -99,7 +99,7 @@ def distil(args: argparse.Namespace, command: str) -> Path:
     from wmr_baselines import make_agent
     from wmr_gym.scenarios import WMRConfig
     from wmr_train import hyperparams
-    from wmr_train.action_map import AccelerationMap, action_map_of
+    from wmr_train.action_map import AccelerationMap, ResidualMap, action_map_of
     from wmr_train.bc_ppo import BCPPO
     from wmr_train.cli import _action_scale, make_env, training_card
     from wmr_train.distill import DistillSettings, distill, rescale_inverse
@@ -134,10 +134,11 @@ def distil(args: argparse.Namespace, command: str) -> Path:
     if mapped is None:
         scale = _action_scale(env, params)
         action_map, to_action = {"kind": "rescale", "scale": [float(s) for s in scale]}, rescale_inverse(scale)
-    elif isinstance(mapped, AccelerationMap):
+    elif isinstance(mapped, AccelerationMap) or (isinstance(mapped, ResidualMap) and mapped.observe_base):
         action_map, to_action = mapped.describe(), mapped.action_of
     else:
-        raise ValueError(f"{args.conf_file}: the student must act through a rescale or an acceleration action map, not {mapped.describe()}")
+        raise ValueError(f"{args.conf_file}: the student must act through a rescale, an acceleration or a residual action map that "
+                         f"observes its base (observe_base: true), not {mapped.describe()}")  # fmt: skip
     model = BCPPO(env=VecNormalize(env, **params.normalize_kwargs), seed=args.seed, device="cpu", **params.ppo_kwargs)
     record = distill(model, expert, to_action, settings, progress=lambda line: print(line, flush=True))
     card = {
