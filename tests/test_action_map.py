@@ -53,6 +53,36 @@ def test_zero_residual_is_the_base_agent_exactly() -> None:
     assert np.array_equal(applied, base_rollout("stsmc", 7, 300))
 
 
+def test_a_base_limited_to_the_action_box_applies_as_the_base_and_leaves_the_residual_its_reach() -> None:
+    """With base_limit the env's box (6 m/s, 40 rad/s), BSMC's command at a standing start (a turn rate of hundreds of
+    rad/s) is clipped there first: a zero residual still applies what BSMC alone does (the env clips it the same), the
+    base the policy sees lies in the box, and a residual of -1 turns it back by its bound, which unclipped it cannot."""
+    env = ResidualAction(gym.make(wmr_gym.ENV_ID), base="bsmc", bound=[0.3, 20.0], observe_base=True, base_limit=[6.0, 40.0])
+    policy_input, _ = env.reset(seed=7)
+    seen = [policy_input[16:]]
+    applied = []
+    for _ in range(200):
+        policy_input, _, _, _, info = env.step(np.zeros(2, dtype=np.float32))
+        seen.append(policy_input[16:])
+        applied.append(info["applied_action"])
+    assert np.array_equal(np.array(applied), base_rollout("bsmc", 7, 200))
+    assert (np.abs(np.array(seen)) <= [6.0, 40.0]).all()
+    batch = np.stack([gym.make(wmr_gym.ENV_ID).reset(seed=seed)[0] for seed in range(16)]).astype(np.float64)
+    raw, _ = make_agent("bsmc").predict(batch)
+    beyond = np.abs(raw[:, 1]) > 60.0
+    assert beyond.any()  # standing starts where BSMC's turn rate is beyond the box by more than the bound
+    limited, unlimited = (ResidualMap("bsmc", [0.3, 20.0], base_limit=limit) for limit in ([6.0, 40.0], None))
+    turn_back = -np.sign(raw[:, 1:2]) * [[0.0, 1.0]]
+    for residual, reach in ((limited, 20.0), (unlimited, 0.0)):
+        _, context, _ = residual.prepare(batch, None, None)
+        applied_turn = np.clip(residual.command(batch, context, turn_back)[:, 1], -40.0, 40.0)  # what the env applies
+        assert np.allclose(np.abs(applied_turn[beyond]), 40.0 - reach)
+    assert limited.describe()["base_limit"] == [6.0, 40.0] and "base_limit" not in unlimited.describe()
+    assert from_description(limited.describe(), 0.01).describe() == limited.describe()
+    with pytest.raises(ValueError, match="base_limit"):
+        ResidualMap("bsmc", [0.3, 20.0], base_limit=[6.0])
+
+
 def test_vector_residual_restarts_the_base_state_with_each_episode() -> None:
     venv = VecResidualAction(make_sb3_vec_env(3, seed=11, max_episode_steps=50), base="stsmc", bound=[0.3, 2.0])
     observation = venv.reset()

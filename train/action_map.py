@@ -7,7 +7,10 @@ env), and by the trained agent, which rebuilds the map from its card (:func:`fro
 
 - **Residual** over a classical agent (``ResidualMap``): (v, omega) = base(obs) + bound * a, with
   a clipped to [-1, 1]^2, the base any ``wmr_baselines.make_agent`` name with optional gains, the
-  bound [m/s, rad/s] per axis. A zero policy acts exactly as the base. The base sees the raw
+  bound [m/s, rad/s] per axis. A zero policy acts exactly as the base. With ``base_limit`` (the env's
+  action box) the base's command is clipped to it first: the env clips it there anyway, but a
+  flatness law's command, singular at v = 0, can lie far beyond (BSMC's turn rate at a standing
+  start: hundreds of rad/s), where no residual within its bound would change what is applied. The base sees the raw
   observation and keeps its own state (STSMC's integral term), reset at each episode's start.
   With ``observe_base`` the policy also sees the base's command: its input is the observation
   followed by (v_base, omega_base), so that a residual can act on what the base is about to do
@@ -48,7 +51,7 @@ class ResidualMap:
     kind = "residual"
 
     def __init__(self, base: str, bound: Any, base_gains: dict[str, Any] | None = None, observe_base: bool = False,
-                 dt: float = 0.01) -> None:  # fmt: skip
+                 base_limit: Any = None, dt: float = 0.01) -> None:  # fmt: skip
         from wmr_baselines import make_agent
 
         if not isinstance(observe_base, bool):
@@ -65,6 +68,9 @@ class ResidualMap:
         if np.shape(bound) != (2,):
             raise ValueError(f"residual bound must be 2 numbers (v [m/s], omega [rad/s]), got {bound!r}")
         self.bound = np.array([check_number("residual bound", float(b), positive=False) for b in bound])
+        if base_limit is not None and np.shape(base_limit) != (2,):
+            raise ValueError(f"residual base_limit must be 2 numbers (v [m/s], omega [rad/s]), got {base_limit!r}")
+        self.base_limit = None if base_limit is None else np.array([check_number("residual base_limit", float(b)) for b in base_limit])
         self.base_name = base
         self.base_gains = dict(base_gains or {})
         self.base = make_agent(base, dt=dt, **self.base_gains)
@@ -75,13 +81,19 @@ class ResidualMap:
 
     def describe(self) -> dict[str, Any]:
         described = {"kind": self.kind, "base": self.base_name, "base_gains": self.base_gains, "bound": [float(b) for b in self.bound]}
-        return {**described, "observe_base": True} if self.observe_base else described
+        if self.observe_base:
+            described["observe_base"] = True
+        if self.base_limit is not None:
+            described["base_limit"] = [float(b) for b in self.base_limit]
+        return described
 
     def prepare(self, observation: np.ndarray, state: Any, episode_start: np.ndarray | None):
         """(policy input (n, 16 [+ 2]), context: the base's command (n, 2), the base's next state) for raw
         observations (n, 16)."""
         base, state = self.base.predict(observation, state=state, episode_start=episode_start)
         base = base.astype(np.float64)
+        if self.base_limit is not None:  # what the env applies of it (it clips out-of-box commands): a residual then always acts
+            base = np.clip(base, -self.base_limit, self.base_limit)
         return (np.concatenate((observation, base), axis=1) if self.observe_base else observation), base, state
 
     def command(self, observation: np.ndarray, context: np.ndarray, action: np.ndarray) -> np.ndarray:
@@ -264,13 +276,15 @@ def _dt(env_or_venv: Any) -> float:
 class ResidualAction(MappedAction):
     """``MappedAction`` with a :class:`ResidualMap` (YAML: ``wmr_train.action_map.ResidualAction: {base, bound}``)."""
 
-    def __init__(self, env: gym.Env, base: str, bound: Any, base_gains: dict[str, Any] | None = None, observe_base: bool = False) -> None:
-        super().__init__(env, ResidualMap(base, bound, base_gains, observe_base, dt=_dt(env)))
+    def __init__(self, env: gym.Env, base: str, bound: Any, base_gains: dict[str, Any] | None = None, observe_base: bool = False,
+                 base_limit: Any = None) -> None:  # fmt: skip
+        super().__init__(env, ResidualMap(base, bound, base_gains, observe_base, base_limit, dt=_dt(env)))
 
 
 class VecResidualAction(VecMappedAction):
-    def __init__(self, venv: VecEnv, base: str, bound: Any, base_gains: dict[str, Any] | None = None, observe_base: bool = False) -> None:
-        super().__init__(venv, ResidualMap(base, bound, base_gains, observe_base, dt=_dt(venv)))
+    def __init__(self, venv: VecEnv, base: str, bound: Any, base_gains: dict[str, Any] | None = None, observe_base: bool = False,
+                 base_limit: Any = None) -> None:  # fmt: skip
+        super().__init__(venv, ResidualMap(base, bound, base_gains, observe_base, base_limit, dt=_dt(venv)))
 
 
 class AccelerationAction(MappedAction):
