@@ -224,28 +224,32 @@ def test_through_the_acceleration_map_the_targets_are_the_v_rate_that_gives_the_
 
 
 def test_through_a_residual_the_targets_are_the_experts_command_less_the_bases_over_the_bound() -> None:
-    """The expert (0.3 m/s, 0 rad/s whatever it sees) drives robots whose policy adds a residual to BSMC's command
-    (train/distill_residual.yml, bound 0.5 m/s, 5 rad/s): each target is clip((expert - BSMC) / bound, -1, 1), BSMC's
-    command computed apart on the same observations; the expert is handed the 16 observations."""
+    """The expert (0.3 m/s, 0 rad/s whatever it sees) drives robots whose policy adds a residual to tuned STSMC's command
+    (train/distill_residual.yml, bound 0.5 m/s, 10 rad/s): each target is clip((expert - STSMC) / bound, -1, 1), STSMC's
+    command computed apart on the same observations, its super-twisting state carried along the expert's path; the
+    expert is handed the 16 observations."""
     params = hyperparams.load(RESIDUAL_CONF)
     venv = VecNormalize(make_env("native", 4, 7, params), **params.normalize_kwargs)
     mapping = action_map_of(venv)
     expert = ConstantExpert()
     rollout = collect(venv, expert, mapping.action_of, 40, seed=7)
-    observations = rollout.observations.reshape(-1, 18).astype(np.float64)
-    base, _ = make_agent("bsmc").predict(observations[:, :16])  # BSMC holds no state
-    expected = np.clip(([0.3, 0.0] - base) / [0.5, 5.0], -1.0, 1.0)
-    np.testing.assert_allclose(rollout.targets.reshape(-1, 2), expected, atol=1e-5)
+    base_agent, state, starts, base = make_agent("stsmc-tuned"), None, np.ones(4, dtype=bool), []
+    for observation, done in zip(rollout.observations.astype(np.float64), rollout.dones, strict=True):
+        command, state = base_agent.predict(observation[:, :16], state=state, episode_start=starts)
+        base.append(command)
+        starts = done
+    expected = np.clip(([0.3, 0.0] - np.array(base)) / [0.5, 10.0], -1.0, 1.0)
+    np.testing.assert_allclose(rollout.targets, expected, atol=1e-4)  # STSMC recomputed from the stored float32 inputs
     assert {seen.shape[-1] for seen in expert.seen} == {16}
     assert (np.abs(expected) < 1.0).any() and (np.abs(expected) == 1.0).any()  # commands within the residual's reach and beyond
 
 
 @pytest.mark.parametrize("conf, action_map", [
     (MPC_CONF, {"kind": "acceleration", "max_acceleration": 100.0, "max_turn_rate": 40.0, "error_scale": 0.002}),
-    (RESIDUAL_CONF, {"kind": "residual", "base": "bsmc", "base_gains": {}, "bound": [0.5, 5.0], "observe_base": True}),
+    (RESIDUAL_CONF, {"kind": "residual", "base": "stsmc-tuned", "base_gains": {}, "bound": [0.5, 10.0], "observe_base": True}),
 ], ids=["acceleration", "residual"])  # fmt: skip
 def test_wmr_distill_through_another_action_map_targets_the_experts_command(tmp_path: Path, conf: Path, action_map: dict) -> None:
-    """train/distill_mpc.yml (the policy commands v', eq. 12) and train/distill_residual.yml (a residual over BSMC), here
+    """train/distill_mpc.yml (the policy commands v', eq. 12) and train/distill_residual.yml (a residual over tuned STSMC), here
     with a fast expert and its gains."""
     out = tmp_path / "run"
     argv = ["--expert", "fbtc", "--expert-gains", '{"m_x": 2.0}', "--conf-file", str(conf), "--out", str(out),
