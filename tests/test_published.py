@@ -132,3 +132,39 @@ def test_what_the_mpc_page_says_of_the_tuned_mpc_and_the_front_holds_in_the_comm
     assert dominates(default, random["stsmc-tuned"]) and default["regret_realistic"] > 1
     paper = {entry["agent"]: entry for entry in document["ranking"]["paper"]}
     assert paper["mpc-tuned"]["iae_mean"] < paper["mpc"]["iae_mean"] and paper["mpc-tuned"]["p_avg_mean"] > 3 * paper["mpc"]["p_avg_mean"]
+
+
+def test_the_distillation_summary_keeps_a_conditions_ranking_per_seed_figures_and_statistics():
+    document = committed("bench")
+    summary = published.distillation_summary(document)
+    assert [entry["agent"] for entry in summary["ranking"]] == [entry["agent"] for entry in document["ranking"]["random"]]
+    assert set(summary["per_seed"]) == set(document["per_seed"]["random"]) and summary["seeds"] == [100000, 100099]
+    assert summary["statistics"].keys() == document["statistics"]["random"]["agents"].keys()
+    assert not any("performance_profile" in entry for entry in summary["statistics"].values())
+    assert summary["command"] == document["settings"]["command"]
+
+
+def test_what_the_distillation_page_says_holds_in_the_committed_files():
+    """docs/distillation.md, "What this shows" and "Which model ships", on the committed summary, curves and default run."""
+    summary, curves = json.loads(published.DISTILLATION.read_text()), json.loads(published.DISTILLATION_CURVES.read_text())
+    dominates = lambda a, b: a["iae_mean"] < b["iae_mean"] and a["p_avg_mean"] <= b["p_avg_mean"]  # noqa: E731
+    ranking = {entry["agent"]: entry for entry in summary["ranking"]}
+    seeds, tuned_seeds = summary["per_seed"]["distilled"], summary["per_seed"]["fine-tuned"]
+    assert [run["training_seed"] for run in seeds] == [0, 1, 2]
+    for run, tuned in zip(seeds, tuned_seeds, strict=True):
+        assert all(dominates(run, ranking[law]) for law in ("stsmc-tuned", "bsmc", "ppo")), run
+        assert tuned["iae_mean"] > run["iae_mean"]  # fine-tuning raises IAE in every seed
+    assert min(summary["ranking"], key=lambda entry: entry["iae_mean"])["agent"] == "distilled" and ranking["distilled"]["pareto"]
+    improvement = summary["statistics"]["distilled"]["probability_of_improvement"]
+    assert improvement["stsmc-tuned"]["value"] >= 0.5 and improvement["bsmc"]["value"] >= 0.5 and improvement["bsmc-tuned"]["value"] < 0.5
+    expert = next(point for point in json.loads(published.FRONT.read_text())["fronts"]["realistic"] if point["lam"] == 3e-6)
+    distilled = ranking["distilled"]  # it does not reach its expert: a third more IAE at about its effort
+    assert expert["iae_mean"] < 0.8 * distilled["iae_mean"] and abs(expert["p_avg_mean"] / distilled["p_avg_mean"] - 1) < 0.05
+    assert not dominates(ranking["distilled"], ranking["fsmc-tuned"])  # nor tuned FSMC's effort
+    for run in ("distilled-seed0", "distilled-seed1", "distilled-seed2"):  # the selection rule picks each distilled model
+        assert min(curves["runs"][run]["points"], key=lambda point: point["iae_mean"])["steps"] == 0, run
+    bench = {entry["agent"]: entry for entry in committed("bench")["ranking"]["random"]}
+    shipped = bench["distilled"]
+    classical = [name for name in bench if name not in LEARNED]
+    assert not any(dominates(bench[name], shipped) for name in classical)
+    assert all(dominates(shipped, bench[name]) for name in ("stsmc-tuned", "bsmc", "ppo"))

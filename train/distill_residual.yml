@@ -8,6 +8,7 @@
 # residual is tuned STSMC, whose feedback stays in the loop: the clone's errors are corrected, not integrated.
 # train/distill.yml's reward, network and fine-tuning PPO.
 #
+# The expert's lambda, on the same range: 3e-6 0.0144 / 60.9, 2e-6 0.0134 / 72.6, 5e-6 0.0159 / 51.3.
 # Search (seed 0, 64 robots, 3 DAgger rounds, 30 epochs, distilled model only; IAE / P_avg = means over the
 # training-time evaluation range, random seeds 1,000,500..1,000,519; there the expert scores 0.0144 / 60.9,
 # tuned STSMC 0.0187 / 63.9, BSMC 0.0212 / 73.8, tuned BSMC 0.0185 / 126.6, tuned FSMC 0.0253 / 37.2):

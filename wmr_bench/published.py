@@ -280,6 +280,30 @@ def publish(source: Path = SCRATCH, target: Path = RESULTS, names: Sequence[str]
     return written
 
 
+SUMMARY_RANKING = ("agent", "n", "n_diverged", "iae_mean", "iae_ci_low", "iae_ci_high", "p_avg_mean", "p_avg_ci_low", "p_avg_ci_high",
+                   "compute_time_us_mean", "pareto")  # fmt: skip
+SUMMARY_SEED = ("training_seed", "iae_mean", "iae_ci_low", "iae_ci_high", "p_avg_mean", "p_avg_ci_low", "p_avg_ci_high", "n_diverged")
+
+
+def distillation_summary(document: dict[str, Any], condition: str = "random") -> dict[str, Any]:
+    """:data:`DISTILLATION` from the results file of a multi-seed ``wmr bench --model NAME=DIR,DIR,DIR`` run: its
+    command, machine, versions and held-out seeds, and of ``condition`` the ranking, each learned agent's figures per
+    training seed and rliable's statistics (without the performance profiles)."""
+    seeds = document["settings"]["seeds"]
+    return {
+        "command": document["settings"]["command"],
+        "created": document["created"],
+        "machine": document["machine"],
+        "versions": document["versions"],
+        "seeds": [seeds[0], seeds[-1]],
+        "ranking": [{key: entry[key] for key in SUMMARY_RANKING} for entry in document["ranking"][condition]],
+        "per_seed": {agent: [{key: run[key] for key in SUMMARY_SEED} for run in runs]
+                     for agent, runs in document["per_seed"][condition].items()},
+        "statistics": {agent: {key: value for key, value in entry.items() if key != "performance_profile"}
+                       for agent, entry in document["statistics"][condition]["agents"].items()},
+    }  # fmt: skip
+
+
 def load_sets(root: Path = RESULTS) -> dict[str, dict[str, Any]]:
     """Each result set's document (:data:`SETS`), as committed under ``root``."""
     documents = {}
@@ -334,11 +358,16 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--tables-only", action="store_true", help="only regenerate the tables from the committed files")
     parser.add_argument("--sets", type=lambda text: text.split(","), default=list(SETS), metavar="NAMES",
                         help=f"comma-separated result sets to publish, of {', '.join(SETS)} (default: all)")
+    parser.add_argument("--distillation", type=Path, metavar="RESULTS_JSON",
+                        help=f"also write {DISTILLATION.relative_to(ROOT)} from this multi-seed wmr bench run's results.json")
     args = parser.parse_args(argv)
     unknown = sorted(set(args.sets) - set(SETS))
     if unknown:
         parser.error(f"--sets: unknown set(s) {', '.join(unknown)}; the sets are {', '.join(SETS)}")
     published = [] if args.tables_only else publish(args.source, names=args.sets)
+    if args.distillation is not None:
+        summary = distillation_summary(read_results(args.distillation))
+        published.append(write_text(DISTILLATION, json.dumps(summary, indent=1, allow_nan=False) + "\n"))
     written = write_tables()
     print(f"wrote {len(published)} result files and figures and {len(written)} tables under {RESULTS}")
 
