@@ -161,6 +161,8 @@ def test_what_the_distillation_page_says_holds_in_the_committed_files():
     distilled = ranking["distilled"]  # it does not reach its expert: a third more IAE at about its effort
     assert expert["iae_mean"] < 0.8 * distilled["iae_mean"] and abs(expert["p_avg_mean"] / distilled["p_avg_mean"] - 1) < 0.05
     assert not dominates(ranking["distilled"], ranking["fsmc-tuned"])  # nor tuned FSMC's effort
+    mpc, seed_0 = {entry["agent"]: entry for entry in committed("mpc")["ranking"]["random"]}["mpc"], seeds[0]
+    assert dominates(expert, seed_0) and dominates(mpc, seed_0) and not dominates(mpc, distilled) and not dominates(expert, distilled)
     for run in ("distilled-seed0", "distilled-seed1", "distilled-seed2"):  # the selection rule picks each distilled model
         assert min(curves["runs"][run]["points"], key=lambda point: point["iae_mean"])["steps"] == 0, run
     bench = {entry["agent"]: entry for entry in committed("bench")["ranking"]["random"]}
