@@ -29,6 +29,11 @@ def committed(name: str) -> dict:
     return json.loads((published.RESULTS / name / published.SETS[name]).read_text())
 
 
+def dominates(a: dict, b: dict) -> bool:
+    """a's mean IAE is lower than b's at no more mean P_avg (the bar of the pages' comparisons)."""
+    return a["iae_mean"] < b["iae_mean"] and a["p_avg_mean"] <= b["p_avg_mean"]
+
+
 def agree(ours: dict, theirs: dict, keys=METRICS) -> list[str]:
     agent = str(ours.get("agent"))
     law = tuned_gains(agent).agent if agent in shipped_names() else agent
@@ -118,7 +123,6 @@ def test_what_the_mpc_page_says_of_the_tuned_mpc_and_the_front_holds_in_the_comm
     """docs/mpc.md, "Regret of every agent in the default run" and "The MPC agents beside the tuned laws": each
     sentence's comparison, on the committed data."""
     document, front = committed("mpc"), json.loads(published.FRONT.read_text())
-    dominates = lambda a, b: a["iae_mean"] < b["iae_mean"] and a["p_avg_mean"] <= b["p_avg_mean"]  # noqa: E731
     bench = {entry["agent"]: entry for entry in committed("bench")["ranking"]["random"]}
     for law in ("bsmc-tuned", "stsmc-tuned", "fsmc-tuned", "bsmc"):
         assert any(dominates(point, bench[law]) for point in front["fronts"]["realistic"]), law
@@ -147,20 +151,20 @@ def test_the_distillation_summary_keeps_a_conditions_ranking_per_seed_figures_an
 def test_what_the_distillation_page_says_holds_in_the_committed_files():
     """docs/distillation.md, "What this shows" and "Which model ships", on the committed summary, curves and default run."""
     summary, curves = json.loads(published.DISTILLATION.read_text()), json.loads(published.DISTILLATION_CURVES.read_text())
-    dominates = lambda a, b: a["iae_mean"] < b["iae_mean"] and a["p_avg_mean"] <= b["p_avg_mean"]  # noqa: E731
     ranking = {entry["agent"]: entry for entry in summary["ranking"]}
+    distilled = ranking["distilled"]
     seeds, tuned_seeds = summary["per_seed"]["distilled"], summary["per_seed"]["fine-tuned"]
     assert [run["training_seed"] for run in seeds] == [0, 1, 2]
     for run, tuned in zip(seeds, tuned_seeds, strict=True):
         assert all(dominates(run, ranking[law]) for law in ("stsmc-tuned", "bsmc", "ppo")), run
         assert tuned["iae_mean"] > run["iae_mean"]  # fine-tuning raises IAE in every seed
-    assert min(summary["ranking"], key=lambda entry: entry["iae_mean"])["agent"] == "distilled" and ranking["distilled"]["pareto"]
+    assert min(summary["ranking"], key=lambda entry: entry["iae_mean"]) is distilled and distilled["pareto"]
     improvement = summary["statistics"]["distilled"]["probability_of_improvement"]
     assert improvement["stsmc-tuned"]["value"] >= 0.5 and improvement["bsmc"]["value"] >= 0.5 and improvement["bsmc-tuned"]["value"] < 0.5
     expert = next(point for point in json.loads(published.FRONT.read_text())["fronts"]["realistic"] if point["lam"] == 3e-6)
-    distilled = ranking["distilled"]  # it does not reach its expert: a third more IAE at about its effort
+    # it does not reach its expert: a third more IAE at about its effort
     assert expert["iae_mean"] < 0.8 * distilled["iae_mean"] and abs(expert["p_avg_mean"] / distilled["p_avg_mean"] - 1) < 0.05
-    assert not dominates(ranking["distilled"], ranking["fsmc-tuned"])  # nor tuned FSMC's effort
+    assert not dominates(distilled, ranking["fsmc-tuned"])  # nor tuned FSMC's effort
     mpc, seed_0 = {entry["agent"]: entry for entry in committed("mpc")["ranking"]["random"]}["mpc"], seeds[0]
     assert dominates(expert, seed_0) and dominates(mpc, seed_0) and not dominates(mpc, distilled) and not dominates(expert, distilled)
     for run in ("distilled-seed0", "distilled-seed1", "distilled-seed2"):  # the selection rule picks each distilled model
