@@ -34,9 +34,9 @@ def recorded(expert: Any, robots: int, steps: int) -> list[np.ndarray]:
     env = WMRSlipVectorEnv(num_envs=robots)
     observation, _ = env.reset(seed=0)
     state, seen = None, []
-    for _ in range(steps):
+    for k in range(steps):
         seen.append(observation)
-        action, state = expert.predict(observation, state=state, episode_start=np.full(robots, len(seen) == 1))
+        action, state = expert.predict(observation, state=state, episode_start=np.full(robots, k == 0))
         observation, *_ = env.step(action)
     return seen
 
