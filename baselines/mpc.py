@@ -38,7 +38,8 @@ agent to rank first.
 
 Solver: IPOPT through CasADi (``nlpsol``, exact Hessian, MUMPS), each robot its own problem; the problem's
 functions and derivatives are generated as C by CasADi and compiled once per process and interval count
-(:func:`compiled_problem`; lambda, the horizon, the terminal weight and the smoothing are parameters, so one
+(:func:`compilation`, by the compiler ``CC`` names, else gcc; without a working one CasADi's SX virtual machine
+evaluates them, and :attr:`MPC.solver_mode` says so; lambda, the horizon, the terminal weight and the smoothing are parameters, so one
 library serves a whole ``wmr front`` sweep), warm-started from the previous solve's iterate shifted by one
 period (an episode's first solve, from the held last command, may take 5 x ``max_iterations``). A solve that
 fails, hits ``max_iterations`` or returns a non-finite plan is replaced by the shifted previous plan (never a
@@ -52,6 +53,7 @@ CasADi is imported when the first problem is solved, never by ``import wmr_basel
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -133,11 +135,40 @@ def problem(intervals: int) -> dict[str, Any]:
     return {"x": z, "p": p, "f": scale * (tracking + lam * effort), "g": casadi.vertcat(*wheels)}
 
 
+@dataclass(frozen=True)
+class Compilation:
+    """How a problem's functions are evaluated: ``library`` the shared library of their compiled C (None: CasADi's SX
+    virtual machine evaluates the expressions), ``mode`` that said in one line, with the reason where no library works."""
+
+    library: str | None
+    mode: str
+
+
+def c_compiler() -> tuple[list[str] | None, str]:
+    """(the compiler command, its name for messages): ``CC`` where set (split as a shell would, so ``CC="gcc -m64"``
+    works), else gcc or cc on PATH; (None, why) when none is there."""
+    import os
+    import shlex
+    import shutil
+
+    chosen = os.environ.get("CC", "").strip()
+    if chosen:
+        command = shlex.split(chosen)
+        if shutil.which(command[0]) is None:
+            return None, f"CC={chosen!r} is not an executable on PATH"
+        return command, f"CC={chosen!r}"
+    found = shutil.which("gcc") or shutil.which("cc")
+    if found is None:
+        return None, "CC is unset and neither gcc nor cc is on PATH"
+    return [found], Path(found).name
+
+
 @lru_cache(maxsize=4)
-def compiled_problem(intervals: int) -> str | None:
-    """The path of a shared library of the problem's functions and their derivatives (CasADi's C code generation,
-    compiled by gcc with :data:`COMPILER_FLAGS`) in a temporary folder of this process, removed at its exit; None
-    when no C compiler works here (the problem is then evaluated by CasADi's SX virtual machine, about 2 x slower)."""
+def compilation(intervals: int) -> Compilation:
+    """The problem's functions and their derivatives as a shared library (CasADi's C code generation, compiled with
+    :data:`COMPILER_FLAGS` by :func:`c_compiler`) in a temporary folder of this process, removed at its exit, and
+    loaded once by IPOPT to check it; where no compiler works, or it builds nothing loadable, the problem is evaluated
+    by CasADi's SX virtual machine (about 2 x slower), and :attr:`Compilation.mode` says why."""
     import contextlib
     import multiprocessing.util
     import shutil
@@ -146,6 +177,10 @@ def compiled_problem(intervals: int) -> str | None:
 
     import casadi
 
+    interpreted = "CasADi's SX virtual machine (about 2 x slower than compiled C)"
+    command, name = c_compiler()
+    if command is None:
+        return Compilation(None, f"{interpreted}: {name}")
     folder = tempfile.mkdtemp(prefix="wmr_mpc_")
     # removed at this process's exit, a forked worker's too (multiprocessing ends those without atexit)
     multiprocessing.util.Finalize(None, shutil.rmtree, (folder, True), exitpriority=0)
@@ -153,18 +188,31 @@ def compiled_problem(intervals: int) -> str | None:
     reference = casadi.nlpsol("mpc", "ipopt", problem(intervals), {"print_time": False})
     with contextlib.chdir(folder):  # CasADi writes the file into the working folder and refuses a path in its name
         reference.generate_dependencies(source.name, {"with_header": False})
-    compiler = shutil.which("gcc") or shutil.which("cc")
-    if compiler is None:
-        return None
-    built = subprocess.run([compiler, "-shared", "-fPIC", *COMPILER_FLAGS, str(source), "-o", str(library)], capture_output=True, text=True)
-    return str(library) if built.returncode == 0 else None
+    try:
+        built = subprocess.run([*command, "-shared", "-fPIC", *COMPILER_FLAGS, str(source), "-o", str(library)], capture_output=True,
+                               text=True, timeout=600)  # fmt: skip
+    except (OSError, subprocess.SubprocessError) as error:
+        return Compilation(None, f"{interpreted}: {name} did not run ({type(error).__name__}: {error})")
+    if built.returncode != 0:
+        first = (built.stderr.strip().splitlines() or ["no message"])[0]
+        return Compilation(None, f"{interpreted}: {name} failed with status {built.returncode} ({first})")
+    try:
+        casadi.nlpsol("mpc_check", "ipopt", str(library), {"print_time": False, "ipopt": {"print_level": 0, "sb": "yes"}})
+    except RuntimeError:
+        return Compilation(None, f"{interpreted}: {name} exited 0 but wrote no loadable library")
+    return Compilation(str(library), f"compiled C ({name} {' '.join(COMPILER_FLAGS)})")
+
+
+def compiled_problem(intervals: int) -> str | None:
+    """The path of the compiled library of :func:`compilation`, None where the problem is interpreted."""
+    return compilation(intervals).library
 
 
 @lru_cache(maxsize=16)
 def build_solver(intervals: int, max_iterations: int, compiled: bool = True) -> tuple[Any, np.ndarray, np.ndarray]:
     """IPOPT on one robot's problem (:func:`problem`) and its constant constraint bounds.
 
-    ``compiled``: from the compiled functions of :func:`compiled_problem` where a C compiler works, else (and when
+    ``compiled``: from the compiled functions of :func:`compilation` where a C compiler works, else (and when
     False) from the SX expressions. Returns (solver, lbg, ubg): the wheel-speed bounds of g [rad/s]."""
     import casadi
 
@@ -228,6 +276,14 @@ class MPC(Agent):
     def preview_times(self) -> np.ndarray:
         """(N + 1,) the nodes' times from now [s]: what :meth:`MPCOracle.predict` needs previewed."""
         return self.interval * np.arange(self.intervals + 1)
+
+    @property
+    def solver_mode(self) -> str:
+        """How IPOPT evaluates this agent's problem, in one line (compiling it here if it is not yet): ``wmr bench``
+        prints it once and records it in results.json."""
+        if not self.compiled:
+            return "CasADi's SX virtual machine (compiled=False)"
+        return compilation(self.intervals).mode
 
     def solver(self, cold: bool = False) -> tuple[Any, np.ndarray, np.ndarray]:
         """The solver and its bounds; ``cold``: for an episode's first solve, which has no plan to start from and may
@@ -356,4 +412,4 @@ class MPCOracle(MPC):
         return parameters
 
 
-__all__ = ["MPC", "MPCOracle", "build_solver", "extrapolated_reference"]
+__all__ = ["MPC", "Compilation", "MPCOracle", "build_solver", "c_compiler", "compilation", "extrapolated_reference"]

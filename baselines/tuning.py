@@ -39,7 +39,7 @@ import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -313,7 +313,7 @@ def run_study(study: Any, space: dict[str, Any], evaluate: Callable[[dict[str, f
         while len(pending) < engine.slots and finished + len(pending) < trials and \
                 (env_steps is None or used + (len(pending) + 1) * steps_per_trial <= env_steps):  # fmt: skip
             trial = study.ask(space)
-            trial.set_user_attr("started_utc", datetime.now(timezone.utc).isoformat(timespec="seconds"))
+            trial.set_user_attr("started_utc", datetime.now(UTC).isoformat(timespec="seconds"))
             pending[engine.submit(evaluate, dict(trial.params))] = trial
         if not pending:
             return done
@@ -486,7 +486,7 @@ def tune(settings: TuneSettings, engine: Engine, progress: Callable[[str], None]
                 "versions": {**provenance.versions(), "optuna": provenance.package_version("optuna")},
                 "machine": provenance.machine(),
                 "env": {"env_id": wmr_gym.ENV_ID, "env_kwargs": settings.env_kwargs, "fingerprint": fingerprint(settings.env_kwargs)},
-                "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
             },
         }
         if objective.kind == "iae":

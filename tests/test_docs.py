@@ -84,3 +84,15 @@ def test_the_sites_hook_renders_sphinx_roles_as_code():
     spec.loader.exec_module(hooks)
     html = "see :func:<code>wmr_bench.evaluate</code>, :class:<code>~wmr_gym.observation.Obs</code> and :py:meth:<code>a.b</code>"
     assert hooks.on_page_content(html) == "see <code>wmr_bench.evaluate</code>, <code>Obs</code> and <code>a.b</code>"
+
+
+def test_the_python_the_pages_name_is_the_one_pyproject_requires():
+    import tomllib
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    required = re.fullmatch(r">=(3\.\d+)", project["project"]["requires-python"])
+    assert required, project["project"]["requires-python"]
+    assert project["tool"]["ruff"]["target-version"] == "py" + required[1].replace(".", "")
+    for page in (ROOT / "README.md", ROOT / "docs" / "getting-started.md"):
+        named = set(re.findall(r"Python (3\.\d+)\+", page.read_text()))
+        assert named == {required[1]}, f"{page.name} names Python {named}, pyproject requires {required[1]}+"

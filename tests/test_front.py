@@ -6,7 +6,7 @@ import json
 
 from wmr_bench.cli import main
 from wmr_bench.engine import SerialEngine
-from wmr_bench.front import FORMAT, SHIPPED, measure, read_front, seed_groups
+from wmr_bench.front import DEFAULT_OUT, FORMAT, SHIPPED, measure, read_front, seed_groups
 
 
 def test_a_tiny_front_is_written_as_data_with_intervals_and_read_back(tmp_path):
@@ -43,6 +43,23 @@ def test_bad_options_exit_2_with_one_line(tmp_path, capsys):
         assert main(["front", *argv, "--out", str(tmp_path / "x.json")]) == 2
         assert len(capsys.readouterr().err.strip().splitlines()) == 1
     assert not (tmp_path / "x.json").exists()
+
+
+def test_no_front_is_written_into_the_package_nor_over_a_users_file(tmp_path, capsys, monkeypatch):
+    before = SHIPPED.read_bytes()
+    argv = ["front", "--episodes", "1", "--lambdas", "1e-5,1e-2", "--fronts", "oracle", "--serial"]
+    inside = SHIPPED.parent / "mine.json"
+    assert main([*argv, "--out", str(inside)]) == 2 and not inside.exists()
+    assert "inside the installed package wmr_bench" in capsys.readouterr().err
+    notes = tmp_path / "notes.json"
+    notes.write_text('{"a user\'s": "file"}\n')
+    assert main([*argv, "--out", str(notes)]) == 2 and notes.read_text() == '{"a user\'s": "file"}\n'
+    assert "not a wmr front file" in capsys.readouterr().err
+    assert main([*argv, "--replace-shipped", "--out", str(tmp_path / "x.json")]) == 2
+    monkeypatch.chdir(tmp_path)  # the default --out: under the working folder
+    assert main(argv) == 0 and read_front(tmp_path / DEFAULT_OUT) is not None
+    assert main(argv) == 0  # its own file is replaced
+    assert SHIPPED.read_bytes() == before
 
 
 def test_the_shipped_front_holds_both_fronts_at_eight_lambdas_or_more():

@@ -72,9 +72,9 @@ def test_compiling_the_problem_touches_nothing_in_the_working_folder(tmp_path, m
 
 
 def _compile_in_worker(intervals):
-    from wmr_baselines.mpc import compiled_problem
+    from wmr_baselines.mpc import compilation, compiled_problem
 
-    compiled_problem.cache_clear()  # a library the parent compiled is the parent's: compile this worker's own
+    compilation.cache_clear()  # a library the parent compiled is the parent's: compile this worker's own
     return compiled_problem(intervals)
 
 

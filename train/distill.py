@@ -44,6 +44,7 @@ import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -54,6 +55,8 @@ from stable_baselines3.common.vec_env import VecNormalize
 from wmr_gym.observation import OBS_DIM
 from wmr_gym.validation import check_number
 
+DEFAULT_RECIPE = Path(__file__).with_name("distill.yml")
+"""The shipped recipe of ``wmr distill`` (installed with this package: package data)."""
 DISTILLATION_SEEDS = 3_000_000
 ROBOTS_PER_SEED = 10_000
 TAIL_HORIZONS = 5.0

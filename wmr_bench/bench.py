@@ -19,7 +19,8 @@ condition's ranking entries, ``regret_oracle`` and ``regret_realistic`` (mean IA
 the entry's P_avg, :mod:`wmr_bench.regret`, from the front file :data:`wmr_bench.front.SHIPPED` unless
 ``BenchSettings.front`` names another; ``front`` says which), ``privileged`` on every entry and row (``mpc-oracle``:
 never ranked, rank null), and on every episode row ``fallbacks``, ``solve_time_median_us``, ``solve_time_p99_us``
-(an optimizing agent's, else null). Schema 3 is schema 2 plus the ``protocol`` block
+(an optimizing agent's, else null); ``settings.solvers``: how IPOPT evaluates each MPC agent's problem (compiled C
+and the compiler, or CasADi's SX virtual machine and why), also printed once as a note. Schema 3 is schema 2 plus the ``protocol`` block
 (:mod:`wmr_bench.protocol`: what two result files must share to be merged by ``wmr compare``) and
 ``settings.user_agents`` (your own agents' specs). Schema 2 was schema 1 plus each
 episode row's ``training_seed`` (a learned agent's, else null), ``per_seed`` (per condition, each
@@ -42,7 +43,7 @@ from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -277,7 +278,7 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
     document = {
         "schema": SCHEMA,
         "env_id": settings.env_id,
-        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "created": datetime.now(UTC).isoformat(timespec="seconds"),
         "elapsed_s": elapsed,
         "versions": provenance.versions(),
         "machine": provenance.machine(),
@@ -457,6 +458,10 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
     if unknown:
         raise UsageError(f"--plot-agents names {unknown[0]!r}, which does not run; running: {', '.join(agents)}")
     learned = [name for name in agents if name in LEARNED or name in settings.models]
+    solvers = {name: agent.solver_mode for name, agent in agents.items() if hasattr(type(agent), "solver_mode")}  # compiled here, once
+    for mode in dict.fromkeys(solvers.values()):
+        print(f"note: {', '.join(name for name, each in solvers.items() if each == mode)}: IPOPT evaluates the problem by {mode}",
+              file=stream)
     runs, identity = flatten_runs(agents, learned)
     if "torch" in sys.modules:  # the ppo agent: its small MLP is ~50x faster single-threaded on a shared 2-core machine
         sys.modules["torch"].set_num_threads(1)
@@ -486,6 +491,7 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
         results.update(results_document(settings, list(agents), skipped, rows, elapsed=time.perf_counter() - started, tuned=tuned,
                                         learned=learned))  # fmt: skip
         results["settings"]["runs"] = {name: labels[name] for name in learned}
+        results["settings"]["solvers"] = solvers
 
     def write_set(folder: Path) -> None:
         with figure_engine() as engine:

@@ -21,7 +21,7 @@ import json
 import shlex
 import sys
 from collections.abc import Sequence
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -86,7 +86,7 @@ def merge(documents: Sequence[tuple[str, dict[str, Any]]]) -> dict[str, Any]:
     return {
         "schema": SCHEMA,
         "env_id": protocol["env_id"],
-        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "created": datetime.now(UTC).isoformat(timespec="seconds"),
         "merged_from": [{"path": path, "command": document["settings"].get("command"), "created": document.get("created"),
                          "agents": sorted({row["agent"] for row in document["episodes"]}), "sha256": document.get("_sha256")}
                         for path, document in documents],  # fmt: skip

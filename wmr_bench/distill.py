@@ -22,12 +22,11 @@ import shutil
 import sys
 from pathlib import Path
 
-DEFAULT_CONF = Path(__file__).resolve().parent.parent / "train" / "distill.yml"
 DISTILLED = "distilled"
 
 
 def parser() -> argparse.ArgumentParser:
-    from wmr_train.distill import DistillSettings
+    from wmr_train.distill import DEFAULT_RECIPE, DistillSettings
     from wmr_train.importing import json_object
 
     defaults = DistillSettings()
@@ -37,7 +36,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--expert", default="bsmc-tuned", help="the expert: any agent name of wmr_baselines.make_agent")
     p.add_argument("--expert-gains", type=json_object, default={}, help="JSON keyword arguments of the expert (e.g. '{\"lam\": 1e-7}')")
     p.add_argument("--seed", type=int, default=0, help="seed of the distillation robots, torch, and the fine-tuning run")
-    p.add_argument("--conf-file", type=Path, default=DEFAULT_CONF, help="rl-zoo3 YAML: env, reward, network, fine-tuning PPO")
+    p.add_argument("--conf-file", type=Path, default=DEFAULT_RECIPE, help="rl-zoo3 YAML: env, reward, network, fine-tuning PPO")
     p.add_argument("--out", type=Path, default=Path("runs/distill"), help="run directory")
     p.add_argument("--n-envs", type=int, default=defaults.n_envs, help="robots per distillation round")
     p.add_argument("--bc-steps", type=int, default=defaults.bc_steps, help="steps per robot of the expert's round")

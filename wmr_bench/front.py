@@ -15,7 +15,7 @@ import json
 import sys
 import time
 from collections.abc import Sequence
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +30,9 @@ from wmr_gym.atomic import write_text
 
 FORMAT, VERSION = "wmr-front", 1
 SHIPPED = Path(__file__).with_name("front.json")
-"""The fronts shipped with the package (``wmr front --out`` this file regenerates them)."""
+"""The fronts shipped with the package; ``wmr front --replace-shipped`` regenerates them in a checkout, never in an
+installed wheel."""
+DEFAULT_OUT = Path("runs/front/front.json")
 FRONTS = {"realistic": "mpc", "oracle": "mpc-oracle"}
 """Front name -> the agent that traces it."""
 DEFAULT_LAMBDAS = (1e-7, 3e-7, 1e-6, 2e-6, 3e-6, 5e-6, 1e-5, 3e-5, 1e-4, 1e-3)
@@ -46,7 +48,10 @@ def parser() -> Parser:
     p.add_argument("--fronts", default=",".join(FRONTS), help="which fronts (default: %(default)s)")
     p.add_argument("--gains-of", metavar="NAME", help="run both MPCs with the gains (all but lambda) of this shipped tuned-gains "
                    "file, e.g. mpc-tuned (default: the MPCs' own defaults)")
-    p.add_argument("--out", type=Path, default=SHIPPED, help="the JSON to write (default: the shipped %(default)s)")
+    p.add_argument("--out", type=Path, help="the JSON to write, read by `wmr bench --front FILE` (default: "
+                   f"{DEFAULT_OUT}); an existing file there is replaced only if it is a wmr front file")
+    p.add_argument("--replace-shipped", action="store_true", help="development: write the shipped front file of a checkout "
+                   "(wmr_bench/front.json, which `wmr bench` reads by default) instead of --out, saying what it replaces")
     add_engine_arguments(p)
     return p
 
@@ -98,6 +103,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if len(args.lambdas) < 2:
             raise UsageError("--lambdas needs two or more effort weights for a front")
         gains = front_gains(args.gains_of)
+        out = output_file(args.out, args.replace_shipped)
     except UsageError as error:
         print(f"wmr front: error: {error}", file=sys.stderr)
         return 2
@@ -118,15 +124,56 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "gains_of": args.gains_of, "fronts": fronts,
                 "elapsed_s": round(time.perf_counter() - started, 1),
                 "engine": engine.describe(), "machine": provenance.machine(),
-                "versions": provenance.versions(), "created": datetime.now(timezone.utc).isoformat(timespec="seconds")}  # fmt: skip
-    write_text(args.out, json.dumps(document, indent=1, allow_nan=False) + "\n")
+                "versions": provenance.versions(), "created": datetime.now(UTC).isoformat(timespec="seconds")}  # fmt: skip
+    replaced = describe_file(out) if args.replace_shipped else None
+    write_text(out, json.dumps(document, indent=1, allow_nan=False) + "\n")
     for name, entries in fronts.items():
         for e in entries:
             print(f"{name:>9} lam {e['lam']:<8g} IAE {e['iae_mean']:.4f} [{e['iae_ci_low']:.4f}, {e['iae_ci_high']:.4f}]  "
                   f"P_avg {e['p_avg_mean']:.1f} [{e['p_avg_ci_low']:.1f}, {e['p_avg_ci_high']:.1f}]  fallbacks {e['fallbacks']}  "
                   f"solve {e['solve_time_median_us']:.0f} us (p99 {e['solve_time_p99_us']:.0f})")
-    print(f"wrote {args.out} in {document['elapsed_s']} s")
+    if replaced is not None:
+        print(f"replaced the shipped {out} (was {replaced}; now {describe_file(out)})")
+    print(f"wrote {out} in {document['elapsed_s']} s")
     return 0
+
+
+def output_file(out: Path | None, replace_shipped: bool) -> Path:
+    """Where ``wmr front`` writes: ``out`` (None: :data:`DEFAULT_OUT`), outside the installed packages, absent or a wmr
+    front file already (never a user's file); with ``replace_shipped``, :data:`SHIPPED` of a checkout. UsageError
+    otherwise."""
+    from wmr_gym.output_manifest import OutputFolderError, check_outside_packages
+    from wmr_gym.provenance import git_commit
+
+    if replace_shipped:
+        if out is not None:
+            raise UsageError("--replace-shipped writes the shipped front file; give it without --out")
+        if "site-packages" in SHIPPED.resolve().parts or git_commit(SHIPPED.parent) is None:
+            raise UsageError(f"--replace-shipped: {SHIPPED} is an installed package's file, not a checkout's; write with --out "
+                             "and pass the file to `wmr bench --front FILE`")  # fmt: skip
+        return SHIPPED
+    out = DEFAULT_OUT if out is None else out
+    try:
+        check_outside_packages(out)
+    except OutputFolderError as error:
+        raise UsageError(f"{error}; to regenerate the shipped fronts of a checkout use --replace-shipped") from None
+    if out.is_dir() or out.is_symlink():
+        raise UsageError(f"--out {out} is a {'folder' if out.is_dir() else 'symbolic link'}; give the JSON file to write")
+    if out.exists():
+        try:
+            own = read_front(out) is not None
+        except ValueError:
+            own = False
+        if not own:
+            raise UsageError(f"--out {out} exists and is not a wmr front file; choose another path (nothing was written)")
+    return out
+
+
+def describe_file(path: Path) -> str:
+    """``N bytes, sha256 <first 12 hex digits>``, or ``absent``."""
+    from wmr_gym.data_files import sha256
+
+    return f"{path.stat().st_size} bytes, sha256 {sha256(path)[:12]}" if path.is_file() else "absent"
 
 
 def front_gains(name: str | None) -> dict[str, Any]:

@@ -20,7 +20,7 @@ import json
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -186,7 +186,7 @@ def _run_paper(out: Path, plots: bool, stream: TextIO, command: str) -> dict[str
     document = {
         "schema": 1,
         "env_id": ENV_ID,
-        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        "created": datetime.now(UTC).isoformat(timespec="seconds"),
         "versions": provenance.versions(),
         "machine": provenance.machine(),
         "table_i": {agent: {"paper_name": label, "iae_paper": iae, "p_avg_paper": p_avg, **metrics[agent]}

@@ -15,6 +15,9 @@ Every output folder a ``wmr`` command writes holds a manifest, ``.wmr-manifest.j
 
 :func:`exclusive` holds an advisory lock (``fcntl.flock``) on ``.<name>.lock`` beside the folder for the whole
 run: a second command on the same folder is refused at once instead of racing the first.
+
+No command writes inside the installed packages (:func:`check_outside_packages`): their files are the shipped data
+(tuned gains, models, fronts) every later run reads, and a wheel's are not the user's to change.
 """
 
 from __future__ import annotations
@@ -30,10 +33,33 @@ from wmr_gym.data_files import read_strict_json, sha256
 MANIFEST = ".wmr-manifest.json"
 FORMAT = "wmr-output/1"
 RESULT_SET, RUN = "result-set", "run"
+PACKAGES = ("wmr_gym", "wmr_baselines", "wmr_train", "wmr_bench")
+"""The distribution's packages (pyproject's ``[tool.setuptools] packages``), whose folders no command writes into."""
 
 
 class OutputFolderError(ValueError):
     """An output folder the command must not write to (the user's files, another run's, locked, a file)."""
+
+
+def package_holding(path: Path) -> str | None:
+    """The package of :data:`PACKAGES` whose folder holds ``path`` (symbolic links resolved), None for none."""
+    import importlib.util
+
+    resolved = Path(path).resolve()
+    for name in PACKAGES:
+        spec = importlib.util.find_spec(name)
+        if spec is not None and spec.origin is not None and resolved.is_relative_to(Path(spec.origin).resolve().parent):
+            return name
+    return None
+
+
+def check_outside_packages(path: Path, option: str = "--out") -> Path:
+    """``path`` unless it lies inside an installed package's folder (:func:`package_holding`); OutputFolderError then."""
+    package = package_holding(path)
+    if package is not None:
+        raise OutputFolderError(f"{option} {path} is inside the installed package {package}, whose files are shipped data; "
+                                "write elsewhere (e.g. under the working folder)")  # fmt: skip
+    return Path(path)
 
 
 def _entries(folder: Path) -> list[Path]:
@@ -79,7 +105,7 @@ def _first_foreign(names: list[str]) -> str:
 def check_replaceable(folder: Path, option: str = "--out") -> Path:
     """``folder`` if a new result set may replace it whole: absent, empty, or exactly a previous result set
     (its manifest's files, unchanged, and nothing else); OutputFolderError naming the first other file."""
-    folder = Path(folder)
+    folder = check_outside_packages(folder, option)
     if folder.is_symlink():
         raise OutputFolderError(f"{option} {folder} is a symbolic link; give the folder itself")
     if not folder.exists():
@@ -120,7 +146,7 @@ def check_replaceable(folder: Path, option: str = "--out") -> Path:
 def claim_run_folder(folder: Path, command: str, option: str = "--out") -> Path:
     """``folder``, created if absent and marked as a run's, if it is absent, empty or already a run's;
     OutputFolderError naming the first other file otherwise."""
-    folder = Path(folder)
+    folder = check_outside_packages(folder, option)
     if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
         raise OutputFolderError(f"{option} {folder} is a {'symbolic link' if folder.is_symlink() else 'file'}, not a folder")
     if folder.is_dir():
@@ -165,7 +191,7 @@ def exclusive(folder: Path, option: str = "--out") -> Iterator[None]:
     except ImportError:  # pragma: no cover - not POSIX
         yield
         return
-    folder = Path(folder)
+    folder = check_outside_packages(folder, option)
     lock = folder.parent / f".{folder.name}.lock"
     while True:
         try:
