@@ -269,3 +269,11 @@ def test_wmr_distill_through_another_action_map_targets_the_experts_command(tmp_
     assert distill_main([*argv[:2], "--expert-gains", '{"m_x": 3.0}', *argv[4:]]) == 2  # other gains into the same run
     assert distill_main(["--expert", "stsmc", "--expert-gains", '{"no_such_gain": 1}', "--out", str(tmp_path / "x"),
                          "--total-steps", "0"]) == 2  # fmt: skip
+
+
+def test_wmr_distills_default_recipe_is_the_installed_packages_own_file():
+    import wmr_train
+    from wmr_bench.distill import parser
+
+    default = parser().get_default("conf_file")
+    assert default.is_file() and default.parent == Path(wmr_train.__file__).parent

@@ -207,3 +207,54 @@ def test_the_tuners_horizon_range_holds_only_horizons_the_mpc_accepts():
     with pytest.raises(ValueError, match="shorter than one control period"):
         MPC(horizon=0.9 * horizon.low)
     assert search_space("mpc")["lam"].low == pytest.approx(3e-7)  # the other gains keep the default / 10 .. x 10 rule
+
+
+def test_the_compiler_cc_names_is_used_and_a_failing_one_falls_back_to_the_interpreter_saying_why(tmp_path, monkeypatch):
+    """``CC`` is honoured (a wrapper script logs its call, then runs gcc); a ``CC`` that is not there, or that exits 0
+    but writes garbage, leaves the problem to CasADi's SX virtual machine, and the mode says why."""
+    import shutil
+    import stat
+
+    from wmr_baselines.mpc import compilation
+
+    def script(name, body):
+        path = tmp_path / name
+        path.write_text(f"#!/bin/sh\n{body}\n")
+        path.chmod(path.stat().st_mode | stat.S_IEXEC)
+        return str(path)
+
+    log = tmp_path / "calls.log"
+    gcc = shutil.which("gcc") or shutil.which("cc")
+    cases = [(script("logging-cc", f'echo "$@" >> {log}\nexec {gcc} "$@"'), "compiled C"),
+             (str(tmp_path / "absent-cc"), "is not an executable"),
+             (script("garbage-cc", 'for a; do o=$a; done; echo garbage > "$o"; exit 0'), "wrote no loadable library"),
+             (script("failing-cc", "echo 'error: no' >&2; exit 3"), "failed with status 3")]  # fmt: skip
+    try:
+        for compiler, said in cases:
+            monkeypatch.setenv("CC", compiler)
+            compilation.cache_clear()
+            mode = compilation(2)
+            assert said in mode.mode and (mode.library is not None) == (said == "compiled C"), (compiler, mode)
+            if mode.library is None:
+                assert MPC(intervals=2, horizon=0.04).solver_mode == mode.mode
+        assert "-shared" in log.read_text()
+        monkeypatch.delenv("CC")
+        monkeypatch.setenv("PATH", str(tmp_path / "nowhere"))
+        compilation.cache_clear()
+        assert compilation(2).library is None and "neither gcc nor cc" in compilation(2).mode
+    finally:
+        compilation.cache_clear()  # later tests compile with the machine's own compiler
+
+
+def test_a_bench_run_prints_once_and_records_how_the_mpc_solves(tmp_path):
+    import io
+
+    from wmr_bench.bench import BenchSettings, run_bench
+
+    printed = io.StringIO()
+    results = run_bench(BenchSettings(agents=["mpc", "mpc-tuned"], scenarios=("random",), episodes=1, difficulties=[1.0], plots=False,
+                                      out=None, progress=False, workers=1), stream=printed)  # fmt: skip
+    solvers = results["settings"]["solvers"]
+    assert set(solvers) == {"mpc", "mpc-tuned"} and len(set(solvers.values())) == 1
+    assert printed.getvalue().count("IPOPT evaluates the problem by") == 1
+    assert f"note: mpc, mpc-tuned: IPOPT evaluates the problem by {solvers['mpc']}" in printed.getvalue()

@@ -196,3 +196,22 @@ def test_the_folder_rules(tmp_path: Path) -> None:
             check_replaceable(folder)
         with pytest.raises(OutputFolderError, match="symbolic link"):
             claim_run_folder(folder, "wmr train")
+
+
+def test_the_packages_no_command_writes_into_are_the_distributions_and_are_found_under_links(tmp_path):
+    import tomllib
+
+    import wmr_bench
+    from wmr_gym.output_manifest import PACKAGES, check_outside_packages, package_holding
+
+    project = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
+    assert set(PACKAGES) == set(project["tool"]["setuptools"]["packages"])
+    package_folder = Path(wmr_bench.__file__).parent
+    (tmp_path / "link").symlink_to(package_folder)
+    assert package_holding(package_folder / "new" / "results") == "wmr_bench"
+    assert package_holding(tmp_path / "link" / "out") == "wmr_bench" and package_holding(tmp_path / "out") is None
+    with pytest.raises(OutputFolderError, match="inside the installed package wmr_bench"):
+        check_outside_packages(tmp_path / "link" / "results")
+    with pytest.raises(OutputFolderError, match="installed package"):
+        claim_run_folder(package_folder / "runs", "wmr train")
+    assert not (package_folder / "runs").exists()
