@@ -1,6 +1,7 @@
 """Your own agents in the benchmark: ``wmr bench --agent NAME=file.py:attr`` / ``module:attr``, entry points, objects by name."""
 
 import json
+import math
 import os
 import re
 import subprocess
@@ -227,3 +228,34 @@ def test_an_installed_plug_in_is_listed_with_its_source_and_ranked_by_name(tmp_p
                    env=environment, check=True)  # fmt: skip
     ranked = [entry["agent"] for entry in json.loads((out / "results.json").read_text())["ranking"]["random"]]
     assert ranked == ["fsmc", "lab-pd"]
+
+
+def test_an_sb3_model_trained_on_the_normalized_box_is_ranked_as_it_acts_there_and_another_box_is_refused(tmp_path, capsys):
+    """A PPO model of an ``action_scale="normalized"`` env outputs a in [-1, 1]^2: ranked through the bench, its episode
+    is the one it drives in that env itself (its actions mapped as the env maps them), not [-1, 1] read as m/s and
+    rad/s. A model of any other box is refused in one line before any episode."""
+    import gymnasium
+    from gymnasium import spaces
+    from stable_baselines3 import PPO
+
+    from wmr_gym.metrics import hold_to_horizon, integral_absolute_error
+    from wmr_gym.scenarios import DEFAULT_MAX_EPISODE_STEPS
+
+    env = gymnasium.make("WMRSlip-v0", action_scale="normalized")
+    model = PPO("MlpPolicy", env, seed=0, device="cpu")
+    obs, info = env.reset(seed=100000)
+    errors, done = [info["position_error"]], False
+    while not done:
+        action, _ = model.predict(obs, deterministic=True)
+        obs, _, terminated, truncated, info = env.step(action)
+        errors.append(info["position_error"])
+        done = terminated or truncated
+    held = hold_to_horizon(np.array(errors), DEFAULT_MAX_EPISODE_STEPS)  # eq. 42 with the divergence rule
+    iae = integral_absolute_error(held, env.unwrapped.config.dt).sum()
+    ranked = wmr_bench.evaluate(model, episodes=1, name="normalized")["episodes"][0]
+    assert "mapped to (v, omega)" in capsys.readouterr().err
+    assert math.isclose(ranked["iae"], iae, rel_tol=1e-6), (ranked["iae"], iae)
+    model.action_space = spaces.Box(-2.0, 2.0, shape=(2,), dtype=np.float32)
+    with pytest.raises(UsageError, match=r"action_space \[-2, 2\] x \[-2, 2\] is neither the env's") as refused:
+        wmr_bench.evaluate(model, episodes=1, name="other")
+    assert "\n" not in str(refused.value)

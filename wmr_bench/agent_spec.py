@@ -19,7 +19,10 @@ any other callable          a factory, called with ``env=``/``dt=`` when accepte
                             parameters must be among these), its result adapted as above
 =========================== ==========================================================================
 
-Every agent is checked before the first episode (:func:`check_agent`): called once on a batch of two
+An agent that carries an ``action_space`` (every stable-baselines3 model does) must declare the env's box of
+(v [m/s], omega [rad/s]) or the normalized box [-1, 1]^2 of ``action_scale="normalized"``; the latter's actions are
+mapped to (v, omega) as that env maps them (:class:`NormalizedActions`, said in a note), any other box is refused
+(:func:`matched_action_space`). Every agent is checked before the first episode (:func:`check_agent`): called once on a batch of two
 reset observations of the env, its actions must have shape (2, 2) and be finite numbers. A missing
 module or file, a missing attribute, a factory that cannot be built, a wrong output shape or a NaN is
 a :class:`~wmr_bench.choices.UsageError` of one line naming the agent and its spec.
@@ -275,6 +278,47 @@ class TorchPolicy:
         return (action[0] if single else action), None
 
 
+class NormalizedActions:
+    """An agent acting in the normalized box [-1, 1]^2 as one acting in (v [m/s], omega [rad/s]): its actions through
+    :func:`wmr_gym.actions.to_physical` with the env's ``scale`` (max speed, max turn rate), as ``action_scale="normalized"``
+    maps them; every other attribute is the agent's."""
+
+    def __init__(self, agent: Any, scale: np.ndarray) -> None:
+        self.agent, self.scale = agent, np.asarray(scale, dtype=np.float32)
+
+    def __getattr__(self, name: str) -> Any:
+        if name in ("agent", "scale"):  # not yet set (unpickling): no recursion
+            raise AttributeError(name)
+        return getattr(self.agent, name)
+
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
+        from wmr_gym.actions import to_physical
+
+        action, state = self.agent.predict(observation, state=state, episode_start=episode_start, deterministic=deterministic)
+        return to_physical(np.asarray(action, dtype=np.float32), self.scale), state
+
+
+def matched_action_space(agent: Any, box: Any, where: str) -> Any:
+    """``agent`` as it is when it declares no ``action_space`` or the env's ``box``; :class:`NormalizedActions` of it when
+    it declares [-1, 1]^2; UsageError naming the fix for any other space."""
+    space = getattr(agent, "action_space", None)
+    if space is None:
+        return agent
+    low, high = (np.asarray(getattr(space, bound, np.nan), dtype=np.float64) for bound in ("low", "high"))
+    if getattr(space, "shape", None) != (2,) or low.shape != (2,) or high.shape != (2,):
+        raise UsageError(f"{where}: its action_space {space} is not a box of 2 actions; the env takes (v [m/s], omega [rad/s])")
+    if np.allclose(low, box.low) and np.allclose(high, box.high):
+        return agent
+    if (low == -1.0).all() and (high == 1.0).all():
+        print(f"note: {where} acts in the normalized box [-1, 1]^2 (its action_space): its actions are mapped to (v, omega) "
+              "as action_scale='normalized' maps them", file=sys.stderr)  # fmt: skip
+        return NormalizedActions(agent, box.high)
+    raise UsageError(f"{where}: its action_space [{low[0]:g}, {high[0]:g}] x [{low[1]:g}, {high[1]:g}] is neither the env's "
+                     f"(v [m/s], omega [rad/s]) box [{box.low[0]:g}, {box.high[0]:g}] x [{box.low[1]:g}, {box.high[1]:g}] nor the "
+                     "normalized [-1, 1]^2; rescale its actions to (v, omega) in a wrapper with predict")  # fmt: skip
+
+
 def probe_observations(env_id: str) -> np.ndarray:
     """(PROBE_ROBOTS, 16): the reset observations of the env's random scenario, seeds 0 and 1 (training seeds, never evaluation ones)."""
     import gymnasium
@@ -318,7 +362,7 @@ def user_agent(name: str, target: Any, dt: float, env_id: str, source: str | Non
         where = f"agent {name!r} ({source or type(target).__name__})"
     env = gymnasium.make(env_id)
     try:
-        agent = adapt(target, env, dt, where)
+        agent = matched_action_space(adapt(target, env, dt, where), env.action_space, where)
     finally:
         env.close()
     check_agent(agent, env_id, where)
