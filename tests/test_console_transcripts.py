@@ -7,7 +7,8 @@ elides nothing (no ``...`` line). The block's commands run in turn in an empty f
 command followed at once by the next (its output not shown). Measured values are not compared: the
 ``µs/step`` column and a run's own seconds (``in 2.7 s``), which the pages show as ``…``. Numbers compare
 to a relative 1e-3 (the machines' CPUs round differently in the last bits), everything else exactly, word
-by word.
+by word, but for an output that follows a discrete branch, which is compared by what it means
+(:data:`BY_MEANING`): ``wmr tune``'s best trial.
 """
 
 import math
@@ -32,6 +33,14 @@ NUMBER = re.compile(r"^[\[(]?(-?[0-9]+(?:\.[0-9]+)?(?:e[-+]?[0-9]+)?)[\]),;]*$")
 NAMED_FILE = re.compile(r"(?:^|[=\s])([\w./-]+\.(?:py|zip|json))")
 WMR = "import sys; from wmr_bench.cli import main; sys.exit(main(sys.argv[1:]))"
 """The ``wmr`` command, run by this interpreter."""
+TUNED = re.compile(r"best (?P<best>\S+) \(tuning IAE (?P<iae>\S+), P_avg (?P<p_avg>\S+)\) vs defaults (?P<defaults>[^;\s]+);")
+BY_MEANING = {TUNED: lambda found: float(found["best"]) <= float(found["defaults"])}
+"""Outputs compared by what they mean, each pattern -> what its match must satisfy; its named figures are then left out
+of the word-by-word comparison (but ``defaults``). ``wmr tune``'s best trial follows the sampler's path, and the path
+follows the objective's values: a law saturating at the wheel limits (the example PD at high gains) amplifies the
+last bits of round-off, so the same gains score IAEs up to a third apart on two CPUs, a later trial is sampled
+elsewhere, and the best is another trial (tests/test_console_transcripts.py's baseline-dispatch test). What it means:
+a trial no worse than the defaults, of the same run (its trial count, steps and file word by word)."""
 TIMEOUT_S = 300  # each command takes seconds; the margin is for a loaded 2-core machine
 
 
@@ -79,6 +88,21 @@ def without_measured_values(lines: list[str]) -> list[str]:
     return kept
 
 
+def by_meaning(lines: list[str]) -> tuple[list[str], list[str]]:
+    """(``lines`` with the figures of a :data:`BY_MEANING` match shown as …, the matches whose meaning fails)."""
+    kept, failed = [], []
+    for line in lines:
+        for pattern, holds in BY_MEANING.items():
+            found = pattern.search(line)
+            if found:
+                if not holds(found):
+                    failed.append(line)
+                for name in sorted((n for n in pattern.groupindex if n != "defaults"), key=found.start, reverse=True):
+                    line = line[: found.start(name)] + "…" + line[found.end(name) :]
+        kept.append(line)
+    return kept, failed
+
+
 def same_words(expected: str, printed: str) -> bool:
     words, other = expected.split(), printed.split()
     if len(words) != len(other):
@@ -104,6 +128,32 @@ def test_the_rule_blanks_the_measured_cells_and_compares_numbers_to_a_tolerance(
     assert not same_words("0.1697 [0.157, 0.1829]", "0.1712 [0.157, 0.1829]")
     assert not same_words("0/100 diverged", "1/100 diverged")
     assert not same_words("fsmc 0.1697", "fsmc 0.1697 0.2")
+    tuned = "pd-tuned: best {} (tuning IAE {}, P_avg {}) vs defaults 0.6128; 30 trials, 120000 env steps -> runs/tune/pd/pd-tuned.json"
+    shown, printed = by_meaning([tuned.format(0.10633, 0.1063, 5119)]), by_meaning([tuned.format(0.089134, 0.08913, 551.7)])
+    assert shown == printed and not shown[1]
+    assert by_meaning([tuned.format(0.7, 0.7, 20)])[1]  # a best above the defaults means nothing
+    assert by_meaning([tuned.format(0.1, 0.1, 20).replace("30 trials", "31 trials")])[0] != shown[0]
+
+
+def test_the_tuning_transcript_holds_where_round_off_turns_the_samplers_path(tmp_path):
+    """The tuning transcript run under this CPU's dispatch and under the baseline one (numpy, torch and MKL held to
+    it, :mod:`cross_cpu`): where the two runs print different best trials (a branch of the sampler's path, as
+    between an AVX-512 and an AVX2 machine), the rule still accepts both as the page's transcript."""
+    from cross_cpu import baseline_dispatch_environment
+
+    place, body = next((place, body) for place, body in TRANSCRIPTS if "$ wmr tune" in body)
+    command, expected = commands_and_outputs(body)[0]
+    printed = []
+    for environment in (os.environ, baseline_dispatch_environment()):
+        folder = tmp_path / str(len(printed))
+        shutil.copytree(ROOT / "examples", folder / "examples", ignore=shutil.ignore_patterns("__pycache__"))
+        run = subprocess.run([sys.executable, "-c", WMR, *shlex.split(command)[1:]], cwd=folder, capture_output=True, text=True,
+                             timeout=TIMEOUT_S, env={**environment, "PYTHONDONTWRITEBYTECODE": "1"})  # fmt: skip
+        assert run.returncode == 0, run.stderr[-2000:]
+        printed.append(run.stdout.rstrip("\n").splitlines())
+    for output in printed:
+        (shown, failed), (measured, failed_too) = by_meaning(expected), by_meaning(output)
+        assert not failed and not failed_too and same_words("\n".join(shown), "\n".join(measured)), (place, output)
 
 
 def test_the_docs_have_transcripts_that_run():
@@ -111,6 +161,7 @@ def test_the_docs_have_transcripts_that_run():
     assert sum(place.startswith("docs/your-agent.md") for place in places) >= 3, places
 
 
+@pytest.mark.regression
 @pytest.mark.parametrize(("place", "body"), TRANSCRIPTS, ids=[place for place, _ in TRANSCRIPTS])
 def test_a_console_transcript_is_what_its_commands_print(place, body, tmp_path):
     shutil.copytree(ROOT / "examples", tmp_path / "examples", ignore=shutil.ignore_patterns("__pycache__"))
@@ -123,5 +174,7 @@ def test_a_console_transcript_is_what_its_commands_print(place, body, tmp_path):
         if not expected and index < len(pairs) - 1:
             continue  # its output is not shown
         printed = run.stdout.rstrip("\n").splitlines()
-        shown, measured = "\n".join(without_measured_values(expected)), "\n".join(without_measured_values(printed))
-        assert same_words(shown, measured), f"{place}: `{command}` now prints (paste it, measured values as …):\n{run.stdout}"
+        (shown, _), (measured, failed) = by_meaning(without_measured_values(expected)), by_meaning(without_measured_values(printed))
+        assert not failed, f"{place}: `{command}` printed {failed[0]!r}, which does not mean what it should ({BY_MEANING})"
+        assert same_words("\n".join(shown), "\n".join(measured)), \
+            f"{place}: `{command}` now prints (paste it, measured values as …):\n{run.stdout}"  # fmt: skip

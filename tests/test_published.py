@@ -20,9 +20,17 @@ in the last digits (docs/reproducibility.md), never in the figures the tables pr
 LEARNED_AGREEMENT = 1e-5
 """The same for a torch policy: its matrix products round differently with the batch's size (a slice runs fewer robots
 at once than the full run), a few 1e-7 relative on an episode's metrics."""
-OPTIMIZER_AGREEMENT = 1e-4
-"""The same for a model-predictive agent: IPOPT stops at a tolerance, and the round-off of another CPU (or batch)
-can end a solve one iteration earlier or later, which moves its commands by up to 1e-6 (tests/test_mpc.py)."""
+OPTIMIZER_AGREEMENT = {"iae_x": 0.04, "iae_y": 0.04, "iae": 0.03, "p_avg": 0.03, "wheel_effort": 0.01, "chattering": 0.12,
+                       "max_error": 0.01, "rms_error_last_half": 0.03, "steps": 0.0, "diverged": 0.0}
+FALLBACK_SLACK = 3
+"""A model-predictive agent's episode is compared by what it means, not by its bits: the round-off of another CPU can
+end a solve one iteration earlier or later, and where that decides whether IPOPT's iteration cap is reached a
+fallback appears or goes (seen: seed 100000 of mpc-tuned, 2 fallbacks on one CPU, 1 on another), the next periods'
+commands differ and the episode's figures move. The relative tolerances per metric, and the fallback count's slack,
+cover what moving the cap itself by one or two iterations does to the committed slice's episodes (measured there:
+IAE and P_avg up to 2 %, chattering, which counts the jumps a fallback makes, up to 7 %;
+:func:`test_the_optimizers_rule_covers_a_moved_iteration_cap` holds them to it), far below the differences between
+agents the pages state (tens of percent); whether the episode ran to the end is exact."""
 
 
 def committed(name: str) -> dict:
@@ -37,9 +45,20 @@ def dominates(a: dict, b: dict) -> bool:
 def agree(ours: dict, theirs: dict, keys=METRICS) -> list[str]:
     agent = str(ours.get("agent"))
     law = tuned_gains(agent).agent if agent in shipped_names() else agent
-    tolerance = LEARNED_AGREEMENT if law in LEARNED else OPTIMIZER_AGREEMENT if law in OPT_IN else AGREEMENT
+    if law in OPT_IN:
+        return optimizer_disagreements(ours, theirs, keys)
+    tolerance = LEARNED_AGREEMENT if law in LEARNED else AGREEMENT
     return [f"{key}: {ours[key]!r} != committed {theirs[key]!r}" for key in keys
             if not math.isclose(float(ours[key]), float(theirs[key]), rel_tol=tolerance, abs_tol=1e-15)]  # fmt: skip
+
+
+def optimizer_disagreements(ours: dict, theirs: dict, keys=METRICS) -> list[str]:
+    """What differs beyond :data:`OPTIMIZER_AGREEMENT` and :data:`FALLBACK_SLACK` between two rows of an optimizer."""
+    found = [f"{key}: {ours[key]!r} != committed {theirs[key]!r} (to {OPTIMIZER_AGREEMENT[key]:.0%})" for key in keys
+             if not math.isclose(float(ours[key]), float(theirs[key]), rel_tol=OPTIMIZER_AGREEMENT[key], abs_tol=1e-15)]  # fmt: skip
+    if "fallbacks" in ours and abs(ours["fallbacks"] - theirs["fallbacks"]) > FALLBACK_SLACK:
+        found.append(f"fallbacks: {ours['fallbacks']} against committed {theirs['fallbacks']} (slack {FALLBACK_SLACK})")
+    return found
 
 
 def test_the_committed_tables_are_what_the_committed_result_files_give():
@@ -58,6 +77,7 @@ def test_every_figure_a_page_shows_is_published_with_its_pdf():
                 assert (published.RESULTS / name / figure).with_suffix(kind).is_file(), (name, figure, kind)
 
 
+@pytest.mark.regression
 @pytest.mark.parametrize(("name", "settings"), [
     ("bench", {"agents": ["fsmc", "bsmc", "fbtc-tuned", "ppo"], "scenarios": ("random", "paper")}),
     ("realistic", {"agents": ["stsmc"], "scenarios": ("random",), "env_id": "WMRSlipRealistic-v0"}),
@@ -82,6 +102,29 @@ def test_a_rerun_slice_of_the_benchmark_gives_the_committed_episodes(name, setti
             assert not agree({"agent": row["agent"], "iae": row["iae"]}, {"iae": paper[row["agent"]]["iae_mean"]}, keys=("iae",))
 
 
+def test_the_optimizers_rule_covers_a_moved_iteration_cap():
+    """mpc-tuned on the MPC set's slice episodes with IPOPT's iteration cap one and two below and above its own: each
+    episode agrees with the cap's own run by the optimizer's rule, though the fallbacks (where the cap is reached) and
+    the figures differ; a real change (lambda ten times larger) is caught."""
+    from wmr_baselines import make_agent
+
+    gains = tuned_gains("mpc-tuned").gains
+    caps = {f"cap{cap}": make_agent("mpc", **gains, max_iterations=cap) for cap in (18, 19, 20, 21, 22)}
+    other = {"lam10": make_agent("mpc", **{**gains, "lam": 10 * gains["lam"]})}
+    settings = BenchSettings(agents={**caps, **other}, scenarios=("random",), episodes=2, difficulties=[1.0], out=None, plots=False,
+                             json_only=True, progress=False, workers=2)  # fmt: skip
+    rows = run_bench(settings, stream=open("/dev/null", "w"))["episodes"]
+    by = {(row["agent"], row["seed"]): row for row in rows}
+    seeds = sorted({row["seed"] for row in rows})
+    assert make_agent("mpc-tuned").max_iterations == 20
+    assert any(by[(name, seed)]["fallbacks"] != by[("cap20", seed)]["fallbacks"] for name in caps for seed in seeds)  # a cap flips
+    for seed in seeds:
+        for name in caps:
+            assert not optimizer_disagreements(by[(name, seed)], by[("cap20", seed)]), (name, seed)
+    assert all(optimizer_disagreements(by[("lam10", seed)], by[("cap20", seed)]) for seed in seeds)
+
+
+@pytest.mark.regression
 def test_a_rerun_of_wmr_paper_gives_the_committed_table_i(tmp_path):
     document = committed("paper")
     rerun = run_paper(tmp_path / "paper", plots=False, stream=open("/dev/null", "w"))
