@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 from wmr_gym.disturbances import Disturbance
 from wmr_gym.numerics import Batch, math_for
@@ -94,7 +95,7 @@ def advance_pose(
 
 def exact_step(
     x: Batch, y: Batch, theta: Batch, cos_theta: Batch, sin_theta: Batch, v: Batch, omega: Batch, disturbance: Disturbance,
-    dt: float, drift_x: Batch, drift_y: Batch,
+    dt: float, drift_x: Batch, drift_y: Batch, xp: Any = None,
 ) -> tuple[Batch, Batch, Batch, Batch, Batch]:  # fmt: skip
     """(x, y, theta, cos theta, sin theta) after ``dt`` of eq. 23 with (v, omega) held, given the
     heading's cosine and sine and the wind's integral (drift_x, drift_y) over the step.
@@ -105,9 +106,10 @@ def exact_step(
     the step is (a - i c) dt exp(i (theta + h)) sinc(h), h = Omega dt / 2, plus the wind's own
     closed-form integral. sinc keeps the straight-line limit Omega -> 0 exact. exp(i (theta + h))
     and the new heading's exp(i (theta + 2 h)) are exp(i theta) turned by h and by h again: one
-    cosine and one sine per step.
+    cosine and one sine per step. ``xp``: the namespace of cos, sin and sinc_of (default: ``math_for(theta)``;
+    :mod:`wmr_bench.bound` passes one of CasADi symbols, so its whole-episode problem steps by this very function).
     """
-    xp = math_for(theta)
+    xp = math_for(theta) if xp is None else xp
     half_turn = 0.5 * (omega + disturbance.omega_s) * dt
     cos_half, sin_half = xp.cos(half_turn), xp.sin(half_turn)
     chord = dt * xp.sinc_of(sin_half, half_turn)

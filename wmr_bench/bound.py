@@ -1,0 +1,474 @@
+"""The clairvoyant bound: each episode's whole-horizon optimal control, knowing all of that episode.
+
+For one episode and one effort weight lambda > 0 it solves, over the episode's K control periods,
+
+    min  J_lam = IAE + lam t_f P_avg
+               = dt (|e_0| / 2 + sum_{k=1}^{K-1} |e_k| + |e_K| / 2)  +  lam dt sum_{k=1}^K (v'_k^2 + omega_k^2)
+    s.t. (x_k, y_k, theta_k) = the env's exact step of eq. 23 from (x_{k-1}, y_{k-1}, theta_{k-1}) with (v_k, omega_k) held
+         over period k (:func:`wmr_gym.dynamics.exact_step` itself, on CasADi symbols), the episode's slip k_t, k_s,
+         omega_s (eq. 24) and the exact integral of its wind over the period;
+         v'_k = (v_k - v_{k-1}) / dt (the dynamic extension, eq. 12, as eq. 42's P_avg counts it; v_0 the start's applied
+         speed);  |v_k +- b omega_k| / r <= wheel_speed_limit (eq. 2-3);  |e_k| <= max_position_error (no termination)
+
+with |e_k| = |e_x,k| + |e_y,k| (eq. 42: IAE = IAE_x + IAE_y, the trapezoidal rule of :mod:`wmr_gym.metrics`) made exact
+by slack variables s >= +-e, the reference, slip and wind of the episode over all of it (what
+:meth:`wmr_gym.vector_env.WMRSlipVectorEnv.privileged_preview` knows, over the whole episode) and its true start. So
+J_lam is the benchmark's own figure: IAE (eq. 42) plus lambda times the effort integral, t_f P_avg = dt sum |u_k|^2, with
+lambda in the MPCs' units (:mod:`wmr_baselines.mpc`). The env draws no process noise: its measurement noise, when on,
+changes the observation only, which this problem does not use. Latency, actuator lag and model mismatch change the
+map from command to motion; they are refused (:func:`episodes`).
+
+Direct multiple shooting over all K periods: decision variables the commands (v_k, omega_k), the poses
+(x_k, y_k, theta_k) and the slacks of every period, 7 K in all; IPOPT (exact sparse Hessian, MUMPS) through CasADi's
+``nlpsol`` on SX, one solver per process and setting (:func:`build_solver`), the episode's data and lambda its
+parameters.
+
+The problem is not convex. Each solve starts from the best of several trajectories of the same episode (the warm-start
+agents' own rollouts, the optimum at the neighbouring lambda), and the point kept is the lowest J_lam of the solution
+and of every warm start (each is a command sequence the env ran: an upper bound on the optimum). So per episode and
+lambda the bound's J_lam is never above any warm-start agent's (tested). Each kept command sequence is run in the env
+itself (:func:`env_metrics`), and the point's IAE and P_avg are the env's: every point of the bound is achieved.
+
+A solve that fails (IPOPT's status) is counted (``failed_solves``) and its point falls back to the best warm start;
+an episode with no finite candidate at all raises :class:`BoundError`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from wmr_gym.disturbances import Disturbance
+from wmr_gym.dynamics import apply_wheel_limits, exact_step
+
+WARM_START_AGENTS = ("fsmc", "stsmc", "bsmc", "fsmc-tuned", "stsmc-tuned", "bsmc-tuned")
+"""The agents whose rollouts of an episode start its solves (``mpc`` may be added: about 3 ms per period)."""
+SOLVES_PER_POINT = 2
+"""Solves per episode and lambda, each from a different one of the best candidates (lowest J_lam first)."""
+MAX_ITERATIONS = 500
+"""IPOPT iterations per solve (reaching them is a failed solve)."""
+TOLERANCE = 1e-8
+"""IPOPT's tolerance (its scaled NLP error)."""
+SINC_SERIES_BELOW = 1e-4
+"""|u| below which sin(u) / u is its series 1 - u^2 / 6 + u^4 / 120 (error below 1e-22)."""
+
+
+class BoundError(ValueError):
+    """An episode or setting the bound cannot be computed for; its message is one line."""
+
+
+@dataclass(frozen=True)
+class Setting:
+    """What the problem's structure depends on: periods K, dt [s], r, b [m], wheel_speed_limit [rad/s],
+    max_position_error [m]."""
+
+    periods: int
+    dt: float
+    r: float
+    b: float
+    wheel_speed_limit: float
+    max_position_error: float
+
+
+@dataclass(frozen=True)
+class EpisodeData:
+    """One episode as the bound sees it: seed; start (x_0, y_0, theta_0, v_0, omega_0) (v_0, omega_0: the applied
+    command before the first period); slip (k_t, k_s, omega_s); reference (K + 1, 2) [m] at t_k = k dt; drift (K, 2) [m],
+    the wind's exact integral over each period."""
+
+    seed: int
+    setting: Setting
+    start: np.ndarray
+    slip: np.ndarray
+    reference: np.ndarray
+    drift: np.ndarray
+
+
+class CasadiMath:
+    """cos, sin and sinc_of on CasADi symbols: the namespace :func:`wmr_gym.dynamics.exact_step` computes with here."""
+
+    @staticmethod
+    def cos(value: Any) -> Any:
+        import casadi
+
+        return casadi.cos(value)
+
+    @staticmethod
+    def sin(value: Any) -> Any:
+        import casadi
+
+        return casadi.sin(value)
+
+    @staticmethod
+    def sinc_of(sin_u: Any, u: Any) -> Any:
+        """sin(u) / u, its series near 0 (no 0 / 0 in the values or the derivatives)."""
+        import casadi
+
+        small = casadi.fabs(u) < SINC_SERIES_BELOW
+        return casadi.if_else(small, 1.0 - u * u / 6.0 + u**4 / 120.0, sin_u / casadi.if_else(small, 1.0, u))
+
+
+def check_lam(lam: Any) -> float:
+    """lam as a float; ValueError (one line, naming ``lam``) unless it is a finite number > 0."""
+    try:
+        value = float(lam)
+    except (TypeError, ValueError):
+        raise ValueError(f"lam must be a finite number > 0, got {lam!r}") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise ValueError(f"lam must be a finite number > 0, got {lam!r}")
+    return value
+
+
+# ------------------------------------------------------------------------------------------------ the episodes' data
+
+
+def env_for(seeds: Sequence[int], env_kwargs: Mapping[str, Any] | None = None) -> Any:
+    """A vector env of the random scenario (or ``env_kwargs``), one robot per seed, reset on ``seeds``; (env, info)."""
+    from wmr_gym.vector_env import WMRSlipVectorEnv
+
+    env = WMRSlipVectorEnv(num_envs=len(seeds), **{"scenario": "random", **(env_kwargs or {})})
+    config = env.config
+    if config.stressors.actuated:
+        raise BoundError("the bound models the wheel limits alone: latency, actuator_lag and model_mismatch must be off")
+    if config.max_episode_steps is None:
+        raise BoundError("the bound needs a finite episode (max_episode_steps)")
+    if config.action_scale != "physical":
+        raise BoundError("the bound commands physical (v, omega): action_scale must be 'physical'")
+    _, info = env.reset(seed=[int(s) for s in seeds])
+    return env, info
+
+
+def episodes(seeds: Sequence[int], env_kwargs: Mapping[str, Any] | None = None) -> list[EpisodeData]:
+    """The episodes of ``seeds``: their start from the env's reset and the rest from its ``privileged_preview`` over
+    every period of the episode (the slip, the wind's integral over each period, the reference at every t_k)."""
+    env, info = env_for(seeds, env_kwargs)
+    config = env.config
+    periods, dt = config.max_episode_steps, config.dt
+    setting = Setting(periods, dt, config.r, config.b, config.wheel_speed_limit, config.max_position_error)
+    times = dt * np.arange(periods + 1)
+    preview = env.privileged_preview(times)
+    env.close()
+    out = []
+    for i, seed in enumerate(seeds):
+        start = np.array([*info["pose"][i], *info["applied_action"][i]])
+        reference = np.concatenate((info["ref"][i][None], info["ref"][i] + preview["reference"][i]))
+        drift = preview["wind"][i] * np.diff(times)[:, None]
+        slip = np.array([preview["k_t"][i], preview["k_s"][i], preview["omega_s"][i]])
+        out.append(EpisodeData(int(seed), setting, start, slip, reference, drift))
+    return out
+
+
+def rollout(episode: EpisodeData, commands: np.ndarray) -> np.ndarray:
+    """(K + 1, 3) the poses of the applied ``commands`` (K, 2) (v_k, omega_k), by the env's exact step (numpy)."""
+    x, y, theta = (float(value) for value in episode.start[:3])
+    slip = Disturbance(*(float(value) for value in episode.slip), None, None, None, None)
+    poses = np.empty((len(commands) + 1, 3))
+    poses[0] = x, y, theta
+    for k, (v, omega) in enumerate(commands):
+        x, y, theta, _, _ = exact_step(x, y, theta, math.cos(theta), math.sin(theta), float(v), float(omega), slip,
+                                       episode.setting.dt, float(episode.drift[k, 0]), float(episode.drift[k, 1]))  # fmt: skip
+        poses[k + 1] = x, y, theta
+    return poses
+
+
+@lru_cache(maxsize=4)
+def _symbolic_step(dt: float) -> Any:
+    """One period of the problem's model as a CasADi Function: (x, y, theta, v, omega, k_t, k_s, omega_s, drift_x, drift_y)
+    -> (x, y, theta), by :func:`wmr_gym.dynamics.exact_step` on SX symbols, as :func:`problem` steps."""
+    import casadi
+
+    names = ("x", "y", "theta", "v", "omega", "k_t", "k_s", "omega_s", "drift_x", "drift_y")
+    x, y, theta, v, omega, k_t, k_s, omega_s, drift_x, drift_y = (casadi.SX.sym(name) for name in names)
+    slip = Disturbance(k_t, k_s, omega_s, None, None, None, None)
+    nx, ny, ntheta, _, _ = exact_step(x, y, theta, casadi.cos(theta), casadi.sin(theta), v, omega, slip, dt, drift_x, drift_y,
+                                      xp=CasadiMath)  # fmt: skip
+    return casadi.Function("step", [x, y, theta, v, omega, k_t, k_s, omega_s, drift_x, drift_y], [nx, ny, ntheta])
+
+
+def symbolic_rollout(episode: EpisodeData, commands: np.ndarray) -> np.ndarray:
+    """(K + 1, 3) the poses of ``commands`` (K, 2) by the problem's own symbolic step (:func:`_symbolic_step`), evaluated."""
+    step = _symbolic_step(episode.setting.dt)
+    poses = np.empty((len(commands) + 1, 3))
+    poses[0] = episode.start[:3]
+    for k, (v, omega) in enumerate(commands):
+        poses[k + 1] = [float(value) for value in step(*poses[k], v, omega, *episode.slip, *episode.drift[k])]
+    return poses
+
+
+def objective(episode: EpisodeData, commands: np.ndarray, lam: float) -> dict[str, float]:
+    """``iae``, ``p_avg`` (eq. 42, :mod:`wmr_gym.metrics`) and ``j`` = iae + lam t_f p_avg of ``commands`` (K, 2) played
+    from the episode's start (by :func:`rollout`)."""
+    from wmr_gym.metrics import average_power, integral_absolute_error
+
+    dt = episode.setting.dt
+    error = rollout(episode, commands)[:, :2] - episode.reference
+    iae = float(integral_absolute_error(error, dt).sum())
+    applied = np.concatenate((episode.start[None, 3:5], commands))
+    p_avg = average_power(applied, dt)
+    return {"iae": iae, "p_avg": p_avg, "j": iae + lam * len(commands) * dt * p_avg}
+
+
+# ------------------------------------------------------------------------------------------------------ the problem
+
+
+def _unpack(setting: Setting, w: Any) -> tuple[Any, ...]:
+    """(v, omega, x, y, theta, slack_x, slack_y), each K of the decision vector w (7 K)."""
+    k = setting.periods
+    return tuple(w[i * k : (i + 1) * k] for i in range(7))
+
+
+PARAMETERS = 7
+"""A problem's scalar parameters: x_0, y_0, theta_0, v_0, k_t, k_s, omega_s; then lambda, the reference (x_r, y_r) at
+t_0..t_K and the wind's drift (x, y) over each period."""
+
+
+def problem(setting: Setting) -> dict[str, Any]:
+    """The problem of one episode (module docstring) as CasADi SX: decision variables x (7 K), parameters p, objective f,
+    constraints g (dynamics 3 K = 0, slacks 4 K >= 0, wheel speeds 2 K in the limits, squared error K <= its bound)."""
+    import casadi
+
+    k_count, dt = setting.periods, setting.dt
+    w = casadi.SX.sym("w", 7 * k_count)
+    p = casadi.SX.sym("p", PARAMETERS + 1 + 2 * (k_count + 1) + 2 * k_count)
+    v, omega, x, y, theta, slack_x, slack_y = _unpack(setting, w)
+    x0, y0, theta0, v0, k_t, k_s, omega_s = (p[i] for i in range(PARAMETERS))
+    lam = p[PARAMETERS]
+    offset = PARAMETERS + 1
+    ref_x, ref_y = p[offset : offset + k_count + 1], p[offset + k_count + 1 : offset + 2 * (k_count + 1)]
+    offset += 2 * (k_count + 1)
+    drift_x, drift_y = p[offset : offset + k_count], p[offset + k_count : offset + 2 * k_count]
+    slip = Disturbance(k_t, k_s, omega_s, None, None, None, None)
+    dynamics, slacks, wheels, distance = [], [], [], []
+    px, py, ptheta, pv = x0, y0, theta0, v0
+    effort = 0
+    for k in range(k_count):
+        nx, ny, ntheta, _, _ = exact_step(px, py, ptheta, casadi.cos(ptheta), casadi.sin(ptheta), v[k], omega[k], slip, dt,
+                                          drift_x[k], drift_y[k], xp=CasadiMath)  # fmt: skip
+        dynamics += [x[k] - nx, y[k] - ny, theta[k] - ntheta]
+        e_x, e_y = x[k] - ref_x[k + 1], y[k] - ref_y[k + 1]
+        slacks += [slack_x[k] - e_x, slack_x[k] + e_x, slack_y[k] - e_y, slack_y[k] + e_y]
+        wheels += [(v[k] + setting.b * omega[k]) / setting.r, (v[k] - setting.b * omega[k]) / setting.r]  # eq. 2-3
+        distance.append(e_x * e_x + e_y * e_y)
+        rate = (v[k] - pv) / dt  # v' of eq. 12, as eq. 42 counts it
+        effort += rate * rate + omega[k] * omega[k]
+        px, py, ptheta, pv = x[k], y[k], theta[k], v[k]
+    weights = np.ones(k_count)
+    weights[-1] = 0.5  # the trapezoidal rule's last sample; the first, e_0, is fixed
+    first = 0.5 * (casadi.fabs(x0 - ref_x[0]) + casadi.fabs(y0 - ref_y[0]))
+    iae = dt * (first + casadi.dot(casadi.DM(weights), slack_x + slack_y))
+    g = casadi.vertcat(*dynamics, *slacks, *wheels, *distance)
+    return {"x": w, "p": p, "f": iae + lam * dt * effort, "g": g}
+
+
+@lru_cache(maxsize=4)
+def build_solver(setting: Setting, max_iterations: int = MAX_ITERATIONS) -> tuple[Any, np.ndarray, np.ndarray]:
+    """IPOPT on :func:`problem` (built once per process and setting) and its constraint bounds (lbg, ubg)."""
+    import casadi
+
+    options = {"print_time": False, "error_on_fail": False,
+               "ipopt": {"print_level": 0, "sb": "yes", "max_iter": max_iterations, "tol": TOLERANCE,
+                         "linear_solver": "mumps", "mu_strategy": "adaptive"}}  # fmt: skip
+    solver = casadi.nlpsol("bound", "ipopt", problem(setting), options)
+    k = setting.periods
+    limit = setting.wheel_speed_limit
+    lbg = np.concatenate((np.zeros(3 * k), np.zeros(4 * k), np.full(2 * k, -limit), np.full(k, -np.inf)))
+    ubg = np.concatenate((np.zeros(3 * k), np.full(4 * k, np.inf), np.full(2 * k, limit), np.full(k, setting.max_position_error**2)))
+    return solver, lbg, ubg
+
+
+def parameters(episode: EpisodeData, lam: float) -> np.ndarray:
+    """The problem's parameter vector of ``episode`` at ``lam``."""
+    return np.concatenate((episode.start[:3], episode.start[3:4], episode.slip, [lam], episode.reference[:, 0],
+                           episode.reference[:, 1], episode.drift[:, 0], episode.drift[:, 1]))  # fmt: skip
+
+
+def initial_guess(episode: EpisodeData, commands: np.ndarray) -> np.ndarray:
+    """The decision vector of ``commands`` (K, 2): them, their poses (:func:`rollout`) and slacks |e|."""
+    poses = rollout(episode, commands)[1:]
+    error = np.abs(poses[:, :2] - episode.reference[1:])
+    return np.concatenate((commands[:, 0], commands[:, 1], poses[:, 0], poses[:, 1], poses[:, 2], error[:, 0], error[:, 1]))
+
+
+@dataclass
+class Solve:
+    """One IPOPT solve: its commands (K, 2) (through the wheel limits), whether IPOPT succeeded, its status, iterations
+    and wall time [s]."""
+
+    commands: np.ndarray
+    success: bool
+    status: str
+    iterations: int
+    seconds: float
+
+
+def solve(episode: EpisodeData, lam: float, commands: np.ndarray, max_iterations: int = MAX_ITERATIONS) -> Solve:
+    """The problem of ``episode`` at ``lam`` solved from ``commands`` (K, 2)."""
+    lam = check_lam(lam)
+    solver, lbg, ubg = build_solver(episode.setting, max_iterations)
+    guess = initial_guess(episode, np.asarray(commands, dtype=float))
+    began = time.perf_counter()
+    try:
+        result = solver(x0=guess, p=parameters(episode, lam), lbg=lbg, ubg=ubg)
+        solution = np.asarray(result["x"]).reshape(-1)
+        stats = solver.stats()
+        success, status = bool(stats.get("success", False)), str(stats.get("return_status", ""))
+        iterations = int(stats.get("iter_count", 0))
+    except RuntimeError as error:
+        solution, success, status, iterations = guess, False, f"error: {str(error).splitlines()[0]}", 0
+    seconds = time.perf_counter() - began
+    if not np.isfinite(solution).all():
+        solution, success, status = guess, False, status + " (non-finite)"
+    v, omega = _unpack(episode.setting, solution)[:2]
+    v, omega, _, _ = apply_wheel_limits_array(episode.setting, v, omega)
+    return Solve(np.stack((v, omega), axis=1), success, status, iterations, seconds)
+
+
+def apply_wheel_limits_array(setting: Setting, v: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The env's wheel limits (eq. 2-3) on commands within them but for the solver's tolerance."""
+    from wmr_gym.dynamics import RobotGeometry
+
+    return apply_wheel_limits(RobotGeometry(setting.r, setting.b, setting.wheel_speed_limit), np.asarray(v), np.asarray(omega))
+
+
+# --------------------------------------------------------------------------------------- warm starts and the sweep
+
+
+@dataclass
+class Candidate:
+    """A command sequence (K, 2) of an episode and where it came from (an agent's name, or ``bound@lam=...``); its env
+    metrics (:func:`wmr_gym.metrics.episode_metrics`) when known."""
+
+    source: str
+    commands: np.ndarray
+    metrics: dict[str, Any] | None = None
+
+
+def agent_rollouts(seeds: Sequence[int], agents: Sequence[str] = WARM_START_AGENTS, env_kwargs: Mapping[str, Any] | None = None,
+                   ) -> dict[int, list[Candidate]]:  # fmt: skip
+    """seed -> each agent's rollout of that episode (its applied commands and its env metrics), by the benchmark's own
+    episode runner (:func:`wmr_bench.episodes.run_condition`)."""
+    from wmr_baselines import make_agent
+    from wmr_bench.episodes import Condition, run_condition
+
+    built = {name: make_agent(name) for name in agents}
+    condition = Condition("random", **({} if not env_kwargs else {"difficulty": env_kwargs.get("difficulty", 1.0)}))
+    ran = run_condition(built, condition, list(seeds), keep_series=len(seeds))
+    out: dict[int, list[Candidate]] = {int(s): [] for s in seeds}
+    for episode in ran:
+        applied = episode.series.applied
+        if len(applied) - 1 < episode.metrics["steps"] or episode.metrics["diverged"]:
+            commands = None  # a diverged rollout is no trajectory of the problem; its J still counts (below)
+        else:
+            commands = applied[1:].copy()
+        out[int(episode.seed)].append(Candidate(episode.agent, commands, episode.metrics))
+    return out
+
+
+def env_metrics(seeds: Sequence[int], commands: Sequence[np.ndarray], env_kwargs: Mapping[str, Any] | None = None) -> list[dict[str, Any]]:
+    """The env's own metrics (:func:`wmr_gym.metrics.episode_metrics`) of each seed's episode run with its command
+    sequence (K, 2): every point of the bound is a command sequence the env ran."""
+    from wmr_gym.metrics import EpisodeTrace, episode_metrics
+
+    env, info = env_for(seeds, env_kwargs)
+    horizon, dt = env.config.max_episode_steps, env.config.dt
+    plan = np.stack([np.asarray(c, dtype=float) for c in commands])  # (n, K, 2)
+    record = {key: [info[key]] for key in ("position_error", "applied_action", "wheel_speeds")}
+    terminated = np.zeros(len(seeds), dtype=bool)
+    ended_at = np.full(len(seeds), horizon)
+    for step in range(horizon):
+        _, _, now_terminated, _, info = env.step(plan[:, step])
+        for key in record:
+            record[key].append(info[key])
+        newly = now_terminated & ~terminated
+        ended_at[newly] = step + 1
+        terminated |= now_terminated
+    env.close()
+    series = {key: np.stack(values, axis=1) for key, values in record.items()}
+    return [episode_metrics(EpisodeTrace(*(series[key][i, : ended_at[i] + 1] for key in record), dt, horizon, bool(terminated[i])))
+            for i in range(len(seeds))]  # fmt: skip
+
+
+def j_of(metrics: Mapping[str, Any], lam: float, setting: Setting) -> float:
+    """J_lam = IAE + lam t_f P_avg of an episode's metrics (t_f = K dt)."""
+    return float(metrics["iae"]) + lam * setting.periods * setting.dt * float(metrics["p_avg"])
+
+
+@dataclass
+class Point:
+    """The bound of one episode at one lambda: the kept command sequence's env metrics, J_lam, where it came from
+    (``bound``: a solve; else the warm start kept), the solves' statuses, times and iterations, and every warm-start
+    agent's J_lam."""
+
+    seed: int
+    lam: float
+    j: float
+    metrics: dict[str, Any]
+    source: str
+    solves: list[dict[str, Any]] = field(default_factory=list)
+    agents_j: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def failed_solves(self) -> int:
+        return sum(not s["success"] for s in self.solves)
+
+
+def episode_sweep(episode: EpisodeData, lams: Sequence[float], starts: Sequence[Candidate], solves_per_point: int = SOLVES_PER_POINT,
+                  max_iterations: int = MAX_ITERATIONS) -> tuple[list[Point], list[np.ndarray]]:  # fmt: skip
+    """The bound of ``episode`` at every lambda of ``lams`` (solved from the largest down, each lambda's optimum a warm
+    start of the next), from the warm starts ``starts``; the points (in the order of ``lams``) and their commands."""
+    lams = [check_lam(lam) for lam in lams]
+    setting = episode.setting
+    pool: list[Candidate] = [c for c in starts if c.commands is not None and np.isfinite(c.commands).all()]
+    points: dict[float, Point] = {}
+    kept: dict[float, np.ndarray] = {}
+    for lam in sorted(set(lams), reverse=True):
+        scored = sorted(((objective(episode, c.commands, lam)["j"], i, c) for i, c in enumerate(pool)), key=lambda item: item[:2])
+        solved = []
+        for _, _, candidate in scored[:solves_per_point]:
+            result = solve(episode, lam, candidate.commands, max_iterations)
+            value = objective(episode, result.commands, lam)["j"]
+            solved.append((value, result, candidate.source))
+        options = [(value, f"bound (from {source})", result.commands, result) for value, result, source in solved if np.isfinite(value)]
+        options += [(value, candidate.source, candidate.commands, None) for value, _, candidate in scored if np.isfinite(value)]
+        if not options:
+            raise BoundError(f"episode {episode.seed}: no finite trajectory at lam={lam:g} (every solve failed, no warm start)")
+        value, source, commands, _ = min(options, key=lambda item: item[0])
+        agents_j = {c.source: j_of(c.metrics, lam, setting) for c in starts if c.metrics is not None}
+        points[lam] = Point(episode.seed, lam, value, {}, source,
+                            [{"from": s, "success": r.success, "status": r.status, "iterations": r.iterations, "seconds": r.seconds}
+                             for _, r, s in solved], agents_j)  # fmt: skip
+        kept[lam] = commands
+        pool.append(Candidate(f"bound@lam={lam:g}", commands))
+    return [points[lam] for lam in lams], [kept[lam] for lam in lams]
+
+
+def bound_group(seeds: Sequence[int], lams: Sequence[float], agents: Sequence[str] = WARM_START_AGENTS,
+                solves_per_point: int = SOLVES_PER_POINT, env_kwargs: Mapping[str, Any] | None = None,
+                max_iterations: int = MAX_ITERATIONS) -> list[Point]:  # fmt: skip
+    """The bound of each seed's episode at every lambda (a task of ``wmr front``'s pool): the warm-start agents' rollouts,
+    the sweep per episode, then every kept command sequence run in the env, whose metrics (and J) the points take. A kept
+    warm start keeps its own env metrics. Points: seed-major, lambdas in the given order."""
+    data = episodes(seeds, env_kwargs)
+    rollouts = agent_rollouts(seeds, agents, env_kwargs)
+    points, plans = [], []
+    for episode in data:
+        found, commands = episode_sweep(episode, lams, rollouts[episode.seed], solves_per_point, max_iterations)
+        points += found
+        plans += commands
+    measured = env_metrics([p.seed for p in points], plans, env_kwargs)
+    by_source = {(int(s), c.source): c for s, cs in rollouts.items() for c in cs}
+    setting = data[0].setting
+    for point, metrics in zip(points, measured, strict=True):
+        own = by_source.get((point.seed, point.source))
+        point.metrics = dict(own.metrics if own is not None and own.metrics is not None else metrics)
+        point.j = j_of(point.metrics, point.lam, setting)
+    return points
+
+
+__all__ = ["BoundError", "EpisodeData", "Point", "bound_group", "check_lam", "episode_sweep", "episodes", "objective", "rollout", "solve"]
