@@ -71,6 +71,9 @@ def test_per_episode_and_lambda_the_bound_is_never_above_a_warm_start_agent_on_s
         assert point.j <= min(point.agents_j.values()) + 1e-12, (point.seed, point.lam, point.j, point.agents_j)
         assert point.j == pytest.approx(point.metrics["iae"] + point.lam * 10.0 * point.metrics["p_avg"])
         assert point.failed_solves == sum(not s["success"] for s in point.solves)
+        for other in points:  # no lambda's point below another's supporting line
+            if other.seed == point.seed:
+                assert point.j <= bound.j_of(other.metrics, point.lam, bound.Setting(1000, 0.01, 0.1, 0.15, 60.0, 10.0)) + 1e-12
 
 
 @pytest.mark.parametrize("lam", [0.0, -1e-5, float("nan"), float("inf"), "x", None])

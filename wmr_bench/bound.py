@@ -25,7 +25,8 @@ parameters.
 
 The problem is not convex. Each solve starts from the best of several trajectories of the same episode (the warm-start
 agents' own rollouts, the optimum at the neighbouring lambda), and the point kept is the lowest J_lam of the solution
-and of every warm start (each is a command sequence the env ran: an upper bound on the optimum). So per episode and
+and of every warm start (each is a command sequence the env ran: an upper bound on the optimum), and then of every other
+lambda's kept point: no lambda's point lies below another's supporting line IAE + lam t_f P_avg = J_lam. So per episode and
 lambda the bound's J_lam is never above any warm-start agent's (tested). Each kept command sequence is run in the env
 itself (:func:`env_metrics`), and the point's IAE and P_avg are the env's: every point of the bound is achieved.
 
@@ -445,6 +446,11 @@ def episode_sweep(episode: EpisodeData, lams: Sequence[float], starts: Sequence[
                              for _, r, s in solved], agents_j)  # fmt: skip
         kept[lam] = commands
         pool.append(Candidate(f"bound@lam={lam:g}", commands))
+    for lam in points:  # each lambda's point the best of every lambda's: no point below another lambda's supporting line
+        value, other = min((objective(episode, kept[mu], lam)["j"], mu) for mu in kept)
+        if value < points[lam].j:
+            points[lam].j, points[lam].source = value, points[other].source
+            kept[lam] = kept[other]
     return [points[lam] for lam in lams], [kept[lam] for lam in lams]
 
 

@@ -1,4 +1,4 @@
-"""``wmr front``: the achievable IAE-effort front, ``mpc`` and ``mpc-oracle`` over effort weights lambda.
+"""``wmr front``: the achievable IAE-effort fronts, ``mpc``, ``mpc-oracle`` and the clairvoyant bound over effort weights lambda.
 
 Both MPCs (:mod:`wmr_baselines.mpc`) run at every lambda of ``--lambdas`` on the same random-scenario
 episodes (default: the benchmark's held-out seeds 100000..100099), all of them in one vector env, so
@@ -6,7 +6,14 @@ every point meets the same slip, wind, reference and start. Each point is the me
 (eq. 42) with 95 % BCa bootstrap intervals (:func:`wmr_bench.ranking.summarise`), its divergences,
 fallbacks and per-solve times. The result is a JSON file of data (:data:`SHIPPED` is the one
 ``wmr bench`` reads for its regret columns, :mod:`wmr_bench.regret`); ``mpc-oracle``'s front is
-privileged (it knows the disturbance), the realistic one is what the observation allows.
+privileged (it knows the disturbance), the realistic one is what the observation allows. ``bound`` is each episode's
+whole-horizon optimal control knowing all of it (:mod:`wmr_bench.bound`, :mod:`wmr_bench.bound_front`): the front no
+controller can pass, privileged too.
+
+File format ``wmr-front`` version 2 (version 1, without the bound, is still read): ``lambdas`` per front, a ``protocol``
+block (env id and fingerprint, scenario, difficulty, dt, horizon) that ``wmr bench --front`` checks, ``runs`` (each
+command that wrote fronts into the file, with its provenance: ``--merge`` keeps the other fronts of the file it
+writes), and ``bound_episodes`` (the bound per episode and lambda, with every warm-start agent's J).
 """
 
 from __future__ import annotations
@@ -28,13 +35,16 @@ from wmr_bench.ranking import episode_row, summarise
 from wmr_gym import provenance
 from wmr_gym.atomic import write_text
 
-FORMAT, VERSION = "wmr-front", 1
+FORMAT, VERSION = "wmr-front", 2
+READABLE_VERSIONS = (1, VERSION)
 SHIPPED = Path(__file__).with_name("front.json")
 """The fronts shipped with the package; ``wmr front --replace-shipped`` regenerates them in a checkout, never in an
 installed wheel."""
 DEFAULT_OUT = Path("runs/front/front.json")
 FRONTS = {"realistic": "mpc", "oracle": "mpc-oracle"}
 """Front name -> the agent that traces it."""
+BOUND = "bound"
+"""The clairvoyant bound's front (:mod:`wmr_bench.bound_front`), traced by no agent."""
 DEFAULT_LAMBDAS = (1e-7, 3e-7, 1e-6, 2e-6, 3e-6, 5e-6, 1e-5, 3e-5, 1e-4, 1e-3)
 """Half a decade apart, with 2e-6 and 5e-6 between where the classical agents lie (P_avg 30-150), up to 1e-3, where
 tracking is given up."""
@@ -42,10 +52,14 @@ tracking is given up."""
 
 def parser() -> Parser:
     p = Parser(prog="wmr front", description=__doc__.splitlines()[0].replace("``", ""))
-    p.add_argument("--lambdas", type=lambdas, default=list(DEFAULT_LAMBDAS), help="comma-separated effort weights (default: %(default)s)")
+    p.add_argument("--lambdas", type=lambdas, default=None, help="comma-separated effort weights (default: the MPCs' "
+                   f"{list(DEFAULT_LAMBDAS)}, the bound's 1e-2 .. 1e-9 half a decade apart)")
     p.add_argument("--episodes", type=int, default=100, help="random-scenario episodes (default: %(default)s)")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="their first seed (default: %(default)s, the benchmark's held-out ones)")
-    p.add_argument("--fronts", default=",".join(FRONTS), help="which fronts (default: %(default)s)")
+    p.add_argument("--fronts", default=",".join(FRONTS), help=f"which fronts, of {', '.join([*FRONTS, BOUND])} (default: %(default)s)")
+    p.add_argument("--warm-starts", default=None, help="the bound's warm-start agents, comma-separated (default: fsmc, stsmc, bsmc and "
+                   "their tuned gains; add mpc to include the realistic MPC's rollouts)")
+    p.add_argument("--merge", action="store_true", help="keep the other fronts of the --out file (of the same protocol and seeds)")
     p.add_argument("--gains-of", metavar="NAME", help="run both MPCs with the gains (all but lambda) of this shipped tuned-gains "
                    "file, e.g. mpc-tuned (default: the MPCs' own defaults)")
     p.add_argument("--out", type=Path, help="the JSON to write, read by `wmr bench --front FILE` (default: "
@@ -95,15 +109,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         names = [name.strip() for name in args.fronts.split(",") if name.strip()]
-        unknown = [name for name in names if name not in FRONTS]
+        unknown = [name for name in names if name not in FRONTS and name != BOUND]
         if unknown or not names:
-            raise UsageError(f"--fronts: unknown front {unknown[0] if unknown else ''!r}; valid choices: {', '.join(FRONTS)}")
+            raise UsageError(f"--fronts: unknown front {unknown[0] if unknown else ''!r}; valid choices: {', '.join([*FRONTS, BOUND])}")
         if not isinstance(args.episodes, int) or args.episodes < 1:
             raise UsageError(f"--episodes must be a positive integer, got {args.episodes}")
-        if len(args.lambdas) < 2:
+        if args.lambdas is not None and len(args.lambdas) < 2:
             raise UsageError("--lambdas needs two or more effort weights for a front")
+        if BOUND in names and args.lambdas is not None and min(args.lambdas) <= 0.0:
+            raise UsageError(f"--lambdas: the bound needs every lam > 0, got {min(args.lambdas):g}")
         gains = front_gains(args.gains_of)
         out = output_file(args.out, args.replace_shipped)
+        warm_starts = bound_warm_starts(args.warm_starts)
+        kept = merged_fronts(out, args.seed, args.episodes) if args.merge else None
     except UsageError as error:
         print(f"wmr front: error: {error}", file=sys.stderr)
         return 2
@@ -114,21 +132,41 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as error:
         print(f"wmr front: error: {error}", file=sys.stderr)
         return 2
+    mpcs = [name for name in names if name in FRONTS]
+    sweep = {name: sorted(args.lambdas or (BOUND_LAMBDAS() if name == BOUND else DEFAULT_LAMBDAS)) for name in names}
+    bound_run = None
     try:
-        fronts = measure(names, sorted(args.lambdas), seeds, gains, engine=engine)
+        fronts = measure(mpcs, sweep[mpcs[0]], seeds, gains, engine=engine) if mpcs else {}
+        if BOUND in names:
+            from wmr_bench.bound_front import measure_bound
+
+            bound_run = measure_bound(sweep[BOUND], seeds, engine, warm_starts)
+            fronts[BOUND] = bound_run["entries"]
     finally:
         engine.close()
-    document = {"format": FORMAT, "version": VERSION, "command": "wmr front " + " ".join(argv), "scenario": "random",
-                "seeds": [seeds[0], seeds[-1]], "episodes": len(seeds), "lambdas": sorted(args.lambdas),
-                "privileged": {name: name == "oracle" for name in names}, "settings": mpc_settings(gains),
-                "gains_of": args.gains_of, "fronts": fronts,
-                "elapsed_s": round(time.perf_counter() - started, 1),
-                "engine": engine.describe(), "machine": provenance.machine(),
-                "versions": provenance.versions(), "created": datetime.now(UTC).isoformat(timespec="seconds")}  # fmt: skip
+    run = {"command": "wmr front " + " ".join(argv), "fronts": names, "elapsed_s": round(time.perf_counter() - started, 1),
+           "engine": engine.describe(), "machine": provenance.machine(), "versions": provenance.versions(),
+           "created": datetime.now(UTC).isoformat(timespec="seconds")}  # fmt: skip
+    document = {"format": FORMAT, "version": VERSION, "command": run["command"], "scenario": "random", "protocol": front_protocol(),
+                "seeds": [seeds[0], seeds[-1]], "episodes": len(seeds), "lambdas": sweep,
+                "privileged": {name: name != "realistic" for name in names}, "settings": mpc_settings(gains),
+                "gains_of": args.gains_of, "fronts": fronts, "elapsed_s": run["elapsed_s"], "engine": run["engine"],
+                "machine": run["machine"], "versions": run["versions"], "created": run["created"], "runs": [run]}  # fmt: skip
+    if bound_run is not None:
+        document["bound"] = {"warm_starts": list(warm_starts), **bound_settings(), "elapsed_s": bound_run["elapsed_s"]}
+        document["bound_episodes"] = bound_run["episodes"]
+    if kept is not None:
+        document = merge(kept, document)
     replaced = describe_file(out) if args.replace_shipped else None
     write_text(out, json.dumps(document, indent=1, allow_nan=False) + "\n")
     for name, entries in fronts.items():
         for e in entries:
+            if name == BOUND:
+                print(f"{name:>9} lam {e['lam']:<8g} IAE {e['iae_mean']:.4f} [{e['iae_ci_low']:.4f}, {e['iae_ci_high']:.4f}]  "
+                      f"P_avg {e['p_avg_mean']:.1f} [{e['p_avg_ci_low']:.1f}, {e['p_avg_ci_high']:.1f}]  J {e['j_mean']:.5f}  "
+                      f"failed solves {e['failed_solves']}/{e['solves']}  solve {e['solve_time_median_s']:.2f} s"
+                      f"{'  (dominated)' * e['dominated']}")
+                continue
             print(f"{name:>9} lam {e['lam']:<8g} IAE {e['iae_mean']:.4f} [{e['iae_ci_low']:.4f}, {e['iae_ci_high']:.4f}]  "
                   f"P_avg {e['p_avg_mean']:.1f} [{e['p_avg_ci_low']:.1f}, {e['p_avg_ci_high']:.1f}]  fallbacks {e['fallbacks']}  "
                   f"solve {e['solve_time_median_us']:.0f} us (p99 {e['solve_time_p99_us']:.0f})")
@@ -200,7 +238,8 @@ def mpc_settings(gains: dict[str, Any] | None = None) -> dict[str, Any]:
 
 
 def read_front(path: str | Path = SHIPPED) -> dict[str, Any] | None:
-    """A ``wmr front`` JSON (None if the file is absent); ValueError for a file of another format."""
+    """A ``wmr front`` JSON (None if the file is absent), version 1 upgraded to 2 (``lambdas`` per front, no protocol,
+    one run); ValueError (one line) for a file of another format or version."""
     path = Path(path)
     if not path.is_file():
         return None
@@ -208,6 +247,94 @@ def read_front(path: str | Path = SHIPPED) -> dict[str, Any] | None:
         document = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
         raise ValueError(f"front file {path} is unreadable ({error})") from None
-    if not isinstance(document, dict) or document.get("format") != FORMAT or document.get("version") != VERSION:
-        raise ValueError(f"front file {path} is not a {FORMAT} version {VERSION} file")
+    if not isinstance(document, dict) or document.get("format") != FORMAT or document.get("version") not in READABLE_VERSIONS:
+        raise ValueError(f"front file {path} is not a {FORMAT} file of version {' or '.join(map(str, READABLE_VERSIONS))}")
+    if document["version"] == 1:
+        run = {key: document.get(key) for key in ("command", "elapsed_s", "engine", "machine", "versions", "created")}
+        document = {**document, "version": VERSION, "upgraded_from_version": 1, "protocol": None,
+                    "runs": [{**run, "fronts": list(document["fronts"])}],
+                    "lambdas": {name: list(document["lambdas"]) for name in document["fronts"]}}  # fmt: skip
     return document
+
+
+def BOUND_LAMBDAS() -> tuple[float, ...]:  # noqa: N802 (a constant of the lazily imported bound module)
+    from wmr_bench.bound_front import BOUND_LAMBDAS as lams
+
+    return lams
+
+
+def bound_warm_starts(text: str | None) -> tuple[str, ...]:
+    """``--warm-starts``: agent names (UsageError for an unknown one), default :data:`wmr_bench.bound.WARM_START_AGENTS`."""
+    from wmr_bench.bound import WARM_START_AGENTS
+
+    if text is None:
+        return WARM_START_AGENTS
+    from wmr_baselines import AGENTS, PRIVILEGED
+    from wmr_baselines.tuned import shipped_names
+
+    names = tuple(name.strip() for name in text.split(",") if name.strip())
+    known = [name for name in (*AGENTS, *shipped_names()) if name not in PRIVILEGED]
+    unknown = [name for name in names if name not in known]
+    if unknown or not names:
+        raise UsageError(f"--warm-starts: unknown agent {unknown[0] if unknown else ''!r}; choices: {', '.join(known)}")
+    return names
+
+
+def bound_settings() -> dict[str, Any]:
+    """The bound's solver settings (:mod:`wmr_bench.bound`), as a front file records them."""
+    from wmr_bench import bound
+
+    return {"solves_per_point": bound.SOLVES_PER_POINT, "max_iterations": bound.MAX_ITERATIONS, "tolerance": bound.TOLERANCE,
+            "solver": "IPOPT (CasADi nlpsol, exact sparse Hessian, MUMPS), direct multiple shooting over every period"}  # fmt: skip
+
+
+def front_protocol(env_id: str | None = None) -> dict[str, Any]:
+    """What a front's episodes share with a benchmark run for its regrets to mean anything: the env id and fingerprint
+    (:func:`wmr_train.card.fingerprint` of its registered kwargs), scenario, difficulty, dt and horizon."""
+    import gymnasium
+
+    from wmr_gym import ENV_ID
+    from wmr_gym.scenarios import WMRConfig
+    from wmr_train.card import fingerprint  # no torch
+
+    env_id = env_id or ENV_ID
+    config = WMRConfig()
+    return {"env_id": env_id, "env_fingerprint": fingerprint(dict(gymnasium.spec(env_id).kwargs)), "scenario": "random",
+            "difficulty": 1.0, "dt": config.dt, "horizon_steps": config.max_episode_steps}  # fmt: skip
+
+
+def check_front(path: str | Path, env_id: str | None = None) -> dict[str, Any] | None:
+    """The front file at ``path`` read (:func:`read_front`) and its protocol checked against ``env_id``'s: UsageError (one
+    line) for an unreadable file, another format, or another protocol. A version-1 file has no protocol to check."""
+    from wmr_bench.protocol import mismatch
+
+    try:
+        document = read_front(path)
+    except ValueError as error:
+        raise UsageError(f"--front: {error}") from None
+    if document is not None and document.get("protocol") is not None:
+        differs = mismatch(document["protocol"], front_protocol(env_id))
+        if differs is not None:
+            raise UsageError(f"--front: front file {path} is of another protocol ({differs})")
+    return document
+
+
+def merged_fronts(path: Path, seed: int, episodes: int) -> dict[str, Any] | None:
+    """``--merge``: the front file at ``path`` (None if absent), refused unless it holds the same episodes and protocol."""
+    document = check_front(path) if Path(path).is_file() else None
+    if document is not None and (document["seeds"] != [seed, seed + episodes - 1] or document["episodes"] != episodes):
+        raise UsageError(f"--merge: {path} holds seeds {document['seeds']} ({document['episodes']} episodes), not {seed}.. ({episodes})")
+    return document
+
+
+def merge(kept: dict[str, Any], document: dict[str, Any]) -> dict[str, Any]:
+    """``document``'s fronts over those of ``kept``: the fronts it did not compute, their lambdas and privilege, and the runs
+    that wrote them stay."""
+    fronts = {**{k: v for k, v in kept["fronts"].items() if k not in document["fronts"]}, **document["fronts"]}
+    merged = {**kept, **{k: v for k, v in document.items() if k not in ("settings", "gains_of")}, "fronts": fronts,
+              "lambdas": {**kept["lambdas"], **document["lambdas"]}, "privileged": {**kept["privileged"], **document["privileged"]},
+              "runs": [*kept.get("runs", []), *document["runs"]]}  # fmt: skip
+    if set(document["fronts"]) & set(FRONTS):  # the MPC fronts were rerun: their settings are this run's
+        merged["settings"], merged["gains_of"] = document["settings"], document["gains_of"]
+    merged.pop("upgraded_from_version", None)
+    return merged

@@ -274,16 +274,37 @@ def iae_vs_difficulty(ranking: Mapping[str, Sequence[dict[str, Any]]], sweep: Ma
                                 "IAE against disturbance level, random scenario", path)  # fmt: skip
 
 
+def non_dominated(name: str, points: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """A front's points on the front, by increasing P_avg: the bound's not dominated by a supporting line
+    (:func:`wmr_bench.bound_front.front_points`), an MPC front's not beaten on both axes (:func:`wmr_bench.regret.envelope`)."""
+    if name == "bound":
+        from wmr_bench.bound_front import front_points
+
+        return list(front_points(points))
+    from wmr_bench.regret import envelope
+
+    kept = set(envelope([(e["p_avg_mean"], e["iae_mean"]) for e in points]))
+    return sorted((e for e in points if (e["p_avg_mean"], e["iae_mean"]) in kept), key=lambda e: e["p_avg_mean"])
+
+
 def iae_against_effort(entries: Sequence[dict[str, Any]], fronts: Mapping[str, Sequence[dict[str, Any]]], caption: str, path: Path) -> Path:
     """Each agent's mean IAE against its mean P_avg with 95 % CIs on both axes (log-log), and the achievable fronts of
-    ``wmr front`` (:mod:`wmr_bench.front`) as lines through their lambda points: the oracle's (privileged) dashed, the
-    realistic MPC's solid. A privileged agent's point is hollow and labelled so."""
+    ``wmr front`` (:mod:`wmr_bench.front`) as lines through their non-dominated lambda points (:func:`non_dominated`; the
+    dominated ones hollow, apart): the bound's (privileged) dotted, the oracle's (privileged) dashed, the realistic MPC's
+    solid. A privileged agent's point is hollow and labelled so."""
     figure = Figure(figsize=(8.5, 5.0), dpi=DPI, layout="constrained")
     axes = figure.subplots()
     for name, points in fronts.items():
-        ordered = sorted(points, key=lambda e: e["p_avg_mean"])
-        axes.plot([e["p_avg_mean"] for e in ordered], [e["iae_mean"] for e in ordered], "--" if name == "oracle" else "-", color="0.3",
-                  marker=".", linewidth=1.0, label=f"{name} front{' (privileged)' if name == 'oracle' else ''}")  # fmt: skip
+        ordered = non_dominated(name, points)
+        line = {"oracle": "--", "bound": ":"}.get(name, "-")
+        privileged = name in ("oracle", "bound")
+        axes.plot([e["p_avg_mean"] for e in ordered], [e["iae_mean"] for e in ordered], line, color="0.1" if name == "bound" else "0.3",
+                  marker=".", linewidth=1.2 if name == "bound" else 1.0,
+                  label=f"{name} front{' (privileged)' if privileged else ''}")  # fmt: skip
+        left = [e for e in points if e not in ordered]  # dominated lambda points: listed in the file, never on a front
+        if left:
+            axes.plot([e["p_avg_mean"] for e in left], [e["iae_mean"] for e in left], "o", color="0.5", markerfacecolor="none",
+                      markersize=3, linestyle="none", label=f"{name}: dominated lambda points")  # fmt: skip
     for entry in entries:
         style = agent_style(entry["agent"])
         x, y = entry["p_avg_mean"], entry["iae_mean"]

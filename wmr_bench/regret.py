@@ -49,8 +49,15 @@ def front_points(entries: Sequence[dict[str, Any]]) -> list[tuple[float, float]]
 
 
 def add_regrets(entries: Sequence[dict[str, Any]], fronts: dict[str, Sequence[dict[str, Any]]]) -> None:
-    """Set ``regret_<front>`` (``regret_oracle``, ``regret_realistic``) on each ranking entry, in place."""
+    """Set ``regret_<front>`` (``regret_oracle``, ``regret_realistic``; ``regret_bound`` to the clairvoyant bound's
+    supporting-line envelope, :func:`wmr_bench.bound_front.bound_regret`) on each ranking entry, in place."""
     for name, front in fronts.items():
+        if name == "bound":
+            from wmr_bench.bound_front import bound_regret
+
+            for entry in entries:
+                entry["regret_bound"] = bound_regret(entry["iae_mean"], entry["p_avg_mean"], front)
+            continue
         points = front_points(front)
         for entry in entries:
             entry[f"regret_{name}"] = regret(entry["iae_mean"], entry["p_avg_mean"], points)

@@ -70,7 +70,7 @@ def ranking_cells(entries: Sequence[dict[str, Any]], intervals: Collection[str] 
     return header, rows
 
 
-REGRET_FRONTS = ("oracle", "realistic")
+REGRET_FRONTS = ("bound", "oracle", "realistic")
 """The fronts whose regret columns a ranking shows (:mod:`wmr_bench.regret`)."""
 
 
@@ -134,7 +134,8 @@ def terminal_ranking(ranking: dict[str, list[dict[str, Any]]], conditions: Seque
         blocks.append(f"== {condition_title(condition, ranking[condition])}\n{text_table(header, rows, keep=2)}")
     legend = "Pareto *: no other agent has both a lower mean IAE and a lower mean P_avg (IAE-effort front)."
     if any(f"regret_{front}" in entry for entries in ranking.values() for entry in entries for front in REGRET_FRONTS):
-        legend += "\n" + textwrap.fill("regret: mean IAE / the achievable front's IAE at the agent's P_avg (wmr front; oracle: MPC "
+        legend += "\n" + textwrap.fill("regret: mean IAE / the achievable front's IAE at the agent's P_avg (wmr front; bound: each "
+                                       "episode's whole-horizon optimal control knowing all of it, privileged; oracle: MPC "
                                        "given the true disturbance, privileged; realistic: MPC from the observation); blank: "
                                        "P_avg below the front's.", TERMINAL_WIDTH)  # fmt: skip
     return "\n\n".join(blocks) + "\n" + legend
