@@ -64,7 +64,8 @@ def test_no_front_is_written_into_the_package_nor_over_a_users_file(tmp_path, ca
 
 def test_the_shipped_front_holds_both_fronts_at_eight_lambdas_or_more():
     document = read_front(SHIPPED)
-    assert document is not None and set(document["fronts"]) == {"realistic", "oracle"} and len(document["lambdas"]) >= 8
+    assert document is not None and set(document["fronts"]) == {"realistic", "oracle"}
+    assert all(len(document["lambdas"][name]) >= 8 for name in document["fronts"])  # per front since version 2
     assert document["privileged"] == {"realistic": False, "oracle": True}
     from wmr_baselines.tuned import tuned_gains
 
