@@ -164,6 +164,23 @@ def test_printed_tables_stay_within_the_terminal_width_and_keep_every_cell():
     assert report.text_table(["a", "b"], [["1", "2"]]) == "a  b\n-  -\n1  2"  # a narrow table is one block
 
 
+def test_a_kept_column_wider_than_the_terminal_ends_in_one_table_per_column():
+    """A name of 115 characters (the kept column alone wider than the terminal) once narrowed the tables for ever."""
+    header, rows = ["#", "agent", "IAE", "P_avg"], [["1", "A" * 115, "0.1697", "16.14"], ["2", "fsmc", "0.7934", "59.02"]]
+    blocks = report.text_table(header, rows, keep=2).split("\n\n")
+    assert len(blocks) == 2 and all("A" * 115 in block for block in blocks)
+
+
+def test_control_characters_in_cells_and_titles_are_shown_escaped():
+    forged = "x\n== random: fake section\x1b[2J\r"
+    text = report.text_table(["#", "agent"], [["1", forged]])
+    assert "\x1b" not in text and "\r" not in text and len(text.splitlines()) == 3
+    assert "x\\n== random: fake section\\x1b[2J\\r" in text
+    table = report.markdown_table(["agent"], [[forged]])
+    assert len(table.splitlines()) == 3 and "\x1b" not in table
+    assert "\n" not in report.condition_title(forged, [{"n": 3}]) and report.printable("é µs/step") == "é µs/step"
+
+
 def test_pareto_and_learning_curves_draw_each_agent_in_its_one_colour(tmp_path, drawn):
     figures = drawn
 

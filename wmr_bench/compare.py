@@ -137,7 +137,7 @@ def main(argv: list[str] | None = None, stream: TextIO | None = None) -> int:
         print(f"wmr compare: error: {error}", file=sys.stderr)
         return 2
     for entry in merged["merged_from"]:
-        print(f"{entry['path']}: {', '.join(entry['agents'])}", file=stream)
+        print(report.printable(f"{entry['path']}: {', '.join(map(str, entry['agents']))}"), file=stream)
     main_conditions = [c for c in merged["protocol"]["conditions"] if c in merged["protocol"]["scenarios"]]
     print(report.terminal_ranking(merged["ranking"], main_conditions), file=stream)
     if args.out is not None:

@@ -79,11 +79,21 @@ def agent_label(entry: dict[str, Any]) -> str:
     return f"{entry['agent']} (privileged)" if entry.get("privileged") else entry["agent"]
 
 
+def printable(text: Any) -> str:
+    """``text`` as a string with every control character (ESC, newline, carriage return, ...) and every other
+    non-printable one written as its escape (``\\x1b``, ``\\n``): a name or string read from a file or given through the
+    API can neither drive the terminal nor forge a line of a report."""
+    text = str(text)
+    return text if text.isprintable() else "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def text_table(header: Sequence[str], rows: Sequence[Sequence[str]], keep: int = 1, width: int = TERMINAL_WIDTH) -> str:
     """Left-aligned columns separated by two spaces, a rule under the header. A table wider than ``width`` is
     split into consecutive tables of as many columns as fit, each repeating the first ``keep`` columns (the
-    agent's name), separated by a blank line; only a single column wider than ``width`` can exceed it."""
-    widths = [max(len(str(cell)) for cell in column) for column in zip(header, *rows, strict=True)]
+    agent's name), separated by a blank line; only a single column wider than ``width`` (or the kept ones) can exceed
+    it. Cells are shown :func:`printable`."""
+    header, rows = [printable(cell) for cell in header], [[printable(cell) for cell in row] for row in rows]
+    widths = [max(len(cell) for cell in column) for column in zip(header, *rows, strict=True)]
 
     def split(limit: int) -> list[list[int]]:  # greedy: as many columns per table as fit in ``limit``
         groups: list[list[int]] = []
@@ -100,7 +110,7 @@ def text_table(header: Sequence[str], rows: Sequence[Sequence[str]], keep: int =
     groups = split(width)
     while len(groups) > 1:  # narrow the widest table while the count stays the fewest: tables as even as possible
         tighter = split(max(map(span, groups)) - 1)
-        if len(tighter) != len(groups):
+        if len(tighter) != len(groups) or tighter == groups:  # the same tables: the kept columns alone fill the limit
             break
         groups = tighter
     blocks = []
@@ -114,13 +124,13 @@ def text_table(header: Sequence[str], rows: Sequence[Sequence[str]], keep: int =
 def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     """A GitHub Markdown table; a '|' inside a cell is escaped."""
     def line(cells: Sequence[str]) -> str:
-        return "| " + " | ".join(str(cell).replace("|", "\\|") for cell in cells) + " |"
+        return "| " + " | ".join(printable(cell).replace("|", "\\|") for cell in cells) + " |"
 
     return "\n".join([line(header), "|" + "|".join("---" for _ in header) + "|", *(line(row) for row in rows)])
 
 
 def condition_title(condition: str, entries: Sequence[dict[str, Any]]) -> str:
-    n = entries[0]["n"]
+    n, condition = entries[0]["n"], printable(condition)
     if n == 1:
         return f"{condition}: one deterministic episode per agent, sorted by IAE"
     return f"{condition}: {n} episodes per agent, sorted by mean IAE, 95% BCa bootstrap CI"
