@@ -11,6 +11,7 @@ import re
 import signal
 import subprocess
 import sys
+import textwrap
 import time
 import types
 from pathlib import Path
@@ -32,6 +33,7 @@ from wmr_gym import REALISTIC_STRESSORS, WMRConfig
 from wmr_gym.atomic import atomic_write, write_text
 from wmr_gym.metrics import METRICS, EpisodeTrace, episode_metrics, mean_ci
 from wmr_gym.observation import Obs
+from wmr_gym.output_manifest import OutputFolderError
 
 
 class StandIn:
@@ -736,3 +738,60 @@ def test_sigint_stops_the_forked_workers_at_once(tmp_path):
     assert f"wmr bench: interrupted; {out} left as it was" in rest.decode()
     time.sleep(0.5)
     assert running_with(str(out)) == [] and not out.exists()
+
+
+def test_a_file_the_user_adds_to_the_output_folder_during_a_run_is_never_lost(tmp_path, capsys):
+    """A user's file appearing in the output folder while the episodes run (an agent writes it from a worker, as
+    ``echo notes > OUT/notes.txt`` would) refuses the new set with status 2 and keeps the file and the folder as they
+    were; one appearing while the set is written, just before the swap, likewise (the swap's own check)."""
+    from wmr_gym.atomic import replace_directory_atomically
+    from wmr_gym.output_manifest import check_replaceable
+
+    out = tmp_path / "res"
+    small = ["--scenarios", "random", "--episodes", "2", "--difficulties", "1", "--no-progress", "--json-only"]
+    assert main(["bench", "--agents", "fsmc", *small, "--out", str(out)]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    agent = tmp_path / "writer.py"
+    agent.write_text(textwrap.dedent(f"""
+        from pathlib import Path
+        import numpy as np
+
+        class Writer:
+            calls = 0
+
+            def predict(self, observation, state=None, episode_start=None, deterministic=True):
+                self.calls += 1
+                if self.calls == 50:
+                    Path({str(out / "notes.txt")!r}).write_text("my notes\\n")
+                return np.tile([1.0, 0.5], (len(observation), 1)), None
+    """))
+    assert main(["bench", "--agent", f"w={agent}:Writer", "--agents", "fsmc,w", *small, "--out", str(out)]) == 2
+    assert "notes.txt" in capsys.readouterr().err
+    assert (out / "notes.txt").read_text() == "my notes\n"
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.name != "notes.txt"} == before
+    (out / "notes.txt").unlink()
+
+    def write(folder):
+        (folder / "results.json").write_text("{}")
+        (out / "late.txt").write_text("written while the set was")
+
+    with pytest.raises(OutputFolderError, match="late.txt"):
+        replace_directory_atomically(out, write, check=lambda: check_replaceable(out))
+    assert (out / "late.txt").is_file() and not [p for p in tmp_path.iterdir() if p.name.startswith(".res.")]
+
+
+def test_files_named_like_temporaries_are_the_users_unless_they_have_their_exact_shape(tmp_path):
+    from wmr_gym.atomic import remove_stale_temporaries
+
+    ended = subprocess.Popen(["true"])
+    ended.wait()  # a process id no process has now
+    out, pid = tmp_path / "res", ended.pid
+    users = [tmp_path / f".res.{pid}.{kind}" for kind in ("backup.old", "keep.tmp", "abcdefgh.tmp")]
+    users[0].write_text("mine")
+    users[1].mkdir()
+    (users[1] / "a.txt").write_text("mine too")
+    users[2].write_text("a file, not a folder")
+    stale = tmp_path / f".res.{pid}.k2_x9q0a.tmp"
+    stale.mkdir()
+    assert remove_stale_temporaries(out) == [stale]
+    assert all(user.exists() for user in users) and (users[1] / "a.txt").read_text() == "mine too" and not stale.exists()

@@ -521,8 +521,8 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
         write_manifest(folder, RESULT_SET, settings.command)
 
     if out is not None:
-        check_result_set_folder(out)  # the user may have added a file while the episodes ran
-        replace_directory_atomically(out, write_set)
+        check_result_set_folder(out)  # the user may have added a file while the episodes ran: refused before the figures
+        replace_directory_atomically(out, write_set, check=lambda: check_result_set_folder(out))  # and while they were drawn
     else:
         rank_all()
     for note in skipped:

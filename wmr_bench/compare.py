@@ -149,7 +149,7 @@ def main(argv: list[str] | None = None, stream: TextIO | None = None) -> int:
         try:
             with exclusive(args.out):
                 check_result_set_folder(args.out)  # the user may have added a file meanwhile
-                replace_directory_atomically(args.out, write_set)
+                replace_directory_atomically(args.out, write_set, check=lambda: check_result_set_folder(args.out))
         except (UsageError, OutputFolderError) as error:
             print(f"wmr compare: error: {error}", file=sys.stderr)
             return 2

@@ -207,7 +207,7 @@ def _run_paper(out: Path, plots: bool, stream: TextIO, command: str) -> dict[str
         write_text(folder / "paper.json", json.dumps(document, indent=1, allow_nan=False) + "\n")
         write_manifest(folder, RESULT_SET, command)
 
-    replace_directory_atomically(out, write_set)
+    replace_directory_atomically(out, write_set, check=lambda: check_result_set_folder(out))  # a file added while it ran: refused
     print("Table I (paper section IV) beside our reproduction, paper scenario, one deterministic episode:", file=stream)
     print(report.text_table(header, rows), file=stream)
     print("\nWhere we differ:", file=stream)

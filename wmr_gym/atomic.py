@@ -83,7 +83,8 @@ def save_figure(figure: Any, path: str | os.PathLike, **savefig_kwargs: Any) -> 
     return path.with_suffix(".png")
 
 
-def replace_directory_atomically(path: str | os.PathLike, write: Callable[[Path], None]) -> Path:
+def replace_directory_atomically(path: str | os.PathLike, write: Callable[[Path], None],
+                                 check: Callable[[], None] | None = None) -> Path:  # fmt: skip
     """Call ``write(temporary_directory)`` for an empty directory next to ``path``, flush its files
     to disk, then put it in place of ``path`` whole.
 
@@ -94,7 +95,9 @@ def replace_directory_atomically(path: str | os.PathLike, write: Callable[[Path]
     ``.<name>.<pid>.*.old`` sibling. If ``write`` raises or the process is interrupted before the
     swap, ``path`` is as it was and the temporary directory is removed. Temporaries are named after
     the writing process; a killed writer's (SIGKILL leaves them behind) are removed by the next
-    call for the same ``path``. Returns ``path``.
+    call for the same ``path`` (:func:`remove_stale_temporaries`). ``check``, when given, is called
+    after ``write`` and just before the swap (an output folder's contents checked again after a long
+    write: what it raises leaves ``path`` as it was). Returns ``path``.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -109,6 +112,8 @@ def replace_directory_atomically(path: str | os.PathLike, write: Callable[[Path]
             if file.is_file():
                 with open(file, "rb") as handle:
                     os.fsync(handle.fileno())
+        if check is not None:
+            check()
         if path.exists() and _exchange(temporary, path):
             previous = temporary  # holds the previous content now
         else:
@@ -126,16 +131,22 @@ def replace_directory_atomically(path: str | os.PathLike, write: Callable[[Path]
     return path
 
 
+TEMPORARY_NAME = r"\.{name}\.(\d+)\.[a-z0-9_]{{8}}\.(tmp|old)"
+"""The exact shape of :func:`replace_directory_atomically`'s temporaries: the process id, then ``tempfile.mkdtemp``'s
+eight random characters. A user's ``.results.99999.backup.old`` beside the output does not have it."""
+
+
 def remove_stale_temporaries(path: str | os.PathLike) -> list[Path]:
     """Remove the temporaries that writers of ``path`` killed before they finished left beside it
-    (``.<name>.<pid>.*.tmp`` and ``.old`` of processes no longer running); returns them."""
+    (folders named ``.<name>.<pid>.<8 random characters>.tmp`` or ``.old``, :data:`TEMPORARY_NAME`, of processes no
+    longer running; never a file or a link); returns them."""
     path = Path(path)
-    pattern = re.compile(rf"^\.{re.escape(path.name)}\.(\d+)\.[^/]*\.(tmp|old)$")
+    pattern = re.compile(TEMPORARY_NAME.format(name=re.escape(path.name)))
     removed = []
     for entry in path.parent.iterdir() if path.parent.is_dir() else ():
-        match = pattern.match(entry.name)
-        if match and not _running(int(match.group(1))):
-            shutil.rmtree(entry, ignore_errors=True) if entry.is_dir() else entry.unlink(missing_ok=True)
+        match = pattern.fullmatch(entry.name)
+        if match and entry.is_dir() and not entry.is_symlink() and not _running(int(match.group(1))):
+            shutil.rmtree(entry, ignore_errors=True)
             removed.append(entry)
     return removed
 
