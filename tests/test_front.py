@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import textwrap
 
 from wmr_bench.cli import main
 from wmr_bench.engine import SerialEngine
@@ -88,3 +89,70 @@ def test_seeds_split_over_workers_give_the_figures_of_one_run():
     timing = ("solve_time_median_us", "solve_time_p99_us", "compute")
     strip = lambda entry: {k: v for k, v in entry.items() if not k.startswith(timing)}  # noqa: E731
     assert [strip(e) for e in split["oracle"]] == [strip(e) for e in together["oracle"]]
+
+
+def test_every_broken_front_file_is_refused_in_one_line_before_any_episode(tmp_path, capsys, monkeypatch):
+    """Front files broken in each way a hand or a disk breaks them, and the shipped file changed under its seal: each
+    gives status 2 and one line before the first episode (the agent would raise if it ever acted)."""
+    import os
+
+    good = json.loads(SHIPPED.read_text())
+    first = next(iter(good["fronts"]))
+
+    def edited(change):
+        document = json.loads(json.dumps(good))
+        change(document)
+        return json.dumps(document)
+
+    variants = {
+        "truncated": SHIPPED.read_text()[:500], "not UTF-8": b"\xff\xfe{}", "a string": '"front"', "empty": "",
+        "NaN": edited(lambda d: d["fronts"][first][0].update(iae_mean=float("nan"))),
+        "IAE x100": edited(lambda d: d["fronts"][first][0].update(iae_mean=100 * d["fronts"][first][0]["iae_mean"])),
+        "string IAE": edited(lambda d: d["fronts"][first][0].update(iae_mean="0.01")),
+        "negative lam": edited(lambda d: d["fronts"][first][0].update(lam=-1e-5)),
+        "no fronts": edited(lambda d: d.pop("fronts")), "no seeds": edited(lambda d: d.pop("seeds")),
+        "empty front": edited(lambda d: d["fronts"].update({first: []})),
+        "another format": edited(lambda d: d.update(format="wmr-results")), "deep": "[" * 100_000 + "]" * 100_000,
+        "repeated key": '{"format": "wmr-front", "format": "wmr-front"}',
+    }  # fmt: skip
+    paths = []
+    for name, text in variants.items():
+        path = tmp_path / f"{name.replace(' ', '_')}.json"
+        path.write_bytes(text if isinstance(text, bytes) else text.encode())
+        paths.append(path)
+    os.mkfifo(tmp_path / "fifo.json")
+    (tmp_path / "zero.json").symlink_to("/dev/zero")
+    paths += [tmp_path / "fifo.json", tmp_path / "zero.json", tmp_path / "folder.json"]
+    (tmp_path / "folder.json").mkdir()
+    agent = tmp_path / "never.py"
+    agent.write_text(textwrap.dedent("""
+        import numpy as np
+
+
+        class Never:
+            calls = 0
+
+            def predict(self, observation, state=None, episode_start=None, deterministic=True):
+                self.calls += 1
+                if self.calls > 1:  # the probe's call is the only one allowed
+                    raise SystemExit("an episode ran")
+                return np.zeros((len(observation), 2)), None
+    """))
+    small = ["--agent", f"never={agent}:Never", "--agents", "never", "--scenarios", "random", "--episodes", "1", "--difficulties", "1",
+             "--no-progress", "--json-only", "--out", str(tmp_path / "res")]  # fmt: skip
+    for path in paths:
+        assert main(["bench", *small, "--front", str(path)]) == 2, path.name
+        error = capsys.readouterr().err
+        assert len(error.strip().splitlines()) == 1 and "front" in error, (path.name, error)
+    assert not (tmp_path / "res").exists()
+    from wmr_bench import front
+
+    shipped = tmp_path / "package" / "front.json"  # a copy of the shipped file and its seal, as the package holds them
+    shipped.parent.mkdir()
+    shipped.write_bytes(SHIPPED.read_bytes())
+    monkeypatch.setattr(front, "SHIPPED", shipped)
+    monkeypatch.setattr(front, "SEAL", shipped.with_name(front.SEAL.name))
+    front.seal_shipped()
+    assert front.read_front(shipped) is not None
+    shipped.write_text(variants["IAE x100"])
+    assert main(["bench", *small]) == 2 and "does not match its seal" in capsys.readouterr().err

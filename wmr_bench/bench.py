@@ -457,10 +457,10 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
     unknown = [name for name in settings.plot_agents or () if name not in agents]
     if unknown:
         raise UsageError(f"--plot-agents names {unknown[0]!r}, which does not run; running: {', '.join(agents)}")
-    if settings.front is not None and settings.env_id == ENV_ID:  # a bad or foreign front file: refused before any episode
-        from wmr_bench.front import check_front
+    if settings.env_id == ENV_ID:  # a bad, foreign or changed front file (the shipped one's seal too): refused before any episode
+        from wmr_bench.front import SHIPPED, check_front
 
-        check_front(settings.front, settings.env_id)
+        check_front(settings.front if settings.front is not None else SHIPPED, settings.env_id)
     learned = [name for name in agents if name in LEARNED or name in settings.models]
     solvers = {name: agent.solver_mode for name, agent in agents.items() if hasattr(type(agent), "solver_mode")}  # compiled here, once
     for mode in dict.fromkeys(solvers.values()):

@@ -19,6 +19,7 @@ writes), and ``bound_episodes`` (the bound per episode and lambda, with every wa
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 from collections.abc import Sequence
@@ -159,6 +160,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         document = merge(kept, document)
     replaced = describe_file(out) if args.replace_shipped else None
     write_text(out, json.dumps(document, indent=1, allow_nan=False) + "\n")
+    if args.replace_shipped:
+        seal_shipped()
     for name, entries in fronts.items():
         for e in entries:
             if name == BOUND:
@@ -237,24 +240,83 @@ def mpc_settings(gains: dict[str, Any] | None = None) -> dict[str, Any]:
     return {name: (gains or {}).get(name, p.default) for name, p in inspect.signature(MPC).parameters.items() if name != "lam"}
 
 
+SEAL = SHIPPED.with_name("front.json.sha256")
+"""The shipped front's seal, as a model card's (:mod:`wmr_train.model_store`): ``<sha256>  front.json``, written by
+``wmr front --replace-shipped`` beside the file and checked whenever the shipped file is read."""
+
+
+def seal_shipped() -> None:
+    """Write :data:`SEAL` for the shipped front file as it is now."""
+    from wmr_gym.data_files import sha256
+
+    write_text(SEAL, f"{sha256(SHIPPED)}  {SHIPPED.name}\n")
+
+
 def read_front(path: str | Path = SHIPPED) -> dict[str, Any] | None:
     """A ``wmr front`` JSON (None if the file is absent), version 1 upgraded to 2 (``lambdas`` per front, no protocol,
-    one run); ValueError (one line) for a file of another format or version."""
+    one run), parsed strictly (:func:`wmr_gym.data_files.read_strict_json`) and checked against its schema
+    (:func:`check_schema`); the shipped file's seal checked. ValueError (one line) otherwise."""
+    from wmr_gym.data_files import read_strict_json, sha256
+
     path = Path(path)
-    if not path.is_file():
+    if not path.exists() and not path.is_symlink():
         return None
-    try:
-        document = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
-        raise ValueError(f"front file {path} is unreadable ({error})") from None
+    if path.resolve() == SHIPPED.resolve():
+        sealed = SEAL.read_text(encoding="ascii").split()[0] if SEAL.is_file() else None
+        if sealed != sha256(SHIPPED):
+            raise ValueError(f"the shipped front file {SHIPPED} does not match its seal {SEAL.name} (changed since it was written); "
+                             "reinstall wmr-gym, or regenerate it in a checkout with wmr front --replace-shipped")  # fmt: skip
+    document = read_strict_json(path, "front file")
     if not isinstance(document, dict) or document.get("format") != FORMAT or document.get("version") not in READABLE_VERSIONS:
         raise ValueError(f"front file {path} is not a {FORMAT} file of version {' or '.join(map(str, READABLE_VERSIONS))}")
     if document["version"] == 1:
         run = {key: document.get(key) for key in ("command", "elapsed_s", "engine", "machine", "versions", "created")}
+        lambdas = document.get("lambdas")
         document = {**document, "version": VERSION, "upgraded_from_version": 1, "protocol": None,
-                    "runs": [{**run, "fronts": list(document["fronts"])}],
-                    "lambdas": {name: list(document["lambdas"]) for name in document["fronts"]}}  # fmt: skip
+                    "runs": [{**run, "fronts": list(document.get("fronts") or ())}],
+                    "lambdas": {name: lambdas for name in document.get("fronts") or ()}}  # fmt: skip
+    check_schema(document, path)
     return document
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def check_schema(document: dict[str, Any], path: str | Path) -> None:
+    """ValueError naming the first field of ``document`` (a version-2 front file) that is missing or of the wrong type:
+    the command a string, the seeds two integers and the episodes a positive one, and every front a non-empty list of
+    points whose ``lam`` is positive and whose mean IAE and P_avg are finite, non-negative and inside their intervals."""
+    def fail(field: str, what: str) -> None:
+        raise ValueError(f"front file {path}: {field} {what}")
+
+    if not isinstance(document.get("command"), str):
+        fail("'command'", "must be a string")
+    seeds, episodes = document.get("seeds"), document.get("episodes")
+    if not (isinstance(seeds, list) and len(seeds) == 2 and all(isinstance(s, int) and not isinstance(s, bool) for s in seeds)):
+        fail("'seeds'", "must be [first, last], two integers")
+    if not (isinstance(episodes, int) and not isinstance(episodes, bool) and episodes == seeds[1] - seeds[0] + 1 >= 1):
+        fail("'episodes'", "must be the positive number of seeds from first to last")
+    fronts, privileged = document.get("fronts"), document.get("privileged")
+    if not isinstance(fronts, dict) or not fronts:
+        fail("'fronts'", "must be an object of one front or more")
+    if not isinstance(privileged, dict) or set(privileged) != set(fronts) or not all(isinstance(v, bool) for v in privileged.values()):
+        fail("'privileged'", "must say true or false for each front")
+    if document.get("protocol") is not None and not isinstance(document["protocol"], dict):
+        fail("'protocol'", "must be an object or null")
+    for name, points in fronts.items():
+        if not isinstance(points, list) or not points:
+            fail(f"'fronts.{name}'", "must be a non-empty list of points")
+        for index, point in enumerate(points):
+            where = f"'fronts.{name}[{index}]'"
+            if not isinstance(point, dict):
+                fail(where, "must be an object")
+            if not (_number(point.get("lam")) and point["lam"] > 0):
+                fail(f"{where}.lam", "must be a positive number")
+            for metric in ("iae", "p_avg"):
+                low, mean, high = (point.get(f"{metric}_{key}") for key in ("ci_low", "mean", "ci_high"))
+                if not all(_number(value) for value in (low, mean, high)) or not 0 <= low <= mean <= high:
+                    fail(f"{where}.{metric}_mean", "must be a finite non-negative mean inside its interval [ci_low, ci_high]")
 
 
 def BOUND_LAMBDAS() -> tuple[float, ...]:  # noqa: N802 (a constant of the lazily imported bound module)

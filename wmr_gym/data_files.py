@@ -102,6 +102,8 @@ def read_strict_json(path: str | Path, what: str) -> Any:
     path = Path(path)
     if path.is_symlink():
         raise ValueError(f"{what} {path} is a symbolic link; refused (copy the file itself)")
+    if path.exists() and not path.is_file():
+        raise ValueError(f"{what} {path} is not a regular file (a folder, a pipe or a device); refused")
     try:
         with open(path, "rb") as file:
             data = file.read(MAX_BYTES + 1)
