@@ -100,3 +100,52 @@ def test_a_document_of_the_python_api_merges_with_a_command_line_run(runs, tmp_p
     mine = {c: next(e for e in entries if e["agent"] == "mine") for c, entries in without_timing(joint["ranking"]).items()}
     api = {c: next(e for e in entries if e["agent"] == "api") for c, entries in without_timing(merged["ranking"]).items()}
     assert {c: {**e, "agent": "mine"} for c, e in api.items()} == mine  # the same law, the same figures and places
+
+
+def test_every_malformed_results_file_is_refused_in_one_line(runs, tmp_path, capsys):
+    """Results files broken in each way the hostile audit found (27 kinds gave tracebacks, hangs or wrong rankings):
+    each is refused by ``wmr compare`` with status 2 and one line, and nothing is written."""
+    import os
+
+    good = json.loads(runs["b"].read_text())
+
+    def edited(change):
+        document = json.loads(json.dumps(good))
+        change(document)
+        return json.dumps(document)
+
+    def row(**values):
+        return lambda d: d["episodes"][0].update(values)
+
+    variants = {
+        "NaN IAE": edited(row(iae=0)).replace('"iae": 0,', '"iae": NaN,'),
+        "Infinity": edited(row(iae=0)).replace('"iae": 0,', '"iae": 1e999,'),
+        "null IAE": edited(row(iae=None)), "string IAE": edited(row(iae="0.1")), "negative IAE": edited(row(iae=-1.0)),
+        "IAE 1e308": edited(row(iae=1e308)), "bool IAE": edited(row(iae=True)), "numeric name": edited(row(agent=5)),
+        "empty name": edited(row(agent="")), "list name": edited(row(agent=["fsmc"])), "lone surrogate": edited(row(agent="x")).replace(
+            '"agent": "x"', '"agent": "\\ud800"'),
+        "unknown condition": edited(row(condition="elsewhere")), "string seed": edited(row(seed="1")),
+        "no diverged": edited(lambda d: d["episodes"][0].pop("diverged")), "no iae": edited(lambda d: d["episodes"][0].pop("iae")),
+        "row a list": edited(lambda d: d["episodes"].__setitem__(0, [1, 2])), "episodes a string": edited(lambda d: d.update(episodes="x")),
+        "no episodes": edited(lambda d: d.pop("episodes")), "empty episodes": edited(lambda d: d.update(episodes=[])),
+        "settings a list": edited(lambda d: d.update(settings=[])), "protocol a string": edited(lambda d: d.update(protocol="p")),
+        "protocol without conditions": edited(lambda d: d["protocol"].pop("conditions")),
+        "schema a string": edited(lambda d: d.update(schema="4")), "no schema": edited(lambda d: d.pop("schema")),
+        "a list": "[1, 2]", "truncated": runs["b"].read_text()[:300], "not UTF-8": b"\xff\xfe", "deep": "[" * 100_000 + "]" * 100_000,
+        "repeated key": '{"schema": 4, "schema": 4}',
+    }  # fmt: skip
+    paths = []
+    for name, text in variants.items():
+        path = tmp_path / f"{name.replace(' ', '_')}.json"
+        path.write_bytes(text if isinstance(text, bytes) else text.encode("utf-8", "surrogatepass"))
+        paths.append(path)
+    os.mkfifo(tmp_path / "fifo.json")
+    (tmp_path / "zero.json").symlink_to("/dev/zero")
+    with open(tmp_path / "huge.json", "wb") as huge:
+        huge.truncate(300 << 20)  # sparse: 300 MiB that is never read
+    paths += [tmp_path / "fifo.json", tmp_path / "zero.json", tmp_path / "huge.json", tmp_path / "absent.json"]
+    for path in paths:
+        assert main(["compare", str(runs["a"]), str(path), "--out", str(tmp_path / "merged")]) == 2, path.name
+        error = capsys.readouterr().err
+        assert len(error.strip().splitlines()) == 1 and "Traceback" not in error, (path.name, error)
+    assert not (tmp_path / "merged").exists() and len(paths) >= 30

@@ -79,11 +79,11 @@ def _depth(text: str) -> int:
     return deepest
 
 
-def strict_json(text: str, what: str) -> Any:
+def strict_json(text: str, what: str, max_bytes: int = MAX_BYTES) -> Any:
     """``text`` parsed as JSON; ValueError starting with ``what`` for a repeated key, NaN or Infinity,
-    nesting deeper than :data:`MAX_DEPTH`, or text that is not JSON."""
-    if len(text) > MAX_BYTES:
-        raise ValueError(f"{what} is larger than {MAX_BYTES >> 20} MiB")
+    nesting deeper than :data:`MAX_DEPTH`, text longer than ``max_bytes``, or text that is not JSON."""
+    if len(text) > max_bytes:
+        raise ValueError(f"{what} is larger than {max_bytes >> 20} MiB")
     if _depth(text) > MAX_DEPTH:
         raise ValueError(f"{what} is nested deeper than {MAX_DEPTH} levels")
     try:
@@ -97,22 +97,25 @@ def strict_json(text: str, what: str) -> Any:
         raise ValueError(f"{what}: {error}") from None
 
 
-def read_strict_json(path: str | Path, what: str) -> Any:
-    """The JSON file ``path`` (UTF-8), parsed by :func:`strict_json`; ValueError naming it otherwise."""
+def read_strict_json(path: str | Path, what: str, max_bytes: int = MAX_BYTES) -> Any:
+    """The JSON file ``path`` (UTF-8, a regular file of at most ``max_bytes``), parsed by :func:`strict_json`; ValueError
+    naming it otherwise (never more than ``max_bytes`` read)."""
     path = Path(path)
     if path.is_symlink():
         raise ValueError(f"{what} {path} is a symbolic link; refused (copy the file itself)")
     if path.exists() and not path.is_file():
         raise ValueError(f"{what} {path} is not a regular file (a folder, a pipe or a device); refused")
+    if path.is_file() and path.stat().st_size > max_bytes:
+        raise ValueError(f"{what} {path} is larger than {max_bytes >> 20} MiB; refused unread")
     try:
         with open(path, "rb") as file:
-            data = file.read(MAX_BYTES + 1)
+            data = file.read(max_bytes + 1)
         text = data.decode("utf-8")
     except FileNotFoundError:
         raise
     except (OSError, UnicodeDecodeError) as error:
         raise ValueError(f"{what} {path} is unreadable ({error})") from None
-    return strict_json(text, f"{what} {path}")
+    return strict_json(text, f"{what} {path}", max_bytes)
 
 
 def sha256(path: str | Path) -> str:
