@@ -324,14 +324,15 @@ def test_bad_input_exits_2_with_one_line_naming_the_valid_choices(argv, words, t
     assert not (tmp_path / "results.json").exists()
 
 
-@pytest.mark.parametrize("where", ["file", "under_file", "foreign", "unwritable", "current"])
+@pytest.mark.parametrize("where", ["file", "under_file", "foreign", "unwritable", "current", "too_long"])
 def test_output_folder_problems_exit_2_before_any_episode(where, tmp_path, monkeypatch, capsys):
     monkeypatch.setattr("wmr_bench.bench.run_episodes", lambda *args: pytest.fail("an episode ran"))
     (tmp_path / "a_file").write_text("x")
     (tmp_path / "mine").mkdir()
     (tmp_path / "mine" / "notes.txt").write_text("keep me")
     out = {"file": tmp_path / "a_file", "under_file": tmp_path / "a_file" / "results", "foreign": tmp_path / "mine",
-           "unwritable": unwritable_folder(tmp_path) / "results", "current": Path(".")}[where]  # fmt: skip
+           "unwritable": unwritable_folder(tmp_path) / "results", "current": Path("."),
+           "too_long": tmp_path / ("r" * 300)}[where]  # fmt: skip
     (tmp_path / "empty").mkdir()
     monkeypatch.chdir(tmp_path / "empty")
     assert _status(lambda: main(["bench", "--agents", "fbtc", "--no-progress", "--out", str(out)])) == 2

@@ -198,13 +198,24 @@ def test_random_scenario_draws_each_stressor_within_its_level():
     "kwargs, name",
     [({"position_noise": -0.1}, "position_noise"), ({"heading_noise": float("nan")}, "heading_noise"),
      ({"velocity_noise": float("inf")}, "velocity_noise"), ({"latency": -1}, "latency"), ({"latency": 1.5}, "latency"),
-     ({"latency": True}, "latency"), ({"actuator_lag": -0.01}, "actuator_lag"), ({"model_mismatch": 1.0}, "model_mismatch")],
+     ({"latency": True}, "latency"), ({"actuator_lag": -0.01}, "actuator_lag"), ({"model_mismatch": 1.0}, "model_mismatch"),
+     ({"position_noise": 1e308}, "position_noise"), ({"latency": 10**9}, "latency"), ({"actuator_lag": 1e9}, "actuator_lag")],
 )  # fmt: skip
 def test_bad_stressor_arguments_raise_naming_them(kwargs, name):
     with pytest.raises(ValueError, match=name):
         gym.make("WMRSlip-v0", **kwargs)
     with pytest.raises(ValueError, match=name):
         WMRSlipVectorEnv(**kwargs)
+
+
+def test_the_largest_stressor_levels_keep_the_observation_finite():
+    from wmr_gym.stressors import LARGEST_LEVELS
+
+    env = WMRSlipVectorEnv(num_envs=2, **LARGEST_LEVELS)
+    observation, _ = env.reset(seed=0)
+    for _ in range(20):
+        observation, *_ = env.step(np.zeros((2, 2), dtype=np.float32))
+    assert np.isfinite(observation).all()
 
 
 def test_the_realistic_variant_has_every_stressor_on_in_both_envs():

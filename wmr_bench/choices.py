@@ -138,7 +138,14 @@ def model_option(text: str) -> tuple[str, tuple[Path, ...]]:
 
 def check_output_folder(path: Path, option: str = "--out") -> Path:
     """``path`` if a run can write its results there: not a file, not under a file, and writable
-    (a folder can be created beside it); UsageError naming ``option`` otherwise. Creates nothing."""
+    (a folder can be created beside it), outside the installed packages and with names the file system takes
+    (:func:`wmr_gym.output_manifest.check_outside_packages`); UsageError naming ``option`` otherwise. Creates nothing."""
+    from wmr_gym.output_manifest import OutputFolderError, check_outside_packages
+
+    try:
+        check_outside_packages(path, option)
+    except OutputFolderError as error:
+        raise UsageError(str(error)) from None
     if path.exists() and not path.is_dir():
         raise UsageError(f"{option} {path} is a file, not a folder")
     existing = path

@@ -53,8 +53,18 @@ def package_holding(path: Path) -> str | None:
     return None
 
 
+NAME_ROOM = 32
+"""Bytes a writer adds to an output's name for its temporaries and lock (``.<name>.<pid>.<8 characters>.tmp``)."""
+
+
 def check_outside_packages(path: Path, option: str = "--out") -> Path:
-    """``path`` unless it lies inside an installed package's folder (:func:`package_holding`); OutputFolderError then."""
+    """``path`` unless it lies inside an installed package's folder (:func:`package_holding`) or a part of it is too long
+    for the file system once a temporary's name is made from it (:data:`NAME_ROOM`); OutputFolderError then."""
+    limit = os.pathconf(Path(path).parent if Path(path).parent.exists() else ".", "PC_NAME_MAX") if hasattr(os, "pathconf") else 255
+    for part in Path(path).parts:
+        if len(os.fsencode(part)) > limit - NAME_ROOM:
+            raise OutputFolderError(f"{option} {path}: a name of {len(os.fsencode(part))} bytes; this file system takes {limit}, "
+                                    f"and the output's temporaries need {NAME_ROOM} more: choose a shorter one")  # fmt: skip
     package = package_holding(path)
     if package is not None:
         raise OutputFolderError(f"{option} {path} is inside the installed package {package}, whose files are shipped data; "

@@ -34,6 +34,9 @@ Per episode: the ``"random"`` scenario draws each stressor's level uniformly in 
 (latency: an integer in {0, ..., k}; delta_r, delta_b: each in [-m, m]); ``"paper"`` and
 ``"nominal"`` apply the arguments themselves (delta_r = +m, delta_b = -m: a larger wheel and a
 narrower track, both making the robot faster than the controller thinks).
+
+Each argument has an upper bound (:data:`LARGEST_LEVELS`), far beyond any real robot's and the benchmark's sweeps,
+that keeps the observation finite and the pending commands' memory bounded; a larger one is a ValueError naming it.
 """
 
 from __future__ import annotations
@@ -53,6 +56,11 @@ from wmr_gym.validation import check_integer, check_number
 NOISE_CHANNELS = 5
 """Measured quantities with noise: x, y, theta, x', y'."""
 
+LARGEST_LEVELS = {"position_noise": 100.0, "heading_noise": 100.0, "velocity_noise": 100.0, "latency": 10_000,
+                  "actuator_lag": 100.0}
+"""Upper bounds of the stressor arguments: noise of 100 m, rad or m/s (a standard deviation beyond which an
+observation says nothing, and ``1e308`` would overflow it to infinity), 10,000 periods of latency (100 s, ten
+horizons; its pending commands are state), a lag of 100 s; ``model_mismatch`` is below 1."""
 SAMPLE_DRAWS = 8
 """Uniform numbers :func:`sample` consumes per robot (only when a stressor is on)."""
 
@@ -70,8 +78,8 @@ class StressorLevels:
 
     def __post_init__(self) -> None:
         for name in ("position_noise", "heading_noise", "velocity_noise", "actuator_lag"):
-            check_number(name, getattr(self, name), positive=False)
-        check_integer("latency", self.latency, 0)
+            check_number(name, getattr(self, name), positive=False, maximum=LARGEST_LEVELS[name])
+        check_integer("latency", self.latency, 0, LARGEST_LEVELS["latency"])
         check_number("model_mismatch", self.model_mismatch, positive=False)
         if not self.model_mismatch < 1.0:
             raise ValueError(f"model_mismatch must be a fraction in [0, 1), got {self.model_mismatch!r}")
