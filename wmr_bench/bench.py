@@ -54,6 +54,7 @@ from wmr_bench import report
 from wmr_bench.choices import DEFAULT_SCENARIOS, Runs, UsageError, build_agents, check_result_set_folder, training_seed, tuned_companions
 from wmr_bench.engine import MAX_WORKERS, end_with_parent
 from wmr_bench.episodes import Condition, Episode, run_condition
+from wmr_bench.guard import DEFAULT_TIMEOUT_S
 from wmr_bench.ranking import episode_row, rank, rank_per_seed
 from wmr_bench.styles import MAX_SMALL_MULTIPLES
 from wmr_gym import ENV_ID, REALISTIC_ENV_ID, WMRConfig, provenance
@@ -124,9 +125,13 @@ class BenchSettings:
     (:func:`run_episodes`); 1: this process. ``wmr bench`` gives one per CPU (``--num-cpus``, ``--serial``)."""
     front: Path | None = None
     """The ``wmr front`` file of the regret columns (None: the shipped :data:`wmr_bench.front.SHIPPED`)."""
+    agent_timeout: float | None = DEFAULT_TIMEOUT_S
+    """Longest ``predict`` call [s] before the agent is failed (None or 0: no limit; :mod:`wmr_bench.guard`)."""
 
     def __post_init__(self) -> None:
         """Every setting checked before anything runs (UsageError naming the option)."""
+        if self.agent_timeout is not None and not (isinstance(self.agent_timeout, (int, float)) and 0 <= self.agent_timeout < 1e6):
+            raise UsageError(f"--agent-timeout must be a number of seconds in [0, 1e6) (0: no limit), got {self.agent_timeout!r}")
         if isinstance(self.agents, dict):
             self.user_agents, self.agents = {**self.agents, **self.user_agents}, list(self.agents)
         objects = [agent for agent in self.agents or () if not isinstance(agent, str)]
@@ -193,24 +198,27 @@ def stressor_sweeps_of(conditions: Sequence[Condition]) -> dict[str, dict[float,
 
 
 def run_episodes(agents: dict[str, Any], conditions: Sequence[tuple[Condition, list[int | None]]], progress: bool,
-                 beside: Sequence[str] = (), main: Sequence[str] = (), engine: Any = None, workers: int = 1) -> list[Episode]:  # fmt: skip
+                 beside: Sequence[str] = (), main: Sequence[str] = (), engine: Any = None, workers: int = 1,
+                 timeout_s: float | None = DEFAULT_TIMEOUT_S) -> list[Episode]:  # fmt: skip
     """Every agent on every condition's episodes, except the ``beside`` agents, which run on the ``main`` conditions only;
     on ``engine`` (one task per condition) when given, else on ``workers`` forked processes (:func:`forked_workers`),
     else here. The episodes come back in the order of the conditions, wherever they ran: each condition is computed
-    by the same code on the same agents, so the results are the same bit for bit (compute times aside)."""
-    work = [({name: agent for name, agent in agents.items() if name not in beside or condition.name in main}, condition, seeds)
+    by the same code on the same agents, so the results are the same bit for bit (compute times aside). An agent that
+    fails (:mod:`wmr_bench.guard`, ``timeout_s`` per call) gives an episode with ``failure`` set; the others go on."""
+    options = {"timeout_s": timeout_s, "tolerate_failures": True}
+    work = [({name: agent for name, agent in agents.items() if name not in beside or condition.name in main}, condition, seeds, options)
             for condition, seeds in conditions]  # fmt: skip
     episodes: list[Episode] = []
-    with tqdm(total=sum(len(a) * len(seeds) for a, _, seeds in work), unit="episode", desc="wmr bench", disable=not progress,
+    with tqdm(total=sum(len(a) * len(seeds) for a, _, seeds, _ in work), unit="episode", desc="wmr bench", disable=not progress,
               file=sys.stderr) as bar:  # fmt: skip
         if engine is None and min(workers, len(work)) < 2:
-            for chosen, condition, seeds in work:
+            for chosen, condition, seeds, _ in work:
                 bar.set_postfix_str(condition.name)
-                episodes += run_condition(chosen, condition, seeds, on_done=bar.update)
+                episodes += run_condition(chosen, condition, seeds, on_done=bar.update, **options)
             return episodes
         with forked_workers(work, min(workers, len(work))) if engine is None else nullcontext(engine) as runner:
             longest_first = sorted(range(len(work)), key=lambda i: -len(work[i][0]) * len(work[i][2]))
-            futures = {i: runner.submit(run_work, i) if engine is None else runner.submit(run_condition, *work[i])
+            futures = {i: runner.submit(run_work, i) if engine is None else runner.submit(run_condition, *work[i][:3], **options)
                        for i in longest_first}  # fmt: skip
             for i in range(len(work)):
                 episodes += futures[i].result()
@@ -218,11 +226,13 @@ def run_episodes(agents: dict[str, Any], conditions: Sequence[tuple[Condition, l
     return episodes
 
 
-_WORK: list[tuple[dict[str, Any], Condition, list[int | None]]] = []
+Work = tuple[dict[str, Any], Condition, list[int | None], dict[str, Any]]
+"""A condition's agents, the condition, its seeds and :func:`~wmr_bench.episodes.run_condition`'s options."""
+_WORK: list[Work] = []
 """In a worker of :func:`forked_workers`: the run's conditions with their agents, inherited at the fork."""
 
 
-def _inherit(work: list[tuple[dict[str, Any], Condition, list[int | None]]], parent: int) -> None:
+def _inherit(work: list[Work], parent: int) -> None:
     """A worker's start: keep the run's work, leave Ctrl-C to the parent, which stops the workers, and end with the
     parent if it is killed (:func:`wmr_bench.engine.end_with_parent`)."""
     global _WORK
@@ -233,12 +243,12 @@ def _inherit(work: list[tuple[dict[str, Any], Condition, list[int | None]]], par
 
 def run_work(index: int) -> list[Episode]:
     """A task of :func:`forked_workers`: the episodes of the ``index``-th condition."""
-    chosen, condition, seeds = _WORK[index]
-    return run_condition(chosen, condition, seeds)
+    chosen, condition, seeds, options = _WORK[index]
+    return run_condition(chosen, condition, seeds, **options)
 
 
 @contextmanager
-def forked_workers(work: list[tuple[dict[str, Any], Condition, list[int | None]]], workers: int) -> Iterator[ProcessPoolExecutor]:
+def forked_workers(work: list[Work], workers: int) -> Iterator[ProcessPoolExecutor]:
     """``workers`` processes forked from this one, each holding ``work`` (the agents as built here, never pickled: an
     agent defined in a script or a test runs there as here); a task names a condition by its index
     (:func:`run_work`), and only its episodes are sent back. Torch runs one thread in them, as here. If the run
@@ -473,7 +483,10 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
     names = [c.name for c, _ in conditions]
     main = [name for name in names if name in settings.scenarios]
     ran = run_episodes(runs, conditions, settings.progress, beside=tuned, main=main, engine=settings.engine,
-                       workers=local_workers(settings.workers))  # fmt: skip
+                       workers=local_workers(settings.workers), timeout_s=settings.agent_timeout or None)  # fmt: skip
+    failures = [e.failure for e in ran if e.failure is not None]
+    failed = {(identity[f.agent][0], f.condition) for f in failures}  # a run of a learned agent fails its agent
+    ran = [e for e in ran if e.failure is None and (identity[e.agent][0], e.condition.name) not in failed]
     labels: dict[str, list[str]] = {}  # each agent's run labels, in order
     for label, (name, _) in identity.items():
         labels.setdefault(name, []).append(label)
@@ -496,6 +509,7 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
                                         learned=learned))  # fmt: skip
         results["settings"]["runs"] = {name: labels[name] for name in learned}
         results["settings"]["solvers"] = solvers
+        results["failures"] = [{**f.row(), "agent": identity[f.agent][0], "run": f.agent} for f in failures]
 
     def write_set(folder: Path) -> None:
         with figure_engine() as engine:
@@ -527,6 +541,11 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
         rank_all()
     for note in skipped:
         print(f"note: {note}; skipped", file=stream)
+    for failure in results["failures"]:
+        seeds = failure["seeds"]
+        where = f"seeds {seeds[0]}..{seeds[-1]}" if seeds[0] is not None else "its episode"
+        print(report.printable(f"note: agent {failure['agent']!r} failed on {failure['condition']} at step {failure['step']} ({where}): "
+                               f"{failure['reason']}; left out of that condition's ranking"), file=stream)  # fmt: skip
     print(report.terminal_ranking(results["ranking"], main), file=stream)
     for condition, header, table in report.tuned_tables(results, main):
         print(f"\n== Paper (default) gains beside tuned gains, {condition}\n{report.text_table(header, table)}", file=stream)

@@ -3,13 +3,15 @@
 Your own agents come in by ``wmr bench --agent NAME=module:attr`` and ``wmr tune NAME=module:Class``
 (:mod:`wmr_bench.agent_spec`); no option is read as an abbreviation of a longer one.
 
-Exit status: 0 on success, 2 on bad input (an unknown agent or scenario, ``ppo`` without a model,
-a model that is not a stored model directory, an ``--agent`` that does not load, build or act, a malformed
-option, an output folder that is a file, under a file, not writable, holding files no wmr result set wrote,
-or locked by another run, difficulties outside [0, 10], more than ``MAX_EPISODES`` episodes), with a
-one-line message, all checked before the first episode; 1 when the environment fails the run (a full
-disk, a permission refused), with a one-line message, the output folder left as it was; 130 on Ctrl-C (SIGINT), with a
-one-line message, the output folder left as it was.
+Exit status: 0 on success, 2 on bad input (an unknown agent or scenario, ``ppo`` without a model, a model that is not
+a stored model directory, an ``--agent`` that does not load, build or act, a malformed option, an output folder that
+is a file, under a file, not writable, holding files no wmr result set wrote, or locked by another run, difficulties
+outside [0, 10], more than ``MAX_EPISODES`` episodes), with a one-line message, all checked before the first episode;
+1 when the environment fails the run (a full disk, a permission refused), with a one-line message, the output folder
+left as it was; 3 when ``wmr bench`` ran but an agent failed on a condition (an exception, an exit, a fork, a timeout,
+or actions of the wrong shape, type or value: :mod:`wmr_bench.guard`), each failure said in a note and listed in
+results.json's ``failures``, every other agent's results written; 130 on Ctrl-C (SIGINT), with a one-line message, the
+output folder left as it was.
 """
 
 from __future__ import annotations
@@ -32,10 +34,12 @@ from wmr_bench.bench import (
     run_bench,
 )
 from wmr_bench.choices import DEFAULT_SCENARIOS, UsageError, check_output_folder, check_scenarios, model_option, split_names
+from wmr_bench.guard import DEFAULT_TIMEOUT_S
 from wmr_gym.output_manifest import OutputFolderError, claim_run_folder, exclusive
 
 ENVIRONMENT_ERROR = 1
 USAGE_ERROR = 2
+AGENT_FAILED = 3
 INTERRUPTED = 130
 
 
@@ -193,6 +197,8 @@ def parser() -> Parser:
                        help="comma-separated agents of the control-signal figures, at most 8 (default: the laws without their tuned twins)")
     bench.add_argument("--json-only", action="store_true", help="write results.json only (no CSV, report or plots)")
     bench.add_argument("--no-progress", action="store_true", help="no progress bar")
+    bench.add_argument("--agent-timeout", type=float, default=DEFAULT_TIMEOUT_S, metavar="SECONDS",
+                       help="longest predict call before the agent is failed (default: %(default)s; 0: no limit)")
     bench.add_argument("--no-tuned", action="store_true", help="without --agents: no shipped tuned gains beside the classical agents")
     bench.add_argument("--ray", action="store_true", help="run each condition as a task on a local Ray instance")
     bench.add_argument("--ray-address", help="run each condition as a task on this Ray cluster (HOST:PORT or 'auto')")
@@ -290,6 +296,7 @@ def main(argv: list[str] | None = None) -> int:
                 progress=not args.no_progress,
                 tuned=not args.no_tuned,
                 front=args.front,
+                agent_timeout=args.agent_timeout,
                 workers=1 if args.serial else args.num_cpus,
             )
             if args.serial and (args.ray or args.ray_address):
@@ -304,7 +311,8 @@ def main(argv: list[str] | None = None) -> int:
                     raise UsageError(str(error)) from None
                 ship_by_value(settings.user_agents.values(), settings.engine)
             try:
-                run_bench(settings)
+                if run_bench(settings)["failures"]:
+                    return AGENT_FAILED
             finally:
                 if settings.engine is not None:
                     settings.engine.close()

@@ -13,6 +13,11 @@ agent's first :data:`SERIES_KEPT` episodes of each condition.
 
 Only each robot's first episode is recorded: the env autoresets a robot on the period after its
 episode ended (NextStep), and from then on its rows are ignored.
+
+Every ``predict`` call is checked and bounded (:func:`wmr_bench.guard.guarded_predict`). An agent whose call fails
+raises :class:`~wmr_bench.guard.AgentFailed` naming it, the condition and the step; or, with ``tolerate_failures``
+(``wmr bench``), its robots stop being driven (zero commands, their episodes not recorded), every other agent's
+episodes go on, and the chunk returns one episode of that agent whose ``failure`` says where and why.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ import gymnasium
 import numpy as np
 
 from wmr_baselines import check_agent_period
+from wmr_bench.guard import DEFAULT_TIMEOUT_S, AgentFailed, Failure, guarded_predict
 from wmr_gym import ENV_ID
 from wmr_gym.metrics import EpisodeTrace, episode_metrics
 
@@ -98,6 +104,8 @@ class Episode:
     privileged: bool = False
     """Whether the agent was given privileged information (``mpc-oracle``): a bound, never ranked first."""
     """An optimizing agent's (one with ``last_fallbacks``, :mod:`wmr_baselines.mpc`): its fallbacks and per-solve times."""
+    failure: Failure | None = None
+    """Set on the one episode a failed agent's chunk returns (its metrics empty): where and why it failed."""
 
 
 def run_condition(
@@ -108,6 +116,8 @@ def run_condition(
     keep_series: int = SERIES_KEPT,
     robots_per_chunk: int | None = None,
     on_done: Callable[[int], None] | None = None,
+    timeout_s: float | None = DEFAULT_TIMEOUT_S,
+    tolerate_failures: bool = False,
 ) -> list[Episode]:
     """Every agent on the episodes ``seeds`` (None: the scenario is deterministic) of ``condition``.
 
@@ -119,6 +129,9 @@ def run_condition(
     :param on_done: for a progress bar: called with a number of episodes' worth of work done, integers that sum
         to the episodes run (agents x seeds): during a chunk every :data:`PROGRESS_PERIODS` periods in
         proportion to the periods stepped, the rest when the chunk ends.
+    :param timeout_s: longest ``predict`` call (None: no limit; :mod:`wmr_bench.guard`).
+    :param tolerate_failures: a failed agent's chunk gives one episode with ``failure`` set instead of raising
+        :class:`~wmr_bench.guard.AgentFailed` (module docstring).
     :return: the episodes, agent-major (agents in the given order, then seeds).
     """
     names = list(agents)
@@ -132,15 +145,17 @@ def run_condition(
     for first in range(0, len(seeds), per_chunk):
         chunk = seeds[first : first + per_chunk]
         kept = max(0, min(keep_series - first, len(chunk)))
-        for episodes, finished in zip(by_agent, _run_chunk(agents, condition, chunk, kept, on_done), strict=True):
+        ran = _run_chunk(agents, condition, chunk, kept, on_done, timeout_s, tolerate_failures)
+        for episodes, finished in zip(by_agent, ran, strict=True):
             episodes += finished
     return [episode for episodes in by_agent for episode in episodes]
 
 
 def _run_chunk(agents: Mapping[str, Any], condition: Condition, seeds: Sequence[int | None], kept: int,
-               on_done: Callable[[int], None] | None = None) -> list[list[Episode]]:  # fmt: skip
+               on_done: Callable[[int], None] | None = None, timeout_s: float | None = DEFAULT_TIMEOUT_S,
+               tolerate_failures: bool = False) -> list[list[Episode]]:  # fmt: skip
     """Every agent on ``seeds`` in one vector env, keeping the series of the first ``kept`` seeds; per agent, its
-    episodes. ``on_done``: see :func:`run_condition`."""
+    episodes. ``on_done``, ``timeout_s``, ``tolerate_failures``: see :func:`run_condition`."""
     names, count = list(agents), len(seeds)
     n = len(names) * count
     reported = 0
@@ -160,24 +175,30 @@ def _run_chunk(agents: Mapping[str, Any], condition: Condition, seeds: Sequence[
     compute = np.zeros(len(names))
     solving = {a for a, name in enumerate(names) if hasattr(agents[name], "last_fallbacks")}
     fallbacks, solve_times = np.zeros(n, dtype=int), [[] for _ in range(n)]
+    failures: dict[int, Failure] = {}
     for step in range(1, horizon + 1):
         action = np.zeros((n, 2))
         for a, name in enumerate(names):
+            if a in failures:
+                continue  # its robots stand still, unrecorded
             rows = slice(a * count, (a + 1) * count)
             privileged = _privileged(agents[name], env, rows)
             started = time.perf_counter()
-            action[rows], states[a] = agents[name].predict(observation[rows], state=states[a], episode_start=episode_start[rows],
-                                                           deterministic=True, **privileged)  # fmt: skip
+            try:
+                action[rows], states[a] = guarded_predict(agents[name], observation[rows], states[a], episode_start[rows], ~ended[rows],
+                                                          timeout_s, **privileged)  # fmt: skip
+            except AgentFailed as failed:
+                if not tolerate_failures:
+                    raise AgentFailed(f"agent {name!r} failed at step {step} of {condition.name}: {failed}") from None
+                failures[a] = Failure(name, condition.name, step, tuple(seeds), str(failed))
+                action[rows], ended[rows] = 0.0, True
+                continue
             compute[a] += time.perf_counter() - started
             if a in solving:
                 fallbacks[rows] += agents[name].last_fallbacks & ~ended[rows]
                 for robot, seconds in zip(range(a * count, (a + 1) * count), agents[name].last_solve_times, strict=True):
                     solve_times[robot].append(seconds)
-        bad = ~np.isfinite(action).all(axis=1)
-        if (bad & ~ended).any():
-            robot = int(np.flatnonzero(bad & ~ended)[0])
-            raise RuntimeError(f"agent {names[robot // count]!r} returned a non-finite action at step {step} ({condition.name})")
-        action[bad] = 0.0  # robots whose episode already ended: their next episode is ignored
+        action[~np.isfinite(action).all(axis=1)] = 0.0  # robots whose episode already ended (guarded_predict checks the others)
         observation, _, terminated, truncated, info = env.step(action)
         _store(record, info, step, series_rows)
         now_ended = (terminated | truncated) & ~ended
@@ -197,8 +218,12 @@ def _run_chunk(agents: Mapping[str, Any], condition: Condition, seeds: Sequence[
         on_done(n - reported)
     per_step_us = 1e6 * compute / (step * count)
     episodes: list[list[Episode]] = [[] for _ in names]
+    for a, failure in failures.items():
+        episodes[a].append(Episode(names[a], condition, seeds[0], {}, 0.0, None, failure=failure))
     for robot in range(n):
         a, j = divmod(robot, count)
+        if a in failures:
+            continue
         series = None
         if j < kept:
             row, k = a * kept + j, metrics[robot]["steps"] + 1
