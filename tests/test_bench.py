@@ -547,10 +547,10 @@ def test_chunks_hold_at_most_robots_per_chunk_robots_and_the_bar_moves_per_chunk
     chunks, done = [], []
     real_chunk = runner._run_chunk
 
-    def chunk(agents, condition, seeds, kept, on_done):
+    def chunk(agents, condition, seeds, kept, on_done, *options):
         chunks.append((len(seeds), kept))
         done.append([])
-        return real_chunk(agents, condition, seeds, kept, done[-1].append)
+        return real_chunk(agents, condition, seeds, kept, done[-1].append, *options)
 
     monkeypatch.setattr(runner, "_run_chunk", chunk)
     episodes = run_condition({"standin": StandIn(), "runaway": Runaway()}, Condition("random"), list(range(7)), robots_per_chunk=6,
