@@ -11,7 +11,7 @@ that, when the calling process ends: Linux's parent-death signal), and ends at o
 the bench then does with a failed agent (:mod:`wmr_bench.episodes`): it stops driving that agent's robots, keeps every
 other agent's episodes, and reports the failure with its condition, step and seeds.
 
-The checks cost a few microseconds per call (one ``numpy.asarray``, a dtype and shape test, ``isfinite`` on the
+The checks cost a few microseconds per call (one ``numpy.asarray``, a dtype and shape test, a finite sum of the
 rows, two ``setitimer`` calls), against tens to thousands for a ``predict``: ``benchmarks/guard_cost.py`` measures
 their share of a run.
 """
@@ -19,10 +19,10 @@ their share of a run.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import signal
 import threading
-from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -92,23 +92,16 @@ def _hook_fork() -> None:
         _HOOKED["done"] = True
 
 
-@contextlib.contextmanager
-def _deadline(seconds: float | None) -> Iterator[None]:
-    """SIGALRM after ``seconds`` (None or 0: none; none outside the main thread, where signals cannot be set)."""
-    if not seconds or threading.current_thread() is not threading.main_thread():
-        yield
-        return
+_ALARM: dict[str, Any] = {"installed": False, "previous": None}
 
-    def expire(signum: int, frame: Any) -> None:
+
+def _on_alarm(signum: int, frame: Any) -> None:
+    """SIGALRM: inside a call, its timeout (installed once per process; outside a call, the handler it replaced)."""
+    if _CALL["active"]:
         raise _TimedOut
-
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
+    previous = _ALARM["previous"]
+    if callable(previous):
+        previous(signum, frame)
 
 
 def _one_line(error: BaseException) -> str:
@@ -128,8 +121,7 @@ def checked_actions(result: Any, rows: int, live: np.ndarray) -> tuple[np.ndarra
         raise AgentFailed(f"predict returned actions of dtype {actions.dtype} (complex, strings or objects); expected real numbers")
     if actions.shape != (rows, 2):
         raise AgentFailed(f"predict returned actions of shape {actions.shape} for {rows} observations; expected ({rows}, 2)")
-    actions = actions.astype(np.float64)
-    if not np.isfinite(actions[live]).all():
+    if not math.isfinite(actions.sum()) and not np.isfinite(actions[live]).all():  # an ended robot's row may hold anything
         raise AgentFailed("predict returned a NaN or infinite action")
     return actions, result[1]
 
@@ -138,17 +130,25 @@ def guarded_predict(agent: Any, observation: np.ndarray, state: Any, episode_sta
                     timeout_s: float | None = DEFAULT_TIMEOUT_S, **extra: Any) -> tuple[np.ndarray, Any]:  # fmt: skip
     """``agent.predict(observation, state, episode_start, deterministic=True, **extra)`` checked (module docstring):
     (actions (n, 2), state), or AgentFailed with the reason. ``live``: (n,) the rows whose episode goes on."""
-    _hook_fork()
-    _CALL.update(active=True, forked=False, pid=os.getpid())
+    if not _HOOKED["done"]:
+        _hook_fork()
+    timed = bool(timeout_s) and threading.current_thread() is threading.main_thread()  # signals: the main thread only
+    if timed and not _ALARM["installed"]:
+        _ALARM.update(installed=True, previous=signal.signal(signal.SIGALRM, _on_alarm))
+    pid = os.getpid()
+    _CALL["active"], _CALL["forked"], _CALL["pid"] = True, False, pid
     try:
-        with _deadline(timeout_s):
-            result = agent.predict(observation, state=state, episode_start=episode_start, deterministic=True, **extra)
+        if timed:
+            signal.setitimer(signal.ITIMER_REAL, timeout_s)
+        result = agent.predict(observation, state=state, episode_start=episode_start, deterministic=True, **extra)
     except _TimedOut:
         raise AgentFailed(f"predict took longer than the timeout of {timeout_s:g} s (--agent-timeout)") from None
     except (Exception, SystemExit) as error:
         raise AgentFailed(f"predict raised {_one_line(error)}") from None
     finally:
-        if os.getpid() != _CALL["pid"]:  # a process the agent forked, returning into the run: it ends here
+        if timed:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+        if _CALL["forked"] and os.getpid() != pid:  # a process the agent forked, returning into the run: it ends here
             os._exit(0)
         _CALL["active"] = False
     if _CALL["forked"]:
