@@ -94,6 +94,34 @@ def test_each_misbehaving_agent_fails_alone_and_the_others_results_are_kept(work
     assert not running_with(str(agents))
 
 
+def test_an_agent_that_ends_its_worker_is_failed_alone_and_the_others_results_are_kept(tmp_path, capsys):
+    """``os._exit`` in a forked worker breaks its pool: the conditions not yet back run again agent by agent, each in a
+    worker of its own, and only the agent whose worker ends is failed."""
+    agents = tmp_path / "ender.py"
+    agents.write_text(textwrap.dedent("""
+        import os
+        import numpy as np
+
+        class Ender:
+            calls = 0
+
+            def predict(self, observation, state=None, episode_start=None, deterministic=True):
+                self.calls += 1
+                if self.calls == 5:
+                    os._exit(7)
+                return np.tile([0.5, 0.0], (len(observation), 1)), None
+    """))
+    small = ["--scenarios", "random,nominal", "--episodes", "2", "--difficulties", "1", "--no-progress", "--json-only", "--num-cpus", "2"]
+    assert main(["bench", "--agents", "fsmc,fbtc", *small, "--out", str(tmp_path / "alone")]) == 0
+    assert main(["bench", "--agents", "fsmc,fbtc,ender", "--agent", f"ender={agents}:Ender", *small, "--out", str(tmp_path / "with")]) == 3
+    results = json.loads((tmp_path / "with" / "results.json").read_text())
+    assert {(f["agent"], f["condition"]) for f in results["failures"]} == {("ender", "random"), ("ender", "nominal")}
+    assert all("process ended" in f["reason"] for f in results["failures"])
+    alone = json.loads((tmp_path / "alone" / "results.json").read_text())
+    strip = lambda rows: [{k: v for k, v in row.items() if k != "compute_time_us"} for row in rows]  # noqa: E731
+    assert strip(results["episodes"]) == strip(alone["episodes"])
+
+
 def test_the_checks_refuse_what_the_env_cannot_take_and_pass_what_it_can():
     live = np.array([True, False])
     good = np.array([[0.5, 0.0], [np.nan, 1.0]])  # a NaN on an ended robot's row is its next, ignored episode

@@ -41,6 +41,7 @@ import textwrap
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -54,7 +55,7 @@ from wmr_bench import report
 from wmr_bench.choices import DEFAULT_SCENARIOS, Runs, UsageError, build_agents, check_result_set_folder, training_seed, tuned_companions
 from wmr_bench.engine import MAX_WORKERS, end_with_parent
 from wmr_bench.episodes import Condition, Episode, run_condition
-from wmr_bench.guard import DEFAULT_TIMEOUT_S
+from wmr_bench.guard import DEFAULT_TIMEOUT_S, Failure
 from wmr_bench.ranking import episode_row, rank, rank_per_seed
 from wmr_bench.styles import MAX_SMALL_MULTIPLES
 from wmr_gym import ENV_ID, REALISTIC_ENV_ID, WMRConfig, provenance
@@ -204,7 +205,9 @@ def run_episodes(agents: dict[str, Any], conditions: Sequence[tuple[Condition, l
     on ``engine`` (one task per condition) when given, else on ``workers`` forked processes (:func:`forked_workers`),
     else here. The episodes come back in the order of the conditions, wherever they ran: each condition is computed
     by the same code on the same agents, so the results are the same bit for bit (compute times aside). An agent that
-    fails (:mod:`wmr_bench.guard`, ``timeout_s`` per call) gives an episode with ``failure`` set; the others go on."""
+    fails (:mod:`wmr_bench.guard`, ``timeout_s`` per call) gives an episode with ``failure`` set; the others go on. A
+    forked worker that ends in the middle of a condition (an agent's ``os._exit``, a signal, the out-of-memory killer)
+    has that condition rerun agent by agent, each in a worker of its own (:func:`rerun_alone`)."""
     options = {"timeout_s": timeout_s, "tolerate_failures": True}
     work = [({name: agent for name, agent in agents.items() if name not in beside or condition.name in main}, condition, seeds, options)
             for condition, seeds in conditions]  # fmt: skip
@@ -220,9 +223,32 @@ def run_episodes(agents: dict[str, Any], conditions: Sequence[tuple[Condition, l
             longest_first = sorted(range(len(work)), key=lambda i: -len(work[i][0]) * len(work[i][2]))
             futures = {i: runner.submit(run_work, i) if engine is None else runner.submit(run_condition, *work[i][:3], **options)
                        for i in longest_first}  # fmt: skip
+            ran: dict[int, list[Episode]] = {}
             for i in range(len(work)):
-                episodes += futures[i].result()
+                try:
+                    ran[i] = futures[i].result()
+                except BrokenProcessPool:  # a worker ended: every condition not yet back is rerun below
+                    if engine is not None:
+                        raise
                 bar.update(len(work[i][0]) * len(work[i][2]))
+        for i in range(len(work)):
+            episodes += ran[i] if i in ran else rerun_alone(work[i])
+    return episodes
+
+
+def rerun_alone(item: Work) -> list[Episode]:
+    """The condition of ``item`` run agent by agent, each in a forked worker of its own: an agent whose worker ends gives
+    an episode with ``failure`` set (its process ended), the others their episodes, as one run gives them."""
+    chosen, condition, seeds, options = item
+    episodes: list[Episode] = []
+    for name, agent in chosen.items():
+        with forked_workers([({name: agent}, condition, seeds, options)], 1) as pool:
+            try:
+                episodes += pool.submit(run_work, 0).result()
+            except BrokenProcessPool:
+                reason = "its process ended during the condition (os._exit, a signal or the out-of-memory killer)"
+                failure = Failure(name, condition.name, 0, tuple(seeds), reason)
+                episodes.append(Episode(name, condition, seeds[0], {}, 0.0, None, failure=failure))
     return episodes
 
 
