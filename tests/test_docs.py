@@ -96,3 +96,13 @@ def test_the_python_the_pages_name_is_the_one_pyproject_requires():
     for page in (ROOT / "README.md", ROOT / "docs" / "getting-started.md"):
         named = set(re.findall(r"Python (3\.\d+)\+", page.read_text()))
         assert named == {required[1]}, f"{page.name} names Python {named}, pyproject requires {required[1]}+"
+
+
+def test_the_performance_pages_memory_table_is_the_committed_measurement():
+    import json
+
+    measured = json.loads((ROOT / "docs" / "results" / "performance" / "memory.json").read_text())
+    page = (ROOT / "docs" / "performance.md").read_text()
+    assert measured["benchmark"] == "benchmarks.bench_memory" and measured["machine"] and len(measured["runs"]) >= 4
+    for run in measured["runs"]:
+        assert f"| `{run['command']}` | {run['peak_rss_mb']:.0f} MB | {run['wall_s']:.1f} s |" in page, run
