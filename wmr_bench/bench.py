@@ -356,19 +356,27 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
 
 
 def add_front(document: dict[str, Any], settings: BenchSettings) -> None:
+    """The regret columns of the run's front file (``settings.front``, else the shipped one): :func:`apply_front`."""
+    from wmr_bench.front import SHIPPED
+
+    apply_front(document, Path(settings.front) if settings.front is not None else SHIPPED, settings.env_id)
+
+
+def apply_front(document: dict[str, Any], path: Path, env_id: str, display: str | None = None) -> None:
     """The regret columns (:mod:`wmr_bench.regret`) on the ranking of the condition the front was measured on (the
-    random scenario at difficulty 1 of WMRSlip-v0), and ``front``: which file, its command and episodes (None: no front)."""
-    from wmr_bench.front import SHIPPED, read_front
+    random scenario at difficulty 1 of WMRSlip-v0), and ``front``: which file (``display``: how to name it, default its
+    path), its command and episodes (None: no front)."""
+    from wmr_bench.front import read_front
     from wmr_bench.regret import add_regrets
 
-    path = Path(settings.front) if settings.front is not None else SHIPPED
     front = read_front(path)
     document["front"] = None
-    if front is None or settings.env_id != ENV_ID or "random" not in document["ranking"]:
+    if front is None or env_id != ENV_ID or "random" not in document["ranking"]:
         return
     add_regrets(document["ranking"]["random"], front["fronts"])
-    document["front"] = {"file": str(path), "command": front["command"], "episodes": front["episodes"], "seeds": front["seeds"],
-                         "fronts": front["fronts"], "privileged": front["privileged"], "protocol": front.get("protocol")}  # fmt: skip
+    document["front"] = {"file": display or str(path), "command": front["command"], "episodes": front["episodes"],
+                         "seeds": front["seeds"], "fronts": front["fronts"], "privileged": front["privileged"],
+                         "protocol": front.get("protocol")}  # fmt: skip
 
 
 FigureJob = tuple[str, str, Callable[..., Any], tuple[Any, ...]]

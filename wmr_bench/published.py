@@ -183,38 +183,86 @@ def pareto_table(document: dict[str, Any]) -> str:
 
 
 def front_table(document: dict[str, Any]) -> str:
-    """``wmr front``'s points: per lambda, each front's IAE and P_avg with their intervals, fallbacks and divergences."""
-    names = list(document["fronts"])
+    """``wmr front``'s MPC points: per lambda, each MPC front's IAE and P_avg with their intervals, fallbacks and
+    divergences (a lambda a front did not run: blank)."""
+    names = [name for name in document["fronts"] if name != "bound"]
     header = ["lambda"]
     for name in names:
         label = f"{name} (privileged)" if document["privileged"][name] else name
         header += [f"{label} IAE [m s]", f"{name} P_avg", f"{name} fallbacks"]
+    lams = sorted({point["lam"] for name in names for point in document["fronts"][name]})
     rows = []
-    for index, lam in enumerate(document["lambdas"]):
+    for lam in lams:
         row = [f"{lam:g}"]
         for name in names:
-            entry = document["fronts"][name][index]
-            row += [report.with_interval(entry, "iae"), report.with_interval(entry, "p_avg"),
-                    f"{entry['fallbacks']} ({report.diverged(entry)} div.)"]  # fmt: skip
+            entry = next((point for point in document["fronts"][name] if point["lam"] == lam), None)
+            row += ["", "", ""] if entry is None else [report.with_interval(entry, "iae"), report.with_interval(entry, "p_avg"),
+                                                      f"{entry['fallbacks']} ({report.diverged(entry)} div.)"]  # fmt: skip
         rows.append(row)
     return report.markdown_table(header, rows)
 
 
+def bound_table(document: dict[str, Any]) -> str:
+    """The clairvoyant bound's points (:mod:`wmr_bench.bound_front`): per lambda, mean IAE and P_avg with intervals, mean
+    J_lam, its solves and failed solves, the points a warm start kept, and whether the point is on the front."""
+    header = ["lambda", "IAE [m s]", "P_avg", "mean J", "solves (failed)", "kept warm starts", "on the front"]
+    rows = [[f"{e['lam']:g}", report.with_interval(e, "iae"), report.with_interval(e, "p_avg"), f"{e['j_mean']:.4g}",
+             f"{e['solves']} ({e['failed_solves']})", str(e["kept_warm_starts"]), "no" if e.get("dominated") else "yes"]
+            for e in sorted(document["fronts"]["bound"], key=lambda e: e["lam"])]  # fmt: skip
+    return report.markdown_table(header, rows)
+
+
+def price_table(document: dict[str, Any]) -> str:
+    """The price of information: each realistic MPC point's mean IAE over the bound's envelope at its mean P_avg (its
+    regret to the bound), and the oracle MPC's likewise."""
+    from wmr_bench.bound_front import supporting_iae
+
+    bound = document["fronts"]["bound"]
+    header = ["front", "lambda", "IAE [m s]", "P_avg", "the bound's IAE at that P_avg", "price (IAE / bound)"]
+    rows = []
+    for name in (name for name in document["fronts"] if name != "bound"):
+        for point in document["fronts"][name]:
+            floor = supporting_iae(bound, point["p_avg_mean"])
+            rows.append([name, f"{point['lam']:g}", f"{point['iae_mean']:.4g}", f"{point['p_avg_mean']:.4g}", f"{floor:.4g}",
+                         f"{point['iae_mean'] / floor:.3g}" if floor > 0 else ""])  # fmt: skip
+    return report.markdown_table(header, rows)
+
+
 def regret_table(results: dict[str, Any], front: dict[str, Any]) -> str:
-    """Per agent of the random ranking: IAE, P_avg, regret to each front, whether its IAE is within 10 % of the
-    realistic front's at its P_avg, and the realistic points that dominate it (lower IAE at no more P_avg)."""
+    """Per agent of the random ranking: IAE, P_avg, regret to each front (the bound first), whether its IAE is within
+    10 % of the realistic front's at its P_avg, and the realistic points that dominate it (lower IAE at no more P_avg)."""
     realistic = front["fronts"]["realistic"]
-    header = ["agent", "IAE [m s]", "P_avg", "regret (oracle)", "regret (realistic)", "within 10 % of the realistic front",
+    names = [name for name in ("bound", "oracle", "realistic") if name in front["fronts"]]
+    header = ["agent", "IAE [m s]", "P_avg", *(f"regret ({name})" for name in names), "within 10 % of the realistic front",
               "dominated by realistic points (lambda)"]  # fmt: skip
     rows = []
     for entry in results["ranking"]["random"]:
-        regrets = [entry.get(f"regret_{name}") for name in ("oracle", "realistic")]
-        within = "" if regrets[1] is None else ("yes" if regrets[1] <= 1.1 else "no")
+        regrets = [entry.get(f"regret_{name}") for name in names]
+        realistic_regret = entry.get("regret_realistic")
+        within = "" if realistic_regret is None else ("yes" if realistic_regret <= 1.1 else "no")
         dominating = [f"{point['lam']:g}" for point in realistic
                       if point["iae_mean"] < entry["iae_mean"] and point["p_avg_mean"] <= entry["p_avg_mean"]]  # fmt: skip
         rows.append([report.agent_label(entry), report.with_interval(entry, "iae"), report.with_interval(entry, "p_avg"),
                      *("" if r is None else f"{r:.3g}" for r in regrets), within, ", ".join(dominating) or "none"])  # fmt: skip
     return report.markdown_table(header, rows)
+
+
+def refront(names: Sequence[str] = ("bench", "mpc"), root: Path = RESULTS, front: Path = FRONT) -> list[Path]:
+    """The committed result sets ``names``: their regret columns and ``front`` block recomputed against the front file
+    as ``wmr bench`` computes them at the end of a run (:func:`wmr_bench.bench.apply_front`; the regrets depend on
+    each entry's mean IAE and P_avg and on the front alone), for a front regenerated after the sets ran."""
+    from wmr_bench.bench import apply_front
+
+    written = []
+    for name in names:
+        path = root / name / SETS[name]
+        document = json.loads(path.read_text())
+        for entry in document["ranking"].get("random", []):
+            for key in [key for key in entry if key.startswith("regret_")]:
+                del entry[key]
+        apply_front(document, front, document["env_id"], display=str(front.relative_to(ROOT)))
+        written.append(write_text(path, json.dumps(document, indent=1, allow_nan=False) + "\n"))
+    return written
 
 
 def seeds_table(summary: dict[str, Any]) -> str:
@@ -333,6 +381,8 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
         "claims_tuned": lambda: claims_tuned_table(paper),
         "pareto": lambda: pareto_table(json.loads(pareto.read_text())),
         "front": lambda: front_table(fronts),
+        "bound": lambda: bound_table(fronts),
+        "price": lambda: price_table(fronts),
         "regret": lambda: regret_table(bench, fronts),
         "ranking_mpc": lambda: ranking_table(mpc, "random"),
         "ranking_mpc_paper": lambda: ranking_table(mpc, "paper"),
@@ -356,6 +406,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m wmr_bench.published", description=__doc__.split("\n\n")[0])
     parser.add_argument("--source", type=Path, default=SCRATCH, help="the benchmark's result sets (default: results/published)")
     parser.add_argument("--tables-only", action="store_true", help="only regenerate the tables from the committed files")
+    parser.add_argument("--refront", action="store_true", help="first recompute the committed sets' regret columns against the "
+                        "shipped front file (after `wmr front --replace-shipped`), then the tables")
     parser.add_argument("--sets", type=lambda text: text.split(","), default=list(SETS), metavar="NAMES",
                         help=f"comma-separated result sets to publish, of {', '.join(SETS)} (default: all)")
     parser.add_argument("--distillation", type=Path, metavar="RESULTS_JSON",
@@ -364,7 +416,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     unknown = sorted(set(args.sets) - set(SETS))
     if unknown:
         parser.error(f"--sets: unknown set(s) {', '.join(unknown)}; the sets are {', '.join(SETS)}")
-    published = [] if args.tables_only else publish(args.source, names=args.sets)
+    published = [] if args.tables_only or args.refront else publish(args.source, names=args.sets)
+    if args.refront:
+        published += refront()
     if args.distillation is not None:
         summary = distillation_summary(read_results(args.distillation))
         published.append(write_text(DISTILLATION, json.dumps(summary, indent=1, allow_nan=False) + "\n"))
