@@ -83,10 +83,23 @@ def test_wmr_front_computes_the_bound_into_a_version_2_file_that_wmr_bench_reads
     assert main(["front", "--fronts", "bound", "--lambdas", "0,1e-3", "--out", str(tmp_path / "z.json")]) == 2
 
 
-def test_the_shipped_version_1_front_is_still_read_with_its_lambdas_per_front():
-    document = read_front(SHIPPED)
-    assert document is not None and document["lambdas"]["realistic"] == document["lambdas"]["oracle"]
+def test_a_version_1_front_is_still_read_with_its_lambdas_per_front(tmp_path):
+    old = {key: value for key, value in json.loads(SHIPPED.read_text()).items()
+           if key not in ("protocol", "runs", "bound", "bound_episodes")}  # fmt: skip
+    old["fronts"] = {name: old["fronts"][name] for name in ("realistic", "oracle")}
+    old.update(version=1, lambdas=sorted({p["lam"] for p in old["fronts"]["realistic"]}), privileged={"realistic": False, "oracle": True})
+    (tmp_path / "old.json").write_text(json.dumps(old))
+    document = read_front(tmp_path / "old.json")
+    assert document is not None and document["lambdas"]["realistic"] == document["lambdas"]["oracle"] == old["lambdas"]
     assert document["protocol"] is None and document["runs"][0]["command"] == document["command"]
+
+
+def test_the_shipped_bound_is_never_above_a_warm_start_agent_on_any_held_out_episode_and_lambda():
+    document = read_front(SHIPPED)
+    records = document["bound_episodes"]
+    assert len(records) == document["episodes"] * len(document["lambdas"]["bound"]) == 100 * 17
+    assert all(record["j"] <= min(record["agents_j"].values()) for record in records)
+    assert sum(record["failed_solves"] for record in records) == sum(e["failed_solves"] for e in document["fronts"]["bound"]) <= 5
 
 
 def test_a_front_file_of_another_protocol_is_refused_in_one_line_before_any_episode(tmp_path, capsys):
@@ -113,4 +126,5 @@ def test_merging_keeps_the_fronts_a_run_did_not_compute_and_every_run():
            "gains_of": None}  # fmt: skip
     merged = merge(kept, new)
     assert set(merged["fronts"]) == {"realistic", "oracle", "bound"} and merged["settings"] == kept["settings"]
-    assert [run["command"] for run in merged["runs"]] == [kept["command"], "wmr front --fronts bound"]
+    assert [run["command"] for run in merged["runs"]] == [*(run["command"] for run in kept["runs"]), "wmr front --fronts bound"]
+    assert merged["fronts"]["bound"] == [{"lam": 1e-3}]  # the run's own front replaces the file's

@@ -63,11 +63,12 @@ def test_no_front_is_written_into_the_package_nor_over_a_users_file(tmp_path, ca
     assert SHIPPED.read_bytes() == before
 
 
-def test_the_shipped_front_holds_both_fronts_at_eight_lambdas_or_more():
+def test_the_shipped_front_holds_the_bound_and_both_mpc_fronts_at_eight_lambdas_or_more():
     document = read_front(SHIPPED)
-    assert document is not None and set(document["fronts"]) == {"realistic", "oracle"}
+    assert document is not None and set(document["fronts"]) == {"realistic", "oracle", "bound"}
     assert all(len(document["lambdas"][name]) >= 8 for name in document["fronts"])  # per front since version 2
-    assert document["privileged"] == {"realistic": False, "oracle": True}
+    assert document["privileged"] == {"realistic": False, "oracle": True, "bound": True}
+    assert document["seeds"] == [100000, 100099] and document["protocol"] is not None
     from wmr_baselines.tuned import tuned_gains
 
     assert document["gains_of"] == "mpc-tuned"  # swept around the tuned MPC's other gains (docs/mpc.md)

@@ -150,9 +150,9 @@ def test_the_regret_table_names_the_front_points_that_dominate_an_agent():
                                                   "regret_oracle": None, "regret_realistic": realistic}
     results = {"ranking": {"random": [entry("a", 0.021, 140.0, 1.17), entry("b", 0.021, 66.0, 1.02), entry("c", 0.5, 10.0, None)]}}
     rows = {line.split(" | ")[0].strip("| "): line.split(" | ") for line in published.regret_table(results, front).splitlines()[2:]}
-    assert rows["a"][5:] == ["no", "1e-07, 1e-06 |"]  # both points have lower IAE at less effort
-    assert rows["b"][5:] == ["yes", "none |"]  # 1e-6's IAE is lower, but at more effort
-    assert rows["c"][3:6] == ["", "", ""]  # below the front's smallest P_avg: no regret
+    assert rows["a"][4:] == ["no", "1e-07, 1e-06 |"]  # both points have lower IAE at less effort
+    assert rows["b"][4:] == ["yes", "none |"]  # 1e-6's IAE is lower, but at more effort
+    assert rows["c"][3:5] == ["", ""]  # below the front's smallest P_avg: no regret
 
 
 def test_the_curves_table_gives_each_run_its_first_last_and_lowest_iae_models():
@@ -179,6 +179,23 @@ def test_what_the_mpc_page_says_of_the_tuned_mpc_and_the_front_holds_in_the_comm
     assert dominates(default, random["stsmc-tuned"]) and default["regret_realistic"] > 1
     paper = {entry["agent"]: entry for entry in document["ranking"]["paper"]}
     assert paper["mpc-tuned"]["iae_mean"] < paper["mpc"]["iae_mean"] and paper["mpc-tuned"]["p_avg_mean"] > 3 * paper["mpc"]["p_avg_mean"]
+
+
+@pytest.mark.parametrize("name", ["bench", "mpc"])
+def test_every_agent_of_the_committed_runs_has_a_regret_of_at_least_one_to_the_bound(name):
+    """The bound is a bound: on the 100 held-out episodes every shipped agent (paper and tuned gains, the MPCs, the
+    privileged oracle, PPO, the distilled and residual agents) lies on or above its envelope, within the tolerance of
+    wmr_bench.bound_front (2 %); and the committed sets' regrets are what the shipped front gives today."""
+    from wmr_bench.bound_front import REGRET_TOLERANCE, bound_regret
+    from wmr_bench.front import SHIPPED, read_front
+
+    document = committed(name)
+    bound = read_front(SHIPPED)["fronts"]["bound"]
+    entries = document["ranking"]["random"]
+    assert len(entries) >= (15 if name == "bench" else 6)
+    for entry in entries:
+        assert entry["regret_bound"] >= 1 - REGRET_TOLERANCE, entry["agent"]
+        assert math.isclose(entry["regret_bound"], bound_regret(entry["iae_mean"], entry["p_avg_mean"], bound), rel_tol=1e-12)
 
 
 def test_the_distillation_summary_keeps_a_conditions_ranking_per_seed_figures_and_statistics():

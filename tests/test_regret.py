@@ -37,5 +37,7 @@ def test_dominated_points_are_not_part_of_the_front():
 
 def test_regrets_are_added_to_every_entry_per_front():
     entries = [{"iae_mean": 0.5 * 40.0**-0.75 * 1.5, "p_avg_mean": 40.0}, {"iae_mean": 1.0, "p_avg_mean": 1.0}]
-    add_regrets(entries, {"oracle": [{"p_avg_mean": p, "iae_mean": iae} for p, iae in POWER_LAW]})
-    assert entries[0]["regret_oracle"] == pytest.approx(1.5) and entries[1]["regret_oracle"] is None
+    add_regrets(entries, {"realistic": [{"p_avg_mean": p, "iae_mean": iae} for p, iae in POWER_LAW],
+                          "oracle": [{"p_avg_mean": p, "iae_mean": iae} for p, iae in POWER_LAW]})  # fmt: skip
+    assert entries[0]["regret_realistic"] == pytest.approx(1.5) and entries[1]["regret_realistic"] is None
+    assert "regret_oracle" not in entries[0]  # the privileged MPC's front ranks nothing: it is no bound

@@ -15,12 +15,15 @@ replaces it whole (``wmr_gym.atomic.replace_directory_atomically``), so the outp
 complete previous set or the complete new one, whenever the run is stopped.
 
 results.json schema 4 (:data:`SCHEMA`; :mod:`wmr_bench.results` reads 1 to 4): schema 3 plus, on the ``random``
-condition's ranking entries, ``regret_oracle`` and ``regret_realistic`` (mean IAE over the achievable front's IAE at
-the entry's P_avg, :mod:`wmr_bench.regret`, from the front file :data:`wmr_bench.front.SHIPPED` unless
-``BenchSettings.front`` names another; ``front`` says which), ``privileged`` on every entry and row (``mpc-oracle``:
+condition's ranking entries, ``regret_bound`` and ``regret_realistic`` (mean IAE over the clairvoyant bound's and the
+realistic MPC's IAE at the entry's P_avg, :mod:`wmr_bench.regret`, from the front file :data:`wmr_bench.front.SHIPPED`
+unless ``BenchSettings.front`` names another; ``front`` says which; files written before the bound have
+``regret_oracle`` in its place), ``privileged`` on every entry and row (``mpc-oracle``:
 never ranked, rank null), and on every episode row ``fallbacks``, ``solve_time_median_us``, ``solve_time_p99_us``
 (an optimizing agent's, else null); ``settings.solvers``: how IPOPT evaluates each MPC agent's problem (compiled C
-and the compiler, or CasADi's SX virtual machine and why), also printed once as a note. Schema 3 is schema 2 plus the ``protocol`` block
+and the compiler, or CasADi's SX virtual machine and why), also printed once as a note; ``failures``: each agent that
+failed on a condition (:mod:`wmr_bench.guard`: agent, run, condition, step, seeds, reason), left out of that condition's
+ranking. Schema 3 is schema 2 plus the ``protocol`` block
 (:mod:`wmr_bench.protocol`: what two result files must share to be merged by ``wmr compare``) and
 ``settings.user_agents`` (your own agents' specs). Schema 2 was schema 1 plus each
 episode row's ``training_seed`` (a learned agent's, else null), ``per_seed`` (per condition, each

@@ -229,10 +229,10 @@ def price_table(document: dict[str, Any]) -> str:
 
 
 def regret_table(results: dict[str, Any], front: dict[str, Any]) -> str:
-    """Per agent of the random ranking: IAE, P_avg, regret to each front (the bound first), whether its IAE is within
+    """Per agent of the random ranking: IAE, P_avg, regret to each ranked front (the bound first), whether its IAE is within
     10 % of the realistic front's at its P_avg, and the realistic points that dominate it (lower IAE at no more P_avg)."""
     realistic = front["fronts"]["realistic"]
-    names = [name for name in ("bound", "oracle", "realistic") if name in front["fronts"]]
+    names = [name for name in report.RANKED_FRONTS if name in front["fronts"]]
     header = ["agent", "IAE [m s]", "P_avg", *(f"regret ({name})" for name in names), "within 10 % of the realistic front",
               "dominated by realistic points (lambda)"]  # fmt: skip
     rows = []
@@ -250,8 +250,10 @@ def regret_table(results: dict[str, Any], front: dict[str, Any]) -> str:
 def refront(names: Sequence[str] = ("bench", "mpc"), root: Path = RESULTS, front: Path = FRONT) -> list[Path]:
     """The committed result sets ``names``: their regret columns and ``front`` block recomputed against the front file
     as ``wmr bench`` computes them at the end of a run (:func:`wmr_bench.bench.apply_front`; the regrets depend on
-    each entry's mean IAE and P_avg and on the front alone), for a front regenerated after the sets ran."""
-    from wmr_bench.bench import apply_front
+    each entry's mean IAE and P_avg and on the front alone), and their IAE-P_avg figure redrawn with the new fronts, for
+    a front regenerated after the sets ran."""
+    from wmr_bench import plots
+    from wmr_bench.bench import apply_front, summary_figures
 
     written = []
     for name in names:
@@ -262,6 +264,10 @@ def refront(names: Sequence[str] = ("bench", "mpc"), root: Path = RESULTS, front
                 del entry[key]
         apply_front(document, front, document["env_id"], display=str(front.relative_to(ROOT)))
         written.append(write_text(path, json.dumps(document, indent=1, allow_nan=False) + "\n"))
+        for _, _, draw, arguments in summary_figures(path.parent, document["ranking"], ["random"], {}, {}, {},
+                                                           document["front"]["fronts"]):  # fmt: skip
+            if draw is plots.iae_against_effort:
+                written.append(draw(*arguments))
     return written
 
 

@@ -1,12 +1,15 @@
-"""Regret: how far an agent is from the achievable IAE-effort front (``wmr front``, :mod:`wmr_bench.front`).
+"""Regret: how far an agent is from an IAE-effort front (``wmr front``, :mod:`wmr_bench.front`).
 
-An agent's regret against a front is its mean IAE divided by the front's IAE at the agent's mean P_avg:
-1 on the front, 2 for twice the error the optimizer reaches with the same effort, below 1 for an agent
-that beats the front there. The front is the lower envelope of its points (mean P_avg, mean IAE), one
-per effort weight lambda, interpolated linearly in log P_avg and log IAE (both fronts fall roughly as
-a power law: a straight line on log-log axes). Beyond the front's largest P_avg its smallest IAE holds
-(more effort cannot do worse than the optimizer with less); below its smallest P_avg the front says
-nothing and the regret is None.
+An agent's regret against a front is its mean IAE divided by the front's IAE at the agent's mean P_avg: 1 on the
+front, 2 for twice the error the front reaches with the same effort. Two fronts give the ranking's regret
+columns (:data:`RANKED_FRONTS`): the clairvoyant ``bound`` (:mod:`wmr_bench.bound_front`), below which no agent
+can be, and the ``realistic`` MPC's, a controller from the observation, which an agent may beat (regret below 1
+there says so). The privileged MPC's (``oracle``) front stays in the file and the figure, but ranks nothing: it
+is neither a bound (plain laws lie below it at low effort) nor a controller one could run. The front is the
+lower envelope of its points (mean P_avg, mean IAE), one per effort weight lambda, interpolated linearly in log
+P_avg and log IAE (both fronts fall roughly as a power law: a straight line on log-log axes). Beyond the front's
+largest P_avg its smallest IAE holds (more effort cannot do worse than the optimizer with less); below its
+smallest P_avg the front says nothing and the regret is None.
 """
 
 from __future__ import annotations
@@ -48,10 +51,15 @@ def front_points(entries: Sequence[dict[str, Any]]) -> list[tuple[float, float]]
     return [(entry["p_avg_mean"], entry["iae_mean"]) for entry in entries]
 
 
+RANKED_FRONTS = ("bound", "realistic")
+"""The fronts whose regret a ranking entry gets."""
+
+
 def add_regrets(entries: Sequence[dict[str, Any]], fronts: dict[str, Sequence[dict[str, Any]]]) -> None:
-    """Set ``regret_<front>`` (``regret_oracle``, ``regret_realistic``; ``regret_bound`` to the clairvoyant bound's
-    supporting-line envelope, :func:`wmr_bench.bound_front.bound_regret`) on each ranking entry, in place."""
-    for name, front in fronts.items():
+    """Set ``regret_<front>`` for the :data:`RANKED_FRONTS` a file holds (``regret_realistic``; ``regret_bound`` to the
+    clairvoyant bound's supporting-line envelope, :func:`wmr_bench.bound_front.bound_regret`) on each ranking entry,
+    in place."""
+    for name, front in ((name, front) for name, front in fronts.items() if name in RANKED_FRONTS):
         if name == "bound":
             from wmr_bench.bound_front import bound_regret
 

@@ -8,6 +8,7 @@ import textwrap
 from collections.abc import Callable, Collection, Sequence
 from typing import Any
 
+from wmr_bench.regret import RANKED_FRONTS
 from wmr_gym import WMRConfig
 
 COLUMNS = (
@@ -61,17 +62,13 @@ def ranking_cells(entries: Sequence[dict[str, Any]], intervals: Collection[str] 
             solved = "solve_time_median_us" in entry
             row += [f"{entry['solve_time_median_us']:.0f} ({entry['solve_time_p99_us']:.0f})" if solved else "",
                     str(entry["fallbacks"]) if solved else ""]  # fmt: skip
-    for front in REGRET_FRONTS:
+    for front in RANKED_FRONTS:
         if any(f"regret_{front}" in entry for entry in entries):
             header.append(f"regret ({front})")
             for entry, row in zip(entries, rows, strict=True):
                 value = entry.get(f"regret_{front}")
                 row.append("" if value is None else f"{value:.3g}")
     return header, rows
-
-
-REGRET_FRONTS = ("bound", "oracle", "realistic")
-"""The fronts whose regret columns a ranking shows (:mod:`wmr_bench.regret`)."""
 
 
 def agent_label(entry: dict[str, Any]) -> str:
@@ -143,11 +140,11 @@ def terminal_ranking(ranking: dict[str, list[dict[str, Any]]], conditions: Seque
         header, rows = ranking_cells(ranking[condition], TERMINAL_INTERVALS)
         blocks.append(f"== {condition_title(condition, ranking[condition])}\n{text_table(header, rows, keep=2)}")
     legend = "Pareto *: no other agent has both a lower mean IAE and a lower mean P_avg (IAE-effort front)."
-    if any(f"regret_{front}" in entry for entries in ranking.values() for entry in entries for front in REGRET_FRONTS):
-        legend += "\n" + textwrap.fill("regret: mean IAE / the achievable front's IAE at the agent's P_avg (wmr front; bound: each "
-                                       "episode's whole-horizon optimal control knowing all of it, privileged; oracle: MPC "
-                                       "given the true disturbance, privileged; realistic: MPC from the observation); blank: "
-                                       "P_avg below the front's.", TERMINAL_WIDTH)  # fmt: skip
+    if any(f"regret_{front}" in entry for entries in ranking.values() for entry in entries for front in RANKED_FRONTS):
+        legend += "\n" + textwrap.fill("regret: mean IAE / a front's IAE at the agent's P_avg (wmr front; bound: each episode's "
+                                       "whole-horizon optimal control knowing all of it, which no agent can beat; realistic: "
+                                       "the MPC from the observation, which an agent may beat, below 1); blank: P_avg below "
+                                       "the front's.", TERMINAL_WIDTH)  # fmt: skip
     return "\n\n".join(blocks) + "\n" + legend
 
 
