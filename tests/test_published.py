@@ -162,6 +162,20 @@ def test_the_curves_table_gives_each_run_its_first_last_and_lowest_iae_models():
     assert row == "| run-a | 0 | 0.03 | 300 | 2,000 | 0.04 | 100 | 1,000 | 0.02 |"
 
 
+def test_what_the_mpc_page_says_of_the_bound_holds_in_the_committed_files():
+    """docs/mpc.md, "Regret of every agent in the default run": every agent above the bound, the closest four at 2.2
+    to 2.7 times its IAE, the paper's FSMC at 7.5; the bound tracks to centimetre-seconds at P_avg 13 to 20, where
+    both MPCs' last points reach IAE 3.0 and 3.8."""
+    bench = {entry["agent"]: entry for entry in committed("bench")["ranking"]["random"]}
+    closest = sorted(bench.values(), key=lambda entry: entry["regret_bound"])[:4]
+    assert {entry["agent"] for entry in closest} == {"stsmc", "distilled", "fsmc-tuned", "stsmc-tuned"}
+    assert all(2.2 <= entry["regret_bound"] <= 2.7 for entry in closest) and round(bench["fsmc"]["regret_bound"], 1) == 7.5
+    front = json.loads(published.FRONT.read_text())["fronts"]
+    assert all(0.01 <= p["iae_mean"] <= 0.05 for p in front["bound"] if 13 <= p["p_avg_mean"] <= 20)
+    last = [round(max(front[name], key=lambda p: p["lam"])["iae_mean"], 1) for name in ("realistic", "oracle")]
+    assert last == [3.0, 3.8]
+
+
 def test_what_the_mpc_page_says_of_the_tuned_mpc_and_the_front_holds_in_the_committed_files():
     """docs/mpc.md, "Regret of every agent in the default run" and "The MPC agents beside the tuned laws": each
     sentence's comparison, on the committed data."""
