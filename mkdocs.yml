@@ -24,7 +24,7 @@ nav:
       - Reproducing the paper: paper.md
       - Learning: learning.md
       - Tuning: tuning.md
-      - MPC and the achievable front: mpc.md
+      - MPC, the bound and regret: mpc.md
       - A learned agent from an expert: distillation.md
       - Scaling out on Ray: ray.md
       - The model format: model-format.md
