@@ -323,3 +323,42 @@ def test_a_zip_trained_on_the_normalized_env_imports_in_one_command_and_every_re
     observations = np.stack([env.reset(seed=s)[0] for s in range(3)])
     expected = to_physical(model.predict(observations, deterministic=True)[0], scale.astype(np.float64))
     assert np.array_equal(LearnedAgent(out).predict(observations)[0], expected)  # what the normalized env applied
+
+
+def test_hostile_zips_are_refused_in_one_line_before_sb3_opens_them(tmp_path: Path, capsys) -> None:
+    """``wmr import-model --trusted`` checks the zip's directory before SB3 reads it: a path out of the archive, a
+    symbolic link, a thousand entries, a zip bomb, a zip without SB3's members, and a file that is no zip are each
+    refused with status 2 and one line (they gave KeyError tracebacks and read 4.5 GB before a MemoryError)."""
+    import stat
+    import zipfile
+
+    from wmr_bench.cli import main
+
+    def archive(name, fill):
+        path = tmp_path / f"{name}.zip"
+        with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as zipped:
+            fill(zipped)
+        return path
+
+    def link(zipped):
+        info = zipfile.ZipInfo("data")
+        info.external_attr = (stat.S_IFLNK | 0o777) << 16
+        zipped.writestr(info, "/etc/passwd")
+        zipped.writestr("policy.pth", b"x")
+
+    cases = {
+        "traversal": archive("traversal", lambda z: [z.writestr(name, b"x") for name in ("../../escape", "data", "policy.pth")]),
+        "symlink": archive("symlink", link),
+        "entries": archive("entries", lambda z: [z.writestr(f"e{i}", b"") for i in range(1000)]),
+        "bomb": archive("bomb", lambda z: (z.writestr("data", b"\0" * (50 << 20)), z.writestr("policy.pth", b"x"))),
+        "members": archive("members", lambda z: z.writestr("something", b"x")),
+    }  # fmt: skip
+    (tmp_path / "text.zip").write_text("not a zip")
+    cases["not a zip"] = tmp_path / "text.zip"
+    said = {"traversal": "outside the archive", "symlink": "symbolic link", "entries": "1000 entries", "bomb": "zip bomb",
+            "members": "lacks data, policy.pth", "not a zip": ""}  # fmt: skip
+    for name, path in cases.items():
+        assert main(["import-model", str(path), str(tmp_path / f"out-{name.replace(' ', '_')}"), "--trusted", "--algo", "PPO"]) == 2, name
+        error = capsys.readouterr().err.strip()
+        assert len(error.splitlines()) == 1 and said[name] in error and "Traceback" not in error, (name, error)
+    assert not (tmp_path / "escape").exists() and not list(tmp_path.glob("out-*"))

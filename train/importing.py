@@ -197,8 +197,45 @@ def _zoo_action_scale(wrappers: Any) -> list[float] | None:
     return scale
 
 
+ZIP_LIMITS = {"entries": 64, "bytes": 1 << 30, "ratio": 200}
+"""What an SB3 zip may hold before it is opened by SB3: at most 64 entries (SB3 writes 4 to 6) of at most 1 GiB
+uncompressed in all, none compressed more than 200 times (a zip bomb's ratio is thousands), no path leaving the
+archive (absolute, ``..``) and no symbolic link."""
+
+
+def check_sb3_zip(path: Path) -> None:
+    """ModelFileError (one line) unless ``path`` is a zip within :data:`ZIP_LIMITS` holding SB3's ``data`` and
+    ``policy.pth``: read from its directory only, before any member is decompressed."""
+    import stat
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            members = archive.infolist()
+    except (OSError, zipfile.BadZipFile, ValueError) as error:
+        raise ModelFileError(f"{path} is not a readable zip ({error})") from None
+    if len(members) > ZIP_LIMITS["entries"]:
+        raise ModelFileError(f"{path} holds {len(members)} entries; an SB3 zip holds a few (at most {ZIP_LIMITS['entries']})")
+    for member in members:
+        name = member.filename
+        if name.startswith(("/", "\\")) or ".." in Path(name).parts or ":" in name.split("/")[0]:
+            raise ModelFileError(f"{path}: entry {name[:60]!r} points outside the archive; refused")
+        if stat.S_ISLNK(member.external_attr >> 16):
+            raise ModelFileError(f"{path}: entry {name[:60]!r} is a symbolic link; refused")
+        if member.file_size > ZIP_LIMITS["ratio"] * max(member.compress_size, 1):
+            raise ModelFileError(f"{path}: entry {name[:60]!r} expands {member.file_size // max(member.compress_size, 1)} times; "
+                                 "a zip bomb is refused")  # fmt: skip
+    if sum(member.file_size for member in members) > ZIP_LIMITS["bytes"]:
+        raise ModelFileError(f"{path} expands to more than {ZIP_LIMITS['bytes'] >> 30} GiB; refused")
+    missing = {"data", "policy.pth"} - {member.filename for member in members}
+    if missing:
+        raise ModelFileError(f"{path} is not an SB3 model zip: it lacks {', '.join(sorted(missing))}")
+
+
 def _sb3_zip(model_file: Path, vecnormalize: Path | None) -> tuple[Path, Path | None, dict[str, Any], str | None]:
-    """An SB3 zip, its statistics, and what a ``wmr train`` card of the same name beside it says."""
+    """An SB3 zip (checked first, :func:`check_sb3_zip`), its statistics, and what a ``wmr train`` card of the same
+    name beside it says."""
+    check_sb3_zip(model_file)
     stem = model_file.name.removesuffix(".zip")
     statistics = vecnormalize or model_file.with_name(f"{stem}_vecnormalize.pkl")
     if vecnormalize is not None and not vecnormalize.is_file():
