@@ -8,6 +8,7 @@ import pytest
 from wmr_bench.ranking import rank_per_seed
 from wmr_bench.results import read_results
 from wmr_bench.statistics import TAU, across_runs, aggregates, improvement_probability, performance_profile, probability_of_improvement
+from wmr_gym.metrics import METRICS
 
 SCORES = np.array([[0.9, 0.1, 5.0, 0.3], [0.2, 0.7, 0.4, 20.0]])
 """Two training seeds x four episodes of IAE. Sorted: 0.1 0.2 0.3 0.4 | 0.7 0.9 5 20; the middle half is 0.3 0.4 0.7 0.9."""
@@ -99,8 +100,8 @@ def test_rank_per_seed_summarises_each_training_seed_apart():
 
 
 def test_the_reader_upgrades_schemas_1_to_3_and_refuses_an_unknown_schema(tmp_path):
-    old = {"schema": 1, "settings": {"agents": ["fsmc"]}, "episodes": [{"agent": "fsmc", "condition": "paper", "seed": None, "iae": 0.4}],
-           "ranking": {}}  # fmt: skip
+    row = {"agent": "fsmc", "condition": "paper", "seed": None, **dict.fromkeys(METRICS, 0.4), "steps": 1000, "diverged": False}
+    old = {"schema": 1, "settings": {"agents": ["fsmc"]}, "episodes": [row], "ranking": {}}
     (tmp_path / "old.json").write_text(json.dumps(old))
     upgraded = read_results(tmp_path / "old.json")
     assert upgraded["schema"] == 4 and upgraded["upgraded_from_schema"] == 1 and upgraded["protocol"] is None and upgraded["front"] is None
@@ -108,9 +109,9 @@ def test_the_reader_upgrades_schemas_1_to_3_and_refuses_an_unknown_schema(tmp_pa
     (tmp_path / "two.json").write_text(json.dumps({**old, "schema": 2, "per_seed": {}}))
     two = read_results(tmp_path / "two.json")
     assert two["schema"] == 4 and two["upgraded_from_schema"] == 2 and two["protocol"] is None and two["settings"]["user_agents"] == {}
-    (tmp_path / "three.json").write_text(json.dumps({**old, "schema": 3, "per_seed": {}, "protocol": {"seeds": [1]}}))
+    (tmp_path / "three.json").write_text(json.dumps({**old, "schema": 3, "per_seed": {}, "protocol": {"seeds": [1], "conditions": ["paper"]}}))
     three = read_results(tmp_path / "three.json")
-    assert three["schema"] == 4 and three["upgraded_from_schema"] == 3 and three["protocol"] == {"seeds": [1]} and three["front"] is None
+    assert three["schema"] == 4 and three["upgraded_from_schema"] == 3 and three["protocol"]["seeds"] == [1] and three["front"] is None
     (tmp_path / "new.json").write_text(json.dumps({**old, "schema": 5}))
     with pytest.raises(ValueError, match="schema 5 is not one this code reads"):
         read_results(tmp_path / "new.json")
