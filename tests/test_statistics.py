@@ -109,7 +109,8 @@ def test_the_reader_upgrades_schemas_1_to_3_and_refuses_an_unknown_schema(tmp_pa
     (tmp_path / "two.json").write_text(json.dumps({**old, "schema": 2, "per_seed": {}}))
     two = read_results(tmp_path / "two.json")
     assert two["schema"] == 4 and two["upgraded_from_schema"] == 2 and two["protocol"] is None and two["settings"]["user_agents"] == {}
-    (tmp_path / "three.json").write_text(json.dumps({**old, "schema": 3, "per_seed": {}, "protocol": {"seeds": [1], "conditions": ["paper"]}}))
+    protocol = {"seeds": [1], "conditions": ["paper"]}
+    (tmp_path / "three.json").write_text(json.dumps({**old, "schema": 3, "per_seed": {}, "protocol": protocol}))
     three = read_results(tmp_path / "three.json")
     assert three["schema"] == 4 and three["upgraded_from_schema"] == 3 and three["protocol"]["seeds"] == [1] and three["front"] is None
     (tmp_path / "new.json").write_text(json.dumps({**old, "schema": 5}))
