@@ -308,7 +308,7 @@ def test_a_run_resumed_from_a_killed_segments_checkpoint_keeps_that_segment(run:
     (["--threads", "100000"], "--threads must be at most 256", 2),
     (["--seeds", "0-100000000"], "--seeds names more than 1000 seeds", 2),
     (["--n-envs", "100000"], "--n-envs at most 1024", 2),
-    (["--out", "x" * 300], "File name too long", 2),
+    (["--out", "x" * 300], "a name of 300 bytes", 2),
 ])  # fmt: skip
 def test_bad_training_options_fail_in_one_line(tmp_path: Path, capsys, argv: list[str], message: str, status: int) -> None:
     argv = ["--total-steps", "256", "--out", str(tmp_path / "run"), *argv]
