@@ -14,17 +14,20 @@ kanayama       Kanayama et al. 1990                                      :mod:`w
 stsmc          flatness super-twisting sliding mode (Levant)             :mod:`wmr_baselines.stsmc`
 mpc            nonlinear MPC of eq. 23 from the observation (opt-in)     :mod:`wmr_baselines.mpc` (CasADi, imported when solving)
 mpc-oracle     the same MPC given the true disturbance (privileged)      :mod:`wmr_baselines.mpc`
-ppo            the shipped PPO model (``wmr_train.agent.LearnedAgent``, imported only when built)
+ppo            the shipped PPO model (``wmr_train.agent.ppo``: registered, loaded only when built)
 residual-stsmc learned residual over STSMC, effort-aware (``train/residual_stsmc.yml``, the same)
 distilled      PPO started from an expert's clone (``wmr distill``, ``train/models/distilled/``, the same)
 ============== ========================================================= =================================
 
-Every classical agent also has tuned gains, found by ``wmr tune NAME`` (:mod:`wmr_baselines.tuning`)
+Every classical agent also has tuned gains, found by ``wmr tune NAME`` (:mod:`wmr_bench.tuning`)
 and shipped in ``baselines/tuned/`` with their card (:mod:`wmr_baselines.tuned`): ``make_agent("fsmc-tuned")``
 is FSMC with the gains tuned for mean IAE, ``make_agent("fsmc-tuned-lam0.001")`` a point of its
 tuned IAE-effort front (objective IAE + 0.001 P_avg).
 
-Importing this package imports neither torch nor ``wmr_train``.
+The learned agents are registered, not imported: their factories live in :mod:`wmr_train.agent` and reach
+:data:`AGENTS` through the entry-point group ``wmr_gym.agents`` of the installed distribution (:func:`registered`), the
+way a plug-in's agents do. Importing this package imports neither torch nor ``wmr_train``, and no module of it imports
+``wmr_train``.
 """
 
 from __future__ import annotations
@@ -58,28 +61,39 @@ fsmc_sign.__signature__ = inspect.signature(FSMC).replace(  # type: ignore[attr-
     parameters=[p for p in inspect.signature(FSMC).parameters.values() if p.name != "a_s"])
 
 
-def ppo(**kwargs: Any) -> Any:
-    """``ppo``: the shipped PPO model, or any stored model by ``model_path=`` (``wmr_train.agent.LearnedAgent``; imports torch)."""
-    from wmr_train.agent import LearnedAgent
-
-    return LearnedAgent(**kwargs)
-
-
-def residual_stsmc(model_path: Any = None, **kwargs: Any) -> Any:
-    """``residual-stsmc``: a stored model acting through a residual over STSMC (default the shipped
-    ``train/models/residual-stsmc/``); a model with another action map is refused."""
-    from wmr_train.agent import RESIDUAL_STSMC_MODEL, LearnedAgent
-
-    model = RESIDUAL_STSMC_MODEL if model_path is None else model_path
-    return LearnedAgent(model, name="residual-stsmc", expected_action_map={"kind": "residual", "base": "stsmc"}, **kwargs)
+ENTRY_POINT_GROUP = "wmr_gym.agents"
+"""The entry-point group through which installed packages register agents; the learned agents below are wmr-gym's own
+entries (pyproject ``[project.entry-points."wmr_gym.agents"]``, factories of :mod:`wmr_train.agent`)."""
+DISTRIBUTION = "wmr-gym"
 
 
-def distilled(model_path: Any = None, **kwargs: Any) -> Any:
-    """``distilled``: a stored model distilled from an expert and fine-tuned by PPO (default the shipped
-    ``train/models/distilled/``; its card names the expert, ``wmr_train.distill``)."""
-    from wmr_train.agent import DISTILLED_MODEL, LearnedAgent
+def registered(name: str) -> Callable[..., Any]:
+    """The factory of learned agent ``name`` that this distribution registers in :data:`ENTRY_POINT_GROUP` (loaded,
+    so torch is imported only when a learned agent is built); ValueError if the installed metadata lacks it."""
+    from importlib import metadata
 
-    return LearnedAgent(DISTILLED_MODEL if model_path is None else model_path, name="distilled", **kwargs)
+    points = [p for dist in metadata.distributions(name=DISTRIBUTION) for p in dist.entry_points]  # a checkout's stale metadata too
+    point = next((p for p in points if p.group == ENTRY_POINT_GROUP and p.name == name), None)
+    if point is None:
+        raise ValueError(f"agent {name!r} is registered by the {DISTRIBUTION} distribution's entry point {ENTRY_POINT_GROUP}, "
+                         f"which is not installed here; install the project (pip install -e .)")  # fmt: skip
+    return point.load()
+
+
+def _learned(name: str, doc: str) -> Callable[..., Any]:
+    def factory(**kwargs: Any) -> Any:
+        return registered(name)(**kwargs)
+
+    factory.__name__ = factory.__qualname__ = name.replace("-", "_")
+    factory.__doc__ = doc
+    return factory
+
+
+ppo = _learned("ppo", "``ppo``: the shipped PPO model, or any stored model by ``model_path=`` (``wmr_train.agent.ppo``; imports torch).")
+residual_stsmc = _learned("residual-stsmc", "``residual-stsmc``: a stored model acting through a residual over STSMC "
+                          "(``wmr_train.agent.residual_stsmc``).")  # fmt: skip
+distilled = _learned("distilled", "``distilled``: a stored model distilled from an expert and fine-tuned by PPO "
+                     "(``wmr_train.agent.distilled``).")  # fmt: skip
 
 
 AGENTS: dict[str, Callable[..., Any]] = {

@@ -71,7 +71,7 @@ by the grid ``wmr tune bsmc --sampler grid --objective return --episodes 32`` (3
 ranked by the environment's mean return as the other sweeps). A first grid (c 5, 10, 20, 30, 50;
 h 2, 5, 10, 20; beta 0.5, 1, 2, 4; phi 0.05, 0.1, 0.2) put its best on its edge (c = 50, h = 20,
 beta = 0.5, phi = 0.2: return 1025.53, mean IAE 0.0187 m s), so the grid was moved to the one in
-``wmr_baselines.tuning.GRIDS`` (c 10, 20, 30, 50, 70, 100; h 5, 10, 20, 40; beta 0.25, 0.5, 1, 2;
+``wmr_bench.tuning.GRIDS`` (c 10, 20, 30, 50, 70, 100; h 5, 10, 20, 40; beta 0.25, 0.5, 1, 2;
 phi 0.1, 0.2, 0.4). Its top set, c = 70, h = 40, beta = 0.25, phi = 0.4 (return 1026.16, IAE
 0.0153), chatters on the paper scenario (P_avg 10656: c dt = 0.7 is near the sampling limit and
 the loop feeds its own Delta, median 20 m/s^2 there), so the default is the second (return

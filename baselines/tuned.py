@@ -14,7 +14,7 @@ Loading (:func:`read_tuned`) refuses, with a ValueError naming the field, a file
 an agent that is not a classical agent of :data:`wmr_baselines.AGENTS`, a gain the agent does not have or
 a value that is not a finite number, and an environment fingerprint (``card.env.fingerprint``)
 other than the one the current code computes from the card's ``env_kwargs``
-(:func:`wmr_train.card.fingerprint`: every ``WMRConfig`` field and the observation layout): gains tuned
+(:func:`wmr_gym.fingerprint.fingerprint`: every ``WMRConfig`` field and the observation layout): gains tuned
 on another environment are not the gains of this one. The shipped files live in ``baselines/tuned/``
 (:data:`TUNED_DIR`), one per name.
 """
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from wmr_gym.data_files import read_strict_json
+from wmr_files.data_files import read_strict_json
 from wmr_gym.validation import check_number, check_real
 
 FORMAT, VERSION = "wmr-tuned-gains", 1
@@ -64,7 +64,7 @@ def _field(document: dict[str, Any], dotted: str, path: Path) -> Any:
 def check_tuned(document: Any, path: Path) -> TunedGains:
     """The checks of :func:`read_tuned` on a parsed document."""
     from wmr_baselines import CLASSICAL, gain_defaults
-    from wmr_train.card import fingerprint  # no torch
+    from wmr_gym.fingerprint import fingerprint
 
     if not isinstance(document, dict):
         raise ValueError(f"tuned-gains file {path}: expected a JSON object, got {type(document).__name__}")

@@ -21,8 +21,8 @@ import tempfile
 from datetime import UTC, datetime
 from pathlib import Path
 
-from wmr_gym import provenance
-from wmr_gym.atomic import write_text
+from wmr_files import provenance
+from wmr_files.atomic import write_text
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "docs" / "results" / "performance" / "memory.json"
@@ -33,7 +33,7 @@ MEASURE = (
     "'peak_kib': resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, 'stderr': done.stderr[-2000:]}))"
 )
 """Runs the command given as arguments and prints its status, wall time and peak resident set [KiB] (Linux's unit)."""
-WMR = "import sys; from wmr_bench.cli import main; sys.exit(main(sys.argv[1:]))"
+WMR = "import sys; from wmr_cli.wmr import main; sys.exit(main(sys.argv[1:]))"
 RUNS = {
     "default wmr bench": ["bench", "--no-progress"],
     **{f"wmr bench --agents fsmc, {n} episodes": ["bench", "--agents", "fsmc", "--scenarios", "random", "--episodes", str(n),

@@ -27,15 +27,20 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-RUN = "import sys; sys.path.insert(0, {tree!r}); from wmr_bench.cli import main; main(['bench', '--no-progress', '--out', {out!r}])"
+RUN = ("import sys; sys.path.insert(0, {tree!r})\ntry: from wmr_cli.wmr import main\nexcept ImportError: from wmr_bench.cli import main\n"
+       "main(['bench', '--no-progress', '--out', {out!r}])")  # wmr_bench.cli: the command's module before wmr_cli
+PACKAGES = ("wmr_gym", "wmr_files", "wmr_bench", "wmr_cli", "baselines", "train")
+"""The package folders (wmr_files and wmr_cli exist since the layout of 0.3; an older revision has the others)."""
 INSTALLED = {"baselines/": "wmr_baselines/", "train/": "wmr_train/"}
 """Source folder -> the name it is installed and imported under (pyproject's package-dir)."""
 
 
 def archive(revision: str, into: Path) -> Path:
     """``revision``'s packages under ``into``, laid out as installed; returns ``into``."""
-    data = subprocess.run(["git", "-C", str(ROOT), "archive", revision, "wmr_gym", "wmr_bench", "baselines", "train"],
-                          capture_output=True, check=True).stdout  # fmt: skip
+    present = subprocess.run(["git", "-C", str(ROOT), "ls-tree", "--name-only", revision], capture_output=True, text=True,
+                             check=True).stdout.split()  # fmt: skip
+    packages = [folder for folder in PACKAGES if folder in present]
+    data = subprocess.run(["git", "-C", str(ROOT), "archive", revision, *packages], capture_output=True, check=True).stdout
     with tarfile.open(fileobj=io.BytesIO(data)) as tar:
         for member in tar.getmembers():
             for folder, name in INSTALLED.items():

@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from wmr_bench.cli import main as wmr
+from wmr_cli.wmr import main as wmr
 from wmr_gym.env import WMRSlipEnv
 from wmr_gym.vector_env import WMRSlipVectorEnv
 

@@ -47,7 +47,7 @@ class PolicyNet(nn.Module):
 
 
 def main(argv: list[str] | None = None) -> int:
-    from wmr_bench.cli import main as wmr
+    from wmr_cli.wmr import main as wmr
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=100, help="held-out episodes (default: %(default)s)")

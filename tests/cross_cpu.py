@@ -31,7 +31,7 @@ normalization scores 5.22."""
 def shipped_ppo_paper_iae() -> float:
     """The shipped PPO's IAE over the paper scenario's episode (eq. 42)."""
     from wmr_baselines import make_agent
-    from wmr_baselines.tuning import rollout
+    from wmr_bench.tuning import rollout
 
     return float(rollout(make_agent("ppo"), scenario="paper").iae()[0])
 

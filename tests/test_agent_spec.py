@@ -16,7 +16,7 @@ import wmr_bench
 from wmr_bench import agent_spec
 from wmr_bench.bench import BenchSettings
 from wmr_bench.choices import UsageError
-from wmr_bench.cli import main
+from wmr_cli.wmr import main
 
 USER_AGENTS = textwrap.dedent('''
     import numpy as np
@@ -217,7 +217,7 @@ def plugin(tmp_path: Path) -> dict:
 
 def test_an_installed_plug_in_is_listed_with_its_source_and_ranked_by_name(tmp_path):
     environment = plugin(tmp_path)
-    wmr = [sys.executable, "-c", "import sys; from wmr_bench.cli import main; sys.exit(main())"]
+    wmr = [sys.executable, "-c", "import sys; from wmr_cli.wmr import main; sys.exit(main())"]
     listed = subprocess.run([*wmr, "bench", "--list-agents"], capture_output=True, text=True, env=environment, check=True).stdout
     lines = {re.split(r"\s{2,}", line)[0]: line for line in listed.splitlines()}
     assert "entry point wmr_gym.agents of labagents (labagents:PD)" in lines["lab-pd"]

@@ -1,7 +1,7 @@
 """The classical agents (baselines/) against their closed-loop designs, and the predictor protocol.
 
 IAE here is the benchmark's (``wmr_gym.metrics``): the trapezoidal integral of |e_x| + |e_y| over the
-10 s episode, from info["position_error"] (``wmr_baselines.tuning.Rollout``; checked against a plain
+10 s episode, from info["position_error"] (``wmr_bench.tuning.Rollout``; checked against a plain
 single-env loop below).
 """
 
@@ -20,7 +20,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 import wmr_gym
 from wmr_baselines import AGENTS, FSMC, OPT_IN, PRIVILEGED, make_agent
 from wmr_baselines.flatness import V_MIN, invert_b_rob
-from wmr_baselines.tuning import rollout
+from wmr_bench.tuning import rollout
 from wmr_gym.observation import OBS_DIM, Obs
 
 CLASSICAL = [name for name in AGENTS if name not in ("ppo", "residual-stsmc", "distilled", *OPT_IN)]  # the MPCs: tests/test_mpc.py
@@ -663,8 +663,8 @@ def test_an_agent_built_for_an_env_takes_its_period():
 
 
 def test_the_benchmark_and_the_tuning_rollouts_refuse_an_agent_with_another_period():
-    from wmr_baselines.tuning import rollout
     from wmr_bench.episodes import Condition, run_condition
+    from wmr_bench.tuning import rollout
 
     with pytest.raises(ValueError, match=r"agent 'fsmc' assumes a control period of 0.01 s but the env's is 0.02 s"):
         rollout(FSMC(), scenario="paper", dt=0.02)

@@ -12,7 +12,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 from wmr_train import hyperparams
 from wmr_train.bc_ppo import BCPPO
 from wmr_train.cli import make_env
-from wmr_train.distill import mean_action
+from wmr_train.cloning import mean_action
 
 CONF = Path(__file__).resolve().parent.parent / "train" / "distill.yml"
 

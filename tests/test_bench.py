@@ -25,15 +25,15 @@ from scipy import stats
 import wmr_baselines
 from wmr_bench import bench, choices
 from wmr_bench.bench import SCHEMA
-from wmr_bench.cli import main
 from wmr_bench.episodes import Condition, run_condition
 from wmr_bench.ranking import SOLVER_FIELDS, pareto_front, rank
 from wmr_bench.results import read_results
+from wmr_cli.wmr import main
+from wmr_files.atomic import atomic_write, write_text
+from wmr_files.output_manifest import OutputFolderError
 from wmr_gym import REALISTIC_STRESSORS, WMRConfig
-from wmr_gym.atomic import atomic_write, write_text
 from wmr_gym.metrics import METRICS, EpisodeTrace, episode_metrics, mean_ci
 from wmr_gym.observation import Obs
-from wmr_gym.output_manifest import OutputFolderError
 
 
 class StandIn:
@@ -251,7 +251,7 @@ def test_a_new_set_replaces_the_old_one_whole(stand_ins, tmp_path):
     assert [path.name for path in tmp_path.iterdir()] == ["results"]
 
 
-BENCH = [sys.executable, "-c", "import sys; from wmr_bench.cli import main; sys.exit(main())", "bench", "--agents", "fbtc",
+BENCH = [sys.executable, "-c", "import sys; from wmr_cli.wmr import main; sys.exit(main())", "bench", "--agents", "fbtc",
          "--scenarios", "paper,random", "--episodes", "2", "--difficulties", "1", "--no-progress"]  # fmt: skip
 
 
@@ -375,7 +375,7 @@ class Slow(FBTC):  # 10 ms a period: a paper episode takes 10 s
         return super().predict(*args, **kwargs)
 
 wmr_baselines.AGENTS["slow"] = Slow
-from wmr_bench.cli import main
+from wmr_cli.wmr import main
 sys.exit(main())
 """
 
@@ -745,8 +745,8 @@ def test_a_file_the_user_adds_to_the_output_folder_during_a_run_is_never_lost(tm
     """A user's file appearing in the output folder while the episodes run (an agent writes it from a worker, as
     ``echo notes > OUT/notes.txt`` would) refuses the new set with status 2 and keeps the file and the folder as they
     were; one appearing while the set is written, just before the swap, likewise (the swap's own check)."""
-    from wmr_gym.atomic import replace_directory_atomically
-    from wmr_gym.output_manifest import check_replaceable
+    from wmr_files.atomic import replace_directory_atomically
+    from wmr_files.output_manifest import check_replaceable
 
     out = tmp_path / "res"
     small = ["--scenarios", "random", "--episodes", "2", "--difficulties", "1", "--no-progress", "--json-only"]
@@ -782,7 +782,7 @@ def test_a_file_the_user_adds_to_the_output_folder_during_a_run_is_never_lost(tm
 
 
 def test_files_named_like_temporaries_are_the_users_unless_they_have_their_exact_shape(tmp_path):
-    from wmr_gym.atomic import remove_stale_temporaries
+    from wmr_files.atomic import remove_stale_temporaries
 
     ended = subprocess.Popen(["true"])
     ended.wait()  # a process id no process has now

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from wmr_bench import bound_front
-from wmr_bench.cli import main
 from wmr_bench.front import FORMAT, SHIPPED, check_front, merge, read_front
+from wmr_cli.wmr import main
 
 T_F = 10.0
 

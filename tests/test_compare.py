@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from wmr_bench.cli import main
 from wmr_bench.protocol import mismatch
+from wmr_cli.wmr import main
 
 LAW = '''
 import numpy as np

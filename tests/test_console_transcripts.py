@@ -31,7 +31,7 @@ ROW = re.compile(r"^(?:[0-9]+|-)  ")
 """A table row: its rank (``-`` for an unranked agent), then the columns."""
 NUMBER = re.compile(r"^[\[(]?(-?[0-9]+(?:\.[0-9]+)?(?:e[-+]?[0-9]+)?)[\]),;]*$")
 NAMED_FILE = re.compile(r"(?:^|[=\s])([\w./-]+\.(?:py|zip|json))")
-WMR = "import sys; from wmr_bench.cli import main; sys.exit(main(sys.argv[1:]))"
+WMR = "import sys; from wmr_cli.wmr import main; sys.exit(main(sys.argv[1:]))"
 """The ``wmr`` command, run by this interpreter."""
 TUNED = re.compile(r"best (?P<best>\S+) \(tuning IAE (?P<iae>\S+), P_avg (?P<p_avg>\S+)\) vs defaults (?P<defaults>[^;\s]+);")
 BY_MEANING = {TUNED: lambda found: float(found["best"]) <= float(found["defaults"])}

@@ -1,4 +1,4 @@
-"""train/distill.py and train/bc_ppo.py: behaviour cloning and DAgger of an expert, the value targets,
+"""train/cloning.py and train/bc_ppo.py: behaviour cloning and DAgger of an expert, the value targets,
 starting PPO from a distilled model (--init-from), and `wmr distill` end to end."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 import wmr_gym
 from wmr_baselines import make_agent
-from wmr_bench.distill import main as distill_main
+from wmr_cli.distill import main as distill_main
 from wmr_gym.observation import Obs
 from wmr_train import hyperparams
 from wmr_train.action_map import action_map_of
@@ -22,7 +22,7 @@ from wmr_train.bc_ppo import BCPPO
 from wmr_train.card import ModelFileError
 from wmr_train.cli import main as train_main
 from wmr_train.cli import make_env
-from wmr_train.distill import (
+from wmr_train.cloning import (
     DistillSettings,
     Rollout,
     action_loss,
@@ -158,7 +158,7 @@ def test_init_from_loads_weights_and_statistics_and_refuses_other_layouts(tmp_pa
                          "--dagger-steps", "50", "--epochs", "2", "--total-steps", "0"]) == 0  # fmt: skip
     stored = read_model(out / "distilled")
     assert stored.card["distillation"]["expert"] == EXPERT and stored.card["distillation"]["dataset_pairs"] == 4 * 350
-    from wmr_train.distill import init_from
+    from wmr_train.cloning import init_from
 
     model = build(4)
     record = init_from(model, out / "distilled", {"kind": "rescale", "scale": [6.0, 40.0]})
@@ -273,7 +273,7 @@ def test_wmr_distill_through_another_action_map_targets_the_experts_command(tmp_
 
 def test_wmr_distills_default_recipe_is_the_installed_packages_own_file():
     import wmr_train
-    from wmr_bench.distill import parser
+    from wmr_cli.distill import parser
 
     default = parser().get_default("conf_file")
     assert default.is_file() and default.parent == Path(wmr_train.__file__).parent

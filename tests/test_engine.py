@@ -13,7 +13,7 @@ import pytest
 from processes import alive
 
 from wmr_bench import engine as engines
-from wmr_bench.cli import main
+from wmr_cli.wmr import main
 
 
 def listening_inodes() -> set[str]:
@@ -59,7 +59,7 @@ def test_the_default_engine_is_a_local_process_pool_without_ray_or_a_listening_s
 
 
 def test_tune_and_train_seeds_do_not_start_ray_unasked(tmp_path: Path) -> None:
-    code = ("import sys; from wmr_bench.cli import main; status = main(['tune', 'fbtc', '--trials', '2', '--episodes', '1', "
+    code = ("import sys; from wmr_cli.wmr import main; status = main(['tune', 'fbtc', '--trials', '2', '--episodes', '1', "
             f"'--num-cpus', '1', '--out', {str(tmp_path / 'tune')!r}]); print('ray' in sys.modules); sys.exit(status)")  # fmt: skip
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]

@@ -12,7 +12,7 @@ from matplotlib.patches import Rectangle
 from wmr_bench import curves, pareto, plots, report
 from wmr_bench.episodes import Series
 from wmr_bench.styles import OTHER_PALETTE, REGISTERED_PALETTE, agent_order, agent_style, agent_styles, shade
-from wmr_gym.atomic import FIGURE_FORMATS, save_figure
+from wmr_files.atomic import FIGURE_FORMATS, save_figure
 
 
 @pytest.fixture

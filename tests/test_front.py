@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 import textwrap
 
-from wmr_bench.cli import main
 from wmr_bench.engine import SerialEngine
 from wmr_bench.front import DEFAULT_OUT, FORMAT, SHIPPED, measure, read_front, seed_groups
+from wmr_cli.wmr import main
 
 
 def test_a_tiny_front_is_written_as_data_with_intervals_and_read_back(tmp_path):

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from processes import running_with
 
-from wmr_bench.cli import main
 from wmr_bench.guard import AgentFailed, checked_actions, guarded_predict
+from wmr_cli.wmr import main
 
 AGENTS = textwrap.dedent('''
     import os, sys, time

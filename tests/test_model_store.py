@@ -20,7 +20,7 @@ from cross_cpu import SHIPPED_PPO_PAPER_IAE, SHIPPED_PPO_RTOL, shipped_ppo_paper
 
 import wmr_gym
 from wmr_baselines import make_agent
-from wmr_bench.cli import main as wmr
+from wmr_cli.wmr import main as wmr
 from wmr_train.agent import SHIPPED_MODEL, LearnedAgent
 from wmr_train.card import ModelFileError
 from wmr_train.model_store import CARD, read_model, sha256
@@ -255,7 +255,7 @@ def _bench(tmp_path: Path, model: str) -> list[dict]:
 
 
 def test_interrupted_saves_leave_the_previous_model_whole(tmp_path: Path) -> None:
-    from wmr_gym.atomic import replace_directory_atomically
+    from wmr_files.atomic import replace_directory_atomically
 
     target = tmp_path / "model"
     shutil.copytree(SHIPPED_MODEL, target)

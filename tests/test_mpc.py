@@ -10,7 +10,7 @@ import pytest
 import wmr_gym  # noqa: F401  (registers the env)
 from wmr_baselines import make_agent
 from wmr_baselines.mpc import GEOMETRY, MPC, MPCOracle, extrapolated_reference
-from wmr_baselines.tuning import rollout
+from wmr_bench.tuning import rollout
 from wmr_gym.dynamics import body_to_wheels
 from wmr_gym.observation import Obs
 
@@ -199,7 +199,7 @@ def test_extreme_finite_observations_give_finite_commands(magnitude):
 
 
 def test_the_tuners_horizon_range_holds_only_horizons_the_mpc_accepts():
-    from wmr_baselines.tuning import search_space
+    from wmr_bench.tuning import search_space
 
     horizon = search_space("mpc")["horizon"]
     assert (horizon.low, horizon.high) == MPC.TUNING_RANGES["horizon"]

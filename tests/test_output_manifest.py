@@ -17,8 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from wmr_bench.cli import main
-from wmr_gym.output_manifest import MANIFEST, OutputFolderError, check_replaceable, claim_run_folder, exclusive
+from wmr_cli.wmr import main
+from wmr_files.output_manifest import MANIFEST, OutputFolderError, check_replaceable, claim_run_folder, exclusive
 from wmr_train.agent import SHIPPED_MODEL
 
 USER_FILES = {"results.json": b'{"mine": 1}', "report.md": b"# my notes", "figure.png": b"\x89PNG mine", "figure.pdf": b"%PDF mine",
@@ -123,7 +123,7 @@ def test_a_second_run_on_a_locked_folder_is_refused(tmp_path: Path, capsys) -> N
 HOLDER_WITH_A_FORKED_CHILD = """
 import os, sys, time
 from pathlib import Path
-from wmr_gym.output_manifest import exclusive
+from wmr_files.output_manifest import exclusive
 with exclusive(Path(sys.argv[1])):
     child = os.fork()
     if child == 0:
@@ -202,7 +202,7 @@ def test_the_packages_no_command_writes_into_are_the_distributions_and_are_found
     import tomllib
 
     import wmr_bench
-    from wmr_gym.output_manifest import PACKAGES, check_outside_packages, package_holding
+    from wmr_files.output_manifest import PACKAGES, check_outside_packages, package_holding
 
     project = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
     assert set(PACKAGES) == set(project["tool"]["setuptools"]["packages"])

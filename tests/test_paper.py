@@ -7,9 +7,9 @@ import json
 import pytest
 
 from wmr_baselines import make_agent
-from wmr_baselines.tuning import rollout
-from wmr_bench.cli import main
 from wmr_bench.paper import TABLE_I, claims
+from wmr_bench.tuning import rollout
+from wmr_cli.wmr import main
 
 
 def metrics(iae, p_avg, chattering=(1.0, 2.0), kinematic=None):

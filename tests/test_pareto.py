@@ -10,7 +10,8 @@ import yaml
 
 import wmr_gym
 from wmr_bench import curves, pareto
-from wmr_bench.cli import main as wmr
+from wmr_cli import pareto as pareto_command
+from wmr_cli.wmr import main as wmr
 
 FAST = ["--eval-freq", "0"]
 
@@ -42,7 +43,7 @@ def test_pareto_trains_each_weight_and_plots_every_agent(conf: Path, tmp_path: P
     assert (out / "pareto.png").stat().st_size > 10_000
     # a rerun finds the models and trains nothing
     stamp = (out / "effort_weight=0" / "ppo" / "card.json").stat().st_mtime_ns
-    assert pareto.train_weight(pareto.parser().parse_args(argv[1:]), 0.0) == out / "effort_weight=0" / "ppo"
+    assert pareto.train_weight(pareto_command.parser().parse_args(argv[1:]), 0.0) == out / "effort_weight=0" / "ppo"
     assert (out / "effort_weight=0" / "ppo" / "card.json").stat().st_mtime_ns == stamp
     with pytest.raises(SystemExit) as refused:
         wmr(["pareto", "--conf-file", str(conf), "--weights", "x"])

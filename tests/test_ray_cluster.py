@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 INSIDE = os.environ.get("WMR_LOOPBACK_NAMESPACE") == "1"
-WMR = [sys.executable, "-c", "import sys; from wmr_bench.cli import main; sys.exit(main())"]
+WMR = [sys.executable, "-c", "import sys; from wmr_cli.wmr import main; sys.exit(main())"]
 
 
 def test_in_a_loopback_only_namespace():

@@ -1,4 +1,4 @@
-"""wmr train --seeds (wmr_train.seeds): seed lists, each seed's own command and run directory, resume. Serial engine here;
+"""wmr train --seeds (wmr_bench.seeds): seed lists, each seed's own command and run directory, resume. Serial engine here;
 the same through Ray on a two-node cluster is in tests/test_ray_cluster.py."""
 
 from __future__ import annotations
@@ -9,9 +9,15 @@ from pathlib import Path
 
 import pytest
 
-from wmr_train.cli import main
+from wmr_bench.seeds import SUMMARY, parse_seeds, seed_argv, seed_state
+from wmr_cli.wmr import main as wmr
 from wmr_train.model_store import CARD, read_model
-from wmr_train.seeds import SUMMARY, parse_seeds, seed_argv, seed_state
+
+
+def main(argv: list[str]) -> int:
+    """``wmr train ARGV``: the command passes the multi-seed runner to wmr_train.cli."""
+    return wmr(["train", *argv])
+
 
 TINY = ["--total-steps", "512", "--n-envs", "4", "--eval-freq", "0", "--checkpoint-freq", "256", "--no-progress-bar"]
 

@@ -12,6 +12,7 @@ import pytest
 import yaml
 
 import wmr_gym
+from wmr_cli.wmr import main as wmr
 from wmr_gym.actions import to_physical
 from wmr_gym.observation import Obs
 from wmr_train import hyperparams
@@ -314,9 +315,16 @@ def test_bad_training_options_fail_in_one_line(tmp_path: Path, capsys, argv: lis
     argv = ["--total-steps", "256", "--out", str(tmp_path / "run"), *argv]
     if "x" * 300 in argv:
         argv[argv.index("x" * 300)] = str(tmp_path / ("x" * 300))
-    assert main(argv) == status
+    assert wmr(["train", *argv]) == status
     error = capsys.readouterr().err
     assert error.count("\n") == 1 and message in error, error
+
+
+def test_several_seeds_need_the_wmr_command_that_runs_them(tmp_path: Path, capsys) -> None:
+    """wmr_train.cli alone (``python -m wmr_train``) trains one seed: --seeds runs on wmr_bench's engine, a floor above."""
+    assert main(["--seeds", "0-1", "--out", str(tmp_path / "run")]) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and "wmr train --seeds" in error and not (tmp_path / "run").exists(), error
 
 
 def test_an_out_that_is_a_file_is_refused_and_kept(tmp_path: Path, capsys) -> None:

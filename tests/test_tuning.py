@@ -1,4 +1,4 @@
-"""The tuner (wmr_baselines.tuning) and the tuned-gains files (wmr_baselines.tuned), without Ray (the serial engine).
+"""The tuner (wmr_bench.tuning) and the tuned-gains files (wmr_baselines.tuned), without Ray (the serial engine).
 
 Ray's own tests, on a two-node cluster, are in tests/test_ray_cluster.py.
 """
@@ -6,14 +6,15 @@ Ray's own tests, on a two-node cluster, are in tests/test_ray_cluster.py.
 import functools
 import json
 import math
+from pathlib import Path
 
 import pytest
 
 import wmr_baselines
 from wmr_baselines import CLASSICAL, OPT_IN, make_agent
 from wmr_baselines.tuned import TUNED_DIR, read_tuned, shipped_names, tuned_agents, tuned_name
-from wmr_baselines.tuning import GRIDS, TUNING_SEED, Objective, TuneSettings, evaluate_gains, open_study, run_study, search_space, tune
 from wmr_bench.engine import SerialEngine
+from wmr_bench.tuning import GRIDS, TUNING_SEED, Objective, TuneSettings, evaluate_gains, open_study, run_study, search_space, tune
 
 
 def bowl(gains, calls=None):
@@ -91,7 +92,7 @@ def test_the_search_space_spans_a_decade_each_side_of_every_positive_default():
 
 def test_a_trial_scores_the_iae_of_its_robots_from_the_tuning_seed():
     result = evaluate_gains({"m_x": 1.0}, agent="fbtc", episodes=2, objective=Objective("iae", lam=0.5))
-    from wmr_baselines.tuning import rollout
+    from wmr_bench.tuning import rollout
 
     run = rollout(make_agent("fbtc"), num_envs=2, seed=TUNING_SEED)
     assert math.isclose(result["iae"], run.iae().mean()) and math.isclose(result["p_avg"], run.p_avg().mean())
@@ -100,7 +101,7 @@ def test_a_trial_scores_the_iae_of_its_robots_from_the_tuning_seed():
 
 
 def test_a_trial_runs_the_agent_at_its_env_period():
-    from wmr_baselines.tuning import rollout
+    from wmr_bench.tuning import rollout
 
     result = evaluate_gains({}, agent="fsmc", episodes=1, objective=Objective(), env_kwargs={"dt": 0.02})
     run = rollout(make_agent("fsmc", dt=0.02), num_envs=1, seed=TUNING_SEED, dt=0.02)
@@ -200,7 +201,7 @@ def test_every_classical_agent_ships_gains_tuned_with_one_budget():
 
 def test_the_shipped_mpc_tuned_is_the_best_trial_of_its_committed_study():
     optuna = pytest.importorskip("optuna")
-    study_folder = TUNED_DIR / "mpc-study"
+    study_folder = Path(__file__).resolve().parent.parent / "data" / "tuning" / "mpc-study"  # data, beside the code
     written = study_folder / "mpc" / "mpc-tuned.json"
     assert (TUNED_DIR / "mpc-tuned.json").read_bytes() == written.read_bytes()  # shipped as the command wrote it
     tuned = tuned_agents()["mpc-tuned"]
@@ -244,7 +245,7 @@ class Proportional:
 
 
 def test_wmr_tune_tunes_the_keyword_gains_of_your_own_law_from_a_file(tmp_path, capsys):
-    from wmr_bench.cli import main
+    from wmr_cli.wmr import main
 
     law = tmp_path / "lab" / "law.py"
     law.parent.mkdir()

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from wmr_gym.output_manifest import PACKAGES
+from wmr_files.output_manifest import PACKAGES
 
 ROOT = Path(__file__).resolve().parents[1]
 TIMEOUT_S = 900

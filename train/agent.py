@@ -176,3 +176,25 @@ class LearnedAgent:
         if deterministic and self._mode is not None:
             return self._mode(batch), state
         return self.policy.predict(batch, state=state, episode_start=starts, deterministic=deterministic)
+
+
+# The registered learned agents: pyproject's entry-point group ``wmr_gym.agents`` names these factories, and
+# ``wmr_baselines.make_agent("ppo")`` builds them through it (wmr_baselines never imports this package).
+
+
+def ppo(**kwargs: Any) -> LearnedAgent:
+    """``ppo``: the shipped PPO model, or any stored model by ``model_path=`` (imports torch)."""
+    return LearnedAgent(**kwargs)
+
+
+def residual_stsmc(model_path: Any = None, **kwargs: Any) -> LearnedAgent:
+    """``residual-stsmc``: a stored model acting through a residual over STSMC (default the shipped
+    ``train/models/residual-stsmc/``); a model with another action map is refused."""
+    model = RESIDUAL_STSMC_MODEL if model_path is None else model_path
+    return LearnedAgent(model, name="residual-stsmc", expected_action_map={"kind": "residual", "base": "stsmc"}, **kwargs)
+
+
+def distilled(model_path: Any = None, **kwargs: Any) -> LearnedAgent:
+    """``distilled``: a stored model distilled from an expert and fine-tuned by PPO (default the shipped
+    ``train/models/distilled/``; its card names the expert, :mod:`wmr_train.cloning`)."""
+    return LearnedAgent(DISTILLED_MODEL if model_path is None else model_path, name="distilled", **kwargs)

@@ -1,7 +1,7 @@
 """PPO fine-tuning anchored to a distilled expert: PPO plus an annealed behaviour-cloning term.
 
 With mu(s) the policy's deterministic action (the Gaussian's mean) and mu_0 the frozen policy the
-run started from (``wmr train --init-from DIR``: the expert's clone of :mod:`wmr_train.distill`),
+run started from (``wmr train --init-from DIR``: the expert's clone of :mod:`wmr_train.cloning`),
 every gradient step minimises
 
     L_PPO + c(t) E_s || mu(s) - mu_0(s) ||^2,   c(t) = bc_coef * max(0, 1 - t / bc_anneal_steps),
@@ -57,7 +57,7 @@ class BCPPO(PPO):
             return super().train()
         if self.anchor is None:
             raise ValueError("bc-ppo: no anchor policy; start the run with --init-from DIR (a distilled model)")
-        from wmr_train.distill import mean_action
+        from wmr_train.cloning import mean_action
 
         buffer = self.rollout_buffer
         observations = th.as_tensor(buffer.observations.reshape(-1, buffer.observations.shape[-1]), device=self.device)

@@ -27,6 +27,7 @@ import shlex
 import shutil
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -40,16 +41,16 @@ from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 import wmr_gym
-from wmr_gym.atomic import replace_directory_atomically
+from wmr_files.atomic import replace_directory_atomically
+from wmr_files.output_manifest import claim_run_folder, exclusive
+from wmr_files.provenance import git_commit
 from wmr_gym.env import action_scale_of
-from wmr_gym.output_manifest import claim_run_folder, exclusive
-from wmr_gym.provenance import git_commit
 from wmr_gym.scenarios import WMRConfig
 from wmr_train import hyperparams
 from wmr_train.action_map import VEC_FORMS, action_map_of
 from wmr_train.action_scaling import RescaledAction, VecRescaledAction
+from wmr_train.callbacks import BEST_MODEL, Checkpoints, HeldOutEvaluation
 from wmr_train.card import CARD_VERSION, ModelFileError, fingerprint, layout, library_versions
-from wmr_train.evaluation import BEST_MODEL, Checkpoints, HeldOutEvaluation
 from wmr_train.model_store import POLICY, read_model, rewrite_card, save_model
 from wmr_train.shaping import SurvivalBonus, VecSurvivalBonus
 
@@ -94,7 +95,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--device", default="cpu", help="torch device")
     p.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
     p.add_argument("--verbose", action="store_true", help="print SB3's training tables")
-    seeds = p.add_argument_group("several seeds (wmr_train.seeds): one run directory OUT/seed_<s> each, in parallel local processes")
+    seeds = p.add_argument_group("several seeds (wmr_bench.seeds): one run directory OUT/seed_<s> each, in parallel local processes")
     seeds.add_argument("--seeds", help="train these seeds, e.g. 0-4 or 0,2,7; --resume DIR then continues the killed multi-seed run in DIR")
     seeds.add_argument("--ray", action="store_true", help="run the seeds as tasks of a local Ray instance")
     seeds.add_argument("--ray-address", help="run the seeds on an existing Ray cluster, HOST:PORT or 'auto'")
@@ -103,14 +104,16 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, several_seeds: Callable[[argparse.Namespace, list[str]], int] | None = None) -> int:
+    """``wmr train``: one training run; with ``--seeds``, ``several_seeds(args, argv)`` runs them (the ``wmr`` command
+    passes :func:`wmr_bench.seeds.train_seeds`, which runs on the benchmark's engine, a floor above this package)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     args = parser().parse_args(argv)
     try:
         if args.seeds is not None:
-            from wmr_train.seeds import train_seeds
-
-            return train_seeds(args, argv)
+            if several_seeds is None:
+                raise ValueError("--seeds trains several seeds on an engine of wmr_bench: run it as `wmr train --seeds ...`")
+            return several_seeds(args, argv)
         if args.ray_address is not None or args.num_cpus is not None or args.serial or args.ray:
             raise ValueError("--ray, --ray-address, --num-cpus and --serial apply to several seeds (--seeds) only")
         with exclusive(args.out):
@@ -303,13 +306,13 @@ def _algorithm(name: str) -> type[PPO]:
 
 
 def _start_from(model: PPO, directory: Path | None, previous: dict[str, Any], action_map: dict[str, Any]) -> dict[str, Any] | None:
-    """``--init-from``: load ``directory`` into ``model`` (:func:`wmr_train.distill.init_from`); a bc-ppo
+    """``--init-from``: load ``directory`` into ``model`` (:func:`wmr_train.cloning.init_from`); a bc-ppo
     run anchors to it, and a resumed bc-ppo run to the model its card started from. A run started so
     keeps the model's observation and return statistics fixed: the policy it starts from is a function
     of the inputs those statistics make, and a drift of them would move it on raw observations,
     which the anchor, comparing normalized inputs, cannot see. Returns the card's record."""
     from wmr_train.bc_ppo import BCPPO
-    from wmr_train.distill import anchor_policy, init_from
+    from wmr_train.cloning import anchor_policy, init_from
 
     record = previous.get("init_from")
     if directory is not None:

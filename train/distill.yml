@@ -1,5 +1,5 @@
 # A learned agent that starts from an expert: `wmr distill --expert NAME --seed S --out DIR` reads this entry
-# (wmr_bench.distill): the env, reward and network of the distillation (wmr_train.distill), and the PPO that
+# (wmr_cli.distill): the env, reward and network of the distillation (wmr_train.cloning), and the PPO that
 # fine-tunes the distilled policy (wmr train --algo bc-ppo --init-from DIR/distilled, wmr_train.bc_ppo).
 # Differences from train/ppo.yml, and why:
 # - reward: effort-aware and sharp. The expert tracks to millimetres, where error_scale 0.5 m leaves no

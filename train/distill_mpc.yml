@@ -1,6 +1,6 @@
 # The distillation through the paper's input (eq. 12), the acceleration action map:
 #   wmr distill --expert mpc-tuned --conf-file train/distill_mpc.yml --epochs 100 --seed S --out DIR
-# (wmr_bench.distill). The same reward, network and fine-tuning PPO as train/distill.yml, but the policy commands
+# (wmr_cli.distill). The same reward, network and fine-tuning PPO as train/distill.yml, but the policy commands
 # u = (v', omega) through wmr_train.action_map.AccelerationAction and the map integrates v, so an error of the
 # student is an error of u, not of v (through RescaledAction a step-to-step error of v of 0.06 m/s, 0.01 of the
 # box, reads as v' = 6 m/s^2). The MPC's applied v' (lambda 1e-6, tuning robots 1000-1003, 600 steps) is below

@@ -18,7 +18,7 @@ Sources:
   written by an earlier ``wmr train`` supplies all of these and is carried over.
 
 OUT must be new, empty, or a model directory (which is replaced whole); a folder of other files or a file is
-refused, and two imports into one OUT at once are refused by a lock (:mod:`wmr_gym.output_manifest`).
+refused, and two imports into one OUT at once are refused by a lock (:mod:`wmr_files.output_manifest`).
 
 The action map: a policy whose action box is the env's own acts in env units (``identity``); a
 policy on [-1, 1]^2 is rescaled by ``--action-scale``, or by the RescaledAction of its config, or by the
@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from wmr_gym.output_manifest import exclusive
+from wmr_files.output_manifest import exclusive
 from wmr_train.card import CARD_VERSION, ModelFileError, current_name, fingerprint, layout, library_versions
 from wmr_train.model_store import ALGORITHMS, CARD, Normalization, algorithm_class, is_model_directory, seal_model, sha256, write_model
 

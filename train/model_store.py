@@ -16,7 +16,7 @@ file                what it holds, and how it is read
 =================== ==========================================================================
 
 Reading checks the card's own SHA-256 against ``card.sha256`` before the card is parsed (strictly:
-:func:`wmr_gym.data_files.strict_json`), then the card (format, fingerprint), then the SHA-256 of each
+:func:`wmr_files.data_files.strict_json`), then the card (format, fingerprint), then the SHA-256 of each
 file the card names *before* the file is parsed. The directory must hold exactly the card, its digest
 and the files the card lists: a symlink, a sub-folder, a listed file missing or a file present but
 unlisted is refused, naming it. Nothing is unpickled:
@@ -27,7 +27,7 @@ card (the policy, its activation, optimizer and feature extractor) must be exact
 no module a card names is ever imported, so a card cannot run code. A model written before card digests
 existed is sealed, byte for byte, by ``wmr import-model OLD_DIR NEW_DIR`` (:func:`seal_model`).
 
-Writing puts the whole directory in place at once (:func:`wmr_gym.atomic.replace_directory_atomically`):
+Writing puts the whole directory in place at once (:func:`wmr_files.atomic.replace_directory_atomically`):
 an interrupted save leaves the previous model whole.
 """
 
@@ -44,8 +44,8 @@ from typing import Any
 
 import numpy as np
 
-from wmr_gym.atomic import replace_directory_atomically
-from wmr_gym.data_files import plain_files, sha256, strict_json
+from wmr_files.atomic import replace_directory_atomically
+from wmr_files.data_files import plain_files, sha256, strict_json
 from wmr_gym.observation import OBS_DIM
 from wmr_train.card import ARGUMENT_CLASSES, POLICIES, ModelFileError, check_card, known_class
 

@@ -10,7 +10,7 @@ Modules: :mod:`~wmr_bench.choices` (validated agent and scenario names),
 (``wmr_bench.evaluate``: one agent, one call), :mod:`~wmr_bench.protocol` and :mod:`~wmr_bench.compare`
 (result files that merge).
 The metrics themselves are defined once, in :mod:`wmr_gym.metrics`; files are written whole or not
-at all by :mod:`wmr_gym.atomic`.
+at all by :mod:`wmr_files.atomic`.
 """
 
 

@@ -35,7 +35,6 @@ has it, so its sibling modules import). Nothing a data file says is ever importe
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import importlib
 import importlib.util
@@ -47,22 +46,15 @@ from typing import Any
 
 import numpy as np
 
-from wmr_bench.choices import UsageError, _one_line
+from wmr_baselines import DISTRIBUTION, ENTRY_POINT_GROUP
+from wmr_bench.usage import UsageError, did_you_mean, one_line
 from wmr_gym.observation import OBS_DIM, checked_observations
 
-ENTRY_POINT_GROUP = "wmr_gym.agents"
-"""Installed packages register agents here: ``name = "package.module:factory"`` (pyproject ``[project.entry-points."wmr_gym.agents"]``)."""
 BUILD_ARGUMENTS = ("env", "dt")
 """What a class or factory is given when its signature accepts it: the env it will act in, its control period [s]."""
 PROBE_ROBOTS = 2
 FILE_MODULE_PREFIX = "wmr_user_"
 """The module name of a ``file.py`` spec is this, its stem and a hash of its path (unique per file)."""
-
-
-def did_you_mean(name: str, choices: Any) -> str:
-    """`` (did you mean 'x'?)`` for the closest of ``choices`` (difflib), else ``''``."""
-    close = difflib.get_close_matches(str(name), [str(choice) for choice in choices], n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
 
 
 def agent_option(text: str) -> tuple[str, str]:
@@ -107,9 +99,9 @@ def _import(module_name: str) -> Any:
         if error.name is not None and module_name.startswith(error.name):
             raise UsageError(f"no module {module_name!r} (not installed, and no {module_name.replace('.', '/')}.py here); "
                              f"give a file as path/to/file.py:attr") from None  # fmt: skip
-        raise UsageError(f"module {module_name!r} failed to import: {_one_line(error)}") from None
+        raise UsageError(f"module {module_name!r} failed to import: {one_line(error)}") from None
     except Exception as error:  # the user's module raised while importing
-        raise UsageError(f"module {module_name!r} failed to import: {type(error).__name__}: {_one_line(error)}") from None
+        raise UsageError(f"module {module_name!r} failed to import: {type(error).__name__}: {one_line(error)}") from None
     finally:
         if added:
             sys.path.remove(str(Path.cwd()))
@@ -133,7 +125,7 @@ def _module_from_file(path: Path) -> Any:
         spec.loader.exec_module(module)
     except Exception as error:  # the user's file raised while running
         del sys.modules[name]
-        raise UsageError(f"{path} failed to run: {type(error).__name__}: {_one_line(error)}") from None
+        raise UsageError(f"{path} failed to run: {type(error).__name__}: {one_line(error)}") from None
     return module
 
 
@@ -162,10 +154,18 @@ def describe(target: Any) -> str:
 
 
 def entry_points() -> dict[str, Any]:
-    """The ``wmr_gym.agents`` entry points of the installed packages, by name (not loaded)."""
+    """The ``wmr_gym.agents`` entry points of the installed plug-ins, by name (not loaded). Installed packages register
+    agents there as ``name = "package.module:factory"`` (pyproject ``[project.entry-points."wmr_gym.agents"]``); wmr-gym's
+    own entries (its learned agents, :func:`wmr_baselines.registered`) are built-in agents, not plug-ins."""
     from importlib.metadata import entry_points as installed
 
-    return {point.name: point for point in installed(group=ENTRY_POINT_GROUP)}
+    return {point.name: point for point in installed(group=ENTRY_POINT_GROUP) if not _is_own(point)}
+
+
+def _is_own(point: Any) -> bool:
+    dist = getattr(point, "dist", None)
+    name = dist.metadata["Name"] if dist is not None else None
+    return isinstance(name, str) and name.replace("_", "-").lower() == DISTRIBUTION
 
 
 def load_entry_point(name: str) -> Any:
@@ -174,7 +174,7 @@ def load_entry_point(name: str) -> Any:
         return point.load()
     except Exception as error:
         raise UsageError(f"agent {name!r}: entry point {point.value} of {ENTRY_POINT_GROUP} failed to load: "
-                         f"{type(error).__name__}: {_one_line(error)}") from None  # fmt: skip
+                         f"{type(error).__name__}: {one_line(error)}") from None  # fmt: skip
 
 
 def _is_torch_module(value: Any) -> bool:
@@ -218,7 +218,7 @@ def build(factory: Callable[..., Any], env: Any, dt: float, where: str) -> Any:
         return factory(**given)
     except Exception as error:
         raise UsageError(f"{where}: building {getattr(factory, '__name__', factory)!r} raised {type(error).__name__}: "
-                         f"{_one_line(error)}") from None  # fmt: skip
+                         f"{one_line(error)}") from None  # fmt: skip
 
 
 def adapt(target: Any, env: Any, dt: float, where: str) -> Any:
@@ -336,13 +336,13 @@ def check_agent(agent: Any, env_id: str, where: str) -> None:
         result = agent.predict(observation, state=None, episode_start=np.ones(len(observation), dtype=bool), deterministic=True)
     except Exception as error:
         raise UsageError(f"{where}: predict on a ({len(observation)}, {OBS_DIM}) observation batch raised {type(error).__name__}: "
-                         f"{_one_line(error)}") from None  # fmt: skip
+                         f"{one_line(error)}") from None  # fmt: skip
     if not (isinstance(result, tuple) and len(result) == 2):
         raise UsageError(f"{where}: predict must return (actions, state) as stable-baselines3 does, got {type(result).__name__}")
     try:
         action = np.asarray(result[0], dtype=np.float64)
     except (TypeError, ValueError) as error:
-        raise UsageError(f"{where}: predict returned actions that are not numbers ({_one_line(error)})") from None
+        raise UsageError(f"{where}: predict returned actions that are not numbers ({one_line(error)})") from None
     if action.shape != (len(observation), 2):
         raise UsageError(f"{where}: predict returned actions of shape {action.shape} for {len(observation)} observations; "
                          f"expected ({len(observation)}, 2): (v [m/s], omega [rad/s])")  # fmt: skip

@@ -11,7 +11,7 @@ with ``--agents`` exactly the named agents run (``fsmc-tuned`` is a name like an
 scenario the rliable statistics across training seeds (:mod:`wmr_bench.statistics`) are added.
 Outputs, written as one set: the plots (each as PNG and PDF),
 results.csv, report.md and results.json go into a new folder beside the output folder, which then
-replaces it whole (``wmr_gym.atomic.replace_directory_atomically``), so the output folder holds the
+replaces it whole (``wmr_files.atomic.replace_directory_atomically``), so the output folder holds the
 complete previous set or the complete new one, whenever the run is stopped.
 
 results.json schema 4 (:data:`SCHEMA`; :mod:`wmr_bench.results` reads 1 to 4): schema 3 plus, on the ``random``
@@ -61,11 +61,12 @@ from wmr_bench.episodes import Condition, Episode, run_condition
 from wmr_bench.guard import DEFAULT_TIMEOUT_S, Failure
 from wmr_bench.ranking import episode_row, rank, rank_per_seed
 from wmr_bench.styles import MAX_SMALL_MULTIPLES
-from wmr_gym import ENV_ID, REALISTIC_ENV_ID, WMRConfig, provenance
-from wmr_gym.atomic import FIGURE_FORMATS, replace_directory_atomically, write_text
+from wmr_files import provenance
+from wmr_files.atomic import FIGURE_FORMATS, replace_directory_atomically, write_text
+from wmr_files.output_manifest import RESULT_SET, exclusive, write_manifest
+from wmr_gym import ENV_ID, REALISTIC_ENV_ID, WMRConfig
 from wmr_gym.disturbances import MAX_DIFFICULTY
 from wmr_gym.metrics import RESAMPLES
-from wmr_gym.output_manifest import RESULT_SET, exclusive, write_manifest
 
 SCHEMA = 4
 DEFAULT_EPISODES = 100
@@ -481,7 +482,7 @@ def flatten_runs(agents: dict[str, Any], learned: Sequence[str]) -> tuple[dict[s
 
 def run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[str, Any]:
     """Run, rank, write the outputs under ``settings.out`` and print the ranking; returns results.json's content.
-    The output folder is locked for the whole run (:func:`wmr_gym.output_manifest.exclusive`): a second bench on
+    The output folder is locked for the whole run (:func:`wmr_files.output_manifest.exclusive`): a second bench on
     the same folder is refused, and the folder is checked again just before the new set replaces it."""
     if settings.out is None:  # nothing written (wmr_bench.evaluate): nothing to lock
         return _run_bench(settings, stream)

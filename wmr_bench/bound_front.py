@@ -38,9 +38,9 @@ def measure_bound(lams: Sequence[float], seeds: Sequence[int], engine: Any = Non
                   solves_per_point: int = SOLVES_PER_POINT, max_iterations: int = MAX_ITERATIONS) -> dict[str, Any]:  # fmt: skip
     """The bound on ``seeds`` at every lambda: ``entries`` (one per lambda, sorted by lambda) and ``episodes`` (per
     episode and lambda: seed, lam, j, iae, p_avg, source, failed solves, every warm-start agent's J), ``elapsed_s``.
-    ``engine`` (:mod:`wmr_bench.engine`; None: this process) runs the seeds in groups (:func:`wmr_bench.front.seed_groups`);
+    ``engine`` (:mod:`wmr_bench.engine`; None: this process) runs the seeds in groups (:func:`wmr_bench.engine.seed_groups`);
     an episode's bound depends on its seed alone."""
-    from wmr_bench.front import seed_groups
+    from wmr_bench.engine import seed_groups
 
     lams = sorted(check_lam(lam) for lam in lams)
     groups = seed_groups(list(seeds), 1 if engine is None else engine.describe()["cpus"])

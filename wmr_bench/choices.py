@@ -1,6 +1,6 @@
 """The user's choices of agents and scenarios, checked against what exists.
 
-Every bad choice raises :class:`UsageError` with a one-line message that lists the valid choices;
+Every bad choice raises :class:`~wmr_bench.usage.UsageError` with a one-line message that lists the valid choices;
 the command line prints it and exits with status 2.
 """
 
@@ -16,15 +16,12 @@ from pathlib import Path
 from typing import Any
 
 from wmr_baselines import LEARNED
+from wmr_bench.usage import UsageError, did_you_mean, one_line
 from wmr_gym import SCENARIOS
 
 DEFAULT_SCENARIOS = ("paper", "nominal", "random")
 PPO = "ppo"
 """Registered agents that need a shipped model (``wmr_train.agent.shipped_model_available``)."""
-
-
-class UsageError(ValueError):
-    """A bad command-line choice; its message is one line naming the valid choices."""
 
 
 def split_names(text: str, option: str) -> list[str]:
@@ -117,8 +114,6 @@ def _model_in(path: Path) -> Path | None:
 
 
 def check_scenarios(names: Sequence[str]) -> list[str]:
-    from wmr_bench.agent_spec import did_you_mean
-
     unknown = [name for name in names if name not in SCENARIOS]
     if unknown:
         raise UsageError(f"unknown scenario {unknown[0]!r}{did_you_mean(unknown[0], SCENARIOS)}; valid choices: {', '.join(SCENARIOS)}")
@@ -139,8 +134,8 @@ def model_option(text: str) -> tuple[str, tuple[Path, ...]]:
 def check_output_folder(path: Path, option: str = "--out") -> Path:
     """``path`` if a run can write its results there: not a file, not under a file, and writable
     (a folder can be created beside it), outside the installed packages and with names the file system takes
-    (:func:`wmr_gym.output_manifest.check_outside_packages`); UsageError naming ``option`` otherwise. Creates nothing."""
-    from wmr_gym.output_manifest import OutputFolderError, check_outside_packages
+    (:func:`wmr_files.output_manifest.check_outside_packages`); UsageError naming ``option`` otherwise. Creates nothing."""
+    from wmr_files.output_manifest import OutputFolderError, check_outside_packages
 
     try:
         check_outside_packages(path, option)
@@ -167,8 +162,8 @@ def check_output_folder(path: Path, option: str = "--out") -> Path:
 
 def check_result_set_folder(path: Path, option: str = "--out") -> Path:
     """``path`` if the run may replace it whole by its new result set: absent, empty, or exactly a previous
-    set, as its manifest lists it (:func:`wmr_gym.output_manifest.check_replaceable`; never the user's files)."""
-    from wmr_gym.output_manifest import OutputFolderError, check_replaceable
+    set, as its manifest lists it (:func:`wmr_files.output_manifest.check_replaceable`; never the user's files)."""
+    from wmr_files.output_manifest import OutputFolderError, check_replaceable
 
     check_output_folder(path, option)
     if Path.cwd().is_relative_to(path.resolve()):
@@ -202,7 +197,7 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
     valid = registered_agents()
     unknown = [name for name in (names or ()) if name not in valid and name not in models and name not in user]
     if unknown:
-        hint = agent_spec.did_you_mean(unknown[0], [*valid, *models, *user])
+        hint = did_you_mean(unknown[0], [*valid, *models, *user])
         raise UsageError(f"unknown agent {unknown[0]!r}{hint}; valid choices: {', '.join([*valid, *models, *user])} "
                          f"(your own: --agent NAME=module:attr)")  # fmt: skip
     clashing = [name for name in models if name in valid and name not in LEARNED]
@@ -238,12 +233,12 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
                 agents[name] = wmr_baselines.make_agent(name, dt=dt)
         except ValueError as error:
             if not isinstance(error, ModelFileError) and name not in models:
-                raise UsageError(f"agent {name!r}: {_one_line(error)}") from None
+                raise UsageError(f"agent {name!r}: {one_line(error)}") from None
             if name in models:
                 where = ",".join(map(str, models[name]))
-                raise UsageError(f"--model {name}={where} is not available: {_one_line(error)}") from None
+                raise UsageError(f"--model {name}={where} is not available: {one_line(error)}") from None
             others = [other for other in valid if other not in LEARNED]
-            raise UsageError(f"agent {name!r} is not available ({_one_line(error)}); valid choices: {', '.join(others)}") from None
+            raise UsageError(f"agent {name!r} is not available ({one_line(error)}); valid choices: {', '.join(others)}") from None
     return agents, skipped
 
 
@@ -251,7 +246,3 @@ def _shipped_model_present(name: str) -> bool:
     from wmr_train.agent import shipped_model_available  # looks for files only; imports no torch
 
     return shipped_model_available(name)
-
-
-def _one_line(error: BaseException) -> str:
-    return " ".join(str(error).split())

@@ -28,7 +28,7 @@ import numpy as np
 
 from wmr_bench.episodes import Condition, run_condition
 from wmr_bench.ranking import episode_row, rank
-from wmr_gym.atomic import save_figure, write_text
+from wmr_files.atomic import save_figure, write_text
 
 CHECKPOINT = re.compile(r"^ppo_(?P<steps>\d+)_steps$")
 DISTILLED = "distilled"

@@ -165,6 +165,14 @@ def _call(function: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
     return function(*args, **kwargs)
 
 
+def seed_groups(seeds: list[int], workers: int) -> list[list[int]]:
+    """``seeds`` in consecutive groups, two per worker (so a slow group leaves no worker idle for long), at most one
+    group per seed."""
+    count = max(1, min(len(seeds), 2 * workers if workers > 1 else 1))
+    size = -(-len(seeds) // count)
+    return [seeds[first : first + size] for first in range(0, len(seeds), size)]
+
+
 def make_engine(serial: bool, address: str | None, num_cpus: int | None = None, ray: bool = False) -> Any:
     """``--serial``: this process; ``--ray``: a local Ray instance; ``--ray-address``: that Ray cluster; otherwise a
     local process pool (``--num-cpus`` workers, default every CPU)."""

@@ -28,10 +28,11 @@ from wmr_bench import report
 from wmr_bench.choices import build_agents, check_result_set_folder, tuned_companions
 from wmr_bench.episodes import Condition, Episode, run_condition
 from wmr_bench.ranking import episode_row
-from wmr_gym import ENV_ID, WMRConfig, provenance
-from wmr_gym.atomic import replace_directory_atomically, write_text
+from wmr_files import provenance
+from wmr_files.atomic import replace_directory_atomically, write_text
+from wmr_files.output_manifest import RESULT_SET, exclusive, write_manifest
+from wmr_gym import ENV_ID, WMRConfig
 from wmr_gym.metrics import average_power_terms
-from wmr_gym.output_manifest import RESULT_SET, exclusive, write_manifest
 
 BSMC_LAWS = {
     "bsmc": "backstepping sliding mode on the flat outputs, measured ground velocity (J. Liu's basic BSMC; wmr_baselines.bsmc)",
@@ -160,7 +161,7 @@ def differences(metrics: dict[str, dict[str, Any]]) -> list[str]:
 
 def run_paper(out: Path, plots: bool = True, stream: TextIO | None = None, command: str = "wmr paper") -> dict[str, Any]:
     """Run, write paper.md, paper.json (and the plots) under ``out`` as one result set (absent, empty or a previous
-    set's folder, replaced whole: :mod:`wmr_gym.output_manifest`), print the table and the claims."""
+    set's folder, replaced whole: :mod:`wmr_files.output_manifest`), print the table and the claims."""
     out = Path(out)
     with exclusive(out):
         check_result_set_folder(out)

@@ -1,5 +1,5 @@
 """The benchmark's figures (matplotlib, no display needed), each saved atomically as PNG and PDF
-(``wmr_gym.atomic.save_figure``).
+(``wmr_files.atomic.save_figure``).
 
 - ``xy_paths``: robot paths against the reference (the paper's Fig. 2) at three scales (whole, the reference's
   extent, a close-up at the end), beside each agent's |e(t)| (log axis).
@@ -29,7 +29,7 @@ from matplotlib.figure import Figure
 
 from wmr_bench.episodes import Series
 from wmr_bench.styles import MAX_SMALL_MULTIPLES, agent_order, agent_style, split_variant
-from wmr_gym.atomic import save_figure
+from wmr_files.atomic import save_figure
 
 DPI = 110
 PAD = 0.05

@@ -7,7 +7,7 @@ field                what
 ==================== ==========================================================================================
 ``version``          of this block (:data:`VERSION`)
 ``env_id``           the registered env every condition ran on
-``env_fingerprint``  SHA-256 of the env's whole configuration and observation layout (``wmr_train.card.fingerprint``
+``env_fingerprint``  SHA-256 of the env's whole configuration and observation layout (``wmr_gym.fingerprint.fingerprint``
                      of the env id's registered kwargs): a changed default, stressor or layout changes it
 ``scenarios``        the scenarios ranked (the main tables)
 ``conditions``       every condition's name, in run order (scenario, difficulty sweep, stressor sweeps)
@@ -38,8 +38,8 @@ def protocol(settings: dict[str, Any], env_id: str, conditions: Sequence[str]) -
     import gymnasium
 
     from wmr_bench.ranking import RANKED
-    from wmr_gym import provenance
-    from wmr_train.card import fingerprint  # no torch
+    from wmr_files import provenance
+    from wmr_gym.fingerprint import fingerprint
 
     return {
         "version": VERSION,

@@ -32,7 +32,7 @@ from wmr_bench import report
 from wmr_bench.bench import STRESSOR_LEVELS, stressor_sweeps_of, sweep_of
 from wmr_bench.episodes import Condition
 from wmr_bench.results import read_results
-from wmr_gym.atomic import write_text
+from wmr_files.atomic import write_text
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"

@@ -27,7 +27,7 @@ TERMINAL_WIDTH = 120
 """Most characters per line of a printed table (:func:`text_table` splits a wider one)."""
 
 
-"""The text files of a result set; its plots are figures of ``wmr_gym.atomic.FIGURE_FORMATS``."""
+"""The text files of a result set; its plots are figures of ``wmr_files.atomic.FIGURE_FORMATS``."""
 
 
 def number(value: float) -> str:

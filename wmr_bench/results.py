@@ -9,7 +9,7 @@ and ``settings.user_agents`` empty. A schema-1 file is first upgraded to schema 
 cannot be recomputed from it). Any other schema is refused with
 a ValueError naming it and the schemas this code reads.
 
-A file a user hands over is data, parsed strictly (:func:`wmr_gym.data_files.read_strict_json`: no NaN, no repeated
+A file a user hands over is data, parsed strictly (:func:`wmr_files.data_files.read_strict_json`: no NaN, no repeated
 key, a regular file of at most :data:`MAX_BYTES`, nesting bounded) and checked against the schema before anything is
 computed from it (:func:`check_document`): every episode row's agent and condition printable strings, its condition
 one of the protocol's, its metrics finite numbers in [0, :data:`LARGEST_METRIC`]; a ValueError names the first field
@@ -53,7 +53,7 @@ def upgrade(document: dict[str, Any]) -> dict[str, Any]:
 def read_results(path: str | Path) -> dict[str, Any]:
     """A results.json as a schema-4 document; ValueError (one line) for an unreadable or malformed file or a schema this
     code does not read."""
-    from wmr_gym.data_files import read_strict_json
+    from wmr_files.data_files import read_strict_json
 
     path = Path(path)
     try:

@@ -30,15 +30,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
-from wmr_gym.disturbances import MAX_DIFFICULTY, SLIP_RATIO_LIMIT
+from wmr_gym.disturbances import MAX_DIFFICULTY, SLIP_RATIO_LIMIT, DisturbanceRanges
+from wmr_gym.dynamics import RobotGeometry
 from wmr_gym.observation import OBS_DIM, Obs
-
-if TYPE_CHECKING:  # scenarios imports this module
-    from wmr_gym.scenarios import WMRConfig
+from wmr_gym.stressors import StressorLevels
+from wmr_gym.trajectories import ReferenceRanges
 
 NOISE_BOUND = math.sqrt(106.0 * math.log(2.0))
 """Largest |N(0, 1)| the stressors' noise can draw: sqrt(-2 ln 2^-53), Box-Muller at the smallest uniform."""
@@ -60,7 +60,23 @@ class ObservationLimits:
     reference_acceleration: float
 
 
-def observation_limits(config: WMRConfig) -> ObservationLimits:
+class BoundedConfig(Protocol):
+    """What the bounds read of a configuration: the fields of ``wmr_gym.scenarios.WMRConfig`` they depend on (that
+    module imports this one, so the bounds name the fields, not the class)."""
+
+    dt: float
+    max_position_error: float
+    initial_position_offset: float
+    geometry: RobotGeometry
+    reference_ranges: ReferenceRanges
+    disturbance_ranges: DisturbanceRanges
+    stressors: StressorLevels
+
+    @property
+    def observation_limits(self) -> ObservationLimits: ...
+
+
+def observation_limits(config: BoundedConfig) -> ObservationLimits:
     """The bounds of a ``WMRConfig``'s observations (read ``config.observation_limits``: cached)."""
     ranges, levels, geometry = config.reference_ranges, config.stressors, config.geometry
     speed, share, rate = ranges.speed[1], ranges.wiggle_share, ranges.figure8_rate[1]
@@ -82,7 +98,7 @@ def observation_limits(config: WMRConfig) -> ObservationLimits:
     )
 
 
-def observation_bounds(config: WMRConfig) -> tuple[np.ndarray, np.ndarray]:
+def observation_bounds(config: BoundedConfig) -> tuple[np.ndarray, np.ndarray]:
     """(low, high) float32 of the observation Box of a ``WMRConfig``: every entry finite."""
     limits: ObservationLimits = config.observation_limits
     geometry = config.geometry

@@ -49,7 +49,7 @@ import numpy as np
 import wmr_gym
 from wmr_baselines import CLASSICAL, SETTINGS, check_agent_period, gain_defaults, make_agent
 from wmr_baselines.tuned import FORMAT, VERSION, tuned_name
-from wmr_gym.atomic import write_text
+from wmr_files.atomic import write_text
 from wmr_gym.metrics import EpisodeTrace, episode_metrics
 from wmr_gym.validation import check_choice, check_integer, check_number
 
@@ -420,8 +420,8 @@ def tune(settings: TuneSettings, engine: Engine, progress: Callable[[str], None]
     tuned-gains file ``<out>/<agent>/<name>.json``. Returns the documents (with ``path``)."""
     from optuna.trial import TrialState
 
-    from wmr_gym import provenance
-    from wmr_train.card import fingerprint  # no torch
+    from wmr_files import provenance
+    from wmr_gym.fingerprint import fingerprint
 
     directory = settings.directory
     storage = directory / "study.journal"

@@ -6,7 +6,7 @@ card records that single-seed command: rerunning it rebuilds the seed's model). 
 tasks of one CPU each (:mod:`wmr_bench.engine`): a pool of local processes sized to the machine by
 default, ``--num-cpus`` of them, a local Ray instance with ``--ray``, an existing cluster with
 ``--ray-address``, or one after the other in this process with ``--serial``. OUT must be new, empty or
-a run folder of wmr (:func:`wmr_gym.output_manifest.claim_run_folder`), and at most
+a run folder of wmr (:func:`wmr_files.output_manifest.claim_run_folder`), and at most
 :data:`MAX_SEEDS` seeds are trained at once. ``OUT/seeds.json`` lists the seeds, their run directories and
 what happened to each.
 
@@ -27,8 +27,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from wmr_gym.atomic import write_text
-from wmr_gym.output_manifest import claim_run_folder
+from wmr_files.atomic import write_text
+from wmr_files.output_manifest import claim_run_folder
 from wmr_train import hyperparams
 
 SUMMARY = "seeds.json"

@@ -2,7 +2,7 @@
 
 1. The expert, an agent of ``wmr_baselines.make_agent`` by name (``--expert``: a tuned classical agent,
    a learned agent, any registered name), is distilled into a PPO ``MlpPolicy`` by behaviour cloning
-   and DAgger, its value head fitted to the expert's returns (:mod:`wmr_train.distill`); the result,
+   and DAgger, its value head fitted to the expert's returns (:mod:`wmr_train.cloning`); the result,
    with its observation statistics, is stored as ``OUT/distilled/``.
 2. PPO fine-tunes it (``wmr train --algo bc-ppo --init-from OUT/distilled``, :mod:`wmr_train.bc_ppo`)
    on the conf file's effort-aware reward, writing the run directory ``OUT`` as ``wmr train`` does
@@ -26,7 +26,7 @@ DISTILLED = "distilled"
 
 
 def parser() -> argparse.ArgumentParser:
-    from wmr_train.distill import DEFAULT_RECIPE, DistillSettings
+    from wmr_train.cloning import DEFAULT_RECIPE, DistillSettings
     from wmr_train.importing import json_object
 
     defaults = DistillSettings()
@@ -60,7 +60,7 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser().parse_args(argv)
-    from wmr_gym.output_manifest import claim_run_folder, exclusive
+    from wmr_files.output_manifest import claim_run_folder, exclusive
     from wmr_train.card import ModelFileError
 
     command = "wmr distill " + shlex.join(argv)
@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
             claim_run_folder(args.out, command)
             distilled = distil(args, command)
             if args.total_steps == 0:
-                from wmr_gym.atomic import replace_directory_atomically
+                from wmr_files.atomic import replace_directory_atomically
 
                 replace_directory_atomically(args.out / "ppo", lambda temporary: shutil.copytree(distilled, temporary, dirs_exist_ok=True))
                 print(f"wmr distill: distilled only -> {args.out / 'ppo'}")
@@ -101,7 +101,7 @@ def distil(args: argparse.Namespace, command: str) -> Path:
     from wmr_train.action_map import AccelerationMap, ResidualMap, action_map_of
     from wmr_train.bc_ppo import BCPPO
     from wmr_train.cli import _action_scale, make_env, training_card
-    from wmr_train.distill import DistillSettings, distill, rescale_inverse
+    from wmr_train.cloning import DistillSettings, distill, rescale_inverse
     from wmr_train.model_store import read_model, save_model
 
     target = args.out / DISTILLED

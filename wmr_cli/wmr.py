@@ -1,5 +1,6 @@
-"""The ``wmr`` command: ``wmr bench``, ``wmr paper``, ``wmr tune``, ``wmr train ...`` (forwarded to ``wmr_train.cli``),
-``wmr import-model ...`` (forwarded to ``wmr_train.importing``) and ``wmr compare ...`` (:mod:`wmr_bench.compare`).
+"""The ``wmr`` command: ``wmr bench``, ``wmr paper`` and ``wmr tune`` parsed here; ``wmr train ...`` forwarded to
+``wmr_train.cli`` (its ``--seeds`` run by :mod:`wmr_bench.seeds`), ``wmr import-model ...`` to ``wmr_train.importing``,
+and ``wmr compare``, ``wmr distill``, ``wmr front``, ``wmr pareto`` to their modules of this package.
 Your own agents come in by ``wmr bench --agent NAME=module:attr`` and ``wmr tune NAME=module:Class``
 (:mod:`wmr_bench.agent_spec`); no option is read as an abbreviation of a longer one.
 
@@ -17,7 +18,6 @@ output folder left as it was.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 from pathlib import Path
@@ -33,65 +33,28 @@ from wmr_bench.bench import (
     BenchSettings,
     run_bench,
 )
-from wmr_bench.choices import DEFAULT_SCENARIOS, UsageError, check_output_folder, check_scenarios, model_option, split_names
+from wmr_bench.choices import DEFAULT_SCENARIOS, check_output_folder, check_scenarios, model_option, split_names
 from wmr_bench.guard import DEFAULT_TIMEOUT_S
-from wmr_gym.output_manifest import OutputFolderError, claim_run_folder, exclusive
-
-ENVIRONMENT_ERROR = 1
-USAGE_ERROR = 2
-AGENT_FAILED = 3
-INTERRUPTED = 130
-
-
-class Parser(argparse.ArgumentParser):
-    """argparse, but a bad option gives one line on stderr (no usage block) and status 2, and an option is never
-    read as a longer one it abbreviates (``--agent`` is not ``--agents``)."""
-
-    def __init__(self, *args, **kwargs) -> None:
-        kwargs.setdefault("allow_abbrev", False)
-        super().__init__(*args, **kwargs)
-
-    def error(self, message: str):
-        self.exit(USAGE_ERROR, f"{self.prog}: error: {message}\n")
-
-
-def environment_failure(error: OSError) -> str:
-    """One line for an OSError: its cause (``No space left on device``) and the file."""
-    where = f" ({error.filename})" if error.filename else ""
-    return f"{error.strerror or type(error).__name__}{where}"
-
-
-def non_negative_numbers(text: str) -> list[float]:
-    """A comma-separated option value of finite non-negative numbers (``wmr pareto --weights``, ``--difficulties``)."""
-    try:
-        levels = [float(part) for part in text.split(",") if part.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
-    if not levels or any(not 0.0 <= level < math.inf for level in levels):
-        raise argparse.ArgumentTypeError(f"expected finite non-negative numbers, got {text!r}")
-    return levels
-
-
-def lambdas(text: str) -> list[float]:
-    levels = non_negative_numbers(text)
-    if len(set(levels)) != len(levels):
-        raise argparse.ArgumentTypeError(f"expected distinct numbers, got {text!r}")
-    return levels
-
-
-def add_engine_arguments(command: argparse.ArgumentParser) -> None:
-    """--ray, --ray-address, --num-cpus, --serial: where the work runs (:mod:`wmr_bench.engine`)."""
-    command.add_argument("--ray", action="store_true", help="run on a local Ray instance (default: a pool of local processes)")
-    command.add_argument("--ray-address", help="run on an existing Ray cluster, HOST:PORT or 'auto'")
-    command.add_argument("--num-cpus", type=int, help="local worker processes, or CPUs of a local Ray instance (default: every CPU)")
-    command.add_argument("--serial", action="store_true", help="run in this process")
+from wmr_bench.usage import UsageError
+from wmr_cli.arguments import (
+    AGENT_FAILED,
+    ENVIRONMENT_ERROR,
+    INTERRUPTED,
+    USAGE_ERROR,
+    Parser,
+    add_engine_arguments,
+    environment_failure,
+    lambdas,
+    non_negative_numbers,
+)
+from wmr_files.output_manifest import OutputFolderError, claim_run_folder, exclusive
 
 
 def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
     from wmr_baselines import CLASSICAL
-    from wmr_baselines.tuning import TuneSettings
     from wmr_bench import agent_spec
     from wmr_bench.engine import make_engine
+    from wmr_bench.tuning import TuneSettings
 
     names = list(CLASSICAL) if args.names == "all" else split_names(args.names, "NAMES")
     laws = {}  # your own laws, NAME=module:Class
@@ -126,7 +89,7 @@ def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
 
 def _tune_each(every: list, engine: object, verbose: bool) -> None:
     """Tune each agent's settings on ``engine``, printing each result."""
-    from wmr_baselines.tuning import tune
+    from wmr_bench.tuning import tune
 
     for settings in every:
         for document in tune(settings, engine, progress=print if verbose else None):
@@ -245,27 +208,28 @@ def parser() -> Parser:
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] == "train":
-        from wmr_train.cli import main as train_main  # lazy: torch is imported only for training
+        from wmr_bench.seeds import train_seeds
+        from wmr_train.cli import main as train_main  # torch is imported only for training
 
-        return int(train_main(argv[1:]) or 0)
+        return int(train_main(argv[1:], several_seeds=train_seeds) or 0)
     if argv and argv[0] == "import-model":
         from wmr_train.importing import main as import_main
 
         return int(import_main(argv[1:]) or 0)
     if argv and argv[0] == "compare":
-        from wmr_bench.compare import main as compare_main
+        from wmr_cli.compare import main as compare_main
 
         return compare_main(argv[1:])
     if argv and argv[0] == "distill":
-        from wmr_bench.distill import main as distill_main
+        from wmr_cli.distill import main as distill_main
 
         return distill_main(argv[1:])
     if argv and argv[0] == "front":
-        from wmr_bench.front import main as front_main
+        from wmr_cli.front import main as front_main
 
         return front_main(argv[1:])
     if argv and argv[0] == "pareto":
-        from wmr_bench.pareto import main as pareto_main
+        from wmr_cli.pareto import main as pareto_main
 
         return pareto_main(argv[1:])
     wmr = parser()

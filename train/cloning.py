@@ -3,7 +3,7 @@
 The expert is any object with stable-baselines3's ``predict`` on raw WMRSlip-v0 observations,
 returning physical commands (v [m/s], omega [rad/s]) and, if it has one, its state (a classical
 agent of ``wmr_baselines``, a stored learned agent, an MPC): this module never resolves it by name
-(``wmr distill --expert NAME`` does, in ``wmr_bench.distill``). The student acts in the conf file's
+(``wmr distill --expert NAME`` does, in ``wmr_cli.distill``). The student acts in the conf file's
 action map, and the expert's command u becomes the target through that map's inverse (``ToAction``):
 for the YAML's RescaledAction, ``scale * clip(a, -1, 1)``, the target is ``clip(u / scale, -1, 1)``
 (:func:`rescale_inverse`); for the acceleration map of eq. 12 (the policy commands v'), the v' that

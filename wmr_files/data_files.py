@@ -6,7 +6,7 @@ refused with a ValueError naming the file, where ``json`` would keep the last ke
 raise a RecursionError. :func:`plain_files` lists a directory's entries and refuses symlinks and
 sub-folders, so nothing outside the directory is ever read through it. Model cards
 (:mod:`wmr_train.model_store`), their statistics, tuned gains (:mod:`wmr_baselines.tuned`) and output
-manifests (:mod:`wmr_gym.output_manifest`) are read through here.
+manifests (:mod:`wmr_files.output_manifest`) are read through here.
 """
 
 from __future__ import annotations

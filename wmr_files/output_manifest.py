@@ -5,7 +5,7 @@ Every output folder a ``wmr`` command writes holds a manifest, ``.wmr-manifest.j
     {"format": "wmr-output/1", "kind": "result-set" | "run", "command": "...", "files": {"results.json": "<sha256>", ...}}
 
 - A **result set** (``wmr bench``, ``wmr paper``) is written whole into a new folder, then put in place of the
-  output folder (:func:`wmr_gym.atomic.replace_directory_atomically`); its manifest lists every file with its
+  output folder (:func:`wmr_files.atomic.replace_directory_atomically`); its manifest lists every file with its
   SHA-256. The folder may be replaced only if it is absent, empty, or holds exactly a previous set: the files
   its manifest lists, unchanged, and nothing else (:func:`check_replaceable`). A folder of the user's files,
   a set with a file added or edited, is refused naming that file.
@@ -28,12 +28,12 @@ import os
 from collections.abc import Iterator
 from pathlib import Path
 
-from wmr_gym.data_files import read_strict_json, sha256
+from wmr_files.data_files import read_strict_json, sha256
 
 MANIFEST = ".wmr-manifest.json"
 FORMAT = "wmr-output/1"
 RESULT_SET, RUN = "result-set", "run"
-PACKAGES = ("wmr_gym", "wmr_baselines", "wmr_train", "wmr_bench")
+PACKAGES = ("wmr_gym", "wmr_files", "wmr_baselines", "wmr_train", "wmr_bench", "wmr_cli")
 """The distribution's packages (pyproject's ``[tool.setuptools] packages``), whose folders no command writes into."""
 
 
