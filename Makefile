@@ -27,7 +27,7 @@ install-docs: $(VENV)/.installed-docs
 lint: install-dev
 	$(PY) -m ruff check .
 
-# Line and branch coverage of the four packages ([tool.coverage] in pyproject.toml), printed, no threshold.
+# Line and branch coverage of the six packages ([tool.coverage] in pyproject.toml), printed, no threshold.
 test: lint
 	$(PY) -m pytest -q --cov --cov-report=term
 

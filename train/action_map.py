@@ -26,7 +26,7 @@ env), and by the trained agent, which rebuilds the map from its card (:func:`fro
 A map turns a raw observation batch into the policy's input and a context (``prepare``, which
 advances the base agent's state) and the policy's action into the env's command (``command``).
 A map's ``describe()`` is plain JSON; the model card records it and the fingerprint hashes it
-(:func:`wmr_train.card.fingerprint`), so a model is never run through another map than its own.
+(:func:`wmr_gym.fingerprint.fingerprint`), so a model is never run through another map than its own.
 """
 
 from __future__ import annotations

@@ -1,11 +1,12 @@
-"""The WMRSlip-v0 benchmark: the ``wmr`` command (``bench``, ``paper``, ``train``).
+"""The WMRSlip-v0 benchmark, floor 3 (docs: development, "The map"): what ``wmr bench``, ``wmr paper``, ``wmr tune``,
+``wmr compare``, ``wmr front`` and ``wmr pareto`` do; their command lines are in :mod:`wmr_cli`.
 
-Modules: :mod:`~wmr_bench.choices` (validated agent and scenario names),
+Modules: :mod:`~wmr_bench.choices` (validated agent and scenario names; :mod:`~wmr_bench.usage` its UsageError),
 :mod:`~wmr_bench.episodes` (runs many episodes at once on the native vector env),
-:mod:`~wmr_bench.ranking` (per-condition statistics, ranking and Pareto front),
+:mod:`~wmr_bench.ranking` (per-condition statistics, ranking and Pareto front), :mod:`~wmr_bench.statistics` (rliable),
 :mod:`~wmr_bench.report` (terminal table, CSV, Markdown), :mod:`~wmr_bench.plots` (figures),
-:mod:`~wmr_bench.bench` and
-:mod:`~wmr_bench.paper` (the two commands), :mod:`~wmr_bench.cli` (argument parsing),
+:mod:`~wmr_bench.bench` and :mod:`~wmr_bench.paper` (the two runs), :mod:`~wmr_bench.engine` (where the work runs),
+:mod:`~wmr_bench.tuning` (``wmr tune``: Optuna), :mod:`~wmr_bench.seeds` (``wmr train --seeds`` on the engine),
 :mod:`~wmr_bench.agent_spec` (your own agents: specs, plug-ins, objects), :mod:`~wmr_bench.evaluation`
 (``wmr_bench.evaluate``: one agent, one call), :mod:`~wmr_bench.protocol` and :mod:`~wmr_bench.compare`
 (result files that merge).

@@ -25,7 +25,7 @@ mapped to (v, omega) as that env maps them (:class:`NormalizedActions`, said in 
 (:func:`matched_action_space`). Every agent is checked before the first episode (:func:`check_agent`): called once on a batch of two
 reset observations of the env, its actions must have shape (2, 2) and be finite numbers. A missing
 module or file, a missing attribute, a factory that cannot be built, a wrong output shape or a NaN is
-a :class:`~wmr_bench.choices.UsageError` of one line naming the agent and its spec.
+a :class:`~wmr_bench.usage.UsageError` of one line naming the agent and its spec.
 
 A spec is code the user names on the command line (as ``gym.make("pkg:Env-v0")`` and console
 scripts do): ``module:attr`` is imported as ``python -m`` would, the current folder first on the

@@ -25,7 +25,7 @@ def evaluate(agent: Any, scenario: str | Sequence[str] = "random", episodes: int
     or a ``module:attr`` spec) on ``scenario`` (one name or several), ``episodes`` held-out seeds from ``seed``.
 
     :return: the results.json document (see the module docstring); ``document["ranking"][condition][0]`` is the entry.
-    :raises wmr_bench.choices.UsageError: a bad agent (checked before any episode) or setting, with a one-line message.
+    :raises wmr_bench.usage.UsageError: a bad agent (checked before any episode) or setting, with a one-line message.
     """
     scenarios = check_scenarios([scenario] if isinstance(scenario, str) else list(scenario))
     settings = BenchSettings(agents={name: agent}, scenarios=scenarios, episodes=episodes, seed=seed, difficulties=[1.0],

@@ -35,7 +35,7 @@ from wmr_bench.bench import (
 )
 from wmr_bench.choices import DEFAULT_SCENARIOS, check_output_folder, check_scenarios, model_option, split_names
 from wmr_bench.guard import DEFAULT_TIMEOUT_S
-from wmr_bench.usage import UsageError
+from wmr_bench.usage import UsageError, did_you_mean
 from wmr_cli.arguments import (
     AGENT_FAILED,
     ENVIRONMENT_ERROR,
@@ -67,7 +67,7 @@ def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
         names[names.index(entry)] = name
     unknown = [name for name in names if name not in CLASSICAL and name not in laws]
     if unknown:
-        raise UsageError(f"unknown classical agent {unknown[0]!r}{agent_spec.did_you_mean(unknown[0], CLASSICAL)}; valid choices: "
+        raise UsageError(f"unknown classical agent {unknown[0]!r}{did_you_mean(unknown[0], CLASSICAL)}; valid choices: "
                          f"{', '.join(CLASSICAL)}, all, or your own law as NAME=module:Class")  # fmt: skip
     try:
         every = [TuneSettings(agent=name, trials=args.trials, episodes=args.episodes, env_steps=args.env_steps, lambdas=args.lambdas,
