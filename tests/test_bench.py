@@ -428,10 +428,12 @@ def test_deterministic_scenarios_run_one_episode_with_a_null_seed(stand_ins, tmp
 def test_train_forwards_the_rest_of_the_command_line_to_train_cli(monkeypatch):
     seen = []
     fake = types.ModuleType("wmr_train.cli")
-    fake.main = lambda argv: seen.append(argv) or 7
+    fake.main = lambda argv, several_seeds: seen.append((argv, several_seeds)) or 7
     monkeypatch.setitem(sys.modules, "wmr_train.cli", fake)  # the real one imports torch
     assert main(["train", "--total-steps", "10", "--seed", "3"]) == 7
-    assert seen == [["--total-steps", "10", "--seed", "3"]]
+    from wmr_bench.seeds import train_seeds
+
+    assert seen == [(["--total-steps", "10", "--seed", "3"], train_seeds)]  # --seeds, if given, run by wmr_bench.seeds
 
 
 def single_env_episode(agent, seed: int, scenario: str = "random", **env_kwargs) -> dict:
