@@ -24,7 +24,8 @@ from wmr_train.agent import SHIPPED_MODEL, LearnedAgent
 from wmr_train.model_store import CARD, NORMALIZATION, sha256
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = {"wmr_gym": ROOT / "wmr_gym", "wmr_bench": ROOT / "wmr_bench", "wmr_baselines": ROOT / "baselines", "wmr_train": ROOT / "train"}
+PACKAGES = {"wmr_gym": ROOT / "wmr_gym", "wmr_files": ROOT / "wmr_files", "wmr_bench": ROOT / "wmr_bench", "wmr_cli": ROOT / "wmr_cli",
+            "wmr_baselines": ROOT / "baselines", "wmr_train": ROOT / "train"}
 CLASS_SLOTS = (("class",), ("arguments", "activation_fn", "class"), ("arguments", "optimizer_class", "class"),
                ("arguments", "features_extractor_class", "class"))  # fmt: skip
 OUTCOMES = {"tried": 0, "refused": 0, "identical": 0, "code executed": 0}
@@ -37,7 +38,7 @@ def digest_line(card: Path) -> str:
 
 
 def project_names() -> list[str]:
-    """Every module of the four packages and every top-level name in each (read from the source, nothing imported)."""
+    """Every module of the six packages and every top-level name in each (read from the source, nothing imported)."""
     names = []
     for package, folder in PACKAGES.items():
         for module in pkgutil.iter_modules([str(folder)]):
