@@ -332,7 +332,7 @@ def test_hostile_zips_are_refused_in_one_line_before_sb3_opens_them(tmp_path: Pa
     import stat
     import zipfile
 
-    from wmr_bench.cli import main
+    from wmr_cli.wmr import main
 
     def archive(name, fill):
         path = tmp_path / f"{name}.zip"
