@@ -65,3 +65,100 @@ def test_default_shape_keeps_old_fingerprints_and_others_change_them() -> None:
     assert fingerprint({"reward": {"effort_shape": "tanh"}}) == default
     assert fingerprint({"reward": {"effort_shape": "linear"}}) != default
     assert fingerprint({}, {"kind": "residual", "base": "stsmc", "base_gains": {}, "bound": [0.1, 1.0]}) != default
+
+
+# --- the objective reward: return = -J_lambda ------------------------------------------------------
+
+class _Straight:
+    """Drives straight ahead at 2 m/s whatever it sees: leaves any curved reference (diverges)."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.tile([2.0, 0.0], (len(observation), 1)).astype(np.float32), state
+
+
+def _episode(env_kwargs: dict, agent_name: str, seed: int) -> tuple[float, dict, np.ndarray]:
+    """One episode of ``agent_name`` (or the straight driver, ``"straight"``) in WMRSlip-v0: its summed reward, its
+    benchmark metrics (eq. 42, from the info the env reports) and the error rows e(0..K)."""
+    import gymnasium as gym
+
+    import wmr_gym  # noqa: F401
+    from wmr_baselines import make_agent
+    from wmr_gym.metrics import EpisodeTrace, episode_metrics
+
+    env = gym.make("WMRSlip-v0", **env_kwargs)
+    agent = _Straight() if agent_name == "straight" else make_agent(agent_name, env=env)
+    observation, info = env.reset(seed=seed)
+    rows, state, total, start, done = [info], None, 0.0, np.array([True]), False
+    while not done:
+        action, state = agent.predict(observation[None], state=state, episode_start=start)
+        observation, reward, terminated, truncated, info = env.step(action[0])
+        total, start, done = total + float(reward), np.array([False]), terminated or truncated
+        rows.append(info)
+    error = np.array([row["position_error"] for row in rows])
+    trace = EpisodeTrace(error, np.array([row["applied_action"] for row in rows]), np.array([row["wheel_speeds"] for row in rows]),
+                         env.unwrapped.config.dt, env.spec.max_episode_steps, bool(terminated))  # fmt: skip
+    return total, episode_metrics(trace), error
+
+
+@pytest.mark.parametrize("lam", [1e-5, 1e-2])
+def test_the_objective_returns_minus_the_ranked_objective(lam: float) -> None:
+    """Sum of rewards x e_u dt = IAE + lambda t_f P_avg, the ranking's J_lambda (wmr_bench.bound.objective), up to the
+    trapezoid's end correction (|e(0)| - |e(K)|) dt / 2, on a random-scenario episode of FSMC."""
+    from wmr_gym.reward import OBJECTIVE_UNIT
+
+    total, metrics, error = _episode({"reward": {"objective_lambda": lam}}, "fsmc", seed=3)
+    dt, steps = 0.01, metrics["steps"]
+    j = metrics["iae"] + lam * steps * dt * metrics["p_avg"]
+    ends = (np.abs(error[0]).sum() - np.abs(error[-1]).sum()) * dt / 2
+    assert not metrics["diverged"] and steps == 1000
+    assert -total * OBJECTIVE_UNIT * dt == pytest.approx(j - ends, rel=1e-9)
+
+
+def test_a_diverged_episode_is_charged_its_horizon_at_the_final_error() -> None:
+    """An agent that drives away terminates early; its return is still -J_lambda (IAE
+    held to the horizon), so diverging costs at least the bound for every period it skips."""
+    from wmr_gym.reward import OBJECTIVE_UNIT
+
+    kwargs = {"reward": {"objective_lambda": 1e-5}, "max_position_error": 1.0}
+    total, metrics, error = _episode(kwargs, "straight", seed=5)
+    dt, steps = 0.01, metrics["steps"]
+    assert metrics["diverged"] and steps < 500
+    j = metrics["iae"] + 1e-5 * steps * dt * metrics["p_avg"]
+    ends = (np.abs(error[0]).sum() - np.abs(error[-1]).sum()) * dt / 2
+    assert -total * OBJECTIVE_UNIT * dt == pytest.approx(j - ends, rel=1e-9)
+    assert -total * OBJECTIVE_UNIT > (1000 - steps) * 1.0  # each skipped period costs more than the error bound
+
+
+def test_the_objective_reward_is_the_same_in_the_vector_env_and_keeps_fingerprints_apart() -> None:
+    from wmr_gym.vector_env import WMRSlipVectorEnv
+
+    kwargs = {"reward": {"objective_lambda": 1e-5}, "max_position_error": 1.0}
+    single = [_episode(kwargs, agent, seed=seed)[0] for agent, seed in (("straight", 5), ("fsmc", 6))]
+    venv = WMRSlipVectorEnv(2, **kwargs)
+    from wmr_baselines import make_agent
+
+    fsmc = make_agent("fsmc", env=venv)
+
+    class Both:  # robot 0 drives away, robot 1 tracks
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):
+            tracked, state = fsmc.predict(observation, state=state, episode_start=episode_start)
+            return np.vstack([[2.0, 0.0], tracked[1:]]).astype(np.float32), state
+
+    agent = Both()
+    observation, _ = venv.reset(seed=[5, 6])
+    totals, done, state, start = np.zeros(2), np.zeros(2, dtype=bool), None, np.ones(2, dtype=bool)
+    while not done.all():
+        action, state = agent.predict(observation, state=state, episode_start=start)
+        observation, reward, terminated, truncated, _ = venv.step(action)
+        totals += np.where(done, 0.0, reward)
+        done, start = done | terminated | truncated, terminated | truncated
+    np.testing.assert_allclose(totals, single, rtol=1e-9)  # the scalar and the array math round differently
+    assert fingerprint({"reward": {"objective_lambda": 1e-5}}) != fingerprint({})
+    assert fingerprint({"reward": {"objective_lambda": 1e-5}}) != fingerprint({"reward": {"objective_lambda": 1e-4}})
+    assert fingerprint({"reward": {"objective_lambda": None}}) == fingerprint({})
+
+
+@pytest.mark.parametrize("lam", [0.0, -1e-5, float("nan"), 1e4])
+def test_a_bad_objective_lambda_is_refused_by_name(lam: float) -> None:
+    with pytest.raises(ValueError, match="^reward objective_lambda must be a positive finite number"):
+        RewardWeights(objective_lambda=lam)

@@ -123,6 +123,12 @@ class WMRSlipEnv(gym.Env):
     price, "log" every doubling. Defaults error_scale = 0.5 m, effort_weight = 0.05,
     effort_scale = 10, effort_shape = "tanh" (``reward={...}`` to change).
 
+    The objective reward, ``reward={"objective_lambda": lambda}`` (lambda > 0), prices what the benchmark
+    ranks: r_k = -(|e_1| + |e_2| + lambda P) / 0.1 m, so the return is -J_lambda / (0.1 m dt) with
+    J_lambda = IAE + lambda t_f P_avg (eq. 42), the MPC's and the bound's objective; a diverged episode's
+    last reward also charges the rest of the horizon (``objective_horizon``, 1000) at its final error,
+    as the IAE holds it (``wmr_gym.reward.RewardWeights``). The default reward is unchanged by it.
+
     ## Starting State
 
     ``"paper"`` and ``"nominal"``: on the reference at (1, 0, pi/2), last applied (v, omega) = (1, 1).

@@ -27,6 +27,8 @@ def layout() -> list[str]:
 
 NEUTRAL_DEFAULTS = {
     ("reward", "effort_shape"): "tanh",
+    ("reward", "objective_lambda"): None,
+    ("reward", "objective_horizon"): 1000,
     ("action_scale",): "physical",
     ("stressors",): dataclasses.asdict(StressorLevels()),  # all off
 }

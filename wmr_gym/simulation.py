@@ -170,10 +170,14 @@ def feedback(config: WMRConfig, state: RobotState, reference: Reference, previou
         seen.velocity_y - ref_vy, seen.cos_theta, seen.sin_theta, ref_vx, ref_vy, ref_ax, ref_ay, seen.v, seen.omega,
     )  # fmt: skip
     v_rate = 0.0 * state.v if previous_v is None else (state.v - previous_v) / config.dt
+    reward = config.reward(error_x, error_y, v_rate, state.omega)
+    terminated = xp.hypot(error_x, error_y) > config.max_position_error
+    if config.reward.objective_lambda is not None:  # a diverged episode is charged the rest of its horizon
+        reward = reward + xp.where(terminated, config.reward.divergence_charge(error_x, error_y, state.steps), 0.0)
     return Feedback(
         terms=terms,
-        reward=config.reward(error_x, error_y, v_rate, state.omega),
-        terminated=xp.hypot(error_x, error_y) > config.max_position_error,
+        reward=reward,
+        terminated=terminated,
         truncated=state.steps < 0 if config.max_episode_steps is None else state.steps >= config.max_episode_steps,  # None: never
         ref_x=ref_x,
         ref_y=ref_y,
