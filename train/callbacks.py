@@ -59,7 +59,8 @@ class HeldOutEvaluation(EvalCallback):
 
 
 class Checkpoints(BaseCallback):
-    """Every ``every`` calls (one call steps every robot), store ``directory/<prefix>_<steps>_steps/``."""
+    """Every ``every`` calls (one call steps every robot), store ``directory/<prefix>_<steps>_steps/`` (an off-policy
+    run's with its replay buffer, which a resumed run continues with)."""
 
     def __init__(self, every: int, directory: Path, card: dict[str, Any], prefix: str = "ppo") -> None:
         super().__init__()
@@ -68,5 +69,5 @@ class Checkpoints(BaseCallback):
     def _on_step(self) -> bool:
         if self.n_calls % self.every == 0:
             steps = int(self.num_timesteps)
-            save_model(self.model, self.directory / f"{self.prefix}_{steps}_steps", {**self.card, "model_steps": steps})
+            save_model(self.model, self.directory / f"{self.prefix}_{steps}_steps", {**self.card, "model_steps": steps}, with_buffer=True)
         return True

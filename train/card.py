@@ -50,6 +50,7 @@ POLICIES = (
     "stable_baselines3.td3.policies.TD3Policy",
     "sb3_contrib.common.recurrent.policies.RecurrentActorCriticPolicy",
     "sb3_contrib.tqc.policies.TQCPolicy",
+    "sb3_contrib.crossq.policies.CrossQPolicy",
 )
 """Policy classes a card may name: those of :data:`wmr_train.model_store.ALGORITHMS` on a Box observation."""
 ACTIVATIONS = tuple(f"torch.nn.modules.activation.{name}" for name in (

@@ -1,11 +1,15 @@
-"""``wmr train`` / ``python -m wmr_train``: train PPO on WMRSlip-v0 from the hyperparameter YAML.
+"""``wmr train`` / ``python -m wmr_train``: train an agent on WMRSlip-v0 from the hyperparameter YAML.
 
-The run directory (``--out``) receives, each model a directory of data (:mod:`wmr_train.model_store`:
-its card, policy and optimizer tensors, and observation statistics, with the card's SHA-256 of each)
+``--algo`` picks the algorithm: ``ppo`` (and its variants ``caps-ppo``, ``bc-ppo``), or the off-policy ``sac``,
+``td3`` (stable-baselines3), ``tqc`` and ``crossq`` (sb3-contrib), each with its YAML ``train/<algo>.yml``
+(``--conf-file`` to give another). The run directory (``--out``) receives, each model a directory of data
+(:mod:`wmr_train.model_store`: its card, policy and optimizer tensors, observation statistics and, for an
+off-policy run's last model and checkpoints, the replay buffer's arrays, with the card's SHA-256 of each)
 
-- ``ppo/``: the selected model (the best held-out evaluation when evaluating, else the last);
+- ``ppo/`` (PPO and its variants) or ``<algo>/``: the selected model (the best held-out evaluation when
+  evaluating, else the last);
 - ``last_model/`` and ``best_model/``: the last and the best policies;
-- ``checkpoints/``: periodic ``ppo_<N>_steps/``;
+- ``checkpoints/``: periodic ``<ppo or algo>_<N>_steps/``;
 - ``logs/segment_<first step>/``: ``progress.csv`` and TensorBoard events (one segment per run,
   so a resumed run adds a segment instead of overwriting the CSV);
 - ``evaluations/evaluations.npz``: SB3's record of this segment's evaluations.
@@ -17,7 +21,8 @@ model (weights, optimizer state, statistics; nothing is unpickled) and continues
 to ``--total-steps``. Training is deterministic for a
 given seed on CPU with ``--threads 1``: a card's command rebuilds its model bit for bit.
 
-To ship a run's model: copy its ``ppo/`` directory to ``train/models/ppo/`` (``make_agent("ppo")``'s default).
+To ship a run's model: copy its ``ppo/`` directory to ``train/models/ppo/`` (``make_agent("ppo")``'s default), an
+off-policy one's ``<algo>/`` to ``train/models/<algo>/``.
 """
 
 from __future__ import annotations
@@ -51,13 +56,16 @@ from wmr_train.action_map import VEC_FORMS, action_map_of
 from wmr_train.action_scaling import RescaledAction, VecRescaledAction
 from wmr_train.callbacks import BEST_MODEL, Checkpoints, HeldOutEvaluation
 from wmr_train.card import CARD_VERSION, ModelFileError, fingerprint, layout, library_versions
-from wmr_train.model_store import POLICY, read_model, rewrite_card, save_model
+from wmr_train.model_store import POLICY, load_optimizer_state, load_replay_arrays, read_model, rewrite_card, save_model
 from wmr_train.shaping import SurvivalBonus, VecSurvivalBonus
 
 TRAINING_SEEDS = 2_000_000
 EVALUATION_SEEDS = 1_000_000
 SELECTED, LAST = "ppo", "last_model"
-ALGORITHMS = ("ppo", "caps-ppo", "bc-ppo")
+OFF_POLICY = {"sac": ("stable_baselines3", "SAC"), "td3": ("stable_baselines3", "TD3"), "tqc": ("sb3_contrib", "TQC"),
+              "crossq": ("sb3_contrib", "CrossQ")}  # fmt: skip
+"""The off-policy algorithms of ``--algo``: their module and class."""
+ALGORITHMS = ("ppo", "caps-ppo", "bc-ppo", *OFF_POLICY)
 VEC_ENVS = ("native", "dummy")
 VEC_COUNTERPARTS = {RescaledAction: VecRescaledAction, SurvivalBonus: VecSurvivalBonus, **VEC_FORMS}
 """Env wrappers the native vector env can apply, and their VecEnv form."""
@@ -76,11 +84,12 @@ def parser() -> argparse.ArgumentParser:
         description="Train PPO (stable-baselines3) on WMRSlip-v0 with the hyperparameters of an rl-zoo3 YAML file.",
         formatter_class=_HelpFormatter,
     )
-    p.add_argument("--conf-file", type=Path, default=hyperparams.DEFAULT_FILE, help="rl-zoo3 YAML (entry WMRSlip-v0)")
+    p.add_argument("--conf-file", type=Path, default=None,
+                   help="rl-zoo3 YAML (entry WMRSlip-v0); default: train/<algo>.yml, PPO's for its variants")
     p.add_argument("--total-steps", type=int, help="env steps in all, a resumed model's included (default: YAML n_timesteps)")
-    p.add_argument(
-        "--algo", choices=ALGORITHMS, default="ppo", help="ppo, or caps-ppo: PPO with the CAPS smoothness terms (wmr_train.caps)"
-    )
+    p.add_argument("--algo", choices=ALGORITHMS, default="ppo",
+                   help="ppo; caps-ppo: PPO with the CAPS smoothness terms (wmr_train.caps); bc-ppo: PPO anchored to a distilled "
+                        "model; sac, td3 (stable-baselines3), tqc, crossq (sb3-contrib): off-policy, from scratch")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, help="seed of torch, numpy, the training and the evaluation robots")
     p.add_argument("--n-envs", type=int, default=None, help="parallel robots (default: YAML n_envs)")
     p.add_argument("--out", type=Path, default=Path("runs/ppo"), help="run directory")
@@ -109,6 +118,8 @@ def main(argv: list[str] | None = None, several_seeds: Callable[[argparse.Namesp
     passes :func:`wmr_bench.seeds.train_seeds`, which runs on the benchmark's engine, a floor above this package)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     args = parser().parse_args(argv)
+    if args.conf_file is None:
+        args.conf_file = hyperparams.conf_file(args.algo)
     try:
         if args.seeds is not None:
             if several_seeds is None:
@@ -163,12 +174,13 @@ def train(args: argparse.Namespace, command: str) -> Path:
 
     env = make_env(args.vec_env, n_envs, TRAINING_SEEDS + args.seed, params)
     mapped = action_map_of(env)
-    action_map = {"kind": "rescale", "scale": [float(s) for s in _action_scale(env, params)]} if mapped is None else mapped.describe()
+    action_map = plain_action_map(env, params) if mapped is None else mapped.describe()
     env = VecNormalize(env, **params.normalize_kwargs)
     try:
-        model = _algorithm(args.algo)(env=env, seed=args.seed, device=args.device, verbose=int(args.verbose), **params.ppo_kwargs)
+        model = _algorithm(args.algo)(env=env, seed=args.seed, device=args.device, verbose=int(args.verbose), **params.algorithm_kwargs)
     except TypeError as error:
-        raise ValueError(f"{args.conf_file}: hyperparameters not accepted by --algo {args.algo} ({error})") from None
+        reason = " ".join(str(error).split())
+        raise ValueError(f"{args.conf_file}: a hyperparameter is not one --algo {args.algo} takes ({reason})") from None
     previous: dict[str, Any] = {}
     initial = getattr(args, "init_from", None)
     if initial is not None and args.resume is not None:
@@ -194,7 +206,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
     model.set_logger(configure(str(out / "logs" / f"segment_{start_steps}"), formats))
     callbacks = []
     if args.checkpoint_freq:
-        callbacks.append(Checkpoints(max(args.checkpoint_freq // n_envs, 1), out / "checkpoints", card))
+        callbacks.append(Checkpoints(max(args.checkpoint_freq // n_envs, 1), out / "checkpoints", card, selected_name(args.algo)))
     evaluation = None
     if args.eval_freq:
         eval_seed = EVALUATION_SEEDS + args.seed
@@ -215,15 +227,24 @@ def train(args: argparse.Namespace, command: str) -> Path:
         "segments": [*segments, {"command": command, "from_step": start_steps, "to_step": int(model.num_timesteps),
                                                       "wall_time_s": round(wall_time, 1)}],
     })  # fmt: skip
-    save_model(model, out / LAST, {**card, "model_steps": int(model.num_timesteps)})
+    save_model(model, out / LAST, {**card, "model_steps": int(model.num_timesteps)}, with_buffer=True)
     selected = LAST
     if evaluation is not None and (out / BEST_MODEL).exists():
         best = read_model(out / BEST_MODEL)
         rewrite_card(best, **{**card, **{k: best.card[k] for k in ("model_steps", "evaluation")}})
         selected = BEST_MODEL
-    replace_directory_atomically(out / SELECTED, lambda temporary: shutil.copytree(out / selected, temporary, dirs_exist_ok=True))
-    print(f"wmr train: {model.num_timesteps} steps in {wall_time:.0f} s; selected {selected} -> {out / SELECTED}")
-    return out / SELECTED
+    chosen = out / selected_name(args.algo)
+    if selected == LAST:  # the policy as the last model holds it, without an off-policy run's replay buffer
+        save_model(model, chosen, {**card, "model_steps": int(model.num_timesteps)})
+    else:
+        replace_directory_atomically(chosen, lambda temporary: shutil.copytree(out / selected, temporary, dirs_exist_ok=True))
+    print(f"wmr train: {model.num_timesteps} steps in {wall_time:.0f} s; selected {selected} -> {chosen}")
+    return chosen
+
+
+def selected_name(algo: str) -> str:
+    """The run's folder of its selected model, and its checkpoints' prefix: ``ppo`` for PPO and its variants, else the algorithm."""
+    return algo if algo in OFF_POLICY else SELECTED
 
 
 def completed_segments(segments: list[dict[str, Any]], resumed_at: int) -> list[dict[str, Any]]:
@@ -278,22 +299,24 @@ def make_env(kind: str, n_envs: int, seed: int, params: hyperparams.Hyperparamet
     return venv
 
 
-def _action_scale(env: VecEnv, params: hyperparams.Hyperparameters) -> np.ndarray:
-    """The (max_speed, max_turn_rate) the policy's [-1, 1] actions are multiplied by: the YAML's
-    RescaledAction's, or the env's bounds when its ``env_kwargs`` give ``action_scale: normalized``."""
+def plain_action_map(env: VecEnv, params: hyperparams.Hyperparameters) -> dict[str, Any]:
+    """The card's action map of a policy acting on the env's box: ``rescale`` by the (max_speed, max_turn_rate) its
+    [-1, 1] actions are multiplied by (the YAML's RescaledAction's, or the env's bounds when its ``env_kwargs`` give
+    ``action_scale: normalized``), or ``identity`` for a policy commanding (v, omega) itself."""
     scale = action_scale_of(WMRConfig.from_kwargs(**params.env_kwargs))
-    if scale is not None:  # no RescaledAction beside it: the wrapper refuses a normalized env
-        return scale
-    while not isinstance(env, VecRescaledAction):
-        if isinstance(env, VecNormalize) or hasattr(env, "venv"):
+    if scale is None:  # a normalized env has no RescaledAction beside it: the wrapper refuses one
+        while not isinstance(env, VecRescaledAction) and hasattr(env, "venv"):
             env = env.venv
-        else:
-            scales = env.get_attr("scale")
-            return np.asarray(scales[0])
-    return env.scale
+        scale = env.scale if isinstance(env, VecRescaledAction) else None
+    return {"kind": "identity"} if scale is None else {"kind": "rescale", "scale": [float(s) for s in scale]}
 
 
-def _algorithm(name: str) -> type[PPO]:
+def _algorithm(name: str) -> type:
+    if name in OFF_POLICY:
+        import importlib
+
+        module, attribute = OFF_POLICY[name]
+        return getattr(importlib.import_module(module), attribute)
     if name == "caps-ppo":
         from wmr_train.caps import CAPSPPO
 
@@ -341,10 +364,16 @@ def _resume(model: PPO, directory: Path, action_map: dict[str, Any]) -> dict[str
         raise ModelFileError(f"cannot resume {directory}: it holds no observation statistics")
     try:
         model.policy.load_state_dict(stored.tensors(POLICY))
-        model.policy.optimizer.load_state_dict(stored.optimizer_state())
+        load_optimizer_state(model, stored.optimizer_state())
     except (RuntimeError, ValueError, KeyError) as error:
         raise ModelFileError(f"cannot resume {directory}: its network differs from the YAML's ({type(error).__name__}: {error})") from None
     statistics.apply_to(model.get_vec_normalize_env())
+    buffer = stored.replay_buffer()
+    if getattr(model, "replay_buffer", None) is not None:
+        if buffer is None:
+            raise ModelFileError(f"cannot resume {directory}: it holds no replay buffer (resume an off-policy run from RUN/last_model "
+                                 f"or a checkpoint)")  # fmt: skip
+        load_replay_arrays(model, buffer)
     model.num_timesteps = int(stored.card["num_timesteps"])
     model._n_updates = int(stored.card.get("n_updates", 0))
     return stored.card

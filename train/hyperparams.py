@@ -19,7 +19,11 @@ they are parsed, never evaluated (:func:`literal`): literals, lists, tuples, ``{
 ...)`` and the activations ``nn.<Name>`` of :data:`wmr_train.card.ACTIVATIONS`; any other name, call,
 attribute or operator is refused naming the key, so a YAML file cannot run code.
 - ``learning_rate``, ``clip_range``: a number (constant) or ``"lin_<x>"`` (linear decay from x to 0).
-- everything else: keyword arguments of ``stable_baselines3.PPO``.
+- ``noise_type`` (``normal`` or ``ornstein-uhlenbeck``) and ``noise_std``: the off-policy algorithms' exploration
+  noise on each of the two actions, as rl-zoo3 builds it (``action_noise``).
+- ``train_freq``: an integer or a list ``[n, "step" | "episode"]`` (passed on as a tuple).
+- everything else: keyword arguments of the algorithm (``stable_baselines3.PPO``, ``SAC``, ``TD3``;
+  ``sb3_contrib.TQC``, ``CrossQ``), which refuses any it does not take.
 
 Keys rl-zoo3 knows but this project does not use (frame stacking, callbacks, vec-env wrappers,
 noise) are refused with a ValueError, so a YAML that trains differently under the two commands
@@ -39,7 +43,8 @@ from stable_baselines3.common.utils import LinearSchedule
 from wmr_train.card import ACTIVATIONS, ENV_WRAPPERS, known_class
 
 DEFAULT_FILE = Path(__file__).with_name("ppo.yml")
-UNSUPPORTED = ("frame_stack", "callback", "vec_env_wrapper", "noise_type", "noise_std", "monitor_kwargs", "replay_buffer_class")
+UNSUPPORTED = ("frame_stack", "callback", "vec_env_wrapper", "monitor_kwargs", "replay_buffer_class")
+NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
 SCHEDULED = ("learning_rate", "clip_range")
 POLICIES = ("MlpPolicy",)
 """Policies a YAML may name: an MLP on the observation vector."""
@@ -48,15 +53,20 @@ MAX_N_ENVS, MAX_TIMESTEPS = 1024, 10**10
 
 @dataclass
 class Hyperparameters:
-    """One YAML entry, interpreted: what to build besides the ``PPO(**ppo_kwargs)`` arguments."""
+    """One YAML entry, interpreted: what to build besides the algorithm's ``(**algorithm_kwargs)`` arguments."""
 
     n_envs: int
     n_timesteps: int
     normalize_kwargs: dict[str, Any] | None
     wrappers: list[tuple[type, dict[str, Any]]]
     env_kwargs: dict[str, Any]
-    ppo_kwargs: dict[str, Any] = field(default_factory=dict)
+    algorithm_kwargs: dict[str, Any] = field(default_factory=dict)
     raw: dict[str, Any] = field(default_factory=dict)
+
+
+def conf_file(algo: str) -> Path:
+    """The shipped hyperparameter file of ``wmr train --algo algo``: ``train/<algo>.yml``, PPO's for its variants."""
+    return DEFAULT_FILE if algo in ("ppo", "caps-ppo", "bc-ppo") else DEFAULT_FILE.with_name(f"{algo}.yml")
 
 
 def load(path: str | Path = DEFAULT_FILE, env_id: str = "WMRSlip-v0") -> Hyperparameters:
@@ -101,7 +111,25 @@ def interpret(entry: dict[str, Any]) -> Hyperparameters:
     for name in SCHEDULED:
         if name in entry:
             entry[name] = _schedule(name, entry[name])
+    if "noise_type" in entry or "noise_std" in entry:
+        entry["action_noise"] = _noise(entry.pop("noise_type", None), entry.pop("noise_std", None))
+    if isinstance(entry.get("train_freq"), list):
+        entry["train_freq"] = tuple(entry["train_freq"])
     return Hyperparameters(int(n_envs), int(n_timesteps), normalize_kwargs, wrappers, env_kwargs, entry, raw)
+
+
+def _noise(kind: Any, std: Any) -> Any:
+    """rl-zoo3's exploration noise on the two actions: ``noise_type`` with its ``noise_std``."""
+    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+    if kind not in NOISE_TYPES:
+        raise ValueError(f"hyperparameter noise_type must be one of {', '.join(NOISE_TYPES)} (with noise_std), got {kind!r}")
+    if isinstance(std, bool) or not isinstance(std, (int, float)) or not 0 < std < float("inf"):
+        raise ValueError(f"hyperparameter noise_std must be a positive number (with noise_type), got {std!r}")
+    import numpy as np
+
+    noise = NormalActionNoise if kind == "normal" else OrnsteinUhlenbeckActionNoise
+    return noise(mean=np.zeros(2), sigma=float(std) * np.ones(2))
 
 
 def _normalize_kwargs(value: Any, gamma: float | None) -> dict[str, Any] | None:

@@ -42,7 +42,17 @@ import yaml
 
 from wmr_files.output_manifest import exclusive
 from wmr_train.card import CARD_VERSION, ModelFileError, current_name, fingerprint, layout, library_versions
-from wmr_train.model_store import ALGORITHMS, CARD, Normalization, algorithm_class, is_model_directory, seal_model, sha256, write_model
+from wmr_train.model_store import (
+    ALGORITHMS,
+    CARD,
+    Normalization,
+    algorithm_class,
+    is_model_directory,
+    optimizer_state,
+    seal_model,
+    sha256,
+    write_model,
+)
 
 RISK = ("--trusted: SB3 zips and VecNormalize .pkl files are Python pickles; reading one runs any code it holds, with your "
         "permissions. Pass it only for files you made yourself or whose source you trust as you would trust a program.")  # fmt: skip
@@ -156,7 +166,7 @@ def import_model(args: argparse.Namespace, command: str) -> Path:
     card.pop("action_scale", None)
     if "hyperparameters" in carried:
         card["hyperparameters"] = carried["hyperparameters"]
-    return write_model(args.out, card, model.policy, getattr(model.policy, "optimizer", None), statistics, algo)
+    return write_model(args.out, card, model.policy, optimizer_state(model), statistics, algo)
 
 
 def _zoo_run(run: Path, which: str) -> tuple[Path, Path | None, dict[str, Any], str | None]:

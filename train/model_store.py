@@ -11,7 +11,11 @@ file                what it holds, and how it is read
 ``card.sha256``     the SHA-256 of ``card.json`` (``sha256sum`` format): the model's digest, which
                     covers the card and, through its ``files``, every other file
 ``policy.pt``       the policy's ``state_dict``: tensors only, ``torch.load(weights_only=True)``
-``optimizer.pt``    the optimizer's ``state_dict`` (resumable models), read the same way
+``optimizer.pt``    the optimizer's ``state_dict`` (resumable models), read the same way; an off-policy
+                    algorithm's (SAC, TD3, TQC, CrossQ) is a dict of its optimizers' (``actor``,
+                    ``critic``, and ``ent_coef`` with the tensor ``log_ent_coef`` where it learns one)
+``replay_buffer.npz`` an off-policy run's replay buffer (its last model and checkpoints, so that a resumed
+                    run continues with it): numpy arrays, ``numpy.load(allow_pickle=False)``
 ``normalization.json`` VecNormalize's observation (and return) statistics as numbers, or absent
 =================== ==========================================================================
 
@@ -50,17 +54,19 @@ from wmr_gym.observation import OBS_DIM
 from wmr_train.card import ARGUMENT_CLASSES, POLICIES, ModelFileError, check_card, known_class
 
 FORMAT = "wmr-model/1"
-CARD, POLICY, OPTIMIZER, NORMALIZATION = "card.json", "policy.pt", "optimizer.pt", "normalization.json"
+CARD, POLICY, OPTIMIZER, NORMALIZATION, REPLAY_BUFFER = "card.json", "policy.pt", "optimizer.pt", "normalization.json", "replay_buffer.npz"
 CARD_DIGEST = "card.sha256"
 """The SHA-256 of ``card.json``, as ``sha256sum`` writes it (``sha256sum -c card.sha256`` checks it)."""
-DATA_FILES = (POLICY, OPTIMIZER, NORMALIZATION)
+DATA_FILES = (POLICY, OPTIMIZER, NORMALIZATION, REPLAY_BUFFER)
 ALGORITHMS = {
     "PPO": "stable_baselines3.PPO", "A2C": "stable_baselines3.A2C", "SAC": "stable_baselines3.SAC",
     "TD3": "stable_baselines3.TD3", "DDPG": "stable_baselines3.DDPG",
-    "RecurrentPPO": "sb3_contrib.RecurrentPPO", "TQC": "sb3_contrib.TQC", "TRPO": "sb3_contrib.TRPO",
+    "RecurrentPPO": "sb3_contrib.RecurrentPPO", "TQC": "sb3_contrib.TQC", "TRPO": "sb3_contrib.TRPO", "CrossQ": "sb3_contrib.CrossQ",
     "CAPSPPO": "wmr_train.caps.CAPSPPO", "BCPPO": "wmr_train.bc_ppo.BCPPO",
 }  # fmt: skip
 """Algorithms a card may name (continuous actions), by class name."""
+SELECTED_FOLDERS = ("ppo", "sac", "td3", "tqc", "crossq")
+"""The folders a ``wmr train`` run selects its model into (``wmr_train.cli.selected_name``)."""
 _NOT_STORED = ("lr_schedule",)
 """Policy constructor arguments that are functions: a constant schedule replaces them on loading
 (the optimizer's learning rate is set by the algorithm at every update)."""
@@ -291,6 +297,16 @@ class StoredModel:
             raise ModelFileError(f"{self.directory} holds no optimizer state ({OPTIMIZER}): it cannot be resumed")
         return self.tensors(OPTIMIZER)
 
+    def replay_buffer(self) -> dict[str, np.ndarray] | None:
+        """The stored replay buffer's arrays (no pickle: ``allow_pickle=False``), None when the model holds none."""
+        if REPLAY_BUFFER not in self.card["files"]:
+            return None
+        try:
+            with np.load(self.directory / REPLAY_BUFFER, allow_pickle=False) as arrays:
+                return {name: arrays[name] for name in arrays.files}
+        except (OSError, ValueError, zipfile.BadZipFile) as error:
+            raise ModelFileError(f"{self.directory / REPLAY_BUFFER} is not a plain array file ({type(error).__name__}); refused") from None
+
     def normalization(self, observation_dim: int = OBS_DIM) -> Normalization | None:
         """The observation statistics, of ``observation_dim`` entries (the policy's input: more than
         the env's when the action map adds the base agent's command, ``wmr_train.action_map``)."""
@@ -417,11 +433,12 @@ def seal_model(source: str | Path, out: str | Path) -> Path:
     return Path(out)
 
 
-def write_model(directory: str | Path, card: dict[str, Any], policy: Any, optimizer: Any = None, normalization: Normalization | None = None,
-                algorithm: str = "PPO") -> Path:  # fmt: skip
-    """Store a policy (an SB3 BasePolicy), optionally its optimizer and statistics, with ``card``
-    completed by the format, algorithm, policy description and file hashes; the directory is
-    replaced whole. Returns the directory."""
+def write_model(directory: str | Path, card: dict[str, Any], policy: Any, optimizer: dict[str, Any] | None = None,
+                normalization: Normalization | None = None, algorithm: str = "PPO",
+                replay_buffer: dict[str, np.ndarray] | None = None) -> Path:  # fmt: skip
+    """Store a policy (an SB3 BasePolicy), optionally its optimizer state (:func:`optimizer_state`), statistics and
+    replay buffer's arrays, with ``card`` completed by the format, algorithm, policy description and file hashes;
+    the directory is replaced whole. Returns the directory."""
     import torch
 
     algorithm_class(algorithm)
@@ -429,9 +446,12 @@ def write_model(directory: str | Path, card: dict[str, Any], policy: Any, optimi
     def write(temporary: Path) -> None:
         torch.save(policy.state_dict(), temporary / POLICY)
         if optimizer is not None:
-            torch.save(optimizer.state_dict(), temporary / OPTIMIZER)
+            torch.save(optimizer, temporary / OPTIMIZER)
         if normalization is not None:
             (temporary / NORMALIZATION).write_text(normalization.to_json())
+        if replay_buffer is not None:
+            with open(temporary / REPLAY_BUFFER, "wb") as file:
+                np.savez(file, **replay_buffer)
         files = {path.name: sha256(path) for path in sorted(temporary.iterdir())}
         document = {**card, "format": FORMAT, "algorithm": algorithm, "policy": policy_description(policy), "files": files}
         (temporary / CARD).write_text(json.dumps(document, indent=2, allow_nan=False, default=str) + "\n")
@@ -440,12 +460,77 @@ def write_model(directory: str | Path, card: dict[str, Any], policy: Any, optimi
     return replace_directory_atomically(directory, write)
 
 
-def save_model(model: Any, directory: str | Path, card: dict[str, Any]) -> Path:
-    """Store an SB3 algorithm's policy, optimizer and VecNormalize statistics (if it trains on one)."""
+def optimizer_state(model: Any) -> dict[str, Any] | None:
+    """An SB3 algorithm's optimizer state as tensors and containers: the policy's one optimizer's ``state_dict`` (PPO,
+    A2C: the format of every model stored before off-policy training), or for an actor-critic with separate optimizers
+    (SAC, TD3, TQC, CrossQ) the dict ``actor``, ``critic`` and, where the entropy coefficient is learned, ``ent_coef``
+    (its optimizer) and ``log_ent_coef`` (its tensor); None for a policy without an optimizer."""
+    policy = model.policy
+    if getattr(policy, "optimizer", None) is not None:
+        return policy.optimizer.state_dict()
+    actor, critic = getattr(policy, "actor", None), getattr(policy, "critic", None)
+    if actor is None or critic is None:
+        return None
+    state = {"actor": actor.optimizer.state_dict(), "critic": critic.optimizer.state_dict()}
+    if getattr(model, "ent_coef_optimizer", None) is not None:
+        state.update(ent_coef=model.ent_coef_optimizer.state_dict(), log_ent_coef=model.log_ent_coef.detach().clone())
+    return state
+
+
+def load_optimizer_state(model: Any, state: dict[str, Any]) -> None:
+    """Put :func:`optimizer_state`'s ``state`` back into ``model`` (built with the same algorithm and network)."""
+    policy = model.policy
+    if getattr(policy, "optimizer", None) is not None:
+        policy.optimizer.load_state_dict(state)
+        return
+    policy.actor.optimizer.load_state_dict(state["actor"])
+    policy.critic.optimizer.load_state_dict(state["critic"])
+    if getattr(model, "ent_coef_optimizer", None) is not None:
+        import torch
+
+        with torch.no_grad():
+            model.log_ent_coef.copy_(state["log_ent_coef"])
+        model.ent_coef_optimizer.load_state_dict(state["ent_coef"])
+
+
+REPLAY_FIELDS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
+"""The arrays of SB3's ``ReplayBuffer`` a stored buffer holds, with ``position`` and ``full``."""
+
+
+def replay_arrays(model: Any) -> dict[str, np.ndarray] | None:
+    """An off-policy algorithm's replay buffer as arrays (the part filled so far), None for an on-policy one."""
+    buffer = getattr(model, "replay_buffer", None)
+    if buffer is None:
+        return None
+    size = buffer.buffer_size if buffer.full else buffer.pos
+    arrays = {name: getattr(buffer, name)[:size] for name in REPLAY_FIELDS}
+    return {**arrays, "position": np.array(buffer.pos), "full": np.array(buffer.full)}
+
+
+def load_replay_arrays(model: Any, arrays: dict[str, np.ndarray]) -> None:
+    """Fill ``model``'s replay buffer (the same size and number of envs) from :func:`replay_arrays`' ``arrays``."""
+    buffer = model.replay_buffer
+    try:
+        for name in REPLAY_FIELDS:
+            stored = arrays[name]
+            target = getattr(buffer, name)
+            if stored.shape[1:] != target.shape[1:] or len(stored) > len(target):
+                raise ValueError(f"{name} of shape {stored.shape} does not fit the buffer's {target.shape}")
+            target[: len(stored)] = stored
+        buffer.pos, buffer.full = int(arrays["position"]), bool(arrays["full"])
+    except (KeyError, ValueError, TypeError) as error:
+        raise ModelFileError(f"the stored replay buffer does not fit this run's ({error}); resume with the same buffer_size and "
+                             f"n_envs") from None
+
+
+def save_model(model: Any, directory: str | Path, card: dict[str, Any], with_buffer: bool = False) -> Path:
+    """Store an SB3 algorithm's policy, optimizer state, VecNormalize statistics (if it trains on one) and, when
+    ``with_buffer``, an off-policy algorithm's replay buffer (what a resumed run continues with)."""
     statistics = model.get_vec_normalize_env()
     steps = {"num_timesteps": int(model.num_timesteps), "n_updates": int(getattr(model, "_n_updates", 0))}
-    return write_model(directory, {**card, **steps}, model.policy, getattr(model.policy, "optimizer", None),
-                       None if statistics is None else Normalization.of(statistics), type(model).__name__)  # fmt: skip
+    return write_model(directory, {**card, **steps}, model.policy, optimizer_state(model),
+                       None if statistics is None else Normalization.of(statistics), type(model).__name__,
+                       replay_arrays(model) if with_buffer else None)  # fmt: skip
 
 
 def rewrite_card(model: StoredModel, **fields: Any) -> None:

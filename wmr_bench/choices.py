@@ -107,10 +107,11 @@ def model_directories(path: Path) -> list[Path]:
 
 
 def _model_in(path: Path) -> Path | None:
-    """``path`` if it is a model directory, else its run's selected ``ppo/`` if that is one, else None."""
-    from wmr_train.model_store import CARD
+    """``path`` if it is a model directory, else its run's selected model (``ppo/``, ``sac/``, ...: ``wmr train``'s
+    ``selected_name``) if that is one, else None."""
+    from wmr_train.model_store import CARD, SELECTED_FOLDERS
 
-    return next((candidate for candidate in (path, path / "ppo") if (candidate / CARD).is_file()), None)
+    return next((candidate for candidate in (path, *(path / name for name in SELECTED_FOLDERS)) if (candidate / CARD).is_file()), None)
 
 
 def check_scenarios(names: Sequence[str]) -> list[str]:

@@ -32,7 +32,7 @@ from wmr_files.output_manifest import claim_run_folder
 from wmr_train import hyperparams
 
 SUMMARY = "seeds.json"
-_CHECKPOINT = re.compile(r"^ppo_(\d+)_steps$")
+_CHECKPOINT = re.compile(r"^[a-z0-9]+_(\d+)_steps$")
 ENGINE_OPTIONS = ("--seeds", "--out", "--resume", "--ray-address", "--num-cpus")
 """Options of a multi-seed run that are not passed on to each seed's run (``--serial``, ``--ray``: flags, dropped too)."""
 MAX_SEEDS = 1000
@@ -69,15 +69,15 @@ def seed_argv(argv: list[str], seed: int, out: Path) -> list[str]:
     return [*kept, "--seed", str(seed), "--out", str(out / f"seed_{seed}")]
 
 
-def seed_state(run: Path, total_steps: int) -> tuple[str, Path | None]:
-    """("done", None) when ``run/ppo`` has ``total_steps``; ("checkpoint", its directory) for the latest checkpoint;
-    ("new", None) otherwise."""
+def seed_state(run: Path, total_steps: int, name: str = "ppo") -> tuple[str, Path | None]:
+    """("done", None) when ``run/<name>`` (the selected model, ``wmr_train.cli.selected_name``) has ``total_steps``;
+    ("checkpoint", its directory) for the latest checkpoint; ("new", None) otherwise."""
     from wmr_train.model_store import CARD
 
-    card = run / "ppo" / CARD
+    card = run / name / CARD
     if card.is_file() and json.loads(card.read_text()).get("total_steps", 0) >= total_steps:
         return "done", None
-    checkpoints = [(int(match[1]), path) for path in (run / "checkpoints").glob("ppo_*_steps")
+    checkpoints = [(int(match[1]), path) for path in (run / "checkpoints").glob(f"{name}_*_steps")
                    if (match := _CHECKPOINT.match(path.name)) and (path / CARD).is_file()]  # fmt: skip
     if checkpoints:
         return "checkpoint", max(checkpoints)[1]
@@ -96,18 +96,19 @@ def train_one(argv: list[str]) -> dict[str, Any]:
 def train_seeds(args: argparse.Namespace, argv: list[str]) -> int:
     """Run ``args.seeds`` (a ``wmr train`` namespace) as described in the module docstring; 0 if every seed trained."""
     from wmr_bench.engine import make_engine
+    from wmr_train.cli import selected_name
 
     seeds = parse_seeds(args.seeds)
     resume = args.resume is not None
     out = Path(args.resume if resume else args.out)
     if resume and any(a.split("=", 1)[0] == "--out" for a in argv) and Path(args.out) != out:
         raise ValueError(f"--resume {args.resume} and --out {args.out} differ: with --seeds, --resume names the multi-seed run's folder")
-    params = hyperparams.load(args.conf_file)
+    params = hyperparams.load(args.conf_file or hyperparams.conf_file(args.algo))
     total_steps = params.n_timesteps if args.total_steps is None else args.total_steps
     plan: dict[int, dict[str, Any]] = {}
     for seed in seeds:
         run = out / f"seed_{seed}"
-        state, checkpoint = seed_state(run, total_steps)
+        state, checkpoint = seed_state(run, total_steps, selected_name(args.algo))
         if run.exists() and not resume:
             raise ValueError(f"{run} exists; pass --resume to continue the multi-seed run in {out}, or choose another --out")
         command = seed_argv(argv, seed, out)

@@ -91,6 +91,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def distil(args: argparse.Namespace, command: str) -> Path:
     """Step 1: ``OUT/distilled/`` (kept if a complete one of the same expert and seed is there)."""
+    import numpy as np
     import torch
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
@@ -100,7 +101,7 @@ def distil(args: argparse.Namespace, command: str) -> Path:
     from wmr_train import hyperparams
     from wmr_train.action_map import AccelerationMap, ResidualMap, action_map_of
     from wmr_train.bc_ppo import BCPPO
-    from wmr_train.cli import _action_scale, make_env, training_card
+    from wmr_train.cli import make_env, plain_action_map, training_card
     from wmr_train.cloning import DistillSettings, distill, rescale_inverse
     from wmr_train.model_store import read_model, save_model
 
@@ -130,15 +131,15 @@ def distil(args: argparse.Namespace, command: str) -> Path:
         raise ValueError(f"--expert-gains: {error}") from None
     env = make_env("native", settings.n_envs, settings.round_seed(0), params)
     mapped = action_map_of(env)
-    if mapped is None:
-        scale = _action_scale(env, params)
-        action_map, to_action = {"kind": "rescale", "scale": [float(s) for s in scale]}, rescale_inverse(scale)
+    plain = plain_action_map(env, params) if mapped is None else None
+    if plain is not None and plain["kind"] == "rescale":
+        action_map, to_action = plain, rescale_inverse(np.asarray(plain["scale"]))
     elif isinstance(mapped, AccelerationMap) or (isinstance(mapped, ResidualMap) and mapped.observe_base):
         action_map, to_action = mapped.describe(), mapped.action_of
     else:
         raise ValueError(f"{args.conf_file}: the student must act through a rescale, an acceleration or a residual action map that "
                          f"observes its base (observe_base: true), not {mapped.describe()}")  # fmt: skip
-    model = BCPPO(env=VecNormalize(env, **params.normalize_kwargs), seed=args.seed, device="cpu", **params.ppo_kwargs)
+    model = BCPPO(env=VecNormalize(env, **params.normalize_kwargs), seed=args.seed, device="cpu", **params.algorithm_kwargs)
     record = distill(model, expert, to_action, settings, progress=lambda line: print(line, flush=True))
     card = {
         **training_card(command, args.seed, settings.n_envs, params, args.conf_file, action_map),

@@ -1,0 +1,23 @@
+# CrossQ hyperparameters for WMRSlip-v0, rl-baselines3-zoo format (`wmr train --algo crossq`; sb3-contrib).
+# Start: rl-zoo3's CrossQ entries (no target networks, batch renormalization, learning rate 1e-3, Adam beta1 0.5 as
+# sb3-contrib's default), on the objective reward (lambda 1e-5) and the normalized action box; the critic narrowed
+# from 1024 x 1024 to 256 x 256 (on this machine's CPU the wide critic trains at a tenth of SAC's rate), the actor
+# 128 x 128, and sac.yml's update-to-data ratio.
+WMRSlip-v0:
+  n_envs: 8
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  env_kwargs:
+    action_scale: normalized
+    reward:
+      objective_lambda: !!float 1e-5
+  learning_rate: !!float 1e-3
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 10000
+  gamma: 0.98
+  train_freq: 1
+  gradient_steps: 2
+  ent_coef: 'auto'
+  policy_kwargs: "dict(net_arch=dict(pi=[128, 128], qf=[256, 256]))"

@@ -1,0 +1,24 @@
+# TD3 hyperparameters for WMRSlip-v0, rl-baselines3-zoo format (`wmr train --algo td3`).
+# Start: rl-zoo3's TD3 entries for small continuous-control tasks (gamma 0.98, buffer 3e5, batch 256, learning_starts
+# 1e4, Gaussian exploration noise 0.1, learning rate 1e-3), on the objective reward (lambda 1e-5) and the
+# normalized action box, with sac.yml's networks (128 x 128) and update-to-data ratio (8 robots, 2 gradient steps).
+WMRSlip-v0:
+  n_envs: 8
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  env_kwargs:
+    action_scale: normalized
+    reward:
+      objective_lambda: !!float 1e-5
+  learning_rate: !!float 1e-3
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 10000
+  gamma: 0.98
+  tau: 0.005
+  train_freq: 1
+  gradient_steps: 2
+  noise_type: 'normal'
+  noise_std: 0.1
+  policy_kwargs: "dict(net_arch=[128, 128])"

@@ -1,0 +1,23 @@
+# TQC hyperparameters for WMRSlip-v0, rl-baselines3-zoo format (`wmr train --algo tqc`; sb3-contrib).
+# Start: rl-zoo3's TQC entries (SAC's settings with 2 critics of 25 quantiles, 2 dropped per critic), on the
+# objective reward (lambda 1e-5) and the normalized action box, with sac.yml's networks and update-to-data ratio.
+WMRSlip-v0:
+  n_envs: 8
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  env_kwargs:
+    action_scale: normalized
+    reward:
+      objective_lambda: !!float 1e-5
+  learning_rate: !!float 7.3e-4
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 10000
+  gamma: 0.98
+  tau: 0.02
+  train_freq: 1
+  gradient_steps: 2
+  ent_coef: 'auto'
+  top_quantiles_to_drop_per_net: 2
+  policy_kwargs: "dict(net_arch=[128, 128], n_critics=2)"
