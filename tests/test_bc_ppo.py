@@ -20,7 +20,7 @@ CONF = Path(__file__).resolve().parent.parent / "train" / "distill.yml"
 def build(bc_coef: float) -> BCPPO:
     params = hyperparams.load(CONF)
     env = VecNormalize(make_env("native", 4, 0, params), **params.normalize_kwargs)
-    kwargs = {**params.ppo_kwargs, "bc_coef": bc_coef, "bc_anneal_steps": 1e6, "learning_rate": 1e-3, "batch_size": 128}
+    kwargs = {**params.algorithm_kwargs, "bc_coef": bc_coef, "bc_anneal_steps": 1e6, "learning_rate": 1e-3, "batch_size": 128}
     return BCPPO(env=env, seed=0, device="cpu", **kwargs)
 
 

@@ -49,7 +49,7 @@ observations, in the policy's [-1, 1] map (0.24 m/s, 1.6 rad/s) after this small
 def build(n_envs: int, seed: int = 0) -> BCPPO:
     params = hyperparams.load(CONF)
     env = VecNormalize(make_env("native", n_envs, seed, params), **params.normalize_kwargs)
-    return BCPPO(env=env, seed=seed, device="cpu", **params.ppo_kwargs)
+    return BCPPO(env=env, seed=seed, device="cpu", **params.algorithm_kwargs)
 
 
 class ConstantExpert:

@@ -191,11 +191,11 @@ def test_action_map_and_wrapper() -> None:
 def test_yaml_follows_rl_zoo3_conventions() -> None:
     params = hyperparams.load()
     assert params.normalize_kwargs["norm_obs"] and params.normalize_kwargs["norm_reward"]
-    assert params.normalize_kwargs["gamma"] == params.ppo_kwargs["gamma"]  # rl-zoo3 passes PPO's gamma on
+    assert params.normalize_kwargs["gamma"] == params.algorithm_kwargs["gamma"]  # rl-zoo3 passes PPO's gamma on
     assert params.wrappers[0][0] is RescaledAction
-    assert isinstance(params.ppo_kwargs["policy_kwargs"], dict) and "net_arch" in params.ppo_kwargs["policy_kwargs"]
+    assert isinstance(params.algorithm_kwargs["policy_kwargs"], dict) and "net_arch" in params.algorithm_kwargs["policy_kwargs"]
     wmr_gym.WMRConfig.from_kwargs(**params.env_kwargs)
-    schedule = hyperparams.interpret({"n_timesteps": 10, "learning_rate": "lin_0.001"}).ppo_kwargs["learning_rate"]
+    schedule = hyperparams.interpret({"n_timesteps": 10, "learning_rate": "lin_0.001"}).algorithm_kwargs["learning_rate"]
     assert schedule(1.0) == pytest.approx(1e-3) and schedule(0.25) == pytest.approx(2.5e-4)
     with pytest.raises(ValueError, match="frame_stack"):
         hyperparams.interpret({"n_timesteps": 10, "frame_stack": 4})
