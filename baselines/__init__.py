@@ -17,6 +17,9 @@ mpc-oracle     the same MPC given the true disturbance (privileged)      :mod:`w
 ppo            the shipped PPO model (``wmr_train.agent.ppo``: registered, loaded only when built)
 residual-stsmc learned residual over STSMC, effort-aware (``train/residual_stsmc.yml``, the same)
 distilled      PPO started from an expert's clone (``wmr distill``, ``train/models/distilled/``, the same)
+LAW-predicted  LAW fed the observation predicted over the loop's delay   :mod:`wmr_baselines.prediction`
+               and actuator lag (Smith predictor; opt-in), for each law
+               above from fbtc to stsmc
 ============== ========================================================= =================================
 
 Every classical agent also has tuned gains, found by ``wmr tune NAME`` (:mod:`wmr_bench.tuning`)
@@ -47,6 +50,7 @@ from wmr_baselines.fbtc import FBTC
 from wmr_baselines.fsmc import FSMC
 from wmr_baselines.kanayama import Kanayama
 from wmr_baselines.mpc import MPC, MPCOracle
+from wmr_baselines.prediction import Loop, Predicted, loop_of
 from wmr_baselines.stsmc import STSMC
 
 
@@ -96,6 +100,27 @@ distilled = _learned("distilled", "``distilled``: a stored model distilled from 
                      "(``wmr_train.agent.distilled``).")  # fmt: skip
 
 
+LOOP_SETTINGS = ("latency", "actuator_lag", "r", "b", "wheel_speed_limit")
+"""The nominal loop a ``-predicted`` agent predicts over (:class:`wmr_baselines.prediction.Loop`): ``make_agent(name, env=env)``
+takes them from the env's configuration."""
+
+
+def predicted(law: str) -> Callable[..., Predicted]:
+    """The factory of ``<law>-predicted``: law ``law`` (its gains as keywords) wrapped in :class:`~wmr_baselines.prediction.Predicted`
+    for the nominal loop given by :data:`LOOP_SETTINGS` (default: no latency, no lag, the env's default geometry)."""
+
+    def factory(latency: int = 0, actuator_lag: float = 0.0, r: float = 0.1, b: float = 0.15, wheel_speed_limit: float = 60.0,
+                disturbance: bool = True, identify: bool = True, trend: bool = True, lag_periods: float = 1.0, dt: float = 0.01,
+                **gains: Any) -> Predicted:  # fmt: skip
+        wrapped = make_agent(law, dt=dt, **gains)
+        return Predicted(wrapped, Loop(latency, actuator_lag, dt, r, b, wheel_speed_limit), disturbance=disturbance, identify=identify,
+                         trend=trend, lag_periods=lag_periods)
+
+    factory.__name__ = factory.__qualname__ = f"{law.replace('-', '_')}_predicted"
+    factory.__doc__ = f"``{law}-predicted``: {law} fed the observation predicted over the loop's delay (:mod:`wmr_baselines.prediction`)."
+    return factory
+
+
 AGENTS: dict[str, Callable[..., Any]] = {
     "fbtc": FBTC,
     "fsmc": FSMC,
@@ -110,16 +135,20 @@ AGENTS: dict[str, Callable[..., Any]] = {
     "mpc": MPC,
     "mpc-oracle": MPCOracle,
 }
+PREDICTED = tuple(f"{law}-predicted" for law in ("fbtc", "fsmc", "fsmc-sign", "bsmc", "bsmc-kinematic", "kanayama", "stsmc"))
+"""The laws fed the observation predicted over the loop's delay (:mod:`wmr_baselines.prediction`): opt-in."""
+AGENTS.update({name: predicted(name.removesuffix("-predicted")) for name in PREDICTED})
 """Agent name -> factory taking the gains as keyword arguments."""
 
 LEARNED = ("ppo", "residual-stsmc", "distilled")
 """Agents whose behaviour comes from a trained model, not from gains."""
 PRIVILEGED = ("mpc-oracle",)
 """Agents given information no other agent sees (the env's ``privileged_preview``): bounds, never ranked."""
-OPT_IN = ("mpc", "mpc-oracle")
-"""Agents a run without ``--agents`` leaves out (an optimization per robot and period is slow)."""
-CLASSICAL = tuple(name for name in AGENTS if name not in LEARNED and name not in PRIVILEGED)
-"""The control laws: every one has gains that ``wmr tune`` can search."""
+OPT_IN = ("mpc", "mpc-oracle", *PREDICTED)
+"""Agents a run without ``--agents`` leaves out (an optimization per robot and period is slow; the predicted laws
+serve loops with delay, and leave the default run's set of agents as it was)."""
+CLASSICAL = tuple(name for name in AGENTS if name not in LEARNED and name not in PRIVILEGED and name not in PREDICTED)
+"""The control laws: every one has gains that ``wmr tune`` can search (the predicted ones wrap them)."""
 SETTINGS = ("dt", "v_min", "intervals", "max_iterations", "compiled")
 """Keyword arguments of the classical agents that are settings of the loop, not gains."""
 
@@ -150,6 +179,8 @@ def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
     :param env: the WMRSlip env (single or vector, wrapped or not) the agent will act in: the agent
         takes its control period ``dt`` from the env's configuration, and a ``dt`` given beside it
         that differs is refused. Without ``env`` the agent assumes dt = 0.01 s, the env's default.
+        A ``-predicted`` agent takes the loop's nominal latency, actuator lag, r, b and wheel limit from it too
+        (:data:`LOOP_SETTINGS`, the env's arguments, never an episode's draws), refusing ones given that differ.
 
     ValueError for an unknown name or a gain the agent does not have; a tuned agent's gains are
     those of its file and only its settings (``dt``, ``v_min``) may be passed.
@@ -161,6 +192,11 @@ def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
         if "dt" in gains and gains["dt"] != config.dt:
             raise ValueError(f"dt {gains['dt']!r} differs from the env's control period {config.dt} s; give one of them")
         gains["dt"] = config.dt
+        if name in PREDICTED:
+            for key, value in vars(loop_of(env)).items():
+                if key in gains and gains[key] != value:
+                    raise ValueError(f"{key} {gains[key]!r} differs from the env's {value!r}; give one of them")
+                gains[key] = value
     if name not in AGENTS:
         from wmr_baselines.tuned import shipped_names, tuned_gains
 
@@ -181,5 +217,5 @@ def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
     return AGENTS[name](**gains)
 
 
-__all__ = ["AGENTS", "CLASSICAL", "LEARNED", "OPT_IN", "PRIVILEGED", "Agent", "BSMC", "FBTC", "FSMC", "Kanayama", "KinematicBSMC", "MPC",
-           "MPCOracle", "STSMC", "make_agent"]
+__all__ = ["AGENTS", "CLASSICAL", "LEARNED", "OPT_IN", "PREDICTED", "PRIVILEGED", "Agent", "BSMC", "FBTC", "FSMC", "Kanayama",
+           "KinematicBSMC", "Loop", "MPC", "MPCOracle", "Predicted", "STSMC", "make_agent"]
