@@ -161,6 +161,7 @@ def _run_chunk(agents: Mapping[str, Any], condition: Condition, seeds: Sequence[
     reported = 0
     env = gymnasium.make_vec(condition.env_id, num_envs=n, vectorization_mode="vector_entry_point", **condition.env_kwargs)
     horizon, dt = env.unwrapped.config.max_episode_steps, env.unwrapped.config.dt
+    agents = {name: for_loop(agent, env) for name, agent in agents.items()}
     for name, agent in agents.items():
         check_agent_period(name, agent, dt)
     observation, info = env.reset(seed=[seeds[j] for _ in names for j in range(count)])
@@ -237,6 +238,14 @@ def _run_chunk(agents: Mapping[str, Any], condition: Condition, seeds: Sequence[
         episodes[a].append(Episode(names[a], condition, seeds[j], metrics[robot], float(per_step_us[a]), series, solver,
                                    bool(getattr(agents[names[a]], "privileged", False))))
     return episodes
+
+
+def for_loop(agent: Any, env: Any) -> Any:
+    """The agent for the loop of this condition's ``env``: one with a ``for_env`` method (the ``-predicted`` laws,
+    :mod:`wmr_baselines.prediction`) is rebuilt for the env's nominal latency and actuator lag, as
+    ``make_agent(name, env=env)`` builds it; any other agent is itself."""
+    adapt = getattr(agent, "for_env", None)
+    return adapt(env) if callable(adapt) else agent
 
 
 def _privileged(agent: Any, env: Any, rows: slice) -> dict[str, Any]:
