@@ -64,10 +64,11 @@ episode's start is used (ties: the nominal one). The odometry is noise-free and 
 With latency 0 (or an identified latency of 0) the wrapped law sees the observation itself, and with lag 0 (or
 ``lag_periods=0``) its command is sent as it is: with both the wrapper is exactly the law.
 
-What each part buys (mean IAE / P_avg over ``wmr bench``'s 100 held-out random episodes, ``docs/agents.md``): at
-latency 5, STSMC 14.7 / 1296 alone, 0.093 / 24 with the prediction, 0.060 / 25 with the disturbance's trend; with
-the prediction but no disturbance estimate FSMC is worse than without it (3.49 against 2.49). At actuator lag 0.1 s,
-STSMC 0.665 / 51.6 alone, 0.039 / 23.0 with the lag inversion.
+What each part buys (mean IAE [m s] / P_avg over ``wmr bench``'s 100 held-out random episodes; the rows of
+``docs/agents.md``): at latency 5, STSMC alone 14.9 / 1296 (2 of 100 diverged); with the prediction and the held
+disturbance estimate 0.093 / 24; with its trend 0.054 / 26. Without the identification (always the nominal 5
+periods, where the episode drew 0 to 5) 6.5: predicting too far is as harmful as not predicting; without the
+disturbance estimate 3.9. At actuator lag 0.1 s, STSMC alone 0.665 / 51.6, with the lag inversion 0.040 / 23.0.
 """
 
 from __future__ import annotations
@@ -89,9 +90,11 @@ LAG_SHARES = (1.0, 0.75, 0.5, 0.25, 0.0)
 ANGULAR_SLIP_SMOOTHING = 0.05
 """Weight of a new heading-difference sample in the angular slip's exponential average (about 20 periods, 0.2 s at
 the default dt): heading noise of 0.01 rad becomes 1.4 rad/s of noise on one sample, 0.23 rad/s after it."""
-DRIFT_RATE_SMOOTHING = 0.05
+DRIFT_RATE_SMOOTHING = 0.1
 """Weight of a new sample of the translational disturbance's rate (its difference over one period) in its exponential
-average (``trend=True``)."""
+average (``trend=True``): chosen among 0.02, 0.05, 0.1 and 0.2 on seeds 1000-1099 (none of the benchmark's held-out
+ones) at latency 5, where stsmc-predicted's mean IAE was 0.066, 0.053, 0.049 and 0.049 (P_avg 22.6, 23.0, 24.1, 27.6);
+on the realistic env 0.1 and 0.05 give the same (0.066)."""
 REFERENCE_SUBSTEPS = 8
 """Midpoint steps of the reference's extrapolation over the predicted interval."""
 MAX_LATENCY = 100
