@@ -164,3 +164,16 @@ def test_compensation_cuts_the_iae_at_latency_5():
     seeds = list(range(100_000, 100_008))
     ratio = mean_iae("fsmc-predicted", seeds, 5) / mean_iae("fsmc", seeds, 5)
     assert ratio < 0.2
+
+
+def test_the_benchmark_rebuilds_a_predicted_agent_for_each_conditions_loop():
+    from wmr_bench.episodes import Condition, for_loop, run_condition
+
+    built = make_agent("stsmc-predicted")  # as wmr bench builds it: dt only
+    assert for_loop(built, WMRSlipVectorEnv(num_envs=1, latency=3, actuator_lag=0.02)).loop == Loop(3, 0.02)
+    plain = make_agent("stsmc")
+    assert for_loop(plain, WMRSlipVectorEnv(num_envs=1, latency=3)) is plain
+    condition = Condition("random", 1.0, "latency", 5)
+    iae = {name: np.mean([e.metrics["iae"] for e in run_condition({name: make_agent(name)}, condition, list(range(100_000, 100_004)))])
+           for name in ("stsmc", "stsmc-predicted")}  # fmt: skip
+    assert iae["stsmc-predicted"] < 0.2 * iae["stsmc"]
