@@ -177,7 +177,8 @@ class Predicted(Agent):
         self._decay, self._mean_weight, self._recovery = lag_constants(np.tile(shares, len(latencies)) * loop.actuator_lag, loop.dt)
         self._depth = k + 2  # the commands of the last k + 2 periods: the identification looks one period further back
         self._candidates = len(self._latencies)
-        # state: law's | commands v (depth) | commands omega (depth) | last applied v, omega | last cos, sin | omega_s | scores | started
+        # state: law's | commands v, omega (depth each) | last applied v, omega | last cos, sin | omega_s | last d (x, y), its rate
+        # (x, y) | scores of the candidates | started
         self._law_dim = law.state_dim
         self.state_dim = self._law_dim + 2 * self._depth + 9 + self._candidates + 1
 
