@@ -135,10 +135,10 @@ AGENTS: dict[str, Callable[..., Any]] = {
     "mpc": MPC,
     "mpc-oracle": MPCOracle,
 }
+"""Agent name -> factory taking the gains as keyword arguments."""
 PREDICTED = tuple(f"{law}-predicted" for law in ("fbtc", "fsmc", "fsmc-sign", "bsmc", "bsmc-kinematic", "kanayama", "stsmc"))
 """The laws fed the observation predicted over the loop's delay (:mod:`wmr_baselines.prediction`): opt-in."""
 AGENTS.update({name: predicted(name.removesuffix("-predicted")) for name in PREDICTED})
-"""Agent name -> factory taking the gains as keyword arguments."""
 
 LEARNED = ("ppo", "residual-stsmc", "distilled")
 """Agents whose behaviour comes from a trained model, not from gains."""
