@@ -106,3 +106,14 @@ def test_the_performance_pages_memory_table_is_the_committed_measurement():
     assert measured["benchmark"] == "benchmarks.bench_memory" and measured["machine"] and len(measured["runs"]) >= 4
     for run in measured["runs"]:
         assert f"| `{run['command']}` | {run['peak_rss_mb']:.0f} MB | {run['wall_s']:.1f} s |" in page, run
+
+
+def test_the_performance_pages_learner_table_is_the_committed_measurement():
+    import json
+
+    measured = json.loads((ROOT / "docs" / "results" / "performance" / "learner_cost.json").read_text())
+    page = (ROOT / "docs" / "performance.md").read_text()
+    assert measured["command"] == "python -m benchmarks.learner_cost" and measured["machine"]
+    assert {row["learner"] for row in measured["rows"]} == {"ppo", "sac", "td3", "tqc", "crossq"}
+    for row in measured["rows"]:
+        assert f"| `{row['learner']}` | {row['us_per_step']:.1f} us | {row['mpc_us_per_step']:.1f} us | {row['ratio_to_mpc']:.4f} |" in page
