@@ -8,7 +8,7 @@ VENV ?= .venv
 TORCH_SPEC ?= torch==2.13.0
 PY := $(VENV)/bin/python
 
-.PHONY: install install-dev install-docs test docs results bench paper train lint clean mutate
+.PHONY: install install-dev install-docs test docs results bench paper train lint clean mutate leaderboard
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -50,6 +50,20 @@ results: install
 	$(VENV)/bin/wmr paper --out results/published/paper
 	$(VENV)/bin/wmr bench --agents $(MPC_SET) --scenarios paper,random --difficulties 1 --no-progress --out results/published/mpc
 	$(PY) -m wmr_bench.published
+
+# The RL leaderboard (docs/learning.md): five seeds of each off-policy algorithm from scratch on its train/<algo>.yml,
+# then their ranking on the benchmark's held-out episodes. Resumable: rerun it after a kill, finished seeds are kept.
+LEADERBOARD_ALGOS ?= sac td3 tqc crossq
+LEADERBOARD_SEEDS ?= 0-4
+LEADERBOARD_STEPS ?= 1000000
+leaderboard: install
+	for algo in $(LEADERBOARD_ALGOS); do \
+		run=runs/leaderboard/$$algo; \
+		if [ -d $$run ]; then start="--resume $$run"; else start="--out $$run"; fi; \
+		$(VENV)/bin/wmr train --algo $$algo --seeds $(LEADERBOARD_SEEDS) --total-steps $(LEADERBOARD_STEPS) --no-progress-bar $$start || exit 1; \
+	done
+	$(VENV)/bin/wmr bench $(foreach algo,$(LEADERBOARD_ALGOS),--model $(algo)=runs/leaderboard/$(algo)) --scenarios random --difficulties 1 \
+		--no-progress --out results/leaderboard
 
 paper: install
 	$(VENV)/bin/wmr paper
