@@ -25,7 +25,8 @@ LAW-predicted  LAW fed the observation predicted over the loop's delay   :mod:`w
 Every classical agent also has tuned gains, found by ``wmr tune NAME`` (:mod:`wmr_bench.tuning`)
 and shipped in ``baselines/tuned/`` with their card (:mod:`wmr_baselines.tuned`): ``make_agent("fsmc-tuned")``
 is FSMC with the gains tuned for mean IAE, ``make_agent("fsmc-tuned-lam0.001")`` a point of its
-tuned IAE-effort front (objective IAE + 0.001 P_avg).
+tuned IAE-effort front (objective IAE + 0.001 P_avg), ``make_agent("fsmc-realistic-tuned")`` FSMC with
+gains tuned on ``WMRSlipRealistic-v0`` (``wmr tune fsmc --env WMRSlipRealistic-v0``; a ``-predicted`` law's too).
 
 The learned agents are registered, not imported: their factories live in :mod:`wmr_train.agent` and reach
 :data:`AGENTS` through the entry-point group ``wmr_gym.agents`` of the installed distribution (:func:`registered`), the
@@ -158,9 +159,15 @@ def parameters(name: str) -> dict[str, inspect.Parameter]:
     return dict(inspect.signature(AGENTS[name]).parameters)
 
 
+def wrapped_law(name: str) -> str:
+    """The classical law a ``-predicted`` agent wraps (``stsmc`` for ``stsmc-predicted``); any other name itself."""
+    return name.removesuffix("-predicted") if name in PREDICTED else name
+
+
 def gain_defaults(name: str) -> dict[str, float | None]:
-    """A classical agent's gains and their defaults (None: derived from the others unless given)."""
-    return {key: p.default for key, p in parameters(name).items() if key not in SETTINGS}
+    """A classical agent's gains and their defaults (None: derived from the others unless given); for a ``-predicted``
+    agent, its law's (the predictor's arguments are the loop's and its switches, not gains)."""
+    return {key: p.default for key, p in parameters(wrapped_law(name)).items() if key not in SETTINGS}
 
 
 def check_agent_period(name: str, agent: Any, dt: float) -> None:
@@ -208,7 +215,7 @@ def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
         if fixed:
             raise ValueError(f"gain(s) {fixed} of agent {name!r} are fixed by its tuned-gains file {file.path}; build "
                              f"{file.agent!r} to set them")  # fmt: skip
-        return make_agent(file.agent, **file.gains, **gains)
+        return make_agent(file.agent, env=env, **file.gains, **gains)  # a -predicted law takes its loop from env
     accepted = parameters(name)
     if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in accepted.values()):
         unknown = sorted(set(gains) - set(accepted))
@@ -218,4 +225,4 @@ def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
 
 
 __all__ = ["AGENTS", "CLASSICAL", "LEARNED", "OPT_IN", "PREDICTED", "PRIVILEGED", "Agent", "BSMC", "FBTC", "FSMC", "Kanayama",
-           "KinematicBSMC", "Loop", "MPC", "MPCOracle", "Predicted", "STSMC", "make_agent"]
+           "KinematicBSMC", "Loop", "MPC", "MPCOracle", "Predicted", "STSMC", "make_agent", "wrapped_law"]

@@ -149,11 +149,13 @@ def gains_table(agent: str, tuned_folder: Path = TUNED) -> str:
 
 
 def tuned_agents(tuned_folder: Path = TUNED) -> list[str]:
-    """The classical agents with shipped tuned gains, in the one order of the figures."""
+    """The classical agents with shipped tuned gains, in the one order of the figures (gains tuned on WMRSlip-v0: a
+    ``-realistic-tuned`` file, or a ``-predicted`` law's, has no column in the default run's tables)."""
+    from wmr_baselines import CLASSICAL
     from wmr_baselines.tuned import SUFFIX
     from wmr_bench.styles import agent_order
 
-    return agent_order({path.stem.partition(SUFFIX)[0] for path in tuned_folder.glob("*.json")})
+    return agent_order({path.stem.partition(SUFFIX)[0] for path in tuned_folder.glob("*.json")} & set(CLASSICAL))
 
 
 def table_i(document: dict[str, Any]) -> str:

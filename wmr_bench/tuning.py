@@ -2,7 +2,10 @@
 
 A study searches one agent's gains (:func:`search_space`) for one objective on the randomized
 scenario's *training* robots, seeded ``TUNING_SEED`` .. ``TUNING_SEED + episodes - 1`` (far from
-the benchmark's held-out seeds 100000..; the same robots for every trial: common random numbers).
+the benchmark's held-out seeds 100000..; the same robots for every trial: common random numbers), of
+``WMRSlip-v0`` or, with ``env_id``, ``WMRSlipRealistic-v0`` (the same seeds; its gains named ``<agent>-realistic-tuned``).
+A ``-predicted`` agent (:mod:`wmr_baselines.prediction`) is tuned the same way: its law's gains, the predictor
+built for the env's nominal loop as ``wmr bench`` builds it.
 The objective of a trial is
 
 - ``iae`` (default): mean over the robots of IAE + lambda P_avg (eq. 42; :mod:`wmr_gym.metrics`),
@@ -47,8 +50,9 @@ import gymnasium
 import numpy as np
 
 import wmr_gym
-from wmr_baselines import CLASSICAL, SETTINGS, check_agent_period, gain_defaults, make_agent
-from wmr_baselines.tuned import FORMAT, VERSION, tuned_name
+from wmr_baselines import CLASSICAL, PREDICTED, SETTINGS, check_agent_period, gain_defaults, make_agent, wrapped_law
+from wmr_baselines.tuned import ENV_TAGS, FORMAT, VERSION, registered_kwargs, tuned_name
+from wmr_bench.episodes import for_loop
 from wmr_files.atomic import write_text
 from wmr_gym.metrics import EpisodeTrace, episode_metrics
 from wmr_gym.validation import check_choice, check_integer, check_number
@@ -120,9 +124,12 @@ class Rollout:
         return int(self.counted.sum())
 
 
-def rollout(agent: Any, num_envs: int = 1, seed: int = 0, options: dict[str, Any] | None = None, **env_kwargs: Any) -> Rollout:
-    """Run ``agent`` for one episode on each of ``num_envs`` robots (robot i seeded seed + i) of the native vector env."""
-    env = gymnasium.make_vec(wmr_gym.ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point", **env_kwargs)
+def rollout(agent: Any, num_envs: int = 1, seed: int = 0, options: dict[str, Any] | None = None, env_id: str = wmr_gym.ENV_ID,
+            **env_kwargs: Any) -> Rollout:  # fmt: skip
+    """Run ``agent`` for one episode on each of ``num_envs`` robots (robot i seeded seed + i) of ``env_id``'s native
+    vector env; a ``-predicted`` agent is rebuilt for its nominal loop (:func:`wmr_bench.episodes.for_loop`)."""
+    env = gymnasium.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **env_kwargs)
+    agent = for_loop(agent, env)
     steps = env.unwrapped.config.max_episode_steps
     check_agent_period(getattr(agent, "name", type(agent).__name__), agent, env.unwrapped.config.dt)
     obs, info = env.reset(seed=seed, options=options)
@@ -167,7 +174,7 @@ def search_space(agent: str, law: Callable[..., Any] | None = None) -> dict[str,
 
     from wmr_baselines import AGENTS
 
-    ranges = getattr(AGENTS.get(agent), "TUNING_RANGES", {}) if law is None else getattr(law, "TUNING_RANGES", {})
+    ranges = getattr(AGENTS.get(wrapped_law(agent)), "TUNING_RANGES", {}) if law is None else getattr(law, "TUNING_RANGES", {})
     space = {}
     for gain, default in (gain_defaults(agent) if law is None else law_defaults(law)).items():
         if isinstance(default, (int, float)) and not isinstance(default, bool) and default > 0:
@@ -209,9 +216,10 @@ class Objective:
 
 
 def evaluate_gains(gains: dict[str, float], *, agent: str, episodes: int, objective: Objective, first_seed: int = TUNING_SEED,
-                   env_kwargs: dict[str, Any] | None = None, law: Callable[..., Any] | None = None) -> dict[str, Any]:  # fmt: skip
+                   env_kwargs: dict[str, Any] | None = None, law: Callable[..., Any] | None = None,
+                   env_id: str = wmr_gym.ENV_ID) -> dict[str, Any]:  # fmt: skip
     """One trial: ``agent`` (or your own ``law``, built by :func:`build_law`) with ``gains`` on robots ``first_seed ..``
-    of the randomized scenario.
+    of the randomized scenario of ``env_id`` (``env_kwargs`` beside its registered ones).
 
     Returns the objective's ``value`` and the figures (mean IAE, mean P_avg, mean return, divergences,
     env steps). Gains the env refuses to run (a non-finite action) score the objective's worst.
@@ -219,9 +227,9 @@ def evaluate_gains(gains: dict[str, float], *, agent: str, episodes: int, object
     worst = -math.inf if objective.kind == "return" else math.inf
     try:
         env_kwargs = env_kwargs or {}
-        dt = wmr_gym.WMRConfig.from_kwargs(**env_kwargs).dt
+        dt = wmr_gym.WMRConfig.from_kwargs(**{**registered_kwargs(env_id), **env_kwargs}).dt
         run = rollout(make_agent(agent, dt=dt, **gains) if law is None else build_law(law, dt, **gains), num_envs=episodes,
-                      seed=first_seed, **env_kwargs)  # fmt: skip
+                      seed=first_seed, env_id=env_id, **env_kwargs)  # fmt: skip
     except ValueError as error:
         return {"value": worst, "error": str(error), "env_steps": 0}
     metrics = run.metrics()
@@ -347,6 +355,9 @@ class TuneSettings:
     out: Path = Path("runs/tune")
     resume: bool = False
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Arguments of the env beside the ones ``env_id`` is registered with."""
+    env_id: str = wmr_gym.ENV_ID
+    """The env tuned on: WMRSlip-v0, or WMRSlipRealistic-v0 (gains named ``<agent>-realistic-tuned``)."""
     command: str = "wmr tune"
     law: Callable[..., Any] | None = None
     """Your own law, tuned as agent ``agent``: a class or factory taking its gains as keyword arguments with numeric
@@ -359,8 +370,9 @@ class TuneSettings:
                 raise ValueError(f"law must be a class or factory, got {type(self.law).__name__}")
             if self.sampler == "grid":
                 raise ValueError("sampler 'grid': your own law has no grid; use tpe")
-        elif self.agent not in CLASSICAL:
-            raise ValueError(f"agent must be a classical agent ({', '.join(CLASSICAL)}), got {self.agent!r}")
+        elif self.agent not in CLASSICAL and self.agent not in PREDICTED:
+            raise ValueError(f"agent must be a classical agent ({', '.join(CLASSICAL)}) or a predicted one, got {self.agent!r}")
+        check_choice("env", self.env_id, tuple(ENV_TAGS))
         self.trials = check_integer("trials", self.trials, 1, MAX_TRIALS)
         self.episodes = check_integer("episodes", self.episodes, 1, MAX_EPISODES)
         if self.objective == "return" and any(float(lam) != 0.0 for lam in self.lambdas):
@@ -378,11 +390,16 @@ class TuneSettings:
 
     @property
     def directory(self) -> Path:
-        return Path(self.out) / self.agent
+        return Path(self.out) / f"{self.agent}{ENV_TAGS[self.env_id]}"
+
+    @property
+    def full_env_kwargs(self) -> dict[str, Any]:
+        """Every argument of the env tuned on: ``env_id``'s registered ones and ``env_kwargs``."""
+        return {**registered_kwargs(self.env_id), **self.env_kwargs}
 
     @property
     def horizon(self) -> int:
-        return wmr_gym.WMRConfig.from_kwargs(**self.env_kwargs).max_episode_steps
+        return wmr_gym.WMRConfig.from_kwargs(**self.full_env_kwargs).max_episode_steps
 
     def grid_points(self) -> list[dict[str, float]]:
         grid = GRIDS[self.agent]
@@ -430,14 +447,14 @@ def tune(settings: TuneSettings, engine: Engine, progress: Callable[[str], None]
     documents = []
     for objective in settings.objectives:
         attributes = {"agent": settings.agent, "objective": objective.describe(), "episodes": settings.episodes,
-                      "first_seed": TUNING_SEED, "env_kwargs": settings.env_kwargs, "sampler": settings.sampler,
+                      "first_seed": TUNING_SEED, "env_kwargs": settings.full_env_kwargs, "sampler": settings.sampler,
                       "sampler_seed": settings.seed, "space": {k: repr(v) for k, v in space.items()}}  # fmt: skip
         study = open_study(storage, objective.study_name, objective.direction, settings.sampler_object(), attributes, settings.resume)
         if settings.sampler == "grid" and not study.trials:
             for point in settings.grid_points():
                 study.enqueue_trial(point)
         evaluate = functools.partial(evaluate_gains, agent=settings.agent, episodes=settings.episodes, objective=objective,
-                                     env_kwargs=settings.env_kwargs, law=settings.law)  # fmt: skip
+                                     env_kwargs=settings.env_kwargs, law=settings.law, env_id=settings.env_id)  # fmt: skip
         started = time.perf_counter()
 
         def report(trial: Any, objective: Objective = objective) -> None:
@@ -455,7 +472,8 @@ def tune(settings: TuneSettings, engine: Engine, progress: Callable[[str], None]
         document = {
             "format": FORMAT,
             "version": VERSION,
-            "name": tuned_name(settings.agent, objective.lam) if objective.kind == "iae" else f"{settings.agent} ({objective.study_name})",
+            "name": tuned_name(settings.agent, objective.lam, settings.env_id) if objective.kind == "iae" else
+                    f"{settings.agent}{ENV_TAGS[settings.env_id]} ({objective.study_name})",
             "agent": settings.agent,
             **({} if settings.law is None else {"law": settings.law_spec()}),
             "gains": dict(best.params),
@@ -485,7 +503,8 @@ def tune(settings: TuneSettings, engine: Engine, progress: Callable[[str], None]
                 "study": {"journal": str(storage), "name": objective.study_name},
                 "versions": {**provenance.versions(), "optuna": provenance.package_version("optuna")},
                 "machine": provenance.machine(),
-                "env": {"env_id": wmr_gym.ENV_ID, "env_kwargs": settings.env_kwargs, "fingerprint": fingerprint(settings.env_kwargs)},
+                "env": {"env_id": settings.env_id, "env_kwargs": settings.full_env_kwargs,
+                        "fingerprint": fingerprint(settings.full_env_kwargs)},  # fmt: skip
                 "created_utc": datetime.now(UTC).isoformat(timespec="seconds"),
             },
         }

@@ -51,7 +51,7 @@ from wmr_files.output_manifest import OutputFolderError, claim_run_folder, exclu
 
 
 def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
-    from wmr_baselines import CLASSICAL
+    from wmr_baselines import CLASSICAL, PREDICTED
     from wmr_bench import agent_spec
     from wmr_bench.engine import make_engine
     from wmr_bench.tuning import TuneSettings
@@ -65,14 +65,14 @@ def run_tune(args: argparse.Namespace, argv: list[str]) -> None:
             raise UsageError(str(error)) from None
         laws[name] = agent_spec.load_target(target)
         names[names.index(entry)] = name
-    unknown = [name for name in names if name not in CLASSICAL and name not in laws]
+    unknown = [name for name in names if name not in CLASSICAL and name not in PREDICTED and name not in laws]
     if unknown:
-        raise UsageError(f"unknown classical agent {unknown[0]!r}{did_you_mean(unknown[0], CLASSICAL)}; valid choices: "
-                         f"{', '.join(CLASSICAL)}, all, or your own law as NAME=module:Class")  # fmt: skip
+        raise UsageError(f"unknown classical agent {unknown[0]!r}{did_you_mean(unknown[0], (*CLASSICAL, *PREDICTED))}; valid choices: "
+                         f"{', '.join(CLASSICAL)}, a law's LAW-predicted, all, or your own law as NAME=module:Class")  # fmt: skip
     try:
         every = [TuneSettings(agent=name, trials=args.trials, episodes=args.episodes, env_steps=args.env_steps, lambdas=args.lambdas,
                               objective=args.objective, sampler=args.sampler, seed=args.seed, out=args.out, resume=args.resume,
-                              command="wmr " + " ".join(argv), law=laws.get(name)) for name in names]  # fmt: skip
+                              command="wmr " + " ".join(argv), law=laws.get(name), env_id=args.env) for name in names]  # fmt: skip
         for settings in every:
             settings.space()  # a law without a gain to search is refused before any engine starts
         with exclusive(args.out):
@@ -189,6 +189,9 @@ def parser() -> Parser:
     tune.add_argument("--sampler", choices=("tpe", "grid"), default="tpe", help="Optuna TPE, or the agent's documented grid")
     tune.add_argument("--seed", type=int, default=0, help="the sampler's seed (default: %(default)s)")
     tune.add_argument("--out", type=Path, default=Path("runs/tune"), help="studies and gains go to OUT/AGENT/ (default: %(default)s)")
+    tune.add_argument("--env", default=ENV_IDS[0], choices=ENV_IDS, metavar="ENV_ID",
+                      help=f"the env tuned on, its training seeds: {' or '.join(ENV_IDS)}; gains tuned on the realistic one are "
+                           f"named AGENT-realistic-tuned (default: %(default)s)")  # fmt: skip
     tune.add_argument("--resume", action="store_true", help="continue the studies in OUT (a killed run): finished trials are kept")
     add_engine_arguments(tune)
     tune.add_argument("--verbose", action="store_true", help="print every trial")
