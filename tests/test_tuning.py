@@ -277,3 +277,31 @@ def test_one_broken_tuned_file_refuses_only_its_own_agent(tmp_path, monkeypatch)
 def test_the_return_objective_refuses_lambdas():
     with pytest.raises(ValueError, match="the return objective has no lambda"):
         TuneSettings(agent="fbtc", objective="return", lambdas=(0.1,))
+
+
+def test_wmr_tune_on_the_realistic_env_tunes_a_predicted_law_on_its_training_seeds_and_names_the_env(tmp_path):
+    import gymnasium
+
+    from wmr_bench.tuning import rollout
+    from wmr_cli.wmr import main
+    from wmr_gym import REALISTIC_ENV_ID, REALISTIC_STRESSORS
+    from wmr_gym.fingerprint import fingerprint
+
+    out = tmp_path / "tune"
+    argv = ["tune", "stsmc-predicted", "--env", REALISTIC_ENV_ID, "--trials", "2", "--episodes", "2", "--serial", "--out", str(out)]
+    assert main(argv) == 0
+    path = out / "stsmc-predicted-realistic" / "stsmc-predicted-realistic-tuned.json"
+    document = json.loads(path.read_text())
+    assert document["name"] == "stsmc-predicted-realistic-tuned" and document["agent"] == "stsmc-predicted"
+    assert document["card"]["env"] == {"env_id": REALISTIC_ENV_ID, "env_kwargs": REALISTIC_STRESSORS,
+                                       "fingerprint": fingerprint(REALISTIC_STRESSORS)}  # fmt: skip
+    assert fingerprint(REALISTIC_STRESSORS) != fingerprint({}) and document["card"]["seeds"]["first"] == TUNING_SEED
+    assert set(document["gains"]) == set(search_space("stsmc"))  # the law's gains; the predictor's loop is the env's
+    # trial 0 is the defaults: the predictor built for the realistic loop (one period, 20 ms lag) on the realistic env's robots
+    env = gymnasium.make_vec(REALISTIC_ENV_ID, num_envs=1, vectorization_mode="vector_entry_point")
+    realistic = rollout(make_agent("stsmc-predicted", env=env), num_envs=2, seed=TUNING_SEED, env_id=REALISTIC_ENV_ID)
+    assert document["result"]["defaults_tuning_iae"] == pytest.approx(realistic.iae().mean(), rel=1e-12)
+    ideal = rollout(make_agent("stsmc-predicted"), num_envs=2, seed=TUNING_SEED)
+    assert document["result"]["defaults_tuning_iae"] != pytest.approx(ideal.iae().mean(), rel=1e-3)
+    assert read_tuned(path).name == "stsmc-predicted-realistic-tuned"
+
