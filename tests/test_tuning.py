@@ -305,3 +305,40 @@ def test_wmr_tune_on_the_realistic_env_tunes_a_predicted_law_on_its_training_see
     assert document["result"]["defaults_tuning_iae"] != pytest.approx(ideal.iae().mean(), rel=1e-3)
     assert read_tuned(path).name == "stsmc-predicted-realistic-tuned"
 
+
+def test_the_shipped_realistic_tuned_gains_load_through_make_agent_with_the_predictor_for_the_env():
+    import gymnasium
+
+    from wmr_gym import REALISTIC_ENV_ID
+
+    shipped = tuned_agents()
+    stsmc = shipped["stsmc-realistic-tuned"]
+    assert stsmc.document["card"]["env"]["env_id"] == REALISTIC_ENV_ID and stsmc.document["card"]["seeds"]["first"] == TUNING_SEED
+    assert make_agent("stsmc-realistic-tuned").beta == stsmc.gains["beta"]
+    predicted = shipped["stsmc-predicted-realistic-tuned"]
+    agent = make_agent("stsmc-predicted-realistic-tuned", env=gymnasium.make(REALISTIC_ENV_ID))
+    assert agent.law.beta == predicted.gains["beta"] and (agent.loop.latency, agent.loop.actuator_lag) == (1, 0.02)
+    budgets = {(t.document["card"]["budget"]["trials_completed"], t.document["card"]["seeds"]["count"]) for t in shipped.values()
+               if t.document["card"]["env"]["env_id"] == REALISTIC_ENV_ID}  # fmt: skip
+    assert budgets == {(120, 48)}  # the ideal-loop tuning's budget
+
+
+@pytest.mark.parametrize(
+    ("source", "change", "field"),
+    [
+        ("stsmc-realistic-tuned", lambda d: d["card"]["env"].update(env_id="WMRSlip-v0"), "'name'"),
+        ("stsmc-realistic-tuned", lambda d: d["card"]["env"].update(env_id="WMRSlip-v1"), "card.env.env_id"),
+        ("stsmc-realistic-tuned", lambda d: d["card"]["env"]["env_kwargs"].update(latency=2), "card.env.fingerprint"),
+        ("stsmc-tuned", lambda d: (d.update(name="stsmc-realistic-tuned"), d["card"]["env"].update(env_id="WMRSlipRealistic-v0")),
+         "card.env.fingerprint"),  # ideal-loop gains relabelled as realistic ones
+        ("stsmc-predicted-realistic-tuned", lambda d: d["gains"].update(latency=1), "gains.latency"),  # a loop setting is no gain
+    ],
+)  # fmt: skip
+def test_a_realistic_tuned_file_is_refused_by_make_agent_in_one_line_naming_the_field(tmp_path, monkeypatch, source, change, field):
+    document = json.loads((TUNED_DIR / f"{source}.json").read_text())
+    change(document)
+    (tmp_path / f"{document['name']}.json").write_text(json.dumps(document))
+    monkeypatch.setattr("wmr_baselines.tuned.TUNED_DIR", tmp_path)
+    with pytest.raises(ValueError, match=field.replace(".", r"\.")) as refused:
+        make_agent(document["name"])
+    assert "\n" not in str(refused.value)
