@@ -798,3 +798,30 @@ def test_files_named_like_temporaries_are_the_users_unless_they_have_their_exact
     stale.mkdir()
     assert remove_stale_temporaries(out) == [stale]
     assert all(user.exists() for user in users) and (users[1] / "a.txt").read_text() == "mine too" and not stale.exists()
+
+
+def test_several_runs_of_your_own_agent_are_one_entry_with_the_across_seed_statistics(tmp_path, capsys):
+    """``--agent NAME#SEED=...`` repeated: the runs are ranked together and per seed, with rliable's statistics, as
+    ``--model`` folders are; each run's episodes are what it scores alone."""
+    source = tmp_path / "mine.py"
+    source.write_text("from wmr_baselines import make_agent\n\n\ndef seed3(dt):\n    return make_agent('fsmc', dt=dt, kappa_1=4.0)\n\n\n"
+                      "def seed8(dt):\n    return make_agent('fsmc', dt=dt, kappa_1=30.0)\n")  # fmt: skip
+    common = ["--scenarios", "random", "--episodes", "3", "--difficulties", "1", "--json-only", "--no-progress", "--no-tuned"]
+    argv = ["bench", "--agents", "fsmc,mine", "--agent", f"mine#3={source}:seed3", "--agent", f"mine#8={source}:seed8", *common,
+            "--out", str(tmp_path / "runs")]  # fmt: skip
+    assert main(argv) == 0
+    results = json.loads((tmp_path / "runs" / "results.json").read_text())
+    entry = results["statistics"]["random"]["agents"]["mine"]
+    assert entry["learned"] and entry["training_seeds"] == [3, 8] and set(entry["probability_of_improvement"]) == {"fsmc"}
+    per_seed = {run["training_seed"]: run["iae_mean"] for run in results["per_seed"]["random"]["mine"]}
+    for seed in (3, 8):  # each run alone
+        alone = ["bench", "--agents", "single", "--agent", f"single={source}:seed{seed}", *common, "--out", str(tmp_path / f"alone{seed}")]
+        assert main(alone) == 0
+        (ranked,) = json.loads((tmp_path / f"alone{seed}" / "results.json").read_text())["ranking"]["random"]
+        assert per_seed[seed] == pytest.approx(ranked["iae_mean"], rel=1e-12)
+    assert per_seed[3] != pytest.approx(per_seed[8], rel=1e-3)  # two different runs, not one counted twice
+    capsys.readouterr()
+    mixed = ["bench", "--agents", "mine", "--agent", f"mine={source}:seed3", "--agent", f"mine#8={source}:seed8", *common,
+             "--out", str(tmp_path / "mixed")]  # fmt: skip
+    assert _status(lambda: main(mixed)) == 2
+    assert "give every run of 'mine' a seed" in capsys.readouterr().err

@@ -58,15 +58,18 @@ FILE_MODULE_PREFIX = "wmr_user_"
 
 
 def agent_option(text: str) -> tuple[str, str]:
-    """``NAME=TARGET`` of ``--agent`` (TARGET ``module:attr`` or ``path/to/file.py:attr``), split; ArgumentTypeError otherwise."""
+    """``NAME=TARGET`` or ``NAME#SEED=TARGET`` of ``--agent`` (TARGET ``module:attr`` or ``path/to/file.py:attr``; SEED a
+    training seed: the runs of one agent, ranked as one entry), split; ArgumentTypeError otherwise."""
     import argparse
 
-    name, separator, target = (part.strip() for part in text.partition("="))
+    label, separator, target = (part.strip() for part in text.partition("="))
+    name, mark, seed = label.partition("#")
     module, colon, attr = target.rpartition(":")
-    if not separator or not name or not all(c.isalnum() or c in "-_." for c in name) or not colon or not module or not attr:
-        raise argparse.ArgumentTypeError(f"expected NAME=module:attr or NAME=path/to/file.py:attr (NAME of letters, digits, "
-                                         f"'-', '_', '.'), got {text!r}")  # fmt: skip
-    return name, target
+    if not separator or not name or not all(c.isalnum() or c in "-_." for c in name) or not colon or not module or not attr \
+            or (mark and not (seed.isascii() and seed.isdigit() and len(seed) <= 12)):  # fmt: skip
+        raise argparse.ArgumentTypeError(f"expected NAME=module:attr, NAME=path/to/file.py:attr or NAME#SEED=... (NAME of letters, "
+                                         f"digits, '-', '_', '.'; SEED a non-negative integer), got {text!r}")  # fmt: skip
+    return (f"{name}#{int(seed)}" if mark else name), target
 
 
 def is_file_target(module: str) -> bool:

@@ -473,10 +473,10 @@ def flatten_runs(agents: dict[str, Any], learned: Sequence[str]) -> tuple[dict[s
     runs: dict[str, Any] = {}
     identity: dict[str, tuple[str, int | None]] = {}
     for name, agent in agents.items():
-        members = agent.labelled(name) if isinstance(agent, Runs) else {name: agent}
-        for label, member in members.items():
+        members = agent.members(name) if isinstance(agent, Runs) else [(name, training_seed(agent), agent)]
+        for label, seed, member in members:
             runs[label] = member
-            identity[label] = (name, training_seed(member) if name in learned else None)
+            identity[label] = (name, seed if name in learned else None)
     return runs, identity
 
 
@@ -509,7 +509,7 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
         from wmr_bench.front import SHIPPED, check_front
 
         check_front(settings.front if settings.front is not None else SHIPPED, settings.env_id)
-    learned = [name for name in agents if name in LEARNED or name in settings.models]
+    learned = [name for name in agents if name in LEARNED or name in settings.models or isinstance(agents[name], Runs)]
     solvers = {name: agent.solver_mode for name, agent in agents.items() if hasattr(type(agent), "solver_mode")}  # compiled here, once
     for mode in dict.fromkeys(solvers.values()):
         print(f"note: {', '.join(name for name, each in solvers.items() if each == mode)}: IPOPT evaluates the problem by {mode}",

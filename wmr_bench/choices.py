@@ -81,16 +81,40 @@ def training_seed(agent: Any) -> int | None:
 
 @dataclass
 class Runs:
-    """Several training runs of one learned agent (one stored model each, e.g. one per training seed), ranked as one agent."""
+    """Several training runs of one learned agent (one stored model each, e.g. one per training seed, or your own
+    agent's runs given as ``--agent NAME#SEED=...``), ranked as one agent. ``seeds``: the runs' training seeds, by
+    default those of their model cards."""
 
     agents: list[Any]
+    seeds: list[int] | None = None
+
+    def members(self, name: str) -> list[tuple[str, int, Any]]:
+        """(``name#<training seed>``, the seed, the agent) of each run; UsageError if two runs share a training seed
+        (or have none)."""
+        seeds = [training_seed(agent) for agent in self.agents] if self.seeds is None else list(self.seeds)
+        if None in seeds or len(set(seeds)) != len(seeds):
+            option = "--model" if self.seeds is None else "--agent"
+            raise UsageError(f"{option} {name}=...: its runs must have distinct training seeds, got {seeds}")
+        return [(f"{name}#{seed}", seed, agent) for seed, agent in zip(seeds, self.agents, strict=True)]
 
     def labelled(self, name: str) -> dict[str, Any]:
-        """``name#<training seed>`` -> agent; UsageError if two runs share a training seed (or have none)."""
-        seeds = [training_seed(agent) for agent in self.agents]
-        if None in seeds or len(set(seeds)) != len(seeds):
-            raise UsageError(f"--model {name}=...: its runs must have distinct training seeds in their cards, got {seeds}")
-        return {f"{name}#{seed}": agent for seed, agent in zip(seeds, self.agents, strict=True)}
+        """``name#<training seed>`` -> agent (:meth:`members`)."""
+        return {label: agent for label, _, agent in self.members(name)}
+
+
+def seeded_user_agents(user: dict[str, Any]) -> dict[str, dict[int, Any]]:
+    """Your own agents given as runs, ``NAME#SEED`` -> spec: NAME -> {seed: spec} (the others are left out); UsageError
+    when a NAME is given both with and without a seed."""
+    runs: dict[str, dict[int, Any]] = {}
+    for label, spec in user.items():
+        name, mark, seed = label.partition("#")
+        if mark:
+            runs.setdefault(name, {})[int(seed)] = spec
+    mixed = [name for name in runs if name in user]
+    if mixed:
+        raise UsageError(f"--agent {mixed[0]}=... and --agent {mixed[0]}#SEED=...: give every run of {mixed[0]!r} a seed, or one "
+                         f"agent without")  # fmt: skip
+    return runs
 
 
 def model_directories(path: Path) -> list[Path]:
@@ -195,6 +219,8 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
     models = {name: [model for path in ([paths] if isinstance(paths, (str, Path)) else paths) for model in model_directories(Path(path))]
               for name, paths in (models or {}).items()}  # fmt: skip
     user = dict(user or {})
+    user_runs = seeded_user_agents(user)
+    user = {label: spec for label, spec in user.items() if "#" not in label} | dict.fromkeys(user_runs)
     valid = registered_agents()
     unknown = [name for name in (names or ()) if name not in valid and name not in models and name not in user]
     if unknown:
@@ -217,6 +243,10 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
             skipped.append(f"agent {name!r}: no shipped model (train one with `wmr train`)")
     agents = {}
     for name in chosen:
+        if name in user_runs:
+            seeds = sorted(user_runs[name])
+            agents[name] = Runs([agent_spec.user_agent(f"{name}#{seed}", user_runs[name][seed], dt, env_id) for seed in seeds], seeds)
+            continue
         if name in user or name in plugins:
             target = user[name] if name in user else agent_spec.load_entry_point(name)
             source = None if name in user else f"entry point {plugins[name].value}"

@@ -132,7 +132,9 @@ def parser() -> Parser:
     bench.add_argument("--agent", type=agent_option, action="append", default=[], metavar="NAME=module:attr",
                        help="rank your own agent as NAME (repeatable): module:attr or path/to/file.py:attr naming a controller "
                             "class or factory (built with env= / dt= when it takes them), an object with SB3's predict, a function "
-                            "from an observation batch (n, 16) to actions (n, 2), or a torch nn.Module; checked first")  # fmt: skip
+                            "from an observation batch (n, 16) to actions (n, 2), or a torch nn.Module; checked first. NAME#SEED=... "
+                            "(repeated, one per training seed) ranks several runs of your agent as one entry, with the across-seed "
+                            "statistics of --model")  # fmt: skip
     bench.add_argument("--list-agents", action="store_true", help="list every agent name and where it comes from, and exit")
     bench.add_argument("--model", type=model_option, action="append", default=[], metavar="NAME=DIR[,DIR...]",
                        help="rank the stored model DIR as agent NAME (repeatable; ppo=DIR replaces the shipped ppo); several DIRs, "
