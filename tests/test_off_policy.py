@@ -130,3 +130,15 @@ def test_bad_algorithms_hyperparameters_and_lambdas_fail_in_one_line(tmp_path: P
     error = capsys.readouterr().err.strip().splitlines()
     assert status == 2 and message in error[-1], error
     assert not (tmp_path / "run" / "last_model").exists()
+
+
+def test_the_learning_curves_read_an_off_policy_runs_checkpoints(tmp_path: Path) -> None:
+    from wmr_bench.curves import checkpoints
+
+    conf = easy_conf("td3", tmp_path)
+    out = tmp_path / "run"
+    argv = ["--algo", "td3", "--conf-file", str(conf), "--total-steps", "1000", "--checkpoint-freq", "400", "--eval-freq", "0",
+            "--no-progress-bar", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    assert checkpoints(out) == [(400, out / "checkpoints" / "td3_400_steps"), (800, out / "checkpoints" / "td3_800_steps"),
+                                (1000, out / "last_model")]  # fmt: skip

@@ -30,7 +30,7 @@ from wmr_bench.episodes import Condition, run_condition
 from wmr_bench.ranking import episode_row, rank
 from wmr_files.atomic import save_figure, write_text
 
-CHECKPOINT = re.compile(r"^ppo_(?P<steps>\d+)_steps$")
+CHECKPOINT = re.compile(r"^[a-z0-9]+_(?P<steps>\d+)_steps$")  # ppo_<N>_steps, sac_<N>_steps, ...: wmr_train.cli.selected_name
 DISTILLED = "distilled"
 REFERENCES = ("fsmc", "stsmc")
 EVALUATION_SEED = 1_000_000
@@ -38,7 +38,7 @@ EVALUATION_SEED = 1_000_000
 
 def checkpoints(run: Path) -> list[tuple[int, Path]]:
     """(steps, model) of a run's checkpoints, its last model and a ``wmr distill`` run's distilled model, by steps."""
-    found = [(int(m["steps"]), path) for path in (run / "checkpoints").glob("ppo_*_steps") if (m := CHECKPOINT.match(path.name))]
+    found = [(int(m["steps"]), path) for path in (run / "checkpoints").glob("*_steps") if (m := CHECKPOINT.match(path.name))]
     if not found:
         raise ValueError(f"run {run} has no checkpoints (train with --checkpoint-freq > 0)")
     if (run / DISTILLED / "card.json").is_file():
