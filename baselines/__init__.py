@@ -19,7 +19,7 @@ residual-stsmc learned residual over STSMC, effort-aware (``train/residual_stsmc
 distilled      PPO started from an expert's clone (``wmr distill``, ``train/models/distilled/``, the same)
 LAW-predicted  LAW fed the observation predicted over the loop's delay   :mod:`wmr_baselines.prediction`
                and actuator lag (Smith predictor; opt-in), for each law
-               above from fbtc to stsmc
+               above from fbtc to stsmc, and mpc
 ============== ========================================================= =================================
 
 Every classical agent also has tuned gains, found by ``wmr tune NAME`` (:mod:`wmr_bench.tuning`)
@@ -137,8 +137,10 @@ AGENTS: dict[str, Callable[..., Any]] = {
     "mpc-oracle": MPCOracle,
 }
 """Agent name -> factory taking the gains as keyword arguments."""
-PREDICTED = tuple(f"{law}-predicted" for law in ("fbtc", "fsmc", "fsmc-sign", "bsmc", "bsmc-kinematic", "kanayama", "stsmc"))
-"""The laws fed the observation predicted over the loop's delay (:mod:`wmr_baselines.prediction`): opt-in."""
+PREDICTED = tuple(f"{law}-predicted" for law in ("fbtc", "fsmc", "fsmc-sign", "bsmc", "bsmc-kinematic", "kanayama", "stsmc", "mpc"))
+"""The laws fed the observation predicted over the loop's delay (:mod:`wmr_baselines.prediction`): opt-in. ``mpc-predicted``
+is the realistic MPC so compensated (its delay compensation: eq. 23 forward over the commands in flight), needing CasADi
+as the MPC does."""
 AGENTS.update({name: predicted(name.removesuffix("-predicted")) for name in PREDICTED})
 
 LEARNED = ("ppo", "residual-stsmc", "distilled")

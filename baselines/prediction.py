@@ -152,10 +152,13 @@ class Predicted(Agent):
     :param lag_periods: H of the lag inversion (module docstring, step 6), 0 (off) or at least 1.
     """
 
+    privileged = False
+    """It hands the law only the predicted observation, never the env's privileged preview: no privileged law is wrapped."""
+
     def __init__(self, law: Agent, loop: Loop | None = None, disturbance: bool = True, identify: bool = True, trend: bool = True,
                  lag_periods: float = 1.0) -> None:  # fmt: skip
-        if not isinstance(law, Agent):
-            raise ValueError(f"law must be a classical agent (a wmr_baselines Agent), got {type(law).__name__}")
+        if not isinstance(law, Agent) or getattr(law, "privileged", False):
+            raise ValueError(f"law must be a classical agent (a wmr_baselines Agent) without a privileged preview, got {law!r}")
         loop = Loop(dt=law.dt) if loop is None else loop
         if not isinstance(loop, Loop):
             raise ValueError(f"loop must be a wmr_baselines.prediction.Loop, got {type(loop).__name__}")

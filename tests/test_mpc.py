@@ -258,3 +258,20 @@ def test_a_bench_run_prints_once_and_records_how_the_mpc_solves(tmp_path):
     assert set(solvers) == {"mpc", "mpc-tuned"} and len(set(solvers.values())) == 1
     assert printed.getvalue().count("IPOPT evaluates the problem by") == 1
     assert f"note: mpc, mpc-tuned: IPOPT evaluates the problem by {solvers['mpc']}" in printed.getvalue()
+
+
+def test_the_delay_compensated_mpc_is_the_mpc_without_delay_and_tracks_better_with_one():
+    """``mpc-predicted`` (the MPC fed the observation predicted over the loop's delay, wmr_baselines.prediction): without
+    latency it is the MPC command for command; under a 3-period latency (paper scenario, deterministic) its IAE is a
+    fraction of the MPC's, which answers a 30 ms old observation."""
+    plain_env = gymnasium.make_vec("WMRSlip-v0", num_envs=2, vectorization_mode="vector_entry_point", scenario="random")
+    wrapped, plain = make_agent("mpc-predicted", env=plain_env), make_agent("mpc", env=plain_env)
+    np.testing.assert_array_equal(run(wrapped, 2, 4, 60)[0], run(plain, 2, 4, 60)[0])
+
+    def iae(name: str) -> float:
+        env = gymnasium.make_vec("WMRSlip-v0", num_envs=1, vectorization_mode="vector_entry_point", scenario="paper", latency=3)
+        _, errors = run(make_agent(name, env=env), 1, 0, 400, scenario="paper", latency=3)
+        return float(np.abs(errors).sum() * 0.01)
+
+    compensated, late = iae("mpc-predicted"), iae("mpc")
+    assert compensated < 0.5 * late, (compensated, late)
