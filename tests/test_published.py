@@ -248,3 +248,29 @@ def test_what_the_distillation_page_says_holds_in_the_committed_files():
     classical = [name for name in bench if name not in LEARNED]
     assert not any(dominates(bench[name], shipped) for name in classical)
     assert all(dominates(shipped, bench[name]) for name in ("stsmc-tuned", "bsmc", "ppo"))
+
+
+def test_what_the_tuning_page_says_of_the_realistic_tuned_gains_holds_in_the_committed_files():
+    """docs/tuning.md, "Do they beat the classical laws?", on the two committed runs of docs/results/realistic-tuned/."""
+    folder = published.RESULTS / "realistic-tuned"
+    runs = {name: published.read_results(folder / name / file) for name, file in published.REALISTIC_TUNED.items()}
+    held_out, fresh = (run["settings"]["seeds"] for run in runs.values())
+    assert held_out == list(range(100000, 100100)) and fresh == list(range(200000, 200100))
+    spared = {}
+    for name, run in runs.items():
+        entries = {entry["agent"]: entry for entry in run["ranking"]["random"]}
+        laws = [agent for agent in entries if published.classical_law(agent)]
+        assert len(laws) == 39 and len(entries) == 58 and {"stsmc-realistic-tuned-lam0.1", "fsmc-tuned-lam0.01", "fbtc"} <= set(laws)
+        spared[name] = {agent: {law for law in laws if law != agent and not published.dominates(entries[agent], entries[law])}
+                        for agent in entries}  # fmt: skip
+        assert all(spared[name].values())  # no agent dominates every classical law
+        assert min(entries.values(), key=lambda entry: entry["p_avg_mean"])["agent"] == "fbtc"
+    assert spared["held-out"]["stsmc-predicted-realistic-tuned-lam0.005"] == {"fsmc-realistic-tuned-lam0.1", "fbtc"}
+    assert spared["held-out"]["stsmc-predicted-realistic-tuned-lam0.01"] == {"stsmc-realistic-tuned", "fbtc"}
+    assert spared["fresh"]["stsmc-predicted-realistic-tuned-lam0.01"] == {"fbtc"}
+
+
+def test_a_classical_law_is_a_law_with_its_paper_ideal_loop_or_realistic_tuned_gains():
+    laws = ("stsmc", "fsmc-sign-tuned", "bsmc-kinematic-tuned-lam0.01", "fsmc-realistic-tuned-lam0.1")
+    others = ("stsmc-predicted", "stsmc-predicted-realistic-tuned", "mpc", "mpc-tuned", "ppo", "distilled", "stsmc-realistic")
+    assert all(map(published.classical_law, laws)) and not any(map(published.classical_law, others))

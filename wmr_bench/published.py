@@ -41,6 +41,12 @@ SCRATCH = ROOT / "results" / "published"
 """Where ``make results`` runs the benchmark, one folder per set, before publishing."""
 SETS = {"bench": "results.json", "realistic": "results.json", "paper": "paper.json", "mpc": "results.json"}
 """Result set folder -> its result file (``make results`` writes them)."""
+REALISTIC_TUNED = {"held-out": "results.json", "fresh": "results.json"}
+"""The realistic env's gains compared, in ``docs/results/realistic-tuned/<set>/``: every classical law with its paper,
+ideal-loop tuned and realistic tuned gains and every ``-predicted`` law, on ``WMRSlipRealistic-v0``'s 100 held-out
+random episodes (``held-out``, seeds 100000..) and on 100 episodes no tuning, training or evaluation had used
+(``fresh``, ``--seed 200000``); each file's ``settings.command`` is its run, its rows cut by :func:`trimmed`,
+outside ``make results``."""
 DISTILLATION = ROOT / "docs" / "distillation_results.json"
 """The distilled agent's training seeds evaluated together: the ranking, per-seed figures and rliable statistics of a
 ``wmr bench --model NAME=DIR,DIR,DIR`` run (its ``command`` field), whose runs ``wmr distill`` makes, outside
@@ -360,6 +366,42 @@ def distillation_summary(document: dict[str, Any], condition: str = "random") ->
     }  # fmt: skip
 
 
+def classical_law(agent: str) -> bool:
+    """A classical law with its paper, ideal-loop tuned or realistic tuned gains (not an MPC, not a ``-predicted`` law)."""
+    from wmr_baselines import CLASSICAL
+    from wmr_baselines.tuned import ENV_TAGS, SUFFIX
+
+    laws = [law for law in CLASSICAL if law != "mpc"]
+    cuts = (agent.partition(f"{tag}{SUFFIX}") for tag in ENV_TAGS.values())
+    return agent in laws or any(law in laws and suffix for law, suffix, _ in cuts)
+
+
+def dominates(a: dict[str, Any], b: dict[str, Any]) -> bool:
+    """Ranking entry ``a`` has a mean IAE and a mean P_avg at most ``b``'s, one of them lower."""
+    return (a["iae_mean"] <= b["iae_mean"] and a["p_avg_mean"] <= b["p_avg_mean"]
+            and (a["iae_mean"] < b["iae_mean"] or a["p_avg_mean"] < b["p_avg_mean"]))  # fmt: skip
+
+
+def realistic_tuned_table(documents: dict[str, dict[str, Any]], condition: str = "random") -> str:
+    """The agents dominated by no agent of their run on some episode set of :data:`REALISTIC_TUNED`, and the classical
+    laws one of them does not dominate: per set, mean IAE and P_avg with their BCa 95 % intervals, and the classical
+    laws the agent does not dominate there ("none": it dominates every one; more than three: how many of how many)."""
+    by_set = {name: {e["agent"]: e for e in document["ranking"][condition]} for name, document in documents.items()}
+    cells: dict[str, list[str]] = {}
+    shown: set[str] = set()
+    for entries in by_set.values():
+        for agent, entry in entries.items():
+            laws = [name for name in entries if classical_law(name) and name != agent]
+            spared = [name for name in laws if not dominates(entry, entries[name])]
+            named = ", ".join(spared) if len(spared) <= 3 else f"{len(spared)} of {len(laws)}"
+            cells.setdefault(agent, []).extend([report.with_interval(entry, "iae"), report.with_interval(entry, "p_avg"), named or "none"])
+            if not any(dominates(other, entry) for other in entries.values()):
+                shown |= {agent, *(spared if len(spared) <= 3 else [])}
+    header = ["agent", *(f"{name}: {column}" for name in by_set for column in ("IAE", "P_avg", "classical laws not dominated"))]
+    first = next(iter(by_set.values()))
+    return report.markdown_table(header, [[agent, *cells[agent]] for agent in sorted(shown, key=lambda agent: first[agent]["iae_mean"])])
+
+
 def load_sets(root: Path = RESULTS) -> dict[str, dict[str, Any]]:
     """Each result set's document (:data:`SETS`), as committed under ``root``."""
     documents = {}
@@ -375,6 +417,7 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
     fronts = json.loads(front.read_text())
     distillation = json.loads(DISTILLATION.read_text())
     curves = json.loads(DISTILLATION_CURVES.read_text())
+    realistic_tuned = {name: read_results(root / "realistic-tuned" / name / file) for name, file in REALISTIC_TUNED.items()}
     bench, realistic, paper, mpc = sets["bench"], sets["realistic"], sets["paper"], sets["mpc"]
     made: dict[str, Callable[[], str]] = {
         "ranking_random": lambda: ranking_table(bench, "random"),
@@ -399,6 +442,7 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
         "distillation_seeds": lambda: seeds_table(distillation),
         "distillation_statistics": lambda: statistics_table(distillation),
         "distillation_curves": lambda: curves_table(curves),
+        "realistic_tuned": lambda: realistic_tuned_table(realistic_tuned),
         **{f"gains_{agent}": functools.partial(gains_table, agent, tuned_folder) for agent in tuned_agents(tuned_folder)},
     }
     return {name: make() + "\n" for name, make in made.items()}
