@@ -25,7 +25,8 @@ omega_0.
 What the realistic ``mpc`` knows (the observation only, :mod:`wmr_gym.observation`):
 
 - the pose error e and the heading; the reference is extrapolated from p_r', p_r'' at constant
-  tangential acceleration and turn rate (exact on a circle);
+  tangential acceleration and turn rate (exact on a circle; :mod:`wmr_baselines.reference_ahead`, the predictor's
+  model too);
 - the disturbance d = p'_measured - v (cos th, sin th): eq. 23's slip and wind as the observation
   shows them, held constant over the horizon (k_t = k_s = 0 in the model, the wind term = d);
 - the angular slip omega_s estimated from two consecutive headings: (theta_k - theta_k-1) / dt minus the
@@ -61,6 +62,7 @@ from typing import Any
 import numpy as np
 
 from wmr_baselines.base import Agent, check_gain
+from wmr_baselines.reference_ahead import reference_ahead
 from wmr_gym.disturbances import Disturbance
 from wmr_gym.dynamics import RobotGeometry, apply_wheel_limits, ground_velocity
 from wmr_gym.observation import Obs
@@ -357,26 +359,9 @@ class MPC(Agent):
 def extrapolated_reference(obs: np.ndarray, times: np.ndarray, substeps: int = 8) -> np.ndarray:
     """(n, len(times), 2) the reference's position at ``times`` [s] from now, relative to its position now, from its
     velocity and acceleration now held as a constant tangential acceleration and turn rate (a circle is exact);
-    a reference at rest moves by p_r'' t^2 / 2."""
-    vx, vy = obs[:, Obs.REF_VELOCITY_X], obs[:, Obs.REF_VELOCITY_Y]
-    ax, ay = obs[:, Obs.REF_ACCELERATION_X], obs[:, Obs.REF_ACCELERATION_Y]
-    speed = np.hypot(vx, vy)
-    moving = speed > 1e-6
-    safe = np.where(moving, speed, 1.0)
-    turn_rate = np.where(moving, (vx * ay - vy * ax) / safe**2, 0.0)
-    along = np.where(moving, (vx * ax + vy * ay) / safe, 0.0)
-    heading = np.arctan2(vy, vx)
-    out = np.empty((obs.shape[0], len(times), 2))
-    position, now = np.zeros((obs.shape[0], 2)), 0.0
-    for k, t in enumerate(times):
-        step = (t - now) / substeps
-        for _ in range(substeps):  # midpoint rule on the unicycle of the reference
-            s_mid = np.maximum(speed + along * (now + 0.5 * step), 0.0)
-            th_mid = heading + turn_rate * (now + 0.5 * step)
-            position = position + step * s_mid[:, None] * np.stack((np.cos(th_mid), np.sin(th_mid)), axis=1)
-            now += step
-        out[:, k] = np.where(moving[:, None], position, 0.5 * t * t * np.stack((ax, ay), axis=1))
-    return out
+    a reference at rest moves by p_r'' t^2 / 2 (:func:`wmr_baselines.reference_ahead.reference_ahead`)."""
+    dx, dy, *_ = reference_ahead(obs, times, substeps)
+    return np.stack((dx, dy), axis=-1)
 
 
 class MPCOracle(MPC):

@@ -37,7 +37,7 @@ The prediction, every period, for each robot:
 4. **The reference forward.** The agent does not know the reference as a function of time (the observation holds
    no time and no trajectory parameters), so it extrapolates it from what the observation gives, p_r' and p_r''
    now, held as a constant tangential acceleration and turn rate (a unicycle of the reference, exact on a circle,
-   the trajectories' main part; the same model as :func:`wmr_baselines.mpc.extrapolated_reference`), by
+   the trajectories' main part; :func:`wmr_baselines.reference_ahead.reference_ahead`, the MPC's model too), by
    :data:`REFERENCE_SUBSTEPS` midpoint steps; a reference at rest moves by p_r'' T^2 / 2. Over 5 periods on the
    default references its position error is below 1e-4 m.
 5. **The predicted observation** is rebuilt by :func:`wmr_gym.observation.observation_terms` from the predicted
@@ -79,6 +79,7 @@ from typing import Any
 import numpy as np
 
 from wmr_baselines.base import COMMAND_LIMIT, Agent
+from wmr_baselines.reference_ahead import reference_ahead
 from wmr_gym.disturbances import Disturbance
 from wmr_gym.dynamics import GEOMETRY_LIMITS, exact_step
 from wmr_gym.observation import Obs, observation_terms
@@ -324,7 +325,8 @@ class Predicted(Agent):
             motor_r = np.where(moving, np.clip(u_r + (motor_r - u_r) * decay, -limit, limit), motor_r)
             motor_l = np.where(moving, np.clip(u_l + (motor_l - u_l) * decay, -limit, limit), motor_l)
         horizon = latency * dt
-        ref_dx, ref_dy, ref_vx, ref_vy, ref_ax, ref_ay = extrapolated_reference(obs, horizon)
+        ahead = reference_ahead(obs, horizon[:, None], REFERENCE_SUBSTEPS)  # module docstring, step 4
+        ref_dx, ref_dy, ref_vx, ref_vy, ref_ax, ref_ay = (value[:, 0] for value in ahead)
         terms = observation_terms(
             obs[:, Obs.ERROR_X] + x - ref_dx, obs[:, Obs.ERROR_Y] + y - ref_dy,
             v * c + drift_x + rate_x * horizon - ref_vx, v * s + drift_y + rate_y * horizon - ref_vy, c, s,
@@ -346,29 +348,3 @@ class Predicted(Agent):
     def __repr__(self) -> str:
         return (f"Predicted({self.law!r}, {self.loop!r}, disturbance={self.disturbance}, identify={self.identify}, trend={self.trend}, "
                 f"lag_periods={self.lag_periods})")
-
-
-def extrapolated_reference(obs: np.ndarray, horizon: np.ndarray) -> tuple[np.ndarray, ...]:
-    """The reference ``horizon`` [s] (n,) ahead from its p_r', p_r'' now (module docstring, step 4): its displacement
-    (dx, dy), velocity and acceleration there, each (n,); the tangential acceleration and turn rate held constant."""
-    vx, vy = obs[:, Obs.REF_VELOCITY_X], obs[:, Obs.REF_VELOCITY_Y]
-    ax, ay = obs[:, Obs.REF_ACCELERATION_X], obs[:, Obs.REF_ACCELERATION_Y]
-    speed = np.hypot(vx, vy)
-    moving = speed > 1e-6
-    safe = np.where(moving, speed, 1.0)
-    turn_rate = np.where(moving, (vx * ay - vy * ax) / safe**2, 0.0)
-    along = np.where(moving, (vx * ax + vy * ay) / safe, 0.0)
-    heading = np.arctan2(vy, vx)
-    step = horizon / REFERENCE_SUBSTEPS
-    dx, dy = np.zeros_like(speed), np.zeros_like(speed)
-    for k in range(REFERENCE_SUBSTEPS):  # midpoint rule on the reference's unicycle
-        middle = (k + 0.5) * step
-        s_mid = np.maximum(speed + along * middle, 0.0)
-        th_mid = heading + turn_rate * middle
-        dx, dy = dx + step * s_mid * np.cos(th_mid), dy + step * s_mid * np.sin(th_mid)
-    s_end, th_end = np.maximum(speed + along * horizon, 0.0), heading + turn_rate * horizon
-    c_end, s_end_ = np.cos(th_end), np.sin(th_end)
-    arc = (dx, dy, s_end * c_end, s_end * s_end_, along * c_end - s_end * turn_rate * s_end_, along * s_end_ + s_end * turn_rate * c_end)
-    rest = (0.5 * ax * horizon**2, 0.5 * ay * horizon**2, vx + ax * horizon, vy + ay * horizon, ax, ay)
-    return tuple(np.where(moving, a, b) for a, b in zip(arc, rest, strict=True))
-

@@ -8,7 +8,7 @@ import pytest
 
 from wmr_baselines import PREDICTED, make_agent
 from wmr_baselines.base import Agent
-from wmr_baselines.prediction import Loop, Predicted, extrapolated_reference
+from wmr_baselines.prediction import Loop, Predicted
 from wmr_gym import Obs
 from wmr_gym.vector_env import WMRSlipVectorEnv
 
@@ -128,19 +128,6 @@ def test_bad_input_is_a_one_line_value_error_naming_it(build, name):
         build()
     message = str(error.value)
     assert "\n" not in message and message.startswith(name)
-
-
-def test_reference_extrapolation_is_exact_on_a_circle():
-    radius, speed, t = 1.5, 1.2, 0.05
-    rate = speed / radius
-    obs = np.zeros((1, 16))
-    obs[0, [Obs.REF_VELOCITY_X, Obs.REF_VELOCITY_Y]] = 0.0, speed  # at (r, 0), turning left
-    obs[0, [Obs.REF_ACCELERATION_X, Obs.REF_ACCELERATION_Y]] = -speed * rate, 0.0
-    dx, dy, vx, vy, ax, ay = (value[0] for value in extrapolated_reference(obs, np.array([t])))
-    angle = rate * t
-    assert (dx, dy) == pytest.approx((radius * (np.cos(angle) - 1.0), radius * np.sin(angle)), abs=1e-6)
-    assert (vx, vy) == pytest.approx((-speed * np.sin(angle), speed * np.cos(angle)), abs=1e-12)
-    assert (ax, ay) == pytest.approx((-speed * rate * np.cos(angle), -speed * rate * np.sin(angle)), abs=1e-12)
 
 
 def mean_iae(name: str, seeds: list[int], latency: int) -> float:
