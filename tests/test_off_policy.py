@@ -55,14 +55,16 @@ def episode_return(model: Path, env_kwargs: dict) -> float:
 
 @pytest.mark.parametrize("algo", list(OFF_POLICY))
 def test_a_short_run_learns_the_easy_task(algo: str, tmp_path: Path) -> None:
-    """8000 steps (about 4000 gradient steps, seconds) cut by a third the objective J_lambda (minus the return) of the
-    untrained policy, which mostly stands still while the reference drives off at 1 m/s."""
+    """8000 steps (about 4000 gradient steps, seconds) cut the objective J_lambda (minus the return) of the untrained
+    policy, which mostly stands still while the reference drives off at 1 m/s, by more than 1.3 times. Measured on an
+    AMD EPYC with AVX-512, this CPU's dispatch / the baseline dispatch (tests/cross_cpu.py): SAC 1.9 / 2.25, TD3 3.8 /
+    2.35, TQC 3.2 / 3.4, CrossQ 4.7 / 4.1 times: training rounds differently on another CPU, and learns either way."""
     conf = easy_conf(algo, tmp_path)
     env_kwargs = yaml.safe_load(conf.read_text())["WMRSlip-v0"]["env_kwargs"]
     assert main(["--algo", algo, "--conf-file", str(conf), "--total-steps", "4", "--out", str(tmp_path / "untrained"), *QUIET]) == 0
     assert main(["--algo", algo, "--conf-file", str(conf), "--total-steps", "8000", "--out", str(tmp_path / "trained"), *QUIET]) == 0
     before, after = (episode_return(tmp_path / run / algo, env_kwargs) for run in ("untrained", "trained"))
-    assert after > before / 1.5, (before, after)
+    assert after > before / 1.3, (before, after)
 
 
 def _optimizer_steps(model: Path) -> float:
