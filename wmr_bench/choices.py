@@ -220,7 +220,7 @@ def build_agents(names: Sequence[str] | None, dt: float, models: dict[str, Any] 
               for name, paths in (models or {}).items()}  # fmt: skip
     user = dict(user or {})
     user_runs = seeded_user_agents(user)
-    user = {label: spec for label, spec in user.items() if "#" not in label} | dict.fromkeys(user_runs)
+    user = {label: spec for label, spec in user.items() if "#" not in label} | dict.fromkeys(user_runs)  # a runs' name: built below
     valid = registered_agents()
     unknown = [name for name in (names or ()) if name not in valid and name not in models and name not in user]
     if unknown:
