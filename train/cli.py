@@ -81,7 +81,8 @@ class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="wmr train",
-        description="Train PPO (stable-baselines3) on WMRSlip-v0 with the hyperparameters of an rl-zoo3 YAML file.",
+        description="Train an agent (PPO and its variants, SAC, TD3, TQC, CrossQ) on WMRSlip-v0 with the hyperparameters of an "
+                    "rl-zoo3 YAML file.",
         formatter_class=_HelpFormatter,
     )
     p.add_argument("--conf-file", type=Path, default=None,
@@ -92,7 +93,7 @@ def parser() -> argparse.ArgumentParser:
                         "model; sac, td3 (stable-baselines3), tqc, crossq (sb3-contrib): off-policy, from scratch")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, help="seed of torch, numpy, the training and the evaluation robots")
     p.add_argument("--n-envs", type=int, default=None, help="parallel robots (default: YAML n_envs)")
-    p.add_argument("--out", type=Path, default=Path("runs/ppo"), help="run directory")
+    p.add_argument("--out", type=Path, default=None, help="run directory (default: runs/ppo, an off-policy algorithm's runs/<algo>)")
     p.add_argument("--resume", type=Path, default=None, help="model directory to continue (RUN/last_model), keeping its step count")
     p.add_argument("--init-from", type=Path, default=None,
                    help="start from this model's weights and statistics (a distilled expert, wmr distill), at step 0")  # fmt: skip
@@ -120,6 +121,8 @@ def main(argv: list[str] | None = None, several_seeds: Callable[[argparse.Namesp
     args = parser().parse_args(argv)
     if args.conf_file is None:
         args.conf_file = hyperparams.conf_file(args.algo)
+    if args.out is None:
+        args.out = Path("runs") / selected_name(args.algo)
     try:
         if args.seeds is not None:
             if several_seeds is None:
