@@ -74,6 +74,7 @@ disturbance estimate 3.9. At actuator lag 0.1 s, STSMC alone 0.665 / 51.6, with 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -81,9 +82,9 @@ import numpy as np
 from wmr_baselines.base import COMMAND_LIMIT, Agent
 from wmr_baselines.reference_ahead import reference_ahead
 from wmr_gym.disturbances import Disturbance
-from wmr_gym.dynamics import GEOMETRY_LIMITS, exact_step
+from wmr_gym.dynamics import GEOMETRY_LIMITS, RobotGeometry, body_to_wheels, exact_step, wheels_to_body
 from wmr_gym.observation import Obs, observation_terms
-from wmr_gym.stressors import LARGEST_LEVELS
+from wmr_gym.stressors import LARGEST_LEVELS, lag_weights
 from wmr_gym.validation import check_integer, check_number, check_real
 
 LAG_SHARES = (1.0, 0.75, 0.5, 0.25, 0.0)
@@ -114,6 +115,11 @@ class Loop:
     b: float = 0.15
     wheel_speed_limit: float = 60.0
 
+    @cached_property
+    def geometry(self) -> RobotGeometry:
+        """The nominal r, b and wheel limit as the env's geometry (its wheel map, eq. 2-3, and action box)."""
+        return RobotGeometry(self.r, self.b, self.wheel_speed_limit)
+
     def __post_init__(self) -> None:
         check_integer("latency", self.latency, 0, MAX_LATENCY)
         check_number("actuator_lag", self.actuator_lag, positive=False, maximum=LARGEST_LEVELS["actuator_lag"])
@@ -132,12 +138,10 @@ def loop_of(env: Any) -> Loop:
 
 
 def lag_constants(tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per lag tau [s]: the decay a = exp(-dt / tau), the mean weight (tau / dt)(1 - a) and a / mean weight, all 0 at
-    tau = 0 (no lag: the wheel follows its command within the period), as :func:`wmr_gym.stressors.sample` has them."""
+    """Per lag tau [s]: the decay a = exp(-dt / tau) and the mean weight (tau / dt)(1 - a) of the env's own lag
+    (:func:`wmr_gym.stressors.lag_weights`) and a / mean weight, all 0 at tau = 0 (no lag)."""
     lagging = tau > 0.0
-    periods = np.where(lagging, dt / np.where(lagging, tau, 1.0), np.inf)
-    decay = np.exp(-periods)
-    mean_weight = (1.0 - decay) / periods
+    decay, mean_weight = lag_weights(tau, dt)
     return decay, mean_weight, np.where(lagging, decay / np.where(lagging, mean_weight, 1.0), 0.0)
 
 
@@ -203,11 +207,11 @@ class Predicted(Agent):
 
     def _wheels(self, v: np.ndarray, omega: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Right and left wheel speeds of (v, omega), eq. 2-3 inverted with the nominal r, b."""
-        return (v + self.loop.b * omega) / self.loop.r, (v - self.loop.b * omega) / self.loop.r
+        return body_to_wheels(self.loop.geometry, v, omega)
 
     def _body(self, right: np.ndarray, left: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(v, omega) of wheel speeds, eq. 2-3 with the nominal r, b (the odometry)."""
-        return 0.5 * self.loop.r * (right + left), 0.5 * self.loop.r * (right - left) / self.loop.b
+        return wheels_to_body(self.loop.geometry, right, left)
 
     def act(self, obs: np.ndarray, state: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         if self.passthrough:
@@ -285,11 +289,11 @@ class Predicted(Agent):
 
     @property
     def _max_speed(self) -> float:
-        return self.loop.r * self.loop.wheel_speed_limit  # the action box (wmr_gym.env.action_space_for)
+        return self.loop.geometry.max_speed  # the action box (wmr_gym.env.action_space_for)
 
     @property
     def _max_turn(self) -> float:
-        return self.loop.r * self.loop.wheel_speed_limit / self.loop.b
+        return self.loop.geometry.max_turn_rate
 
     def _predict(self, obs: np.ndarray, history_v: np.ndarray, history_omega: np.ndarray, latency: np.ndarray, best: np.ndarray,
                  drift: tuple[np.ndarray, ...], omega_s: np.ndarray) -> np.ndarray:  # fmt: skip

@@ -128,6 +128,14 @@ def none(n: int) -> Stressors:
                      np.ones(n), np.zeros(n, dtype=np.uint64))  # fmt: skip
 
 
+def lag_weights(tau: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per lag tau [s] (>= 0): the decay a = exp(-dt / tau) and the period's mean weight (tau / dt)(1 - a) of the exactly
+    discretised first-order lag (module docstring), both 0 at tau = 0 (the wheel follows its command within the period)."""
+    periods = np.where(tau > 0.0, dt / np.where(tau > 0.0, tau, 1.0), np.inf)  # dt / tau
+    decay = np.exp(-periods)
+    return decay, (1.0 - decay) / periods
+
+
 def sample(draws: UniformDraws, n: int, levels: StressorLevels, dt: float, randomized: bool) -> Stressors:
     """The stressors of n episodes: drawn in [0, level] when ``randomized``, else at the levels.
 
@@ -140,16 +148,14 @@ def sample(draws: UniformDraws, n: int, levels: StressorLevels, dt: float, rando
     share = u[:5] if randomized else np.ones((5, n))
     mismatch = levels.model_mismatch * (2.0 * u[5:7] - 1.0 if randomized else np.array([[1.0], [-1.0]]) * np.ones((2, n)))
     latency = np.minimum(np.floor(share[3] * (levels.latency + 1)), levels.latency).astype(np.int64)
-    tau = levels.actuator_lag * share[4]
-    periods = np.where(tau > 0.0, dt / np.where(tau > 0.0, tau, 1.0), np.inf)  # dt / tau
-    decay = np.exp(-periods)
+    decay, mean_weight = lag_weights(levels.actuator_lag * share[4], dt)
     return Stressors(
         position_noise=levels.position_noise * share[0],
         heading_noise=levels.heading_noise * share[1],
         velocity_noise=levels.velocity_noise * share[2],
         latency=latency,
         lag_decay=decay,
-        lag_mean_weight=(1.0 - decay) / periods,  # (tau / dt)(1 - a); 0 without lag
+        lag_mean_weight=mean_weight,
         r_scale=1.0 + mismatch[0],
         b_scale=1.0 + mismatch[1],
         noise_key=(u[7] * 2.0**53).astype(np.uint64),
