@@ -28,7 +28,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from wmr_bench import report
+from wmr_bench import ranking, report
 from wmr_bench.bench import STRESSOR_LEVELS, stressor_sweeps_of, sweep_of
 from wmr_bench.episodes import Condition
 from wmr_bench.results import read_results
@@ -377,9 +377,8 @@ def classical_law(agent: str) -> bool:
 
 
 def dominates(a: dict[str, Any], b: dict[str, Any]) -> bool:
-    """Ranking entry ``a`` has a mean IAE and a mean P_avg at most ``b``'s, one of them lower."""
-    return (a["iae_mean"] <= b["iae_mean"] and a["p_avg_mean"] <= b["p_avg_mean"]
-            and (a["iae_mean"] < b["iae_mean"] or a["p_avg_mean"] < b["p_avg_mean"]))  # fmt: skip
+    """Ranking entry ``a`` has a mean IAE and a mean P_avg at most ``b``'s, one of them lower (:func:`wmr_bench.ranking.dominates`)."""
+    return ranking.dominates((a["iae_mean"], a["p_avg_mean"]), (b["iae_mean"], b["p_avg_mean"]))
 
 
 def realistic_tuned_table(documents: dict[str, dict[str, Any]], condition: str = "random") -> str:

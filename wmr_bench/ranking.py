@@ -42,12 +42,14 @@ def episode_row(episode: Episode) -> dict[str, Any]:
     }
 
 
-def pareto_front(points: Sequence[tuple[float, float]]) -> list[bool]:
-    """For each point, whether no other point is at least as good on both axes and better on one."""
-    def dominated(p, q):
-        return q[0] <= p[0] and q[1] <= p[1] and (q[0] < p[0] or q[1] < p[1])
+def dominates(q: Sequence[float], p: Sequence[float]) -> bool:
+    """Whether point ``q`` is at least as good as ``p`` on both axes (lower is better) and better on one."""
+    return q[0] <= p[0] and q[1] <= p[1] and (q[0] < p[0] or q[1] < p[1])
 
-    return [not any(dominated(p, q) for q in points) for p in points]
+
+def pareto_front(points: Sequence[tuple[float, float]]) -> list[bool]:
+    """For each point, whether no other point :func:`dominates` it."""
+    return [not any(dominates(q, p) for q in points) for p in points]
 
 
 def summarise(rows: Sequence[dict[str, Any]], confidence: float = 0.95) -> dict[str, Any]:
