@@ -208,6 +208,10 @@ class Objective:
             return "return"
         return "iae" if self.lam == 0.0 else f"iae+{self.lam:g}*p_avg"
 
+    def value(self, metrics: Sequence[dict[str, Any]]) -> float:
+        """The ``iae`` objective of episodes' metrics (:func:`wmr_gym.metrics.episode_metrics`): mean(IAE + lambda P_avg)."""
+        return float(np.mean([m["iae"] + self.lam * m["p_avg"] for m in metrics]))
+
     def describe(self) -> dict[str, Any]:
         formula = {"return": "mean episode return (rewards summed), maximised", "iae": "mean IAE (eq. 42), minimised"}[self.kind]
         if self.lam:
@@ -239,7 +243,7 @@ def evaluate_gains(gains: dict[str, float], *, agent: str, episodes: int, object
     if objective.kind == "return":
         value = worst if run.terminated.any() else float(returns.mean())
     else:
-        value = float(np.mean(iae + objective.lam * p_avg))
+        value = objective.value(metrics)
     return {"value": value, "iae": float(iae.mean()), "p_avg": float(p_avg.mean()), "return": float(returns.mean()),
             "diverged": int(run.terminated.sum()), "env_steps": run.env_steps}  # fmt: skip
 

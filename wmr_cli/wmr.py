@@ -1,6 +1,6 @@
 """The ``wmr`` command: ``wmr bench``, ``wmr paper`` and ``wmr tune`` parsed here; ``wmr train ...`` forwarded to
 ``wmr_train.cli`` (its ``--seeds`` run by :mod:`wmr_bench.seeds`), ``wmr import-model ...`` to ``wmr_train.importing``,
-and ``wmr compare``, ``wmr distill``, ``wmr front``, ``wmr pareto`` to their modules of this package.
+and ``wmr compare``, ``wmr distill``, ``wmr front``, ``wmr pareto``, ``wmr tune-learner`` to their modules of this package.
 Your own agents come in by ``wmr bench --agent NAME=module:attr`` and ``wmr tune NAME=module:Class``
 (:mod:`wmr_bench.agent_spec`); no option is read as an abbreviation of a longer one.
 
@@ -198,6 +198,8 @@ def parser() -> Parser:
     add_engine_arguments(tune)
     tune.add_argument("--verbose", action="store_true", help="print every trial")
     commands.add_parser("train", help="train PPO (arguments forwarded to wmr_train.cli; see `wmr train --help`)", add_help=False)
+    commands.add_parser("tune-learner", help="tune an RL algorithm's hyperparameters with Optuna on one budget (see `wmr tune-learner "
+                        "--help`)", add_help=False)  # fmt: skip
     commands.add_parser("distill", help="distil an expert agent into PPO, then fine-tune it (see `wmr distill --help`)", add_help=False)
     commands.add_parser("pareto", help="learned agents over effort weights on the IAE-P_avg plane (see `wmr pareto --help`)",
                         add_help=False)  # fmt: skip
@@ -233,6 +235,10 @@ def main(argv: list[str] | None = None) -> int:
         from wmr_cli.front import main as front_main
 
         return front_main(argv[1:])
+    if argv and argv[0] == "tune-learner":
+        from wmr_cli.tune_learner import main as tune_learner_main
+
+        return tune_learner_main(argv[1:])
     if argv and argv[0] == "pareto":
         from wmr_cli.pareto import main as pareto_main
 
