@@ -32,8 +32,9 @@ def easy_conf(algo: str, directory: Path, **changes) -> Path:
     """The shipped ``train/<algo>.yml`` on the easy task, with small networks, a small buffer and an early start."""
     document = yaml.safe_load((Path(__file__).parents[1] / "train" / f"{algo}.yml").read_text())
     entry = document["WMRSlip-v0"]
-    entry.update(n_envs=4, learning_starts=256, batch_size=128, gradient_steps=2, buffer_size=20_000, learning_rate=1e-3,
-                 policy_kwargs=NETWORKS[algo], **({"top_quantiles_to_drop_per_net": 1} if algo == "tqc" else {}), **changes)  # fmt: skip
+    entry.update({"n_envs": 4, "learning_starts": 256, "batch_size": 128, "gradient_steps": 2, "buffer_size": 20_000,
+                  "learning_rate": 1e-3, "policy_kwargs": NETWORKS[algo], **({"top_quantiles_to_drop_per_net": 1} if algo == "tqc" else {}),
+                  **changes})  # fmt: skip
     entry["env_kwargs"].update(EASY)
     entry["env_kwargs"]["reward"]["objective_horizon"] = EASY["max_episode_steps"]
     path = directory / f"{algo}.yml"
@@ -144,3 +145,44 @@ def test_the_learning_curves_read_an_off_policy_runs_checkpoints(tmp_path: Path)
     assert main(argv) == 0
     assert checkpoints(out) == [(400, out / "checkpoints" / "td3_400_steps"), (800, out / "checkpoints" / "td3_800_steps"),
                                 (1000, out / "last_model")]  # fmt: skip
+
+
+def test_the_learning_curves_read_an_rl_zoo3_runs_logs_as_the_objective(tmp_path: Path, capsys) -> None:
+    """A real rl-zoo3 run of our YAML (td3 on the easy task, 2 robots, 800 steps, an evaluation every 200): the reader's J per
+    evaluation is minus its recorded returns times e_u dt, its wall clock the Monitor files'; the same run as rl-zoo3 records
+    it without --eval-env-kwargs (rl-zoo3 2.9 then evaluates on the default reward) is refused, naming the reward."""
+    import shutil
+    import subprocess
+    import sys
+
+    pytest.importorskip("rl_zoo3")
+    from wmr_bench.curves import logged_curve
+    from wmr_bench.curves import main as curves_main
+    from wmr_train.importing import ZooConfigLoader
+
+    conf = easy_conf("td3", tmp_path, n_envs=2, learning_starts=100)
+    entry = yaml.safe_load(conf.read_text())["WMRSlip-v0"]
+    zoo_kwargs = [f"{key}:{value!r}" for key, value in entry["env_kwargs"].items()]
+    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "td3", "--env", "WMRSlip-v0", "--gym-packages", "wmr_gym",
+               "--conf-file", str(conf), "-n", "800", "--eval-freq", "200", "--eval-episodes", "2", "--n-eval-envs", "1",
+               "-f", str(tmp_path / "zoo"), "--seed", "3", "--eval-env-kwargs", *zoo_kwargs]  # fmt: skip
+    subprocess.run(command, check=True, capture_output=True, timeout=300)
+    run = next((tmp_path / "zoo" / "td3").iterdir())
+    curve = logged_curve(run)
+    with np.load(run / "evaluations.npz") as record:
+        returns, steps = record["results"], record["timesteps"]
+    assert curve["lambda"] == entry["env_kwargs"]["reward"]["objective_lambda"] and curve["dt"] == 0.01
+    assert [p["steps"] for p in curve["points"]] == steps.tolist() == [200, 400, 600, 800]
+    np.testing.assert_allclose([p["j_mean"] for p in curve["points"]], -returns.mean(axis=1) * 0.1 * 0.01, rtol=1e-12)
+    assert all(p["j_ci_low"] <= p["j_mean"] <= p["j_ci_high"] for p in curve["points"])
+    walls = [p["wall_s"] for p in curve["points"]]
+    assert 0.0 < walls[0] < walls[-1] and walls == sorted(walls)
+    assert curves_main([str(run), "--episodes", "2", "--out", str(tmp_path / "curves.png")]) == 0
+    assert "from its logs, J_lam" in capsys.readouterr().out and (tmp_path / "curves.png").is_file()
+    default = tmp_path / "default"
+    shutil.copytree(run, default)
+    arguments = default / "WMRSlip-v0" / "args.yml"
+    recorded = yaml.load(arguments.read_text(), Loader=ZooConfigLoader)  # noqa: S506 - safe loader plus one data tag
+    arguments.write_text(yaml.safe_dump({**recorded, "eval_env_kwargs": None}))
+    with pytest.raises(ValueError, match="objective_lambda"):
+        logged_curve(default)

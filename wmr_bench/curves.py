@@ -11,6 +11,17 @@ gives every point and, per run, the first checkpoint that dominates FSMC (mean I
 and mean P_avg at or below FSMC's on these episodes). A run of ``wmr distill`` starts with its
 distilled model (``RUN/distilled/``) at step 0, at the distillation's wall time, and its PPO wall
 times follow it: its curve's clock starts with the expert's first rollout, a from-scratch run's with PPO's.
+
+A run without checkpoints is read from its logs: SB3's evaluation record (``evaluations.npz``, the EvalCallback's, read as
+plain arrays) of an rl-zoo3 run folder (``logs/<algo>/<env id>_<n>/``) or of ``wmr train`` (``RUN/evaluations/``). When
+its evaluation env had the objective reward (``reward={"objective_lambda": lam}``, :mod:`wmr_gym.reward`), each
+evaluation's return R is minus its objective over the unit: J_lam = -R e_u dt (e_u = 0.1 m; IAE + lam t_f P_avg but
+for the trapezoid's half end samples), and the figure gains a row of J_lam with the references' J at that lambda
+(mean IAE + lam t_f mean P_avg); another reward's returns are no J and are refused. Its wall time comes from the run's
+``progress.csv`` or, for rl-zoo3, from its Monitor files (``*.monitor.csv``: each episode's end time and length).
+rl-zoo3 2.9 evaluates on its command line's ``--eval-env-kwargs`` (else ``--env-kwargs``), not on the YAML's
+``env_kwargs``, so such a run needs ``--eval-env-kwargs`` the same as the YAML's (docs/learning.md); the reader takes the
+env rl-zoo3 recorded in ``args.yml``.
 """
 
 from __future__ import annotations
@@ -34,6 +45,77 @@ CHECKPOINT = re.compile(r"^[a-z0-9]+_(?P<steps>\d+)_steps$")  # ppo_<N>_steps, s
 DISTILLED = "distilled"
 REFERENCES = ("fsmc", "stsmc")
 EVALUATION_SEED = 1_000_000
+
+
+EVALUATIONS = ("evaluations.npz", "evaluations/evaluations.npz")
+"""Where SB3's evaluation record lies in a run: an rl-zoo3 run folder's top, ``wmr train``'s ``evaluations/``."""
+
+
+def has_checkpoints(run: Path) -> bool:
+    """Whether ``run`` holds ``wmr train`` checkpoints (else its curve comes from its logs)."""
+    return any(CHECKPOINT.match(path.name) for path in (run / "checkpoints").glob("*_steps"))
+
+
+def evaluation_env_kwargs(run: Path) -> dict[str, Any]:
+    """The arguments of the env ``run``'s evaluations ran on: a ``wmr train`` run's card; an rl-zoo3 run's ``args.yml``:
+    its ``eval_env_kwargs``, or its ``env_kwargs`` without them (module docstring)."""
+    import yaml
+
+    from wmr_train.importing import ZooConfigLoader
+
+    for card in (run / "last_model" / "card.json", run / "best_model" / "card.json"):
+        if card.is_file():
+            return dict(json.loads(card.read_text()).get("env_kwargs") or {})
+    arguments = sorted(run.glob("*/args.yml"))
+    if not arguments:
+        raise ValueError(f"run {run} has neither a wmr train card nor an rl-zoo3 <env id>/args.yml: its evaluation env is unknown")
+    recorded = yaml.load(arguments[0].read_text(), Loader=ZooConfigLoader) or {}  # noqa: S506 - safe loader plus one data tag
+    return dict(recorded.get("eval_env_kwargs") or recorded.get("env_kwargs") or {})
+
+
+def logged_curve(run: Path) -> dict[str, Any]:
+    """J_lam per evaluation of ``run``'s ``evaluations.npz`` (module docstring): lambda, dt and one point per evaluation
+    (steps, wall time, mean J with its 95 % BCa interval over the evaluation's episodes)."""
+    from wmr_gym.metrics import mean_ci
+    from wmr_gym.reward import OBJECTIVE_UNIT
+    from wmr_gym.scenarios import WMRConfig
+
+    record = next((run / name for name in EVALUATIONS if (run / name).is_file()), None)
+    if record is None:
+        raise ValueError(f"run {run} has no checkpoints and no evaluations.npz (train with --checkpoint-freq or an evaluation)")
+    with np.load(record, allow_pickle=False) as data:
+        steps, returns = np.asarray(data["timesteps"], dtype=np.int64), np.asarray(data["results"], dtype=float)
+    env_kwargs = evaluation_env_kwargs(run)
+    reward = env_kwargs.get("reward") if isinstance(env_kwargs.get("reward"), dict) else {}
+    lam = reward.get("objective_lambda")
+    if lam is None:
+        raise ValueError(f"run {run}: its evaluation env's reward is not the objective one (reward objective_lambda), so its returns "
+                         "are no J; evaluate with it (rl-zoo3: --eval-env-kwargs) or keep checkpoints")  # fmt: skip
+    dt = WMRConfig.from_kwargs(**env_kwargs).dt
+    objective = -returns * OBJECTIVE_UNIT * dt
+    points = []
+    for at, seconds, values in zip(steps, logged_wall_seconds(run, steps), objective, strict=True):
+        mean, low, high = mean_ci(values) if len(values) > 1 else (float(values[0]),) * 3
+        points.append({"steps": int(at), "wall_s": float(seconds), "j_mean": float(mean), "j_ci_low": float(low),
+                       "j_ci_high": float(high), "episodes": len(values)})  # fmt: skip
+    return {"lambda": float(lam), "dt": dt, "record": str(record), "points": points}
+
+
+def logged_wall_seconds(run: Path, steps: Sequence[int]) -> np.ndarray:
+    """Wall time [s] at ``steps``: from the run's ``progress.csv`` (:func:`wall_seconds`), else from its Monitor files, the
+    env steps done by each episode's end (the lengths of every robot's episodes ended by then) against its end time."""
+    if any((run / "logs").glob("segment_*/progress.csv")):
+        return wall_seconds(run, steps)
+    ends = []
+    for monitor in run.glob("*.monitor.csv"):
+        lines = monitor.read_text().splitlines()[1:]  # the first is Monitor's JSON header
+        ends += [(float(row["t"]), int(row["l"])) for row in csv.DictReader(lines)]
+    if not ends:
+        raise ValueError(f"run {run} has no progress.csv and no ended episode in its *.monitor.csv: its wall time is unknown")
+    ends.sort()
+    elapsed = np.array([0.0, *(t for t, _ in ends)])
+    done = np.concatenate(([0], np.cumsum([length for _, length in ends])))
+    return np.interp(steps, done, elapsed)
 
 
 def checkpoints(run: Path) -> list[tuple[int, Path]]:
@@ -108,21 +190,26 @@ def evaluate(runs: Sequence[Path], seeds: list[int]) -> dict[str, Any]:
 
 
 def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
-    """IAE (top) and P_avg (bottom) against steps (left) and wall time (right): each run's checkpoints with their 95 %
+    """IAE (top) and P_avg (middle) against steps (left) and wall time (right): each run's checkpoints with their 95 %
     intervals shaded, the references as horizontal lines, each in its :mod:`wmr_bench.styles` colour (a run by its folder's
-    name); the legend outside the axes."""
+    name); with runs read from their logs, J_lam (bottom) of their evaluations and the references' J at each run's lambda;
+    the legend outside the axes."""
     from matplotlib.figure import Figure
 
     from wmr_bench.plots import OUTSIDE, interval_label
     from wmr_bench.styles import agent_order, agent_style
+    from wmr_gym import MAX_EPISODE_STEPS
 
-    figure = Figure(figsize=(11.5, 7.0), dpi=110, layout="constrained")
-    grid = figure.subplots(2, 2, sharey="row")
+    logged = result.get("logged") or {}
+    rows = [("iae", "IAE [m s]", result["runs"]), ("p_avg", "P_avg", result["runs"])]
+    rows += [("j", "J_lambda [m s]", logged)] if logged else []
+    figure = Figure(figsize=(11.5, 3.5 * len(rows)), dpi=110, layout="constrained")
+    grid = figure.subplots(len(rows), 2, sharey="row", squeeze=False)
     n = next(iter(result["references"].values()))["n"]
-    for row, (metric, label) in enumerate((("iae", "IAE [m s]"), ("p_avg", "P_avg"))):
+    for row, (metric, label, curves) in enumerate(rows):
         for column, (axis, xlabel) in enumerate((("steps", "environment steps"), ("wall_s", "training wall time [s]"))):
             axes = grid[row, column]
-            for run, curve in result["runs"].items():
+            for run, curve in curves.items():
                 colour = agent_style(Path(run).name).colour
                 x = np.array([p[axis] for p in curve["points"]])
                 mean = np.array([p[f"{metric}_mean"] for p in curve["points"]])
@@ -130,26 +217,34 @@ def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
                 axes.fill_between(x, [p[f"{metric}_ci_low"] for p in curve["points"]], [p[f"{metric}_ci_high"] for p in curve["points"]],
                                   color=colour, alpha=0.15, linewidth=0)  # fmt: skip
             for name in agent_order(result["references"]):
-                style = agent_style(name)
-                axes.axhline(result["references"][name][f"{metric}_mean"], color=style.colour, linestyle="--", linewidth=1.0, label=name)
+                style, entry = agent_style(name), result["references"][name]
+                if metric != "j":
+                    axes.axhline(entry[f"{metric}_mean"], color=style.colour, linestyle="--", linewidth=1.0, label=name)
+                    continue
+                for lam, dt in sorted({(c["lambda"], c["dt"]) for c in logged.values()}):
+                    axes.axhline(entry["iae_mean"] + lam * MAX_EPISODE_STEPS * dt * entry["p_avg_mean"], color=style.colour,
+                                 linestyle="--", linewidth=1.0, label=f"{name} (lambda {lam:g})")  # fmt: skip
             axes.set_yscale("log")
             axes.set_xlabel(xlabel)
             axes.grid(alpha=0.3, which="both")
-        grid[row, 0].set_ylabel(f"{label}\n{interval_label(n)}")
+        grid[row, 0].set_ylabel(f"{label}\n{interval_label(n) if metric != 'j' else 'per evaluation, 95 % BCa'}")
     grid[0, 1].legend(**OUTSIDE)
+    if logged:
+        grid[-1, 1].legend(**OUTSIDE)
     figure.suptitle(f"Learning curves: {subtitle}", fontsize=10)
     return save_figure(figure, path, bbox_inches="tight")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m wmr_bench.curves", description=__doc__.splitlines()[0])
-    p.add_argument("runs", nargs="+", type=Path, help="wmr train run directories")
+    p.add_argument("runs", nargs="+", type=Path, help="wmr train run directories, or rl-zoo3 run folders (read from their logs)")
     p.add_argument("--episodes", type=int, default=20, help="random-scenario episodes per checkpoint")
     p.add_argument("--first-seed", type=int, default=EVALUATION_SEED, help="their first seed")
     p.add_argument("--out", type=Path, default=Path("results/learning_curves.png"), help="PNG to write (JSON beside it)")
     args = p.parse_args(argv)
     try:
-        result = evaluate(args.runs, list(range(args.first_seed, args.first_seed + args.episodes)))
+        result = evaluate([run for run in args.runs if has_checkpoints(run)], list(range(args.first_seed, args.first_seed + args.episodes)))
+        result["logged"] = {str(run): logged_curve(run) for run in args.runs if not has_checkpoints(run)}
     except ValueError as error:
         print(f"curves: error: {error}", file=sys.stderr)
         return 2
@@ -162,6 +257,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{run}: last IAE {last['iae_mean']:.4f} P_avg {last['p_avg_mean']:.1f}; first dominates FSMC: "
               + ("never" if first is None else f"at {first['steps']} steps, {first['wall_s']:.0f} s")
               + f"; {curve['checkpoints_dominating_fsmc']} of {len(curve['points'])} checkpoints dominate it")
+    for run, curve in result["logged"].items():
+        last = curve["points"][-1]
+        print(f"{run}: from its logs, J_lam (lambda {curve['lambda']:g}) {last['j_mean']:.4f} at {last['steps']} steps, "
+              f"{last['wall_s']:.0f} s")
     print(f"wrote {args.out} and {args.out.with_suffix('.json')}")
     return 0
 
