@@ -8,7 +8,7 @@ VENV ?= .venv
 TORCH_SPEC ?= torch==2.13.0
 PY := $(VENV)/bin/python
 
-.PHONY: install install-dev install-docs test docs results bench paper train lint clean mutate leaderboard
+.PHONY: install install-dev install-docs test docs results bench paper train lint clean mutate leaderboard tune-learners
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -51,19 +51,32 @@ results: install
 	$(VENV)/bin/wmr bench --agents $(MPC_SET) --scenarios paper,random --difficulties 1 --no-progress --out results/published/mpc
 	$(PY) -m wmr_bench.published
 
-# The RL leaderboard (docs/learning.md): five seeds of each off-policy algorithm from scratch on its train/<algo>.yml,
-# then their ranking on the benchmark's held-out episodes. Resumable: rerun it after a kill, finished seeds are kept.
-LEADERBOARD_ALGOS ?= sac td3 tqc crossq
+# The RL leaderboard (docs/learning.md). First `make tune-learners`: each algorithm's hyperparameters tuned on one budget,
+# TUNE_TRIALS trials of TUNE_STEPS env steps each, the same for every algorithm (wmr tune-learner; resumable). Then `make
+# leaderboard`: five seeds of each from scratch on its tuned YAML (else its shipped one: train/<algo>.yml, PPO's
+# train/ppo_objective.yml), and their ranking on the benchmark's held-out episodes. Resumable: rerun either after a kill,
+# finished trials and seeds are kept.
+LEADERBOARD_ALGOS ?= ppo sac td3 tqc crossq
 LEADERBOARD_SEEDS ?= 0-4
 LEADERBOARD_STEPS ?= 1000000
+TUNE_TRIALS ?= 16
+TUNE_STEPS ?= 200000
+tune-learners: install
+	for algo in $(LEADERBOARD_ALGOS); do \
+		if [ -d runs/tune-learner/$$algo ]; then resume=--resume; else resume=; fi; \
+		$(VENV)/bin/wmr tune-learner $$algo --trials $(TUNE_TRIALS) --steps $(TUNE_STEPS) --out runs/tune-learner $$resume || exit 1; \
+	done
+
 leaderboard: install
 	for algo in $(LEADERBOARD_ALGOS); do \
-		run=runs/leaderboard/$$algo; \
+		run=runs/leaderboard/$$algo; tuned=runs/tune-learner/$$algo/$$algo-tuned.yml; \
+		if [ -f $$tuned ]; then conf=$$tuned; elif [ $$algo = ppo ]; then conf=train/ppo_objective.yml; else conf=train/$$algo.yml; fi; \
 		if [ -d $$run ]; then start="--resume $$run"; else start="--out $$run"; fi; \
-		$(VENV)/bin/wmr train --algo $$algo --seeds $(LEADERBOARD_SEEDS) --total-steps $(LEADERBOARD_STEPS) --no-progress-bar $$start || exit 1; \
+		$(VENV)/bin/wmr train --algo $$algo --conf-file $$conf --seeds $(LEADERBOARD_SEEDS) --total-steps $(LEADERBOARD_STEPS) \
+			--no-progress-bar $$start || exit 1; \
 	done
-	$(VENV)/bin/wmr bench $(foreach algo,$(LEADERBOARD_ALGOS),--model $(algo)=runs/leaderboard/$(algo)) --scenarios random --difficulties 1 \
-		--no-progress --out results/leaderboard
+	$(VENV)/bin/wmr bench $(foreach algo,$(LEADERBOARD_ALGOS),--model $(algo)-scratch=runs/leaderboard/$(algo)) --scenarios random \
+		--difficulties 1 --no-progress --out results/leaderboard
 
 paper: install
 	$(VENV)/bin/wmr paper
