@@ -17,6 +17,8 @@ mpc-oracle     the same MPC given the true disturbance (privileged)      :mod:`w
 ppo            the shipped PPO model (``wmr_train.agent.ppo``: registered, loaded only when built)
 residual-stsmc learned residual over STSMC, effort-aware (``train/residual_stsmc.yml``, the same)
 distilled      PPO started from an expert's clone (``wmr distill``, ``train/models/distilled/``, the same)
+distilled-     the real loop's: a residual over stsmc-predicted distilled on WMRSlipRealistic-v0 (opt-in;
+realistic      ``train/models/distilled-realistic/``, the same)
 LAW-predicted  LAW fed the observation predicted over the loop's delay   :mod:`wmr_baselines.prediction`
                and actuator lag (Smith predictor; opt-in), for each law
                above from fbtc to stsmc, and mpc
@@ -99,6 +101,9 @@ residual_stsmc = _learned("residual-stsmc", "``residual-stsmc``: a stored model 
                           "(``wmr_train.agent.residual_stsmc``).")  # fmt: skip
 distilled = _learned("distilled", "``distilled``: a stored model distilled from an expert and fine-tuned by PPO "
                      "(``wmr_train.agent.distilled``).")  # fmt: skip
+distilled_realistic = _learned("distilled-realistic", "``distilled-realistic``: the real loop's learned agent, a residual over "
+                               "the delay-compensated STSMC distilled on WMRSlipRealistic-v0 "
+                               "(``wmr_train.agent.distilled_realistic``).")  # fmt: skip
 
 
 LOOP_SETTINGS = ("latency", "actuator_lag", "r", "b", "wheel_speed_limit")
@@ -133,6 +138,7 @@ AGENTS: dict[str, Callable[..., Any]] = {
     "ppo": ppo,
     "residual-stsmc": residual_stsmc,
     "distilled": distilled,
+    "distilled-realistic": distilled_realistic,
     "mpc": MPC,
     "mpc-oracle": MPCOracle,
 }
@@ -143,13 +149,13 @@ is the realistic MPC so compensated (its delay compensation: eq. 23 forward over
 as the MPC does."""
 AGENTS.update({name: predicted(name.removesuffix("-predicted")) for name in PREDICTED})
 
-LEARNED = ("ppo", "residual-stsmc", "distilled")
+LEARNED = ("ppo", "residual-stsmc", "distilled", "distilled-realistic")
 """Agents whose behaviour comes from a trained model, not from gains."""
 PRIVILEGED = ("mpc-oracle",)
 """Agents given information no other agent sees (the env's ``privileged_preview``): bounds, never ranked."""
-OPT_IN = ("mpc", "mpc-oracle", *PREDICTED)
+OPT_IN = ("mpc", "mpc-oracle", *PREDICTED, "distilled-realistic")
 """Agents a run without ``--agents`` leaves out (an optimization per robot and period is slow; the predicted laws
-serve loops with delay, and leave the default run's set of agents as it was)."""
+and ``distilled-realistic`` serve loops with delay, and leave the default run's set of agents as it was)."""
 CLASSICAL = tuple(name for name in AGENTS if name not in LEARNED and name not in PRIVILEGED and name not in PREDICTED)
 """The control laws: every one has gains that ``wmr tune`` can search (the predicted ones wrap them)."""
 SETTINGS = ("dt", "v_min", "intervals", "max_iterations", "compiled")

@@ -194,6 +194,14 @@ class Predicted(Agent):
         """This agent for ``env``'s nominal loop (:func:`loop_of`): what ``wmr bench`` calls for each condition's env."""
         return Predicted(self.law, loop_of(env), self.disturbance, self.identify, self.trend, self.lag_periods)
 
+    def with_sent(self, state: np.ndarray, v: np.ndarray, omega: np.ndarray) -> np.ndarray:
+        """A copy of ``state`` (n, state_dim) whose newest command in flight is (v, omega) (n,): what was sent in the last
+        period when a wrapper changed this agent's command after it (a learned residual over it, ``wmr_train.action_map``),
+        so that the prediction and the identification run on the commands the robot received, not on this agent's own."""
+        state = np.array(state, dtype=np.float64)
+        state[:, self._law_dim], state[:, self._law_dim + self._depth] = v, omega
+        return state
+
     @property
     def passthrough(self) -> bool:
         """Whether the wrapper is the law itself (latency 0: nothing in flight to predict over; and no lag to invert)."""

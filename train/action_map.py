@@ -15,6 +15,14 @@ env), and by the trained agent, which rebuilds the map from its card (:func:`fro
   With ``observe_base`` the policy also sees the base's command: its input is the observation
   followed by (v_base, omega_base), so that a residual can act on what the base is about to do
   (for instance smooth its jumps), which it could otherwise only re-derive from the observation.
+  With ``history`` H the policy also sees the commands sent in the last H periods (each through the env's
+  action box, newest first; before the base's command): under a latency of up to H periods, the commands in
+  flight, which no observation shows; with ``observation_history`` K, the K observations before this one (newest
+  first, after the observation): over them a policy can average out the measurement noise (assumption 36). At an
+  episode's start the commands sent are the start's last command (the applied (v, omega) observed, which the env holds
+  pending) and the earlier observations the first one. A delay-compensated base (``LAW-predicted``,
+  :class:`wmr_baselines.prediction.Predicted`) is told each period what was sent, its own command plus the
+  residual (``Predicted.with_sent``), so that it predicts over the commands the robot received.
 - **Acceleration** (``AccelerationMap``), the dynamic extension of eq. 12: the policy commands
   u = (v', omega) = (a_0 max_acceleration, a_1 max_turn_rate) and the map integrates
   v_k = v_{k-1} + v' dt by explicit Euler from the observed applied speed (``Obs.APPLIED_SPEED``),
@@ -39,7 +47,8 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from wmr_gym.actions import normalized_action_space
-from wmr_gym.observation import OBSERVATION_LIMIT, Obs
+from wmr_gym.dynamics import RobotGeometry
+from wmr_gym.observation import OBS_DIM, OBSERVATION_LIMIT, Obs
 from wmr_gym.validation import check_number
 from wmr_train.action_scaling import physical_config
 
@@ -51,13 +60,18 @@ class ResidualMap:
     kind = "residual"
 
     def __init__(self, base: str, bound: Any, base_gains: dict[str, Any] | None = None, observe_base: bool = False,
-                 base_limit: Any = None, dt: float = 0.01) -> None:  # fmt: skip
+                 base_limit: Any = None, history: int = 0, observation_history: int = 0, dt: float = 0.01) -> None:  # fmt: skip
         from wmr_baselines import make_agent
+        from wmr_baselines.prediction import Predicted
 
         if not isinstance(observe_base, bool):
             raise ValueError(f"residual observe_base must be true or false, got {observe_base!r}")
+        for name, value in (("history", history), ("observation_history", observation_history)):
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_HISTORY:
+                raise ValueError(f"residual {name} must be an integer number of periods in [0, {MAX_HISTORY}], got {value!r}")
         self.observe_base = observe_base
-        self.extra_observations = 2 if observe_base else 0
+        self.history, self.observation_history = history, observation_history
+        self.extra_observations = OBS_DIM * observation_history + 2 * history + (2 if observe_base else 0)
 
         from wmr_baselines import LEARNED
 
@@ -74,10 +88,28 @@ class ResidualMap:
         self.base_name = base
         self.base_gains = dict(base_gains or {})
         self.base = make_agent(base, dt=dt, **self.base_gains)
+        self.predicted_base = isinstance(self.base, Predicted)
+        self.tracks_sent = history > 0 or observation_history > 0 or self.predicted_base
+        """Whether the map's state carries the commands sent (then: the base's state, the last max(H, 1) commands
+        (v, omega), newest first, the last K observations, newest first); else the map's state is the base's alone,
+        as before the histories existed."""
+        geometry = self.base.loop.geometry if self.predicted_base else RobotGeometry()
+        self.box = np.array([geometry.max_speed, geometry.max_turn_rate])
+        self._base_dim = int(getattr(self.base, "state_dim", 0))
+        self._sent_depth = max(history, 1)
 
-    def extra_bounds(self, action_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
-        """The box of the base's command the policy sees with ``observe_base``: the env's action space."""
-        return action_space.low, action_space.high
+    def extra_bounds(self, action_space: spaces.Box, observation_space: spaces.Box | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The box of what the policy sees beside the observation: the earlier observations, the observation space's
+        (``observation_space``, needed with ``observation_history``), then the commands sent and the base's command with
+        ``observe_base``, the env's action space per command."""
+        count = self.history + (1 if self.observe_base else 0)
+        low, high = np.tile(action_space.low, count), np.tile(action_space.high, count)
+        if self.observation_history:
+            if observation_space is None:
+                raise ValueError("a residual map with observation_history needs the observation space for its policy's input box")
+            low = np.concatenate((np.tile(observation_space.low, self.observation_history), low))
+            high = np.concatenate((np.tile(observation_space.high, self.observation_history), high))
+        return low, high
 
     def describe(self) -> dict[str, Any]:
         described = {"kind": self.kind, "base": self.base_name, "base_gains": self.base_gains, "bound": [float(b) for b in self.bound]}
@@ -85,20 +117,66 @@ class ResidualMap:
             described["observe_base"] = True
         if self.base_limit is not None:
             described["base_limit"] = [float(b) for b in self.base_limit]
+        if self.history:
+            described["history"] = self.history
+        if self.observation_history:
+            described["observation_history"] = self.observation_history
         return described
 
     def prepare(self, observation: np.ndarray, state: Any, episode_start: np.ndarray | None):
         """(policy input (n, 16 [+ 2]), context: the base's command (n, 2), the base's next state) for raw
-        observations (n, 16)."""
-        base, state = self.base.predict(observation, state=state, episode_start=episode_start)
+        observations (n, 16). With :attr:`tracks_sent` the context is the pair (the base's command, the map's next
+        state), into which :meth:`command` writes the command it sends."""
+        if not self.tracks_sent:
+            base, state = self.base.predict(observation, state=state, episode_start=episode_start)
+            return self._policy_input(observation, None, self._limited(base)), self._limited(base), state
+        n, depth, seen = len(observation), self._sent_depth, OBS_DIM * self.observation_history
+        if state is None:
+            base_state, sent, past, starts = None, np.zeros((n, 2 * depth)), np.zeros((n, seen)), np.ones(n, dtype=bool)
+        else:
+            state = np.asarray(state, dtype=np.float64).reshape(n, self._base_dim + 2 * depth + seen)
+            base_state = state[:, : self._base_dim] if self._base_dim else None
+            sent, past = state[:, self._base_dim : self._base_dim + 2 * depth].copy(), state[:, self._base_dim + 2 * depth :].copy()
+            starts = np.zeros(n, dtype=bool) if episode_start is None else np.asarray(episode_start, dtype=bool).reshape(n)
+        # at an episode's start the env holds the start's last command pending, observed as the applied (v, omega)
+        sent[starts] = np.tile(observation[starts][:, [Obs.APPLIED_SPEED, Obs.APPLIED_TURN_RATE]], depth)
+        past[starts] = np.tile(observation[starts], self.observation_history)
+        if self.predicted_base and base_state is not None:
+            base_state = self.base.with_sent(base_state, sent[:, 0], sent[:, 1])
+        base, base_state = self.base.predict(observation, state=base_state, episode_start=starts if state is not None else None)
+        base = self._limited(base)
+        parts = [np.zeros((n, 0))] if base_state is None else [np.asarray(base_state, dtype=np.float64)]
+        following = np.concatenate((observation, past[:, : seen - OBS_DIM]), axis=1) if seen else past  # this one joins the past
+        next_state = np.concatenate((*parts, sent, following), axis=1)
+        policy_input = self._policy_input(np.concatenate((observation, past), axis=1), sent[:, : 2 * self.history], base)
+        return policy_input, (base, next_state), next_state
+
+    def last_sent(self, state: np.ndarray) -> np.ndarray:
+        """The newest command sent (n, 2) that the map's ``state`` (with :attr:`tracks_sent`) holds."""
+        return np.asarray(state)[:, self._base_dim : self._base_dim + 2]
+
+    def _limited(self, base: np.ndarray) -> np.ndarray:
         base = base.astype(np.float64)
         if self.base_limit is not None:  # what the env applies of it (it clips out-of-box commands): a residual then always acts
             base = np.clip(base, -self.base_limit, self.base_limit)
-        return (np.concatenate((observation, base), axis=1) if self.observe_base else observation), base, state
+        return base
 
-    def command(self, observation: np.ndarray, context: np.ndarray, action: np.ndarray) -> np.ndarray:
-        """The env's (v, omega) (n, 2) float32: the base's command plus the bounded residual."""
-        return (context + self.bound * np.clip(action, -1.0, 1.0)).astype(np.float32)
+    def _policy_input(self, observation: np.ndarray, sent: np.ndarray | None, base: np.ndarray) -> np.ndarray:
+        """The observation, then the commands sent (newest first), then the base's command with ``observe_base`` (last:
+        :meth:`action_of` reads it there)."""
+        parts = [observation, *([sent] if sent is not None and sent.shape[1] else []), *([base] if self.observe_base else [])]
+        return np.concatenate(parts, axis=1) if len(parts) > 1 else observation
+
+    def command(self, observation: np.ndarray, context: Any, action: np.ndarray) -> np.ndarray:
+        """The env's (v, omega) (n, 2) float32: the base's command plus the bounded residual; with :attr:`tracks_sent`,
+        recorded (through the env's action box, which it then passes) as the newest command sent in the map's state."""
+        base, state = context if self.tracks_sent else (context, None)
+        command = (base + self.bound * np.clip(action, -1.0, 1.0)).astype(np.float32)
+        if state is not None:
+            sent = state[:, self._base_dim : self._base_dim + 2 * self._sent_depth]
+            sent[:, 2:] = sent[:, :-2].copy()
+            sent[:, :2] = np.clip(command, -self.box, self.box).astype(np.float32)
+        return command
 
     def action_of(self, policy_input: np.ndarray, command: np.ndarray) -> np.ndarray:
         """The inverse of :meth:`command`: the action (n, 2) in [-1, 1]^2 whose command is ``command`` (v, omega) (n, 2),
@@ -110,6 +188,9 @@ class ResidualMap:
         base = policy_input[:, -2:]
         return np.clip((command - base) / self.bound, -1.0, 1.0)
 
+
+MAX_HISTORY = 100
+"""The longest history of commands sent (periods) a residual map carries: one second at dt = 0.01 s."""
 
 ERROR_FEATURES = (Obs.ERROR_X, Obs.ERROR_Y, Obs.ROBOT_ERROR_X, Obs.ROBOT_ERROR_Y, Obs.VELOCITY_ERROR_X, Obs.VELOCITY_ERROR_Y)
 """The observation entries an acceleration map with an ``error_scale`` adds in log scale (:meth:`AccelerationMap.features`)."""
@@ -193,7 +274,8 @@ def policy_observation_space(observation_space: spaces.Box, action_space: spaces
     in log scale)."""
     if action_map.extra_observations == 0:
         return observation_space
-    extra_low, extra_high = action_map.extra_bounds(action_space)
+    extra_low, extra_high = (action_map.extra_bounds(action_space, observation_space) if isinstance(action_map, ResidualMap)
+                             else action_map.extra_bounds(action_space))  # fmt: skip
     low = np.concatenate((observation_space.low, extra_low)).astype(np.float32)
     high = np.concatenate((observation_space.high, extra_high)).astype(np.float32)
     return spaces.Box(low, high, dtype=np.float32)
@@ -253,6 +335,14 @@ class VecMappedAction(VecEnvWrapper):
         self._state = None
         return self._prepared(self.venv.reset(), np.ones(self.num_envs, dtype=bool))
 
+    def last_sent(self) -> np.ndarray:
+        """The commands (n, 2) sent in the last period (a residual map that records them: ``ResidualMap.tracks_sent``;
+        after a reset, the start's last command)."""
+        if not getattr(self.action_map, "tracks_sent", False) or self._state is None:
+            raise ValueError("last_sent needs a reset residual map that records the commands sent (history, observation_history or a "
+                             "-predicted base)")  # fmt: skip
+        return self.action_map.last_sent(self._state)
+
     def step_async(self, actions: np.ndarray) -> None:
         if self._observation is None:
             raise RuntimeError("call reset() before step()")
@@ -277,14 +367,14 @@ class ResidualAction(MappedAction):
     """``MappedAction`` with a :class:`ResidualMap` (YAML: ``wmr_train.action_map.ResidualAction: {base, bound}``)."""
 
     def __init__(self, env: gym.Env, base: str, bound: Any, base_gains: dict[str, Any] | None = None, observe_base: bool = False,
-                 base_limit: Any = None) -> None:  # fmt: skip
-        super().__init__(env, ResidualMap(base, bound, base_gains, observe_base, base_limit, dt=_dt(env)))
+                 base_limit: Any = None, history: int = 0, observation_history: int = 0) -> None:  # fmt: skip
+        super().__init__(env, ResidualMap(base, bound, base_gains, observe_base, base_limit, history, observation_history, dt=_dt(env)))
 
 
 class VecResidualAction(VecMappedAction):
     def __init__(self, venv: VecEnv, base: str, bound: Any, base_gains: dict[str, Any] | None = None, observe_base: bool = False,
-                 base_limit: Any = None) -> None:  # fmt: skip
-        super().__init__(venv, ResidualMap(base, bound, base_gains, observe_base, base_limit, dt=_dt(venv)))
+                 base_limit: Any = None, history: int = 0, observation_history: int = 0) -> None:  # fmt: skip
+        super().__init__(venv, ResidualMap(base, bound, base_gains, observe_base, base_limit, history, observation_history, dt=_dt(venv)))
 
 
 class AccelerationAction(MappedAction):

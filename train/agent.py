@@ -34,6 +34,7 @@ from wmr_train.card import ModelFileError
 SHIPPED_MODEL = Path(__file__).with_name("models") / "ppo"
 RESIDUAL_STSMC_MODEL = SHIPPED_MODEL.with_name("residual-stsmc")
 DISTILLED_MODEL = SHIPPED_MODEL.with_name("distilled")
+DISTILLED_REALISTIC_MODEL = SHIPPED_MODEL.with_name("distilled-realistic")
 
 
 def mode_of(policy: Any) -> Any:
@@ -61,10 +62,12 @@ def mode_of(policy: Any) -> Any:
 
 def shipped_model_available(name: str = "ppo") -> bool:
     """Whether the shipped model's card of the registered learned agent ``name`` (``ppo``,
-    ``residual-stsmc``, ``distilled``) is present (its files are checked when it is loaded)."""
+    ``residual-stsmc``, ``distilled``, ``distilled-realistic``) is present (its files are checked when it is loaded)."""
     from wmr_train.model_store import CARD
 
-    return ({"ppo": SHIPPED_MODEL, "residual-stsmc": RESIDUAL_STSMC_MODEL, "distilled": DISTILLED_MODEL}[name] / CARD).is_file()
+    models = {"ppo": SHIPPED_MODEL, "residual-stsmc": RESIDUAL_STSMC_MODEL, "distilled": DISTILLED_MODEL,
+              "distilled-realistic": DISTILLED_REALISTIC_MODEL}  # fmt: skip
+    return (models[name] / CARD).is_file()
 
 
 def action_map(card: dict[str, Any]) -> Any:
@@ -198,3 +201,11 @@ def distilled(model_path: Any = None, **kwargs: Any) -> LearnedAgent:
     """``distilled``: a stored model distilled from an expert and fine-tuned by PPO (default the shipped
     ``train/models/distilled/``; its card names the expert, :mod:`wmr_train.cloning`)."""
     return LearnedAgent(DISTILLED_MODEL if model_path is None else model_path, name="distilled", **kwargs)
+
+
+def distilled_realistic(model_path: Any = None, **kwargs: Any) -> LearnedAgent:
+    """``distilled-realistic``: the real loop's learned agent (default the shipped ``train/models/distilled-realistic/``:
+    a residual over the delay-compensated STSMC distilled on a domain-randomized WMRSlipRealistic-v0, docs/distillation.md);
+    a model with another action map than a residual over ``stsmc-predicted`` is refused."""
+    return LearnedAgent(DISTILLED_REALISTIC_MODEL if model_path is None else model_path, name="distilled-realistic",
+                        expected_action_map={"kind": "residual", "base": "stsmc-predicted"}, **kwargs)  # fmt: skip

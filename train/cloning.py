@@ -134,10 +134,50 @@ def rescale_inverse(scale: np.ndarray) -> ToAction:
     return lambda raw, command: np.clip(command / scale, -1.0, 1.0)
 
 
-def expert_targets(expert: Any, raw: np.ndarray, state: Any, starts: np.ndarray, to_action: ToAction) -> tuple[np.ndarray, Any]:
+@dataclass(frozen=True)
+class ExpertView:
+    """What the expert sees and is told in :func:`collect` (``wmr distill``): ``observation``, a function returning the
+    (n, 16) observations it sees instead of the student's (``--teacher-view noise-free``: the env's privileged
+    ``noise_free_observation``, assumption 37; None: the student's own); ``sent``, a function returning the (n, 2)
+    commands the robots were last sent (the residual map's record, ``VecMappedAction.last_sent``), which an expert
+    predicting over the commands in flight (one with ``with_sent``, :class:`wmr_baselines.prediction.Predicted`) is
+    told before it acts: in a rollout another driver sent them, not the expert."""
+
+    observation: Callable[[], np.ndarray] | None = None
+    sent: Callable[[], np.ndarray] | None = None
+    name: str = "observation"
+
+
+def expert_view(venv: Any, name: str = "observation") -> ExpertView:
+    """The :class:`ExpertView` of ``wmr train``'s env ``venv`` (the native vector env under its wrappers): the commands
+    sent from its residual map when that map records them, and with ``name`` ``"noise-free"`` the robots' noise-free
+    observation (``WMRSlipVectorEnv.noise_free_observation``)."""
+    from wmr_train.action_map import VecMappedAction
+
+    mapped, inner = None, venv
+    while True:
+        if mapped is None and isinstance(inner, VecMappedAction):
+            mapped = inner
+        if hasattr(inner, "venv"):
+            inner = inner.venv
+        elif hasattr(inner, "vector_env"):
+            inner = inner.vector_env
+        else:
+            break
+    sent = mapped.last_sent if mapped is not None and getattr(mapped.action_map, "tracks_sent", False) else None
+    if name == "observation":
+        return ExpertView(sent=sent)
+    if name != "noise-free" or not hasattr(inner, "noise_free_observation"):
+        raise ValueError(f"teacher view {name!r}: 'observation', or 'noise-free' on the native vector env (wmr distill's)")
+    return ExpertView(observation=inner.noise_free_observation, sent=sent, name=name)
+
+
+def expert_targets(expert: Any, raw: np.ndarray, state: Any, starts: np.ndarray, to_action: ToAction,
+                   seen: np.ndarray | None = None) -> tuple[np.ndarray, Any]:  # fmt: skip
     """The expert's commands (n, 2) for the policy's unnormalized inputs (n, 16 + what the map adds; the expert sees the
-    16 observations) as targets in the student's map (``to_action``), and its next state."""
-    command, state = expert.predict(raw[:, :OBS_DIM], state=state, episode_start=starts, deterministic=True)
+    16 observations, or ``seen`` (n, 16) when given) as targets in the student's map (``to_action``), and its next state."""
+    seen = raw[:, :OBS_DIM] if seen is None else seen
+    command, state = expert.predict(seen, state=state, episode_start=starts, deterministic=True)
     command = np.asarray(command, dtype=np.float64).reshape(len(raw), 2)
     if not np.isfinite(command).all():
         raise ValueError("the expert returned a non-finite command")
@@ -145,12 +185,15 @@ def expert_targets(expert: Any, raw: np.ndarray, state: Any, starts: np.ndarray,
 
 
 def collect(venv: VecNormalize, expert: Any, to_action: ToAction, steps: int, seed: int,
-            actor: Callable[[np.ndarray], np.ndarray] | None = None, beta: float = 0.0) -> Rollout:  # fmt: skip
+            actor: Callable[[np.ndarray], np.ndarray] | None = None, beta: float = 0.0,
+            view: ExpertView | None = None) -> Rollout:  # fmt: skip
     """Drive ``venv`` (robots reseeded from ``seed``) for ``steps`` steps with ``actor`` (normalized
     observations (n, 16) -> actions (n, 2) in the policy's map), or with the expert's targets when
     ``actor`` is None; with ``beta``, each robot-step takes the expert's target instead of the actor's
     with that probability (drawn from ``numpy.random.default_rng(seed)``). The expert labels every observation
-    the robots visit, its state carried along this rollout."""
+    the robots visit, its state carried along this rollout; ``view``: what it sees and is told (:class:`ExpertView`)."""
+    view = ExpertView() if view is None else view
+    told = view.sent is not None and callable(getattr(expert, "with_sent", None))
     venv.seed(seed)
     observation = venv.reset()
     n = venv.num_envs
@@ -160,7 +203,11 @@ def collect(venv: VecNormalize, expert: Any, to_action: ToAction, steps: int, se
     data: dict[str, list[np.ndarray]] = {key: [] for key in ("observations", "targets", "rewards", "dones", "truncated")}
     for _ in range(steps):
         raw = venv.get_original_obs()  # the policy's input unnormalized: the observation, then what the map adds
-        target, state = expert_targets(expert, raw, state, starts, to_action)
+        if told and state is not None:  # the expert's record of the commands in flight: what was sent (restarted rows reset anyway)
+            sent = view.sent()
+            state = expert.with_sent(state, sent[:, 0], sent[:, 1])
+        seen = None if view.observation is None else view.observation()
+        target, state = expert_targets(expert, raw, state, starts, to_action, seen)
         action = target if actor is None else np.asarray(actor(observation), dtype=np.float32)
         if actor is not None and beta > 0.0:
             action = np.where(mixing.random((n, 1)) < beta, target, action)
@@ -258,7 +305,7 @@ def critic_parameters(policy: Any) -> list[th.nn.Parameter]:
 
 
 def distill(model: PPO, expert: Any, to_action: ToAction, settings: DistillSettings,
-            progress: Callable[[str], None] | None = None) -> dict[str, Any]:  # fmt: skip
+            progress: Callable[[str], None] | None = None, view: ExpertView | None = None) -> dict[str, Any]:  # fmt: skip
     """Distil ``expert`` into ``model``'s policy in place (its env: the conf file's, under VecNormalize,
     whose statistics the rollouts update; ``to_action``: the inverse of that env's action map). Returns the
     record for the model card: data set size, losses, the expert's and the student's mean return per round, seeds, wall time."""
@@ -275,8 +322,8 @@ def distill(model: PPO, expert: Any, to_action: ToAction, settings: DistillSetti
         with th.no_grad():
             return mean_action(policy, th.as_tensor(observation, dtype=th.float32)).numpy()
 
-    rounds: list[Rollout] = [collect(venv, expert, to_action, settings.bc_steps, settings.round_seed(0))]
-    record: dict[str, Any] = {"rounds": []}
+    rounds: list[Rollout] = [collect(venv, expert, to_action, settings.bc_steps, settings.round_seed(0), view=view)]
+    record: dict[str, Any] = {"rounds": [], "teacher_view": (view or ExpertView()).name}
 
     weights = th.tensor([settings.speed_weight, 1.0])
 
@@ -305,7 +352,7 @@ def distill(model: PPO, expert: Any, to_action: ToAction, settings: DistillSetti
             f"mean reward per step {entry['mean_reward_per_step']:.4f}, {entry['episode_ends']} episode ends, actor MSE {loss:.2e}")
         if index < settings.dagger_rounds:
             rounds.append(collect(venv, expert, to_action, settings.dagger_steps, settings.round_seed(index + 1), actor=student,
-                                  beta=settings.dagger_beta ** (index + 1)))  # fmt: skip
+                                  beta=settings.dagger_beta ** (index + 1), view=view))  # fmt: skip
 
     venv.training = False
     returns, valid = discounted_returns(rounds[0], model.gamma)

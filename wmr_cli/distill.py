@@ -1,7 +1,9 @@
 """``wmr distill``: one seed of the distil-then-fine-tune recipe in one command.
 
 1. The expert, an agent of ``wmr_baselines.make_agent`` by name (``--expert``: a tuned classical agent,
-   a learned agent, any registered name), is distilled into a PPO ``MlpPolicy`` by behaviour cloning
+   a learned agent, any registered name), built for the conf file's env (its control period, and for a
+   ``-predicted`` expert its nominal latency and actuator lag: ``make_agent(name, env=env)``), is distilled
+   into a PPO ``MlpPolicy`` by behaviour cloning
    and DAgger, its value head fitted to the expert's returns (:mod:`wmr_train.cloning`); the result,
    with its observation statistics, is stored as ``OUT/distilled/``.
 2. PPO fine-tunes it (``wmr train --algo bc-ppo --init-from OUT/distilled``, :mod:`wmr_train.bc_ppo`)
@@ -23,6 +25,9 @@ import sys
 from pathlib import Path
 
 DISTILLED = "distilled"
+TEACHER_VIEWS = ("observation", "noise-free")
+"""``--teacher-view``: the expert sees the student's observation, or the robots' observation without measurement noise
+(``WMRSlipVectorEnv.noise_free_observation``: privileged, for the teacher of a student that sees the noisy one)."""
 
 
 def parser() -> argparse.ArgumentParser:
@@ -35,6 +40,8 @@ def parser() -> argparse.ArgumentParser:
                                             "fine-tune it with PPO anchored to it (one training seed).")  # fmt: skip
     p.add_argument("--expert", default="bsmc-tuned", help="the expert: any agent name of wmr_baselines.make_agent")
     p.add_argument("--expert-gains", type=json_object, default={}, help="JSON keyword arguments of the expert (e.g. '{\"lam\": 1e-7}')")
+    p.add_argument("--teacher-view", choices=TEACHER_VIEWS, default="observation",
+                   help="what the expert sees: the student's observation, or the env's privileged noise-free one (a teacher only)")
     p.add_argument("--seed", type=int, default=0, help="seed of the distillation robots, torch, and the fine-tuning run")
     p.add_argument("--conf-file", type=Path, default=DEFAULT_RECIPE, help="rl-zoo3 YAML: env, reward, network, fine-tuning PPO")
     p.add_argument("--out", type=Path, default=Path("runs/distill"), help="run directory")
@@ -91,28 +98,31 @@ def main(argv: list[str] | None = None) -> int:
 
 def distil(args: argparse.Namespace, command: str) -> Path:
     """Step 1: ``OUT/distilled/`` (kept if a complete one of the same expert and seed is there)."""
+    import gymnasium as gym
     import numpy as np
     import torch
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import VecNormalize
 
+    import wmr_gym
     from wmr_baselines import make_agent
-    from wmr_gym.scenarios import WMRConfig
     from wmr_train import hyperparams
     from wmr_train.action_map import AccelerationMap, ResidualMap, action_map_of
     from wmr_train.bc_ppo import BCPPO
     from wmr_train.cli import make_env, plain_action_map, training_card
-    from wmr_train.cloning import DistillSettings, distill, rescale_inverse
+    from wmr_train.cloning import DistillSettings, distill, expert_view, rescale_inverse
     from wmr_train.model_store import read_model, save_model
 
     target = args.out / DISTILLED
     if (target / "card.json").is_file():
         card = read_model(target).card
         made = card.get("distillation", {})
-        if made.get("expert") != args.expert or made.get("expert_gains", {}) != args.expert_gains or card.get("seed") != args.seed:
-            raise ValueError(f"{target} holds a distillation of {made.get('expert')!r} {made.get('expert_gains', {})} with seed "
-                             f"{card.get('seed')}, not of {args.expert!r} {args.expert_gains} with seed {args.seed}; "
-                             "choose another --out")  # fmt: skip
+        view = made.get("teacher_view", "observation")
+        if (made.get("expert") != args.expert or made.get("expert_gains", {}) != args.expert_gains or card.get("seed") != args.seed
+                or view != args.teacher_view):  # fmt: skip
+            raise ValueError(f"{target} holds a distillation of {made.get('expert')!r} {made.get('expert_gains', {})} seeing its {view} "
+                             f"with seed {card.get('seed')}, not of {args.expert!r} {args.expert_gains} seeing its {args.teacher_view} "
+                             f"with seed {args.seed}; choose another --out")  # fmt: skip
         print(f"wmr distill: keeping {target}")
         return target
     settings = DistillSettings(seed=args.seed, n_envs=args.n_envs, bc_steps=args.bc_steps, dagger_rounds=args.dagger_rounds,
@@ -125,10 +135,13 @@ def distil(args: argparse.Namespace, command: str) -> Path:
         raise ValueError(f"{args.conf_file}: normalize must be set: the distilled policy is stored with its observation statistics")
     torch.set_num_threads(args.threads)
     set_random_seed(args.seed)
+    loop = gym.make(wmr_gym.ENV_ID, **params.env_kwargs)  # the conf file's env: its dt, and a -predicted expert's nominal loop
     try:
-        expert = make_agent(args.expert, dt=WMRConfig.from_kwargs(**params.env_kwargs).dt, **args.expert_gains)
+        expert = make_agent(args.expert, env=loop, **args.expert_gains)
     except TypeError as error:
         raise ValueError(f"--expert-gains: {error}") from None
+    finally:
+        loop.close()
     env = make_env("native", settings.n_envs, settings.round_seed(0), params)
     mapped = action_map_of(env)
     plain = plain_action_map(env, params) if mapped is None else None
@@ -140,7 +153,8 @@ def distil(args: argparse.Namespace, command: str) -> Path:
         raise ValueError(f"{args.conf_file}: the student must act through a rescale, an acceleration or a residual action map that "
                          f"observes its base (observe_base: true), not {mapped.describe()}")  # fmt: skip
     model = BCPPO(env=VecNormalize(env, **params.normalize_kwargs), seed=args.seed, device="cpu", **params.algorithm_kwargs)
-    record = distill(model, expert, to_action, settings, progress=lambda line: print(line, flush=True))
+    view = expert_view(env, args.teacher_view)
+    record = distill(model, expert, to_action, settings, progress=lambda line: print(line, flush=True), view=view)
     card = {
         **training_card(command, args.seed, settings.n_envs, params, args.conf_file, action_map),
         "distillation": {"expert": args.expert, "expert_gains": args.expert_gains, "expert_agent": repr(expert), **record},

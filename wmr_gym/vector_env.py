@@ -18,6 +18,8 @@ from wmr_gym.scenarios import WMRConfig, check_reset_options
 from wmr_gym.simulation import ANCHOR_PERIOD, Feedback, advance, as_float32, disturbance_now, feedback, initial_state
 from wmr_gym.validation import ArgumentTypeError, check_integer, check_real_array, is_integer
 
+QUIET = ("position_noise", "heading_noise", "velocity_noise")
+"""The stressors a noise-free observation leaves out (:meth:`WMRSlipVectorEnv.noise_free_observation`)."""
 MAX_NUM_ENVS = 2**20
 """Largest ``num_envs``: about 3 GB of state and stock at 2.7 kB per robot."""
 
@@ -152,6 +154,19 @@ class WMRSlipVectorEnv(VectorEnv):
                          for start, end in zip(times[:-1], times[1:], strict=True)], axis=1)  # fmt: skip
         return {"k_t": np.asarray(disturbance.k_t), "k_s": np.asarray(disturbance.k_s), "omega_s": np.asarray(disturbance.omega_s),
                 "wind": wind, "reference": ahead}
+
+    def noise_free_observation(self) -> np.ndarray:
+        """Privileged information, for a teacher only (``wmr distill --teacher-view noise-free``), never part of the
+        observation: (num_envs, OBS_DIM) float32, the observation of the robots' current states as the sensors would
+        report it without measurement noise (:func:`wmr_gym.stressors.measure` at zero noise; latency, lag and model
+        mismatch as they are). With ``SameStep`` autoreset (the SB3 form) a robot that ended is at its new start, as the
+        returned observation is; without noise it is the observation itself."""
+        if self._state is None:
+            raise RuntimeError("call reset() before noise_free_observation()")
+        stressors = self._stressors
+        quiet = type(stressors)(**{**{name: getattr(stressors, name) for name in stressors.__slots__},
+                                   **{name: 0.0 * getattr(stressors, name) for name in QUIET}})  # fmt: skip
+        return as_float32(feedback(self.config, self._state, self._reference, None, quiet).terms)
 
     def _follow_first_robot(self) -> None:
         """Robot 0's trail for the frames: a new episode of it (step count 0) restarts the scene."""
