@@ -18,12 +18,12 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 
 import wmr_gym
-from wmr_baselines import AGENTS, FSMC, OPT_IN, PREDICTED, PRIVILEGED, make_agent
+from wmr_baselines import AGENTS, FSMC, LEARNED, OPT_IN, PREDICTED, PRIVILEGED, make_agent
 from wmr_baselines.flatness import V_MIN, invert_b_rob
 from wmr_bench.tuning import rollout
 from wmr_gym.observation import OBS_DIM, Obs
 
-CLASSICAL = [name for name in AGENTS if name not in ("ppo", "residual-stsmc", "distilled", *OPT_IN)]  # the MPCs: tests/test_mpc.py
+CLASSICAL = [name for name in AGENTS if name not in (*LEARNED, *OPT_IN)]  # the MPCs: tests/test_mpc.py
 DT = 0.01
 OFFSET = np.array([0.1, 0.05])
 OFFSET_START = {"initial_pose": (1.0 + OFFSET[0], OFFSET[1], math.pi / 2), "initial_action": (1.0, 1.0)}
@@ -77,7 +77,7 @@ def paper_runs():
 
 def test_registry_builds_every_agent_by_name():
     assert set(AGENTS) == {"fbtc", "fsmc", "fsmc-sign", "bsmc", "bsmc-kinematic", "kanayama", "stsmc", "ppo", "residual-stsmc",
-                           "distilled", "mpc", "mpc-oracle", *PREDICTED}
+                           "distilled", "distilled-realistic", "mpc", "mpc-oracle", *PREDICTED}
     for name in CLASSICAL:
         agent = make_agent(name)
         assert agent.name == name and agent.dt == DT

@@ -122,7 +122,7 @@ def test_a_bad_history_is_refused_naming_it() -> None:
 def test_the_shipped_model_loads_and_acts_through_make_agent_with_sb3s_predict() -> None:
     env = gym.make(wmr_gym.REALISTIC_ENV_ID)
     agent = make_agent("distilled-realistic", env=env)
-    assert agent.card["distillation"]["expert"] == "mpc-predicted" and agent.card["seed"] in range(5)
+    assert agent.card["distillation"]["expert"] == "stsmc-predicted-realistic-tuned" and agent.card["seed"] in range(5)
     batch = np.stack([gym.make(wmr_gym.REALISTIC_ENV_ID).reset(seed=100 + i)[0] for i in range(4)])
     actions, state = agent.predict(batch, state=None, episode_start=np.ones(4, dtype=bool), deterministic=True)
     assert actions.shape == (4, 2) and actions.dtype == np.float32 and np.isfinite(actions).all()
@@ -169,3 +169,24 @@ def test_the_teachers_view_tells_it_the_commands_sent() -> None:
         np.testing.assert_array_equal(view.sent(), np.stack((inner._state.pending_v[0], inner._state.pending_omega[0]), axis=1))
         np.testing.assert_array_equal(view.observation(), inner.noise_free_observation())
     assert expert_view(venv).observation is None and expert_view(venv).sent is not None
+
+
+def test_what_the_real_loop_section_says_holds_in_the_committed_files() -> None:
+    """docs/distillation.md, "On the real loop": on both committed runs the five training seeds (0..4) are one agent, no
+    classical law dominates it nor any of its seeds, and of the other agents only its expert does."""
+    from wmr_bench import published
+
+    for name, seeds in (("held-out", range(100000, 100100)), ("fresh", range(200000, 200100))):
+        run = published.read_results(published.RESULTS / published.REAL_LOOP / name / "results.json")
+        assert run["settings"]["seeds"] == list(seeds)
+        entries = {entry["agent"]: entry for entry in run["ranking"]["random"]}
+        learned = entries[published.REAL_LOOP_AGENT]
+        laws = [agent for agent in entries if published.classical_law(agent)]
+        assert len(laws) == 39 and len(entries) == 59
+        runs = run["per_seed"]["random"][published.REAL_LOOP_AGENT]
+        assert [seed["training_seed"] for seed in runs] == [0, 1, 2, 3, 4]
+        for entry in (learned, *runs):
+            assert not any(published.dominates(entries[law], entry) for law in laws)
+            assert entry["iae_mean"] < min(entries[law]["iae_mean"] for law in laws)
+        dominating = [agent for agent in entries if published.dominates(entries[agent], learned)]
+        assert dominating == ["stsmc-predicted-realistic-tuned"]

@@ -47,6 +47,11 @@ ideal-loop tuned and realistic tuned gains and every ``-predicted`` law, on ``WM
 random episodes (``held-out``, seeds 100000..) and on 100 episodes no tuning, training or evaluation had used
 (``fresh``, ``--seed 200000``); each file's ``settings.command`` is its run, its rows cut by :func:`trimmed`,
 outside ``make results``."""
+REAL_LOOP = "real-loop-learned"
+"""The real loop's learned agent (``distilled-realistic``, its five training seeds as one ``--model``) beside every agent of
+:data:`REALISTIC_TUNED`'s runs, on the same two episode sets, in ``docs/results/<REAL_LOOP>/<set>/results.json`` (each
+file's ``settings.command`` is its run, its rows cut by :func:`trimmed`), outside ``make results``."""
+REAL_LOOP_AGENT = "distilled-realistic"
 DISTILLATION = ROOT / "docs" / "distillation_results.json"
 """The distilled agent's training seeds evaluated together: the ranking, per-seed figures and rliable statistics of a
 ``wmr bench --model NAME=DIR,DIR,DIR`` run (its ``command`` field), whose runs ``wmr distill`` makes, outside
@@ -401,6 +406,21 @@ def realistic_tuned_table(documents: dict[str, dict[str, Any]], condition: str =
     return report.markdown_table(header, [[agent, *cells[agent]] for agent in sorted(shown, key=lambda agent: first[agent]["iae_mean"])])
 
 
+def dominators_table(documents: dict[str, dict[str, Any]], agent: str, condition: str = "random") -> str:
+    """Per episode set of ``documents``: ``agent``'s mean IAE and P_avg with their BCa 95 % intervals, and the agents of
+    the run that dominate it (:func:`dominates`), the classical laws (:func:`classical_law`) apart from the others."""
+    rows = []
+    for name, document in documents.items():
+        entries = {entry["agent"]: entry for entry in document["ranking"][condition]}
+        entry = entries[agent]
+        above = [other for other in entries if other != agent and dominates(entries[other], entry)]
+        laws = [other for other in above if classical_law(other)]
+        rest = [other for other in above if not classical_law(other)]
+        rows.append([name, report.with_interval(entry, "iae"), report.with_interval(entry, "p_avg"), ", ".join(laws) or "none",
+                     ", ".join(rest) or "none"])  # fmt: skip
+    return report.markdown_table(["episodes", "IAE [m s]", "P_avg", "classical laws dominating it", "other agents dominating it"], rows)
+
+
 def load_sets(root: Path = RESULTS) -> dict[str, dict[str, Any]]:
     """Each result set's document (:data:`SETS`), as committed under ``root``."""
     documents = {}
@@ -417,6 +437,8 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
     distillation = json.loads(DISTILLATION.read_text())
     curves = json.loads(DISTILLATION_CURVES.read_text())
     realistic_tuned = {name: read_results(root / "realistic-tuned" / name / file) for name, file in REALISTIC_TUNED.items()}
+    real_loop = {name: read_results(root / REAL_LOOP / name / file) for name, file in REALISTIC_TUNED.items()
+                 if (root / REAL_LOOP / name / file).is_file()}  # fmt: skip
     bench, realistic, paper, mpc = sets["bench"], sets["realistic"], sets["paper"], sets["mpc"]
     made: dict[str, Callable[[], str]] = {
         "ranking_random": lambda: ranking_table(bench, "random"),
@@ -442,6 +464,10 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
         "distillation_statistics": lambda: statistics_table(distillation),
         "distillation_curves": lambda: curves_table(curves),
         "realistic_tuned": lambda: realistic_tuned_table(realistic_tuned),
+        **({"real_loop_dominators": lambda: dominators_table(real_loop, REAL_LOOP_AGENT),
+            **{f"real_loop_{name}_{kind}": functools.partial(make, distillation_summary(document))
+               for name, document in real_loop.items() for kind, make in (("seeds", seeds_table), ("statistics", statistics_table))}}
+           if len(real_loop) == len(REALISTIC_TUNED) else {}),
         **{f"gains_{agent}": functools.partial(gains_table, agent, tuned_folder) for agent in tuned_agents(tuned_folder)},
     }
     return {name: make() + "\n" for name, make in made.items()}
