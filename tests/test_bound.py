@@ -86,9 +86,9 @@ def test_a_lambda_that_is_not_positive_is_refused_in_one_line_naming_lam(held_ou
         bound.episode_sweep(episode, [1e-5, lam], rollouts)
 
 
-def test_an_env_whose_actuation_the_bound_does_not_model_is_refused_in_one_line():
-    with pytest.raises(bound.BoundError, match="latency") as error:
-        bound.episodes([SEED], {"latency": 2})
+def test_an_env_whose_actions_the_bound_does_not_command_is_refused_in_one_line():
+    with pytest.raises(bound.BoundError, match="action_scale") as error:  # latency, lag and mismatch: tests/test_bound_loop.py
+        bound.episodes([SEED], {"action_scale": "normalized"})
     assert "\n" not in str(error.value)
 
 

@@ -50,6 +50,10 @@ from wmr_gym.dynamics import apply_wheel_limits, exact_step
 
 WARM_START_AGENTS = ("fsmc", "stsmc", "bsmc", "fsmc-tuned", "stsmc-tuned", "bsmc-tuned")
 """The agents whose rollouts of an episode start its solves (``mpc`` may be added: about 3 ms per period)."""
+REALISTIC_WARM_START_AGENTS = ("stsmc-predicted", "bsmc-predicted", "stsmc-predicted-realistic-tuned", "bsmc-predicted-realistic-tuned",
+                               "stsmc-realistic-tuned", "bsmc-realistic-tuned", "fsmc-realistic-tuned")  # fmt: skip
+"""The warm starts on WMRSlipRealistic-v0: its strongest laws (docs/results/realistic-tuned), the ``-predicted`` ones built
+for its loop."""
 SOLVES_PER_POINT = 2
 """Solves per episode and lambda, each from a different one of the best candidates (lowest J_lam first)."""
 MAX_ITERATIONS = 500
@@ -66,8 +70,9 @@ class BoundError(ValueError):
 
 @dataclass(frozen=True)
 class Setting:
-    """What the problem's structure depends on: periods K, dt [s], r, b [m], wheel_speed_limit [rad/s],
-    max_position_error [m]."""
+    """What the problem's structure depends on: periods K, dt [s], r, b [m] (nominal), wheel_speed_limit [rad/s],
+    max_position_error [m]; ``latency``: None for the loop without latency, lag and mismatch (the problem of the module
+    docstring), else the episode's latency L [periods] of the real loop's problem (:func:`actuated_problem`)."""
 
     periods: int
     dt: float
@@ -75,6 +80,30 @@ class Setting:
     b: float
     wheel_speed_limit: float
     max_position_error: float
+    latency: int | None = None
+
+    @property
+    def actuated(self) -> bool:
+        """Whether this is the real loop's problem (latency, actuator lag, model mismatch)."""
+        return self.latency is not None
+
+
+@dataclass(frozen=True)
+class Actuators:
+    """One episode's real loop as the env draws it (:meth:`wmr_gym.vector_env.WMRSlipVectorEnv.privileged_actuators`):
+    the env's stressor levels, this robot's draws (a :class:`wmr_gym.stressors.Stressors` of floats), the commands pending
+    at the start (newest first, the env's latency argument of them) and the motor speeds (right, left) [rad/s] there."""
+
+    levels: Any
+    draws: Any
+    pending_v: tuple[float, ...]
+    pending_omega: tuple[float, ...]
+    motors: tuple[float, float]
+
+    def acting_pending(self) -> np.ndarray:
+        """(L, 2) the pending commands in the order they act, periods 1..L (L the robot's latency)."""
+        latency = int(self.draws.latency)
+        return np.array([[self.pending_v[latency - 1 - k], self.pending_omega[latency - 1 - k]] for k in range(latency)]).reshape(-1, 2)
 
 
 @dataclass(frozen=True)
@@ -89,6 +118,8 @@ class EpisodeData:
     slip: np.ndarray
     reference: np.ndarray
     drift: np.ndarray
+    actuators: Actuators | None = None
+    """The real loop's draws (None: no latency, lag or mismatch)."""
 
 
 class CasadiMath:
@@ -129,14 +160,13 @@ def check_lam(lam: Any) -> float:
 # ------------------------------------------------------------------------------------------------ the episodes' data
 
 
-def env_for(seeds: Sequence[int], env_kwargs: Mapping[str, Any] | None = None) -> Any:
-    """A vector env of the random scenario (or ``env_kwargs``), one robot per seed, reset on ``seeds``; (env, info)."""
+def env_for(seeds: Sequence[int], env_kwargs: Mapping[str, Any] | None = None, env_id: str | None = None) -> Any:
+    """A vector env of ``env_id`` (default WMRSlip-v0; its registered arguments) in the random scenario (or
+    ``env_kwargs`` over them), one robot per seed, reset on ``seeds``; (env, info)."""
     from wmr_gym.vector_env import WMRSlipVectorEnv
 
-    env = WMRSlipVectorEnv(num_envs=len(seeds), **{"scenario": "random", **(env_kwargs or {})})
+    env = WMRSlipVectorEnv(num_envs=len(seeds), **{**registered_kwargs(env_id), "scenario": "random", **(env_kwargs or {})})
     config = env.config
-    if config.stressors.actuated:
-        raise BoundError("the bound models the wheel limits alone: latency, actuator_lag and model_mismatch must be off")
     if config.max_episode_steps is None:
         raise BoundError("the bound needs a finite episode (max_episode_steps)")
     if config.action_scale != "physical":
@@ -145,24 +175,89 @@ def env_for(seeds: Sequence[int], env_kwargs: Mapping[str, Any] | None = None) -
     return env, info
 
 
-def episodes(seeds: Sequence[int], env_kwargs: Mapping[str, Any] | None = None) -> list[EpisodeData]:
+def registered_kwargs(env_id: str | None) -> dict[str, Any]:
+    """The registered arguments of ``env_id`` (None: none, WMRSlip-v0's)."""
+    if env_id is None:
+        return {}
+    import gymnasium
+
+    import wmr_gym  # noqa: F401 (registers the env ids)
+
+    try:
+        return dict(gymnasium.spec(env_id).kwargs)
+    except gymnasium.error.Error:
+        raise BoundError(f"env_id {env_id!r} is not a registered env") from None
+
+
+def episodes(seeds: Sequence[int], env_kwargs: Mapping[str, Any] | None = None, env_id: str | None = None) -> list[EpisodeData]:
     """The episodes of ``seeds``: their start from the env's reset and the rest from its ``privileged_preview`` over
-    every period of the episode (the slip, the wind's integral over each period, the reference at every t_k)."""
-    env, info = env_for(seeds, env_kwargs)
+    every period of the episode (the slip, the wind's integral over each period, the reference at every t_k); on a loop
+    with latency, actuator lag or model mismatch, its ``privileged_actuators`` (each episode's draws, pending commands and
+    motor speeds)."""
+    from wmr_gym.stressors import Stressors
+
+    env, info = env_for(seeds, env_kwargs, env_id)
     config = env.config
     periods, dt = config.max_episode_steps, config.dt
-    setting = Setting(periods, dt, config.r, config.b, config.wheel_speed_limit, config.max_position_error)
     times = dt * np.arange(periods + 1)
     preview = env.privileged_preview(times)
+    loop = env.privileged_actuators() if config.stressors.actuated else None
     env.close()
     out = []
     for i, seed in enumerate(seeds):
+        actuators = None
+        if loop is not None:
+            draws = Stressors(0.0, 0.0, 0.0, int(loop["latency"][i]), *(float(loop[name][i]) for name in ("lag_decay", "lag_mean_weight",
+                              "r_scale", "b_scale")), 0)  # fmt: skip
+            pending = tuple(tuple(float(v) for v in loop[name][i]) for name in ("pending_v", "pending_omega"))
+            actuators = Actuators(config.stressors, draws, *pending, (float(loop["motor_right"][i]), float(loop["motor_left"][i])))
+        setting = Setting(periods, dt, config.r, config.b, config.wheel_speed_limit, config.max_position_error,
+                          None if actuators is None else actuators.draws.latency)  # fmt: skip
         start = np.array([*info["pose"][i], *info["applied_action"][i]])
         reference = np.concatenate((info["ref"][i][None], info["ref"][i] + preview["reference"][i]))
         drift = preview["wind"][i] * np.diff(times)[:, None]
         slip = np.array([preview["k_t"][i], preview["k_s"][i], preview["omega_s"][i]])
-        out.append(EpisodeData(int(seed), setting, start, slip, reference, drift))
+        out.append(EpisodeData(int(seed), setting, start, slip, reference, drift, actuators))
     return out
+
+
+@dataclass
+class ScalarRobot:
+    """The actuators' state one robot carries between periods (the fields of ``RobotState`` that
+    :func:`wmr_gym.stressors.actuate` reads), on floats."""
+
+    pending_v: tuple[float, ...]
+    pending_omega: tuple[float, ...]
+    motor_right: float
+    motor_left: float
+
+
+def trajectory(episode: EpisodeData, commands: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(K + 1, 3) the poses, (K + 1, 2) the applied (v, omega) (row 0 the start's, as ``info["applied_action"]``) and
+    (K + 1, 2) the motor speeds of ``commands`` (K, 2) on the episode's loop: each period through the env's own actuation
+    (:func:`wmr_gym.stressors.actuate`: latency, the nominal wheel map, the lag, the wheel limits, the true r, b) and
+    its exact step (numpy floats). Without :attr:`EpisodeData.actuators` the applied commands are ``commands``."""
+    from wmr_gym.dynamics import RobotGeometry
+    from wmr_gym.stressors import actuate
+
+    loop = episode.actuators
+    if loop is None:
+        applied = np.concatenate((episode.start[None, 3:5], commands))
+        return rollout(episode, commands), applied, np.zeros((len(commands) + 1, 2))
+    s = episode.setting
+    geometry = RobotGeometry(s.r, s.b, s.wheel_speed_limit)
+    robot = ScalarRobot(loop.pending_v, loop.pending_omega, *loop.motors)
+    x, y, theta = (float(value) for value in episode.start[:3])
+    slip = Disturbance(*(float(value) for value in episode.slip), None, None, None, None)
+    poses, applied, motors = np.empty((len(commands) + 1, 3)), np.empty((len(commands) + 1, 2)), np.empty((len(commands) + 1, 2))
+    poses[0], applied[0], motors[0] = (x, y, theta), episode.start[3:5], loop.motors
+    for k, (v_cmd, omega_cmd) in enumerate(commands):
+        a = actuate(geometry, loop.levels, loop.draws, robot, float(v_cmd), float(omega_cmd))
+        robot = ScalarRobot(a.pending_v, a.pending_omega, a.motor_right, a.motor_left)
+        x, y, theta, _, _ = exact_step(x, y, theta, math.cos(theta), math.sin(theta), a.v, a.omega, slip, s.dt,
+                                       float(episode.drift[k, 0]), float(episode.drift[k, 1]))  # fmt: skip
+        poses[k + 1], applied[k + 1], motors[k + 1] = (x, y, theta), (a.v, a.omega), (a.motor_right, a.motor_left)
+    return poses, applied, motors
 
 
 def rollout(episode: EpisodeData, commands: np.ndarray) -> np.ndarray:
@@ -192,11 +287,69 @@ def _symbolic_step(dt: float) -> Any:
     return casadi.Function("step", [x, y, theta, v, omega, k_t, k_s, omega_s, drift_x, drift_y], [nx, ny, ntheta])
 
 
+def actuated_period(setting: Setting, pose: Sequence[Any], motors: Sequence[Any], acting: Sequence[Any], slip: Disturbance,
+                    drift: Sequence[Any], loop: Sequence[Any]) -> tuple[Any, ...]:  # fmt: skip
+    """One period of the real loop's problem on CasADi symbols (or floats): the acting command (v, omega) (the one issued
+    L periods before, or a pending one) to the nominal wheel speeds u (eq. 2-3 inverted,
+    :func:`wmr_gym.dynamics.body_to_wheels`), each wheel's mean speed u + (w - u) m and motor speed u + (w - u) a
+    (:func:`wmr_gym.stressors.lagged`, with no clip: the problem keeps both within the wheel limit), the true body velocity
+    (eq. 2-3 with the true r, b: :func:`wmr_gym.dynamics.wheels_to_body`) and eq. 23's exact step. ``loop``: (a, m,
+    r_true, b_true). Returns (x, y, theta, motor_right, motor_left, mean_right, mean_left, v, omega)."""
+    from wmr_gym.dynamics import RobotGeometry, body_to_wheels, wheels_to_body
+    from wmr_gym.stressors import Wheelbase, lagged
+
+    decay, mean_weight, r_true, b_true = loop
+    commanded = body_to_wheels(RobotGeometry(setting.r, setting.b, setting.wheel_speed_limit), *acting)
+    means = [lagged(u, w, mean_weight) for u, w in zip(commanded, motors, strict=True)]
+    ends = [lagged(u, w, decay) for u, w in zip(commanded, motors, strict=True)]
+    v, omega = wheels_to_body(Wheelbase(r_true, b_true), *means)
+    x, y, theta = pose
+    nx, ny, ntheta, _, _ = exact_step(x, y, theta, CasadiMath.cos(theta), CasadiMath.sin(theta), v, omega, slip, setting.dt, *drift,
+                                      xp=CasadiMath)  # fmt: skip
+    return nx, ny, ntheta, *ends, *means, v, omega
+
+
+@lru_cache(maxsize=4)
+def _actuated_step(setting: Setting) -> Any:
+    """:func:`actuated_period` as a CasADi Function of (x, y, theta, motor_right, motor_left, v_acting, omega_acting, k_t,
+    k_s, omega_s, drift_x, drift_y, a, m, r_true, b_true)."""
+    import casadi
+
+    names = ("x", "y", "theta", "wr", "wl", "v", "omega", "k_t", "k_s", "omega_s", "drift_x", "drift_y", "a", "m", "r", "b")
+    z = [casadi.SX.sym(name) for name in names]
+    slip = Disturbance(z[7], z[8], z[9], None, None, None, None)
+    out = actuated_period(setting, z[0:3], z[3:5], z[5:7], slip, z[10:12], z[12:16])
+    return casadi.Function("actuated_step", z, list(out))
+
+
+def loop_parameters(episode: EpisodeData) -> np.ndarray:
+    """(a, m, r_true, b_true) of an episode's real loop."""
+    loop, s = episode.actuators, episode.setting
+    return np.array([loop.draws.lag_decay, loop.draws.lag_mean_weight, s.r * loop.draws.r_scale, s.b * loop.draws.b_scale])
+
+
+def acting_commands(episode: EpisodeData, commands: Any) -> list[tuple[Any, Any]]:
+    """The (v, omega) acting over each period 1..K: the pending ones of the start over the first L periods, then
+    ``commands`` (K, 2, numbers or symbols) L periods late (the last L never act)."""
+    latency = episode.setting.latency or 0
+    pending = episode.actuators.acting_pending() if episode.actuators is not None else np.zeros((0, 2))
+    periods = episode.setting.periods
+    return [(pending[k, 0], pending[k, 1]) if k < latency else (commands[k - latency][0], commands[k - latency][1]) for k in range(periods)]
+
+
 def symbolic_rollout(episode: EpisodeData, commands: np.ndarray) -> np.ndarray:
-    """(K + 1, 3) the poses of ``commands`` (K, 2) by the problem's own symbolic step (:func:`_symbolic_step`), evaluated."""
-    step = _symbolic_step(episode.setting.dt)
+    """(K + 1, 3) the poses of ``commands`` (K, 2) by the problem's own symbolic step (:func:`_symbolic_step`, on the real
+    loop :func:`_actuated_step`), evaluated."""
     poses = np.empty((len(commands) + 1, 3))
     poses[0] = episode.start[:3]
+    if episode.actuators is not None:
+        step, loop = _actuated_step(episode.setting), loop_parameters(episode)
+        motors = np.array(episode.actuators.motors)
+        for k, acting in enumerate(acting_commands(episode, commands)):
+            out = [float(value) for value in step(*poses[k], *motors, *acting, *episode.slip, *episode.drift[k], *loop)]
+            poses[k + 1], motors = out[:3], np.array(out[3:5])
+        return poses
+    step = _symbolic_step(episode.setting.dt)
     for k, (v, omega) in enumerate(commands):
         poses[k + 1] = [float(value) for value in step(*poses[k], v, omega, *episode.slip, *episode.drift[k])]
     return poses
@@ -208,9 +361,13 @@ def objective(episode: EpisodeData, commands: np.ndarray, lam: float) -> dict[st
     from wmr_gym.metrics import average_power, integral_absolute_error
 
     dt = episode.setting.dt
-    error = rollout(episode, commands)[:, :2] - episode.reference
+    if episode.actuators is None:
+        error = rollout(episode, commands)[:, :2] - episode.reference
+        applied = np.concatenate((episode.start[None, 3:5], commands))
+    else:  # the true body velocity the env applies and info["applied_action"] reports, from the start's (row 0)
+        poses, applied, _ = trajectory(episode, commands)
+        error = poses[:, :2] - episode.reference
     iae = float(integral_absolute_error(error, dt).sum())
-    applied = np.concatenate((episode.start[None, 3:5], commands))
     p_avg = average_power(applied, dt)
     return {"iae": iae, "p_avg": p_avg, "j": iae + lam * len(commands) * dt * p_avg}
 
@@ -219,9 +376,10 @@ def objective(episode: EpisodeData, commands: np.ndarray, lam: float) -> dict[st
 
 
 def _unpack(setting: Setting, w: Any) -> tuple[Any, ...]:
-    """(v, omega, x, y, theta, slack_x, slack_y), each K of the decision vector w (7 K)."""
+    """(v, omega, x, y, theta, slack_x, slack_y), each K of the decision vector w (7 K); on the real loop also
+    (motor_right, motor_left) (9 K)."""
     k = setting.periods
-    return tuple(w[i * k : (i + 1) * k] for i in range(7))
+    return tuple(w[i * k : (i + 1) * k] for i in range(9 if setting.actuated else 7))
 
 
 PARAMETERS = 7
@@ -267,33 +425,117 @@ def problem(setting: Setting) -> dict[str, Any]:
     return {"x": w, "p": p, "f": iae + lam * dt * effort, "g": g}
 
 
+LOOP_PARAMETERS = 6
+"""The real loop's problem's further scalar parameters: a, m, r_true, b_true, the motor speeds (right, left) at the start;
+then the L pending commands (v, then omega) in the order they act."""
+
+
+def actuated_problem(setting: Setting) -> dict[str, Any]:
+    """The real loop's problem (module docstring, "On the real loop") as CasADi SX: decision variables x (9 K: the
+    commands, poses, slacks and the motor speeds after each period), parameters p (:func:`parameters`), objective f,
+    constraints g (dynamics 5 K = 0, slacks 4 K >= 0, the wheels' mean speeds 2 K in the limits, squared error K <= its
+    bound); the commands' action box, the motors' limits and the L commands that never act (fixed at 0) are bounds on x
+    (:func:`variable_bounds`)."""
+    import casadi
+
+    k_count, dt, latency = setting.periods, setting.dt, setting.latency
+    w = casadi.SX.sym("w", 9 * k_count)
+    p = casadi.SX.sym("p", PARAMETERS + 1 + 2 * (k_count + 1) + 2 * k_count + LOOP_PARAMETERS + 2 * latency)
+    v, omega, x, y, theta, slack_x, slack_y, motor_r, motor_l = _unpack(setting, w)
+    x0, y0, theta0, v0, k_t, k_s, omega_s = (p[i] for i in range(PARAMETERS))
+    lam = p[PARAMETERS]
+    offset = PARAMETERS + 1
+    ref_x, ref_y = p[offset : offset + k_count + 1], p[offset + k_count + 1 : offset + 2 * (k_count + 1)]
+    offset += 2 * (k_count + 1)
+    drift_x, drift_y = p[offset : offset + k_count], p[offset + k_count : offset + 2 * k_count]
+    offset += 2 * k_count
+    loop = [p[offset + i] for i in range(4)]
+    pr, pl = p[offset + 4], p[offset + 5]
+    offset += LOOP_PARAMETERS
+    pending_v, pending_omega = p[offset : offset + latency], p[offset + latency : offset + 2 * latency]
+    slip = Disturbance(k_t, k_s, omega_s, None, None, None, None)
+    dynamics, slacks, wheels, distance = [], [], [], []
+    px, py, ptheta, pv = x0, y0, theta0, v0
+    effort = 0
+    for k in range(k_count):
+        acting = (pending_v[k], pending_omega[k]) if k < latency else (v[k - latency], omega[k - latency])
+        nx, ny, ntheta, nr, nl, mean_r, mean_l, body_v, body_omega = actuated_period(setting, (px, py, ptheta), (pr, pl), acting, slip,
+                                                                                     (drift_x[k], drift_y[k]), loop)  # fmt: skip
+        dynamics += [x[k] - nx, y[k] - ny, theta[k] - ntheta, motor_r[k] - nr, motor_l[k] - nl]
+        e_x, e_y = x[k] - ref_x[k + 1], y[k] - ref_y[k + 1]
+        slacks += [slack_x[k] - e_x, slack_x[k] + e_x, slack_y[k] - e_y, slack_y[k] + e_y]
+        wheels += [mean_r, mean_l]
+        distance.append(e_x * e_x + e_y * e_y)
+        rate = (body_v - pv) / dt  # v' of eq. 12 of the true body velocity, as the env's applied_action and eq. 42 count it
+        effort += rate * rate + body_omega * body_omega
+        px, py, ptheta, pv, pr, pl = x[k], y[k], theta[k], body_v, motor_r[k], motor_l[k]
+    weights = np.ones(k_count)
+    weights[-1] = 0.5  # the trapezoidal rule's last sample; the first, e_0, is fixed
+    first = 0.5 * (casadi.fabs(x0 - ref_x[0]) + casadi.fabs(y0 - ref_y[0]))
+    iae = dt * (first + casadi.dot(casadi.DM(weights), slack_x + slack_y))
+    g = casadi.vertcat(*dynamics, *slacks, *wheels, *distance)
+    return {"x": w, "p": p, "f": iae + lam * dt * effort, "g": g}
+
+
+def variable_bounds(setting: Setting) -> tuple[np.ndarray, np.ndarray]:
+    """(lbx, ubx) of the real loop's problem: the commands in the env's action box, the last L (which never act) fixed at
+    0, the motor speeds within the wheel limit; the rest free."""
+    from wmr_gym.dynamics import RobotGeometry
+
+    geometry = RobotGeometry(setting.r, setting.b, setting.wheel_speed_limit)
+    k, latency, limit = setting.periods, setting.latency, setting.wheel_speed_limit
+    lbx, ubx = np.full(9 * k, -np.inf), np.full(9 * k, np.inf)
+    for block, largest in ((0, geometry.max_speed), (1, geometry.max_turn_rate)):
+        lbx[block * k : (block + 1) * k], ubx[block * k : (block + 1) * k] = -largest, largest
+        lbx[(block + 1) * k - latency : (block + 1) * k] = ubx[(block + 1) * k - latency : (block + 1) * k] = 0.0
+    lbx[7 * k :], ubx[7 * k :] = -limit, limit
+    return lbx, ubx
+
+
 @lru_cache(maxsize=4)
 def build_solver(setting: Setting, max_iterations: int = MAX_ITERATIONS) -> tuple[Any, np.ndarray, np.ndarray]:
-    """IPOPT on :func:`problem` (built once per process and setting) and its constraint bounds (lbg, ubg)."""
+    """IPOPT on :func:`problem` (on the real loop :func:`actuated_problem`; built once per process and setting) and its
+    constraint bounds (lbg, ubg)."""
     import casadi
 
     options = {"print_time": False, "error_on_fail": False,
                "ipopt": {"print_level": 0, "sb": "yes", "max_iter": max_iterations, "tol": TOLERANCE,
                          "linear_solver": "mumps", "mu_strategy": "adaptive"}}  # fmt: skip
-    solver = casadi.nlpsol("bound", "ipopt", problem(setting), options)
+    solver = casadi.nlpsol("bound", "ipopt", actuated_problem(setting) if setting.actuated else problem(setting), options)
     k = setting.periods
     limit = setting.wheel_speed_limit
-    lbg = np.concatenate((np.zeros(3 * k), np.zeros(4 * k), np.full(2 * k, -limit), np.full(k, -np.inf)))
-    ubg = np.concatenate((np.zeros(3 * k), np.full(4 * k, np.inf), np.full(2 * k, limit), np.full(k, setting.max_position_error**2)))
+    dynamics = 5 * k if setting.actuated else 3 * k
+    lbg = np.concatenate((np.zeros(dynamics), np.zeros(4 * k), np.full(2 * k, -limit), np.full(k, -np.inf)))
+    ubg = np.concatenate((np.zeros(dynamics), np.full(4 * k, np.inf), np.full(2 * k, limit), np.full(k, setting.max_position_error**2)))
     return solver, lbg, ubg
 
 
 def parameters(episode: EpisodeData, lam: float) -> np.ndarray:
-    """The problem's parameter vector of ``episode`` at ``lam``."""
-    return np.concatenate((episode.start[:3], episode.start[3:4], episode.slip, [lam], episode.reference[:, 0],
+    """The problem's parameter vector of ``episode`` at ``lam``; on the real loop followed by :data:`LOOP_PARAMETERS` and
+    the pending commands."""
+    base = np.concatenate((episode.start[:3], episode.start[3:4], episode.slip, [lam], episode.reference[:, 0],
                            episode.reference[:, 1], episode.drift[:, 0], episode.drift[:, 1]))  # fmt: skip
+    if episode.actuators is None:
+        return base
+    pending = episode.actuators.acting_pending()
+    return np.concatenate((base, loop_parameters(episode), episode.actuators.motors, pending[:, 0], pending[:, 1]))
 
 
 def initial_guess(episode: EpisodeData, commands: np.ndarray) -> np.ndarray:
-    """The decision vector of ``commands`` (K, 2): them, their poses (:func:`rollout`) and slacks |e|."""
-    poses = rollout(episode, commands)[1:]
+    """The decision vector of ``commands`` (K, 2): them, their poses (:func:`rollout`) and slacks |e|; on the real loop
+    (:func:`trajectory`) also the motor speeds, the L commands that never act set to 0."""
+    if episode.actuators is not None:
+        commands = np.array(commands, dtype=float)
+        latency = episode.setting.latency
+        if latency:
+            commands[-latency:] = 0.0
+        poses, _, motors = trajectory(episode, commands)
+        poses, motors = poses[1:], motors[1:]
+    else:
+        poses = rollout(episode, commands)[1:]
     error = np.abs(poses[:, :2] - episode.reference[1:])
-    return np.concatenate((commands[:, 0], commands[:, 1], poses[:, 0], poses[:, 1], poses[:, 2], error[:, 0], error[:, 1]))
+    guess = np.concatenate((commands[:, 0], commands[:, 1], poses[:, 0], poses[:, 1], poses[:, 2], error[:, 0], error[:, 1]))
+    return guess if episode.actuators is None else np.concatenate((guess, motors[:, 0], motors[:, 1]))
 
 
 @dataclass
@@ -313,9 +555,10 @@ def solve(episode: EpisodeData, lam: float, commands: np.ndarray, max_iterations
     lam = check_lam(lam)
     solver, lbg, ubg = build_solver(episode.setting, max_iterations)
     guess = initial_guess(episode, np.asarray(commands, dtype=float))
+    bounds = {} if episode.actuators is None else dict(zip(("lbx", "ubx"), variable_bounds(episode.setting), strict=True))
     began = time.perf_counter()
     try:
-        result = solver(x0=guess, p=parameters(episode, lam), lbg=lbg, ubg=ubg)
+        result = solver(x0=guess, p=parameters(episode, lam), lbg=lbg, ubg=ubg, **bounds)
         solution = np.asarray(result["x"]).reshape(-1)
         stats = solver.stats()
         success, status = bool(stats.get("success", False)), str(stats.get("return_status", ""))
@@ -326,7 +569,12 @@ def solve(episode: EpisodeData, lam: float, commands: np.ndarray, max_iterations
     if not np.isfinite(solution).all():
         solution, success, status = guess, False, status + " (non-finite)"
     v, omega = _unpack(episode.setting, solution)[:2]
-    v, omega, _, _ = apply_wheel_limits_array(episode.setting, v, omega)
+    if episode.actuators is None:
+        v, omega, _, _ = apply_wheel_limits_array(episode.setting, v, omega)
+    else:  # the action box (within the solver's tolerance); the env clips the lag's mean and motor speeds itself
+        lbx, ubx = variable_bounds(episode.setting)
+        k = len(v)
+        v, omega = np.clip(v, lbx[:k], ubx[:k]), np.clip(omega, lbx[k : 2 * k], ubx[k : 2 * k])
     return Solve(np.stack((v, omega), axis=1), success, status, iterations, seconds)
 
 
@@ -350,33 +598,75 @@ class Candidate:
     metrics: dict[str, Any] | None = None
 
 
+class CommandRecorder:
+    """An agent whose commands (each ``predict``'s actions, through the env's action box) are kept: on the real loop the
+    applied (v, omega) is not the command. ``for_env`` adapts the agent inside to the loop (a ``-predicted`` law,
+    :func:`wmr_bench.episodes.for_loop`) and keeps recording; every other attribute is the agent's."""
+
+    def __init__(self, agent: Any, box: tuple[float, float]) -> None:
+        self.agent, self.box, self.actions = agent, box, []
+
+    def for_env(self, env: Any) -> CommandRecorder:
+        adapt = getattr(self.agent, "for_env", None)
+        if callable(adapt):
+            self.agent = adapt(env)
+        return self
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True, **extra: Any) -> Any:
+        action, state = self.agent.predict(observation, state=state, episode_start=episode_start, deterministic=deterministic, **extra)
+        box = np.array(self.box)
+        self.actions.append(np.clip(np.asarray(action, dtype=float), -box, box))
+        return action, state
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.__dict__["agent"], name)
+
+
 def agent_rollouts(seeds: Sequence[int], agents: Sequence[str] = WARM_START_AGENTS, env_kwargs: Mapping[str, Any] | None = None,
-                   ) -> dict[int, list[Candidate]]:  # fmt: skip
-    """seed -> each agent's rollout of that episode (its applied commands and its env metrics), by the benchmark's own
-    episode runner (:func:`wmr_bench.episodes.run_condition`)."""
+                   env_id: str | None = None) -> dict[int, list[Candidate]]:  # fmt: skip
+    """seed -> each agent's rollout of that episode (its commands and its env metrics), by the benchmark's own episode
+    runner (:func:`wmr_bench.episodes.run_condition`) on ``env_id`` (default WMRSlip-v0), each agent built for its loop.
+    Without latency, lag and mismatch the commands are the applied ones (the wheel limits' image of them), else the
+    agent's own (:class:`CommandRecorder`)."""
     from wmr_baselines import make_agent
     from wmr_bench.episodes import Condition, run_condition
+    from wmr_gym import ENV_ID
+    from wmr_gym.scenarios import WMRConfig
 
+    unknown = sorted(set(env_kwargs or {}) - {"difficulty"})
+    if unknown:
+        raise BoundError(f"the warm starts run on a registered env at a difficulty: give env_id, not env_kwargs {unknown}")
+    config = WMRConfig.from_kwargs(**{**registered_kwargs(env_id), **(env_kwargs or {})})
+    actuated = config.stressors.actuated
     built = {name: make_agent(name) for name in agents}
-    condition = Condition("random", **({} if not env_kwargs else {"difficulty": env_kwargs.get("difficulty", 1.0)}))
-    ran = run_condition(built, condition, list(seeds), keep_series=len(seeds))
+    if actuated:
+        box = (config.geometry.max_speed, config.geometry.max_turn_rate)
+        built = {name: CommandRecorder(agent, box) for name, agent in built.items()}
+    difficulty = {} if not env_kwargs else {"difficulty": env_kwargs.get("difficulty", 1.0)}
+    condition = Condition("random", **difficulty, env_id=env_id or ENV_ID)
+    ran = run_condition(built, condition, list(seeds), keep_series=len(seeds), robots_per_chunk=len(built) * len(seeds))
+    recorded = {name: np.stack(agent.actions, axis=1) for name, agent in built.items()} if actuated else {}  # (n, steps, 2)
+    row = {int(seed): i for i, seed in enumerate(seeds)}
     out: dict[int, list[Candidate]] = {int(s): [] for s in seeds}
     for episode in ran:
         applied = episode.series.applied
         if len(applied) - 1 < episode.metrics["steps"] or episode.metrics["diverged"]:
             commands = None  # a diverged rollout is no trajectory of the problem; its J still counts (below)
+        elif actuated:
+            commands = recorded[episode.agent][row[int(episode.seed)], : config.max_episode_steps].copy()
         else:
             commands = applied[1:].copy()
         out[int(episode.seed)].append(Candidate(episode.agent, commands, episode.metrics))
     return out
 
 
-def env_metrics(seeds: Sequence[int], commands: Sequence[np.ndarray], env_kwargs: Mapping[str, Any] | None = None) -> list[dict[str, Any]]:
+def env_metrics(seeds: Sequence[int], commands: Sequence[np.ndarray], env_kwargs: Mapping[str, Any] | None = None,
+                env_id: str | None = None) -> list[dict[str, Any]]:  # fmt: skip
     """The env's own metrics (:func:`wmr_gym.metrics.episode_metrics`) of each seed's episode run with its command
     sequence (K, 2): every point of the bound is a command sequence the env ran."""
     from wmr_gym.metrics import EpisodeTrace, episode_metrics
 
-    env, info = env_for(seeds, env_kwargs)
+    env, info = env_for(seeds, env_kwargs, env_id)
     horizon, dt = env.config.max_episode_steps, env.config.dt
     plan = np.stack([np.asarray(c, dtype=float) for c in commands])  # (n, K, 2)
     record = {key: [info[key]] for key in ("position_error", "applied_action", "wheel_speeds")}
@@ -456,18 +746,19 @@ def episode_sweep(episode: EpisodeData, lams: Sequence[float], starts: Sequence[
 
 def bound_group(seeds: Sequence[int], lams: Sequence[float], agents: Sequence[str] = WARM_START_AGENTS,
                 solves_per_point: int = SOLVES_PER_POINT, env_kwargs: Mapping[str, Any] | None = None,
-                max_iterations: int = MAX_ITERATIONS) -> list[Point]:  # fmt: skip
-    """The bound of each seed's episode at every lambda (a task of ``wmr front``'s pool): the warm-start agents' rollouts,
-    the sweep per episode, then every kept command sequence run in the env, whose metrics (and J) the points take. A kept
-    warm start keeps its own env metrics. Points: seed-major, lambdas in the given order."""
-    data = episodes(seeds, env_kwargs)
-    rollouts = agent_rollouts(seeds, agents, env_kwargs)
+                max_iterations: int = MAX_ITERATIONS, env_id: str | None = None) -> list[Point]:  # fmt: skip
+    """The bound of each seed's episode of ``env_id`` (default WMRSlip-v0) at every lambda (a task of ``wmr front``'s
+    pool): the warm-start agents' rollouts, the sweep per episode, then every kept command sequence run in the env, whose
+    metrics (and J) the points take. A kept warm start keeps its own env metrics. Points: seed-major, lambdas in the given
+    order."""
+    data = episodes(seeds, env_kwargs, env_id)
+    rollouts = agent_rollouts(seeds, agents, env_kwargs, env_id)
     points, plans = [], []
     for episode in data:
         found, commands = episode_sweep(episode, lams, rollouts[episode.seed], solves_per_point, max_iterations)
         points += found
         plans += commands
-    measured = env_metrics([p.seed for p in points], plans, env_kwargs)
+    measured = env_metrics([p.seed for p in points], plans, env_kwargs, env_id)
     by_source = {(int(s), c.source): c for s, cs in rollouts.items() for c in cs}
     setting = data[0].setting
     for point, metrics in zip(points, measured, strict=True):

@@ -35,9 +35,11 @@ problem, the sweep's tightness about 1 % between neighbouring lambdas)."""
 
 
 def measure_bound(lams: Sequence[float], seeds: Sequence[int], engine: Any = None, agents: Sequence[str] = WARM_START_AGENTS,
-                  solves_per_point: int = SOLVES_PER_POINT, max_iterations: int = MAX_ITERATIONS) -> dict[str, Any]:  # fmt: skip
-    """The bound on ``seeds`` at every lambda: ``entries`` (one per lambda, sorted by lambda) and ``episodes`` (per
-    episode and lambda: seed, lam, j, iae, p_avg, source, failed solves, every warm-start agent's J), ``elapsed_s``.
+                  solves_per_point: int = SOLVES_PER_POINT, max_iterations: int = MAX_ITERATIONS,
+                  env_id: str | None = None) -> dict[str, Any]:  # fmt: skip
+    """The bound on ``seeds`` of ``env_id`` (default WMRSlip-v0) at every lambda: ``entries`` (one per lambda, sorted by
+    lambda) and ``episodes`` (per episode and lambda: seed, lam, j, iae, p_avg, source, failed solves, every warm-start
+    agent's J), ``elapsed_s``.
     ``engine`` (:mod:`wmr_bench.engine`; None: this process) runs the seeds in groups (:func:`wmr_bench.engine.seed_groups`);
     an episode's bound depends on its seed alone."""
     from wmr_bench.engine import seed_groups
@@ -45,7 +47,7 @@ def measure_bound(lams: Sequence[float], seeds: Sequence[int], engine: Any = Non
     lams = sorted(check_lam(lam) for lam in lams)
     groups = seed_groups(list(seeds), 1 if engine is None else engine.describe()["cpus"])
     started = time.perf_counter()
-    arguments = (lams, tuple(agents), solves_per_point, None, max_iterations)
+    arguments = (lams, tuple(agents), solves_per_point, None, max_iterations, env_id)
     if engine is None:
         ran = [bound_group(group, *arguments) for group in groups]
     else:
@@ -89,9 +91,15 @@ def summarise_points(points: Sequence[Point], lams: Sequence[float], t_f: float)
                         "kept_warm_starts": sum(not p.source.startswith("bound") for p in mine),
                         "solve_time_median_s": float(np.median(seconds)) if seconds else None,
                         "solve_time_p99_s": float(np.percentile(seconds, 99)) if seconds else None})  # fmt: skip
-    for entry in entries:  # none, when each lambda's point is the best of every lambda's (wmr_bench.bound.episode_sweep)
-        entry["dominated"] = any(other["p_avg_mean"] <= entry["p_avg_mean"] and other["iae_mean"] < entry["iae_mean"] for other in entries)
+    mark_dominated(entries)
     return entries
+
+
+def mark_dominated(entries: Sequence[dict[str, Any]]) -> None:
+    """Set ``dominated`` on each entry, in place: another has no more P_avg and less IAE (none, when each lambda's point is
+    the best of every lambda's, :func:`wmr_bench.bound.episode_sweep`)."""
+    for entry in entries:
+        entry["dominated"] = any(other["p_avg_mean"] <= entry["p_avg_mean"] and other["iae_mean"] < entry["iae_mean"] for other in entries)
 
 
 def supporting_iae(entries: Sequence[Mapping[str, Any]], p_avg: float) -> float:

@@ -28,15 +28,24 @@ from wmr_bench.engine import seed_groups
 from wmr_bench.episodes import Condition, run_condition
 from wmr_bench.ranking import episode_row, summarise
 from wmr_files.atomic import write_text
+from wmr_gym import ENV_ID
 
 FORMAT, VERSION = "wmr-front", 2
 READABLE_VERSIONS = (1, VERSION)
 SHIPPED = Path(__file__).with_name("front.json")
-"""The fronts shipped with the package; ``wmr front --replace-shipped`` regenerates them in a checkout, never in an
-installed wheel."""
+"""The fronts of WMRSlip-v0 shipped with the package; ``wmr front --replace-shipped`` regenerates them in a checkout,
+never in an installed wheel."""
+SHIPPED_REALISTIC = Path(__file__).with_name("front_realistic.json")
+"""The fronts of WMRSlipRealistic-v0 shipped with the package: the bound on the real loop (latency, actuator lag, model
+mismatch, :mod:`wmr_bench.bound`) and the realistic front traced by ``mpc-predicted``."""
+SHIPPED_FOR = {"WMRSlip-v0": SHIPPED, "WMRSlipRealistic-v0": SHIPPED_REALISTIC}
+"""env id -> its shipped front file, which ``wmr bench --env`` reads for the regret columns."""
 DEFAULT_OUT = Path("runs/front/front.json")
 FRONTS = {"realistic": "mpc", "oracle": "mpc-oracle"}
-"""Front name -> the agent that traces it."""
+"""Front name -> the agent that traces it (``--realistic-agent`` may name another for the realistic front)."""
+REALISTIC_TRACER = {"WMRSlip-v0": "mpc", "WMRSlipRealistic-v0": "mpc-predicted"}
+"""env id -> the agent tracing its realistic front by default: on the real loop the delay-compensated MPC
+(:mod:`wmr_baselines.prediction`, built for the loop's nominal latency, lag, r and b)."""
 BOUND = "bound"
 """The clairvoyant bound's front (:mod:`wmr_bench.bound_front`), traced by no agent."""
 DEFAULT_LAMBDAS = (1e-7, 3e-7, 1e-6, 2e-6, 3e-6, 5e-6, 1e-5, 3e-5, 1e-4, 1e-3)
@@ -44,46 +53,65 @@ DEFAULT_LAMBDAS = (1e-7, 3e-7, 1e-6, 2e-6, 3e-6, 5e-6, 1e-5, 3e-5, 1e-4, 1e-3)
 tracking is given up."""
 
 
+def tracers(env_id: str | None = None, realistic_agent: str | None = None) -> dict[str, str]:
+    """Front name -> the agent tracing it on ``env_id`` (default WMRSlip-v0): :data:`FRONTS`, the realistic front's agent
+    ``realistic_agent`` (default :data:`REALISTIC_TRACER` of the env)."""
+    env_id = env_id or ENV_ID
+    return {**FRONTS, "realistic": realistic_agent or REALISTIC_TRACER.get(env_id, FRONTS["realistic"])}
+
+
 def measure(names: Sequence[str], lams: Sequence[float], seeds: Sequence[int], gains: dict[str, Any] | None = None,
-            engine: Any = None) -> dict[str, list]:  # fmt: skip
-    """front name -> one entry per lambda (mean and CI of every metric, ``lam``, solver figures) on ``seeds``.
+            engine: Any = None, env_id: str | None = None, realistic_agent: str | None = None) -> dict[str, list]:  # fmt: skip
+    """front name -> one entry per lambda (mean and CI of every metric, ``lam``, solver figures) on ``seeds`` of
+    ``env_id`` (default WMRSlip-v0), each front traced by its agent of :func:`tracers`.
 
     ``engine`` (:mod:`wmr_bench.engine`; None: this process) runs the seeds in :func:`wmr_bench.engine.seed_groups`, each group all
-    the agents in one vector env; an episode depends on its seed alone, so the split changes no figure."""
+    the agents in one vector env; an episode depends on its seed alone, so the split changes no figure. A ``-predicted``
+    agent is rebuilt for the env's loop (:func:`wmr_bench.episodes.for_loop`)."""
     from wmr_baselines import make_agent
 
-    agents = {f"{FRONTS[name]}@lam={lam:g}": make_agent(FRONTS[name], lam=lam, **(gains or {})) for name in names for lam in lams}
+    by = tracers(env_id, realistic_agent)
+    condition = Condition("random", env_id=env_id or ENV_ID)
+    agents = {f"{by[name]}@lam={lam:g}": make_agent(by[name], lam=lam, **(gains or {})) for name in names for lam in lams}
     groups = seed_groups(list(seeds), 1 if engine is None else engine.describe()["cpus"])
     if engine is None:
-        ran = [run_condition(agents, Condition("random"), group, keep_series=0) for group in groups]
+        ran = [run_condition(agents, condition, group, keep_series=0) for group in groups]
     else:
-        ran = [future.result() for future in [engine.submit(run_condition, agents, Condition("random"), group, keep_series=0)
+        ran = [future.result() for future in [engine.submit(run_condition, agents, condition, group, keep_series=0)
                                               for group in groups]]  # fmt: skip
     rows = [episode_row(e) for episodes in ran for e in episodes]
     fronts: dict[str, list] = {}
     for name in names:
         fronts[name] = []
         for lam in lams:
-            label = f"{FRONTS[name]}@lam={lam:g}"
+            label = f"{by[name]}@lam={lam:g}"
             entry = summarise([row for row in rows if row["agent"] == label])
             fronts[name].append({"lam": lam, **entry})
     return fronts
 
 
-def output_file(out: Path | None, replace_shipped: bool) -> Path:
+def shipped_front(env_id: str | None = None) -> Path | None:
+    """The shipped front file of ``env_id`` (default WMRSlip-v0; :data:`SHIPPED_FOR`), None for an env without one."""
+    return SHIPPED_FOR.get(env_id or ENV_ID)
+
+
+def output_file(out: Path | None, replace_shipped: bool, env_id: str | None = None) -> Path:
     """Where ``wmr front`` writes: ``out`` (None: :data:`DEFAULT_OUT`), outside the installed packages, absent or a wmr
-    front file already (never a user's file); with ``replace_shipped``, :data:`SHIPPED` of a checkout. UsageError
-    otherwise."""
+    front file already (never a user's file); with ``replace_shipped``, the shipped front file of ``env_id``
+    (:func:`shipped_front`) of a checkout. UsageError otherwise."""
     from wmr_files.output_manifest import OutputFolderError, check_outside_packages
     from wmr_files.provenance import git_commit
 
     if replace_shipped:
+        shipped = shipped_front(env_id)
         if out is not None:
             raise UsageError("--replace-shipped writes the shipped front file; give it without --out")
-        if "site-packages" in SHIPPED.resolve().parts or git_commit(SHIPPED.parent) is None:
-            raise UsageError(f"--replace-shipped: {SHIPPED} is an installed package's file, not a checkout's; write with --out "
+        if shipped is None:
+            raise UsageError(f"--replace-shipped: {env_id} has no shipped front file; write with --out")
+        if "site-packages" in shipped.resolve().parts or git_commit(shipped.parent) is None:
+            raise UsageError(f"--replace-shipped: {shipped} is an installed package's file, not a checkout's; write with --out "
                              "and pass the file to `wmr bench --front FILE`")  # fmt: skip
-        return SHIPPED
+        return shipped
     out = DEFAULT_OUT if out is None else out
     try:
         check_outside_packages(out)
@@ -133,14 +161,20 @@ def mpc_settings(gains: dict[str, Any] | None = None) -> dict[str, Any]:
 
 SEAL = SHIPPED.with_name("front.json.sha256")
 """The shipped front's seal, as a model card's (:mod:`wmr_train.model_store`): ``<sha256>  front.json``, written by
-``wmr front --replace-shipped`` beside the file and checked whenever the shipped file is read."""
+``wmr front --replace-shipped`` beside the file and checked whenever the shipped file is read; each shipped file of
+:data:`SHIPPED_FOR` has its own (:func:`seal_of`)."""
 
 
-def seal_shipped() -> None:
-    """Write :data:`SEAL` for the shipped front file as it is now."""
+def seal_of(shipped: Path) -> Path:
+    """The seal file of a shipped front file (``front.json`` -> ``front.json.sha256``)."""
+    return shipped.with_name(shipped.name + ".sha256")
+
+
+def seal_shipped(shipped: Path = SHIPPED) -> None:
+    """Write the seal (:func:`seal_of`) of the shipped front file ``shipped`` as it is now."""
     from wmr_files.data_files import sha256
 
-    write_text(SEAL, f"{sha256(SHIPPED)}  {SHIPPED.name}\n")
+    write_text(seal_of(shipped), f"{sha256(shipped)}  {shipped.name}\n")
 
 
 def read_front(path: str | Path = SHIPPED) -> dict[str, Any] | None:
@@ -152,10 +186,11 @@ def read_front(path: str | Path = SHIPPED) -> dict[str, Any] | None:
     path = Path(path)
     if not path.exists() and not path.is_symlink():
         return None
-    if path.resolve() == SHIPPED.resolve():
-        sealed = SEAL.read_text(encoding="ascii").split()[0] if SEAL.is_file() else None
-        if sealed != sha256(SHIPPED):
-            raise ValueError(f"the shipped front file {SHIPPED} does not match its seal {SEAL.name} (changed since it was written); "
+    for shipped in (s for s in SHIPPED_FOR.values() if path.resolve() == s.resolve()):
+        seal = seal_of(shipped)
+        sealed = seal.read_text(encoding="ascii").split()[0] if seal.is_file() else None
+        if sealed != sha256(shipped):
+            raise ValueError(f"the shipped front file {shipped} does not match its seal {seal.name} (changed since it was written); "
                              "reinstall wmr-gym, or regenerate it in a checkout with wmr front --replace-shipped")  # fmt: skip
     document = read_strict_json(path, "front file")
     if not isinstance(document, dict) or document.get("format") != FORMAT or document.get("version") not in READABLE_VERSIONS:
@@ -216,12 +251,13 @@ def BOUND_LAMBDAS() -> tuple[float, ...]:  # noqa: N802 (a constant of the lazil
     return lams
 
 
-def bound_warm_starts(text: str | None) -> tuple[str, ...]:
-    """``--warm-starts``: agent names (UsageError for an unknown one), default :data:`wmr_bench.bound.WARM_START_AGENTS`."""
-    from wmr_bench.bound import WARM_START_AGENTS
+def bound_warm_starts(text: str | None, env_id: str | None = None) -> tuple[str, ...]:
+    """``--warm-starts``: agent names (UsageError for an unknown one), default :data:`wmr_bench.bound.WARM_START_AGENTS`
+    (on WMRSlipRealistic-v0 :data:`wmr_bench.bound.REALISTIC_WARM_START_AGENTS`)."""
+    from wmr_bench.bound import REALISTIC_WARM_START_AGENTS, WARM_START_AGENTS
 
     if text is None:
-        return WARM_START_AGENTS
+        return REALISTIC_WARM_START_AGENTS if env_id == "WMRSlipRealistic-v0" else WARM_START_AGENTS
     from wmr_baselines import AGENTS, PRIVILEGED
     from wmr_baselines.tuned import shipped_names
 
@@ -246,7 +282,6 @@ def front_protocol(env_id: str | None = None) -> dict[str, Any]:
     (:func:`wmr_train.card.fingerprint` of its registered kwargs), scenario, difficulty, dt and horizon."""
     import gymnasium
 
-    from wmr_gym import ENV_ID
     from wmr_gym.fingerprint import fingerprint
     from wmr_gym.scenarios import WMRConfig
 
@@ -272,22 +307,40 @@ def check_front(path: str | Path, env_id: str | None = None) -> dict[str, Any] |
     return document
 
 
-def merged_fronts(path: Path, seed: int, episodes: int) -> dict[str, Any] | None:
-    """``--merge``: the front file at ``path`` (None if absent), refused unless it holds the same episodes and protocol."""
-    document = check_front(path) if Path(path).is_file() else None
+def merged_fronts(path: Path, seed: int, episodes: int, env_id: str | None = None) -> dict[str, Any] | None:
+    """``--merge``: the front file at ``path`` (None if absent), refused unless it holds the same episodes and protocol
+    (of ``env_id``, default WMRSlip-v0)."""
+    document = check_front(path, env_id) if Path(path).is_file() else None
     if document is not None and (document["seeds"] != [seed, seed + episodes - 1] or document["episodes"] != episodes):
         raise UsageError(f"--merge: {path} holds seeds {document['seeds']} ({document['episodes']} episodes), not {seed}.. ({episodes})")
     return document
 
 
-def merge(kept: dict[str, Any], document: dict[str, Any]) -> dict[str, Any]:
+def merge(kept: dict[str, Any], document: dict[str, Any], by_lambda: bool = False) -> dict[str, Any]:
     """``document``'s fronts over those of ``kept``: the fronts it did not compute, their lambdas and privilege, and the runs
-    that wrote them stay."""
+    that wrote them stay. ``by_lambda`` (``--merge-lambdas``, a front computed in pieces): a front both hold keeps
+    ``kept``'s points at the lambdas ``document`` did not run (and the bound's episodes at them), the bound's
+    ``dominated`` flags recomputed over the union."""
     fronts = {**{k: v for k, v in kept["fronts"].items() if k not in document["fronts"]}, **document["fronts"]}
-    merged = {**kept, **{k: v for k, v in document.items() if k not in ("settings", "gains_of")}, "fronts": fronts,
-              "lambdas": {**kept["lambdas"], **document["lambdas"]}, "privileged": {**kept["privileged"], **document["privileged"]},
+    lambdas = {**kept["lambdas"], **document["lambdas"]}
+    if by_lambda:
+        for name in set(kept["fronts"]) & set(document["fronts"]):
+            ran = {entry["lam"] for entry in document["fronts"][name]}
+            points = [e for e in kept["fronts"][name] if e["lam"] not in ran] + document["fronts"][name]
+            fronts[name] = sorted(points, key=lambda e: e["lam"])
+            lambdas[name] = [e["lam"] for e in fronts[name]]
+        if BOUND in kept["fronts"] and BOUND in document["fronts"]:
+            ran = {entry["lam"] for entry in document["fronts"][BOUND]}
+            document = {**document, "bound_episodes": [e for e in kept.get("bound_episodes", []) if e["lam"] not in ran]
+                        + document.get("bound_episodes", []), "bound": {**document["bound"], "elapsed_s": round(
+                            kept.get("bound", {}).get("elapsed_s", 0.0) + document["bound"]["elapsed_s"], 1)}}  # fmt: skip
+            from wmr_bench.bound_front import mark_dominated
+
+            mark_dominated(fronts[BOUND])
+    merged = {**kept, **{k: v for k, v in document.items() if k not in ("settings", "gains_of", "tracers")}, "fronts": fronts,
+              "lambdas": lambdas, "privileged": {**kept["privileged"], **document["privileged"]},
               "runs": [*kept.get("runs", []), *document["runs"]]}  # fmt: skip
     if set(document["fronts"]) & set(FRONTS):  # the MPC fronts were rerun: their settings are this run's
-        merged["settings"], merged["gains_of"] = document["settings"], document["gains_of"]
+        merged["settings"], merged["gains_of"], merged["tracers"] = document["settings"], document["gains_of"], document.get("tracers")
     merged.pop("upgraded_from_version", None)
     return merged

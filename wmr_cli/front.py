@@ -19,6 +19,7 @@ from wmr_bench.front import (
     DEFAULT_OUT,
     FORMAT,
     FRONTS,
+    SHIPPED_FOR,
     VERSION,
     bound_settings,
     bound_warm_starts,
@@ -31,11 +32,13 @@ from wmr_bench.front import (
     mpc_settings,
     output_file,
     seal_shipped,
+    tracers,
 )
 from wmr_bench.usage import UsageError
 from wmr_cli.arguments import Parser, add_engine_arguments, lambdas
 from wmr_files import provenance
 from wmr_files.atomic import write_text
+from wmr_gym import ENV_ID, REALISTIC_ENV_ID
 
 
 def parser() -> Parser:
@@ -47,7 +50,13 @@ def parser() -> Parser:
     p.add_argument("--fronts", default=",".join(FRONTS), help=f"which fronts, of {', '.join([*FRONTS, BOUND])} (default: %(default)s)")
     p.add_argument("--warm-starts", default=None, help="the bound's warm-start agents, comma-separated (default: fsmc, stsmc, bsmc and "
                    "their tuned gains; add mpc to include the realistic MPC's rollouts)")
+    p.add_argument("--env", default=ENV_ID, help="the registered env whose fronts to trace (default: %(default)s; "
+                   f"{REALISTIC_ENV_ID}: the bound on its real loop, the realistic front by mpc-predicted)")
+    p.add_argument("--realistic-agent", default=None, help="the agent tracing the realistic front over --lambdas (default: mpc, "
+                   f"on {REALISTIC_ENV_ID} mpc-predicted, built for its loop)")
     p.add_argument("--merge", action="store_true", help="keep the other fronts of the --out file (of the same protocol and seeds)")
+    p.add_argument("--merge-lambdas", action="store_true", help="as --merge, and a front computed in pieces keeps the file's points "
+                   "at the lambdas this run did not compute")
     p.add_argument("--gains-of", metavar="NAME", help="run both MPCs with the gains (all but lambda) of this shipped tuned-gains "
                    "file, e.g. mpc-tuned (default: the MPCs' own defaults)")
     p.add_argument("--out", type=Path, help="the JSON to write, read by `wmr bench --front FILE` (default: "
@@ -72,10 +81,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise UsageError("--lambdas needs two or more effort weights for a front")
         if BOUND in names and args.lambdas is not None and min(args.lambdas) <= 0.0:
             raise UsageError(f"--lambdas: the bound needs every lam > 0, got {min(args.lambdas):g}")
+        if args.env not in SHIPPED_FOR:
+            raise UsageError(f"--env: unknown env {args.env!r}; valid choices: {', '.join(SHIPPED_FOR)}")
+        from wmr_baselines import AGENTS, PRIVILEGED
+
+        if args.realistic_agent is not None and (args.realistic_agent not in AGENTS or args.realistic_agent in PRIVILEGED):
+            raise UsageError(f"--realistic-agent: {args.realistic_agent!r} is no agent that runs from the observation")
         gains = front_gains(args.gains_of)
-        out = output_file(args.out, args.replace_shipped)
-        warm_starts = bound_warm_starts(args.warm_starts)
-        kept = merged_fronts(out, args.seed, args.episodes) if args.merge else None
+        out = output_file(args.out, args.replace_shipped, args.env)
+        warm_starts = bound_warm_starts(args.warm_starts, args.env)
+        kept = merged_fronts(out, args.seed, args.episodes, args.env) if args.merge or args.merge_lambdas else None
     except UsageError as error:
         print(f"wmr front: error: {error}", file=sys.stderr)
         return 2
@@ -90,31 +105,33 @@ def main(argv: Sequence[str] | None = None) -> int:
     sweep = {name: sorted(args.lambdas or (BOUND_LAMBDAS() if name == BOUND else DEFAULT_LAMBDAS)) for name in names}
     bound_run = None
     try:
-        fronts = measure(mpcs, sweep[mpcs[0]], seeds, gains, engine=engine) if mpcs else {}
+        fronts = {} if not mpcs else measure(mpcs, sweep[mpcs[0]], seeds, gains, engine=engine, env_id=args.env,
+                                             realistic_agent=args.realistic_agent)  # fmt: skip
         if BOUND in names:
             from wmr_bench.bound_front import measure_bound
 
-            bound_run = measure_bound(sweep[BOUND], seeds, engine, warm_starts)
+            bound_run = measure_bound(sweep[BOUND], seeds, engine, warm_starts, env_id=args.env)
             fronts[BOUND] = bound_run["entries"]
     finally:
         engine.close()
     run = {"command": "wmr front " + " ".join(argv), "fronts": names, "elapsed_s": round(time.perf_counter() - started, 1),
            "engine": engine.describe(), "machine": provenance.machine(), "versions": provenance.versions(),
            "created": datetime.now(UTC).isoformat(timespec="seconds")}  # fmt: skip
-    document = {"format": FORMAT, "version": VERSION, "command": run["command"], "scenario": "random", "protocol": front_protocol(),
+    document = {"format": FORMAT, "version": VERSION, "command": run["command"], "scenario": "random", "protocol": front_protocol(args.env),
                 "seeds": [seeds[0], seeds[-1]], "episodes": len(seeds), "lambdas": sweep,
                 "privileged": {name: name != "realistic" for name in names}, "settings": mpc_settings(gains),
-                "gains_of": args.gains_of, "fronts": fronts, "elapsed_s": run["elapsed_s"], "engine": run["engine"],
+                "gains_of": args.gains_of, "tracers": {name: tracers(args.env, args.realistic_agent)[name] for name in mpcs},
+                "fronts": fronts, "elapsed_s": run["elapsed_s"], "engine": run["engine"],
                 "machine": run["machine"], "versions": run["versions"], "created": run["created"], "runs": [run]}  # fmt: skip
     if bound_run is not None:
         document["bound"] = {"warm_starts": list(warm_starts), **bound_settings(), "elapsed_s": bound_run["elapsed_s"]}
         document["bound_episodes"] = bound_run["episodes"]
     if kept is not None:
-        document = merge(kept, document)
+        document = merge(kept, document, by_lambda=args.merge_lambdas)
     replaced = describe_file(out) if args.replace_shipped else None
     write_text(out, json.dumps(document, indent=1, allow_nan=False) + "\n")
     if args.replace_shipped:
-        seal_shipped()
+        seal_shipped(out)
     for name, entries in fronts.items():
         for e in entries:
             if name == BOUND:
@@ -124,7 +141,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                       f"{'  (dominated)' * e['dominated']}")
                 continue
             print(f"{name:>9} lam {e['lam']:<8g} IAE {e['iae_mean']:.4f} [{e['iae_ci_low']:.4f}, {e['iae_ci_high']:.4f}]  "
-                  f"P_avg {e['p_avg_mean']:.1f} [{e['p_avg_ci_low']:.1f}, {e['p_avg_ci_high']:.1f}]  fallbacks {e['fallbacks']}  "
+                  f"P_avg {e['p_avg_mean']:.1f} [{e['p_avg_ci_low']:.1f}, {e['p_avg_ci_high']:.1f}]  fallbacks {e.get('fallbacks', 'n/a')}  "
                   f"solve {e['solve_time_median_us']:.0f} us (p99 {e['solve_time_p99_us']:.0f})")
     if replaced is not None:
         print(f"replaced the shipped {out} (was {replaced}; now {describe_file(out)})")

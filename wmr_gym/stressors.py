@@ -201,6 +201,13 @@ def initial_actuation(geometry: RobotGeometry, levels: StressorLevels, stressors
     return Actuation(v_applied, omega_applied, right, left, pending * v, pending * omega, right, left)
 
 
+def lagged(command: Any, motor: Any, weight: Any) -> Any:
+    """u + (w - u) weight: the lag's (module docstring) mean speed over the period (``weight`` the mean weight) or its motor
+    speed at the period's end (``weight`` the decay a), from the motor speed w at its start under the command u; on
+    floats, arrays or CasADi symbols (:mod:`wmr_bench.bound` models the real loop with it)."""
+    return command + (motor - command) * weight
+
+
 def actuate(geometry: RobotGeometry, levels: StressorLevels, stressors: Stressors, state: Any, v_cmd: Batch, omega_cmd: Batch,
             ) -> Actuation:  # fmt: skip
     """One period's actuation of the (action-box clipped) command, from the actuators' ``state``
@@ -216,9 +223,8 @@ def actuate(geometry: RobotGeometry, levels: StressorLevels, stressors: Stressor
     limit = geometry.wheel_speed_limit
     wheels, motors = [], []
     for command, motor in ((right_cmd, state.motor_right), (left_cmd, state.motor_left)):
-        gap = motor - command
-        wheels.append(xp.clip(command + gap * stressors.lag_mean_weight, -limit, limit))  # the period's mean speed
-        motors.append(xp.clip(command + gap * stressors.lag_decay, -limit, limit))  # w_{k+1} = u + (w_k - u) exp(-dt / tau)
+        wheels.append(xp.clip(lagged(command, motor, stressors.lag_mean_weight), -limit, limit))  # the period's mean speed
+        motors.append(xp.clip(lagged(command, motor, stressors.lag_decay), -limit, limit))  # w_{k+1} = u + (w_k - u) exp(-dt / tau)
     v, omega = wheels_to_body(true_wheelbase(geometry, stressors), *wheels)
     return Actuation(v, omega, *wheels, history_v[:depth], history_omega[:depth], *motors)
 

@@ -153,6 +153,26 @@ class WMRSlipVectorEnv(VectorEnv):
         return {"k_t": np.asarray(disturbance.k_t), "k_s": np.asarray(disturbance.k_s), "omega_s": np.asarray(disturbance.omega_s),
                 "wind": wind, "reference": ahead}
 
+    def privileged_actuators(self, rows: Any = None) -> dict[str, np.ndarray]:
+        """Privileged information, for optimal-control bounds only (:mod:`wmr_bench.bound`), never part of the observation:
+        the episode's own stressor draws (:mod:`wmr_gym.stressors`) and the actuators' state now of robots ``rows``
+        (default all; a slice or indices).
+
+        :return: ``latency`` (n,) [periods, int]; ``lag_decay``, ``lag_mean_weight`` (n,) (a = exp(-dt / tau) and
+            (tau / dt)(1 - a)); ``r_scale``, ``b_scale`` (n,), true over nominal r and b; ``pending_v``, ``pending_omega``
+            (n, L) the commands still pending (L the env's ``latency`` argument, newest first, robot i acting its first
+            ``latency[i]`` of them oldest first); ``motor_right``, ``motor_left`` (n,) the lagged motor speeds [rad/s].
+        """
+        if self._state is None:
+            raise RuntimeError("call reset() before privileged_actuators()")
+        index = np.arange(self.num_envs)[slice(None) if rows is None else rows]
+        draws, state = self._stressors, self._state
+        names = ("latency", "lag_decay", "lag_mean_weight", "r_scale", "b_scale")
+        out = {name: np.asarray(getattr(draws, name))[index].copy() for name in names}
+        out.update({name: np.asarray(getattr(state, name))[:, index].T.copy() for name in ("pending_v", "pending_omega")})
+        out.update({name: np.asarray(getattr(state, name))[index].copy() for name in ("motor_right", "motor_left")})
+        return out
+
     def _follow_first_robot(self) -> None:
         """Robot 0's trail for the frames: a new episode of it (step count 0) restarts the scene."""
         if self._scene is None:
