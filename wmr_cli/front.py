@@ -77,8 +77,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise UsageError(f"--fronts: unknown front {unknown[0] if unknown else ''!r}; valid choices: {', '.join([*FRONTS, BOUND])}")
         if not isinstance(args.episodes, int) or args.episodes < 1:
             raise UsageError(f"--episodes must be a positive integer, got {args.episodes}")
-        if args.lambdas is not None and len(args.lambdas) < 2:
-            raise UsageError("--lambdas needs two or more effort weights for a front")
+        if args.lambdas is not None and len(args.lambdas) < 2 and not args.merge_lambdas:
+            raise UsageError("--lambdas needs two or more effort weights for a front (or --merge-lambdas, a piece of one)")
         if BOUND in names and args.lambdas is not None and min(args.lambdas) <= 0.0:
             raise UsageError(f"--lambdas: the bound needs every lam > 0, got {min(args.lambdas):g}")
         if args.env not in SHIPPED_FOR:
@@ -141,8 +141,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                       f"{'  (dominated)' * e['dominated']}")
                 continue
             print(f"{name:>9} lam {e['lam']:<8g} IAE {e['iae_mean']:.4f} [{e['iae_ci_low']:.4f}, {e['iae_ci_high']:.4f}]  "
-                  f"P_avg {e['p_avg_mean']:.1f} [{e['p_avg_ci_low']:.1f}, {e['p_avg_ci_high']:.1f}]  fallbacks {e.get('fallbacks', 'n/a')}  "
-                  f"solve {e['solve_time_median_us']:.0f} us (p99 {e['solve_time_p99_us']:.0f})")
+                  f"P_avg {e['p_avg_mean']:.1f} [{e['p_avg_ci_low']:.1f}, {e['p_avg_ci_high']:.1f}]"
+                  + (f"  fallbacks {e['fallbacks']}  solve {e['solve_time_median_us']:.0f} us (p99 {e['solve_time_p99_us']:.0f})"
+                     if "fallbacks" in e else f"  compute {e['compute_time_us_mean']:.0f} us per step"))  # fmt: skip
     if replaced is not None:
         print(f"replaced the shipped {out} (was {replaced}; now {describe_file(out)})")
     print(f"wrote {out} in {document['elapsed_s']} s")
