@@ -16,9 +16,10 @@ complete previous set or the complete new one, whenever the run is stopped.
 
 results.json schema 4 (:data:`SCHEMA`; :mod:`wmr_bench.results` reads 1 to 4): schema 3 plus, on the ``random``
 condition's ranking entries, ``regret_bound`` and ``regret_realistic`` (mean IAE over the clairvoyant bound's and the
-realistic MPC's IAE at the entry's P_avg, :mod:`wmr_bench.regret`, from the front file :data:`wmr_bench.front.SHIPPED`
-unless ``BenchSettings.front`` names another; ``front`` says which; files written before the bound have
-``regret_oracle`` in its place), ``privileged`` on every entry and row (``mpc-oracle``:
+realistic MPC's IAE at the entry's P_avg, :mod:`wmr_bench.regret`, from the env's shipped front file
+(:func:`wmr_bench.front.shipped_front`: ``front.json`` for WMRSlip-v0, ``front_realistic.json`` for WMRSlipRealistic-v0, its
+bound on the real loop and its ``mpc-predicted`` front) unless ``BenchSettings.front`` names another; ``front`` says
+which; files written before the bound have ``regret_oracle`` in its place), ``privileged`` on every entry and row (``mpc-oracle``:
 never ranked, rank null), and on every episode row ``fallbacks``, ``solve_time_median_us``, ``solve_time_p99_us``
 (an optimizing agent's, else null); ``settings.solvers``: how IPOPT evaluates each MPC agent's problem (compiled C
 and the compiler, or CasADi's SX virtual machine and why), also printed once as a note; ``failures``: each agent that
@@ -129,7 +130,7 @@ class BenchSettings:
     """Without ``engine``: processes forked from this one that run the conditions, each a task
     (:func:`run_episodes`); 1: this process. ``wmr bench`` gives one per CPU (``--num-cpus``, ``--serial``)."""
     front: Path | None = None
-    """The ``wmr front`` file of the regret columns (None: the shipped :data:`wmr_bench.front.SHIPPED`)."""
+    """The ``wmr front`` file of the regret columns (None: the env's shipped one, :func:`wmr_bench.front.shipped_front`)."""
     agent_timeout: float | None = DEFAULT_TIMEOUT_S
     """Longest ``predict`` call [s] before the agent is failed (None or 0: no limit; :mod:`wmr_bench.guard`)."""
 
@@ -360,22 +361,26 @@ def results_document(settings: BenchSettings, agents: Sequence[str], skipped: Se
 
 
 def add_front(document: dict[str, Any], settings: BenchSettings) -> None:
-    """The regret columns of the run's front file (``settings.front``, else the shipped one): :func:`apply_front`."""
-    from wmr_bench.front import SHIPPED
+    """The regret columns of the run's front file (``settings.front``, else the env's shipped one): :func:`apply_front`."""
+    from wmr_bench.front import shipped_front
 
-    apply_front(document, Path(settings.front) if settings.front is not None else SHIPPED, settings.env_id)
+    path = Path(settings.front) if settings.front is not None else shipped_front(settings.env_id)
+    if path is None:
+        document["front"] = None
+        return
+    apply_front(document, path, settings.env_id)
 
 
 def apply_front(document: dict[str, Any], path: Path, env_id: str, display: str | None = None) -> None:
     """The regret columns (:mod:`wmr_bench.regret`) on the ranking of the condition the front was measured on (the
-    random scenario at difficulty 1 of WMRSlip-v0), and ``front``: which file (``display``: how to name it, default its
-    path), its command and episodes (None: no front)."""
-    from wmr_bench.front import read_front
+    random scenario at difficulty 1 of ``env_id``, an env with a shipped front file), and ``front``: which file
+    (``display``: how to name it, default its path), its command and episodes (None: no front)."""
+    from wmr_bench.front import SHIPPED_ENVS, read_front
     from wmr_bench.regret import add_regrets
 
     front = read_front(path)
     document["front"] = None
-    if front is None or env_id != ENV_ID or "random" not in document["ranking"]:
+    if front is None or env_id not in SHIPPED_ENVS or "random" not in document["ranking"]:
         return
     add_regrets(document["ranking"]["random"], front["fronts"])
     document["front"] = {"file": display or str(path), "command": front["command"], "episodes": front["episodes"],
@@ -505,10 +510,11 @@ def _run_bench(settings: BenchSettings, stream: TextIO | None = None) -> dict[st
     unknown = [name for name in settings.plot_agents or () if name not in agents]
     if unknown:
         raise UsageError(f"--plot-agents names {unknown[0]!r}, which does not run; running: {', '.join(agents)}")
-    if settings.env_id == ENV_ID:  # a bad, foreign or changed front file (the shipped one's seal too): refused before any episode
-        from wmr_bench.front import SHIPPED, check_front
+    from wmr_bench.front import check_front, shipped_front
 
-        check_front(settings.front if settings.front is not None else SHIPPED, settings.env_id)
+    shipped = shipped_front(settings.env_id)
+    if shipped is not None:  # a bad, foreign or changed front file (the shipped one's seal too): refused before any episode
+        check_front(settings.front if settings.front is not None else shipped, settings.env_id)
     learned = [name for name in agents if name in LEARNED or name in settings.models or isinstance(agents[name], Runs)]
     solvers = {name: agent.solver_mode for name, agent in agents.items() if hasattr(type(agent), "solver_mode")}  # compiled here, once
     for mode in dict.fromkeys(solvers.values()):

@@ -38,8 +38,8 @@ never in an installed wheel."""
 SHIPPED_REALISTIC = Path(__file__).with_name("front_realistic.json")
 """The fronts of WMRSlipRealistic-v0 shipped with the package: the bound on the real loop (latency, actuator lag, model
 mismatch, :mod:`wmr_bench.bound`) and the realistic front traced by ``mpc-predicted``."""
-SHIPPED_FOR = {"WMRSlip-v0": SHIPPED, "WMRSlipRealistic-v0": SHIPPED_REALISTIC}
-"""env id -> its shipped front file, which ``wmr bench --env`` reads for the regret columns."""
+SHIPPED_ENVS = ("WMRSlip-v0", "WMRSlipRealistic-v0")
+"""The env ids with a shipped front file (:func:`shipped_front`), which ``wmr bench --env`` reads for the regret columns."""
 DEFAULT_OUT = Path("runs/front/front.json")
 FRONTS = {"realistic": "mpc", "oracle": "mpc-oracle"}
 """Front name -> the agent that traces it (``--realistic-agent`` may name another for the realistic front)."""
@@ -91,8 +91,9 @@ def measure(names: Sequence[str], lams: Sequence[float], seeds: Sequence[int], g
 
 
 def shipped_front(env_id: str | None = None) -> Path | None:
-    """The shipped front file of ``env_id`` (default WMRSlip-v0; :data:`SHIPPED_FOR`), None for an env without one."""
-    return SHIPPED_FOR.get(env_id or ENV_ID)
+    """The shipped front file of ``env_id`` (default WMRSlip-v0): :data:`SHIPPED` or :data:`SHIPPED_REALISTIC`; None for an
+    env without one."""
+    return {ENV_ID: SHIPPED, "WMRSlipRealistic-v0": SHIPPED_REALISTIC}.get(env_id or ENV_ID)
 
 
 def output_file(out: Path | None, replace_shipped: bool, env_id: str | None = None) -> Path:
@@ -161,20 +162,22 @@ def mpc_settings(gains: dict[str, Any] | None = None) -> dict[str, Any]:
 
 SEAL = SHIPPED.with_name("front.json.sha256")
 """The shipped front's seal, as a model card's (:mod:`wmr_train.model_store`): ``<sha256>  front.json``, written by
-``wmr front --replace-shipped`` beside the file and checked whenever the shipped file is read; each shipped file of
-:data:`SHIPPED_FOR` has its own (:func:`seal_of`)."""
+``wmr front --replace-shipped`` beside the file and checked whenever the shipped file is read."""
+SEAL_REALISTIC = SHIPPED_REALISTIC.with_name("front_realistic.json.sha256")
+""":data:`SHIPPED_REALISTIC`'s seal, as :data:`SEAL`."""
 
 
-def seal_of(shipped: Path) -> Path:
-    """The seal file of a shipped front file (``front.json`` -> ``front.json.sha256``)."""
-    return shipped.with_name(shipped.name + ".sha256")
+def sealed_files() -> dict[Path, Path]:
+    """Each shipped front file -> its seal."""
+    return {SHIPPED: SEAL, SHIPPED_REALISTIC: SEAL_REALISTIC}
 
 
-def seal_shipped(shipped: Path = SHIPPED) -> None:
-    """Write the seal (:func:`seal_of`) of the shipped front file ``shipped`` as it is now."""
+def seal_shipped(shipped: Path | None = None) -> None:
+    """Write the seal of the shipped front file ``shipped`` (default :data:`SHIPPED`) as it is now."""
     from wmr_files.data_files import sha256
 
-    write_text(seal_of(shipped), f"{sha256(shipped)}  {shipped.name}\n")
+    shipped = SHIPPED if shipped is None else shipped
+    write_text(sealed_files()[shipped], f"{sha256(shipped)}  {shipped.name}\n")
 
 
 def read_front(path: str | Path = SHIPPED) -> dict[str, Any] | None:
@@ -186,8 +189,7 @@ def read_front(path: str | Path = SHIPPED) -> dict[str, Any] | None:
     path = Path(path)
     if not path.exists() and not path.is_symlink():
         return None
-    for shipped in (s for s in SHIPPED_FOR.values() if path.resolve() == s.resolve()):
-        seal = seal_of(shipped)
+    for shipped, seal in ((s, seal) for s, seal in sealed_files().items() if path.resolve() == s.resolve()):
         sealed = seal.read_text(encoding="ascii").split()[0] if seal.is_file() else None
         if sealed != sha256(shipped):
             raise ValueError(f"the shipped front file {shipped} does not match its seal {seal.name} (changed since it was written); "

@@ -19,7 +19,7 @@ from wmr_bench.front import (
     DEFAULT_OUT,
     FORMAT,
     FRONTS,
-    SHIPPED_FOR,
+    SHIPPED_ENVS,
     VERSION,
     bound_settings,
     bound_warm_starts,
@@ -81,8 +81,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise UsageError("--lambdas needs two or more effort weights for a front (or --merge-lambdas, a piece of one)")
         if BOUND in names and args.lambdas is not None and min(args.lambdas) <= 0.0:
             raise UsageError(f"--lambdas: the bound needs every lam > 0, got {min(args.lambdas):g}")
-        if args.env not in SHIPPED_FOR:
-            raise UsageError(f"--env: unknown env {args.env!r}; valid choices: {', '.join(SHIPPED_FOR)}")
+        if args.env not in SHIPPED_ENVS:
+            raise UsageError(f"--env: unknown env {args.env!r}; valid choices: {', '.join(SHIPPED_ENVS)}")
         from wmr_baselines import AGENTS, PRIVILEGED
 
         if args.realistic_agent is not None and (args.realistic_agent not in AGENTS or args.realistic_agent in PRIVILEGED):
