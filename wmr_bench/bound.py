@@ -15,8 +15,20 @@ by slack variables s >= +-e, the reference, slip and wind of the episode over al
 :meth:`wmr_gym.vector_env.WMRSlipVectorEnv.privileged_preview` knows, over the whole episode) and its true start. So
 J_lam is the benchmark's own figure: IAE (eq. 42) plus lambda times the effort integral, t_f P_avg = dt sum |u_k|^2, with
 lambda in the MPCs' units (:mod:`wmr_baselines.mpc`). The env draws no process noise: its measurement noise, when on,
-changes the observation only, which this problem does not use. Latency, actuator lag and model mismatch change the
-map from command to motion; they are refused (:func:`episodes`).
+changes the observation only, which this problem does not use.
+
+On the real loop (latency, actuator lag, model mismatch on, e.g. WMRSlipRealistic-v0; assumptions 30 and 31) the problem
+acts on the true state with the episode's own stressor draws, known to it (privileged:
+:meth:`wmr_gym.vector_env.WMRSlipVectorEnv.privileged_actuators`), as :func:`wmr_gym.stressors.actuate` applies them: the
+command acting over period k is the one issued L periods before (the first L periods act the L commands the env starts
+with pending; the last L commands never act and are fixed at 0); its nominal wheel speeds u (eq. 2-3 inverted with the
+nominal r, b) drive each wheel's first-order lag, exactly discretised: the period's mean speed u + (w - u) m, the motor's
+next speed u + (w - u) a (:func:`wmr_gym.stressors.lagged`; the motor speeds w are 2 K more decision variables); the mean
+speeds give the true body velocity (eq. 2-3 with the true r, b), which eq. 23 integrates and which the effort counts
+(``info["applied_action"]`` holds it, :func:`wmr_gym.metrics.average_power` reads it), v'_1 from the start's applied
+speed. The env clips the mean and the motor speed at the wheel limit; the problem has no clip: it keeps both within the
+limit (constraints) and the commands in the env's action box (bounds), so on its feasible set its model is the env's
+exactly (:func:`actuated_problem`). Without latency, lag and mismatch the problem is the one above, unchanged.
 
 Direct multiple shooting over all K periods: decision variables the commands (v_k, omega_k), the poses
 (x_k, y_k, theta_k) and the slacks of every period, 7 K in all; IPOPT (exact sparse Hessian, MUMPS) through CasADi's
@@ -31,7 +43,9 @@ lambda the bound's J_lam is never above any warm-start agent's (tested). Each ke
 itself (:func:`env_metrics`), and the point's IAE and P_avg are the env's: every point of the bound is achieved.
 
 A solve that fails (IPOPT's status) is counted (``failed_solves``) and its point falls back to the best warm start;
-an episode with no finite candidate at all raises :class:`BoundError`.
+an episode with no finite candidate at all raises :class:`BoundError`. On the real loop the warm starts are the agents'
+own commands (:class:`CommandRecorder`), whose J the env's own actuation gives, its clip included (:func:`trajectory`):
+a trajectory along which the clip acts lies outside the problem's feasible set but still among the candidates kept.
 """
 
 from __future__ import annotations
@@ -768,4 +782,5 @@ def bound_group(seeds: Sequence[int], lams: Sequence[float], agents: Sequence[st
     return points
 
 
-__all__ = ["BoundError", "EpisodeData", "Point", "bound_group", "check_lam", "episode_sweep", "episodes", "objective", "rollout", "solve"]
+__all__ = ["Actuators", "BoundError", "EpisodeData", "Point", "bound_group", "check_lam", "episode_sweep", "episodes", "objective",
+           "rollout", "solve", "trajectory"]

@@ -255,26 +255,34 @@ def regret_table(results: dict[str, Any], front: dict[str, Any]) -> str:
     return report.markdown_table(header, rows)
 
 
-def refront(names: Sequence[str] = ("bench", "mpc"), root: Path = RESULTS, front: Path = FRONT) -> list[Path]:
+REFRONTED = ("bench", "mpc", "realistic", "realistic-tuned/held-out")
+"""The committed sets on the held-out episodes whose regret columns ``--refront`` recomputes (each against its env's
+shipped front, :func:`wmr_bench.front.shipped_front`; the realistic-tuned ``fresh`` set is of other episodes)."""
+
+
+def refront(names: Sequence[str] = REFRONTED, root: Path = RESULTS, front: Path | None = None) -> list[Path]:
     """The committed result sets ``names``: their regret columns and ``front`` block recomputed against the front file
-    as ``wmr bench`` computes them at the end of a run (:func:`wmr_bench.bench.apply_front`; the regrets depend on
-    each entry's mean IAE and P_avg and on the front alone), and their IAE-P_avg figure redrawn with the new fronts, for
-    a front regenerated after the sets ran."""
+    (None: the shipped one of each set's env) as ``wmr bench`` computes them at the end of a run
+    (:func:`wmr_bench.bench.apply_front`; the regrets depend on each entry's mean IAE and P_avg and on the front alone),
+    and their IAE-P_avg figure, where the set has one, redrawn with the new fronts, for a front regenerated after the sets
+    ran."""
     from wmr_bench import plots
     from wmr_bench.bench import apply_front, summary_figures
+    from wmr_bench.front import shipped_front
 
     written = []
     for name in names:
-        path = root / name / SETS[name]
+        path = root / name / SETS.get(name, "results.json")
         document = json.loads(path.read_text())
         for entry in document["ranking"].get("random", []):
             for key in [key for key in entry if key.startswith("regret_")]:
                 del entry[key]
-        apply_front(document, front, document["env_id"], display=str(front.relative_to(ROOT)))
+        file = front if front is not None else shipped_front(document["env_id"])
+        apply_front(document, file, document["env_id"], display=str(file.relative_to(ROOT)))
         written.append(write_text(path, json.dumps(document, indent=1, allow_nan=False) + "\n"))
         for _, _, draw, arguments in summary_figures(path.parent, document["ranking"], ["random"], {}, {}, {},
-                                                           document["front"]["fronts"]):  # fmt: skip
-            if draw is plots.iae_against_effort:
+                                                           (document["front"] or {}).get("fronts")):  # fmt: skip
+            if draw is plots.iae_against_effort and arguments[-1].with_suffix(".png").exists():
                 written.append(draw(*arguments))
     return written
 
