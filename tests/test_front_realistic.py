@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from wmr_bench.bound_front import REGRET_TOLERANCE, bound_regret
+from wmr_bench.bound_front import REGRET_TOLERANCE, bound_regret, supporting_iae
 from wmr_bench.front import SHIPPED, SHIPPED_REALISTIC, front_protocol, read_front, shipped_front
 from wmr_bench.regret import regret
 from wmr_cli.wmr import main
@@ -49,9 +49,16 @@ def test_every_agent_of_the_committed_realistic_runs_lies_at_or_above_the_realis
     assert len(document["settings"]["seeds"]) == 100
     entries = document["ranking"]["random"]
     assert len(entries) >= 15
+    bound = shipped["fronts"]["bound"]
+    compared = 0
     for entry in entries:
-        value = bound_regret(entry["iae_mean"], entry["p_avg_mean"], shipped["fronts"]["bound"])
-        assert value is not None and value >= 1.0, (entry["agent"], value)
+        value = bound_regret(entry["iae_mean"], entry["p_avg_mean"], bound)
+        if value is None:  # at so much effort no lambda's supporting line is above IAE 0: the bound says nothing there
+            assert supporting_iae(bound, entry["p_avg_mean"]) <= 0.0, entry["agent"]
+            continue
+        compared += 1
+        assert value >= 1.0, (entry["agent"], value)
+    assert compared >= 0.8 * len(entries)
 
 
 def test_wmr_bench_on_the_realistic_env_ranks_with_regrets_to_its_own_front(shipped, tmp_path, capsys):
