@@ -8,12 +8,16 @@ fallbacks and per-solve times. The result is a JSON file of data (:data:`SHIPPED
 ``wmr bench`` reads for its regret columns, :mod:`wmr_bench.regret`); ``mpc-oracle``'s front is
 privileged (it knows the disturbance), the realistic one is what the observation allows. ``bound`` is each episode's
 whole-horizon optimal control knowing all of it (:mod:`wmr_bench.bound`, :mod:`wmr_bench.bound_front`): the front no
-controller can pass, privileged too.
+controller can pass, privileged too. On another env (``--env WMRSlipRealistic-v0``) the episodes are its own, the bound
+knows its real loop, the realistic front is traced by :data:`REALISTIC_TRACER`'s agent (``mpc-predicted``) unless
+``--realistic-agent`` names another (the file's ``tracers``), and :data:`SHIPPED_REALISTIC` is the shipped file.
 
 File format ``wmr-front`` version 2 (version 1, without the bound, is still read): ``lambdas`` per front, a ``protocol``
 block (env id and fingerprint, scenario, difficulty, dt, horizon) that ``wmr bench --front`` checks, ``runs`` (each
 command that wrote fronts into the file, with its provenance: ``--merge`` keeps the other fronts of the file it
-writes), and ``bound_episodes`` (the bound per episode and lambda, with every warm-start agent's J).
+writes, ``--merge-lambdas`` also the points of a front at the lambdas a piece did not run), ``tracers`` (front -> the
+agent that traced it, when not :data:`FRONTS`'s; absent in files written before) and ``bound_episodes`` (the bound per
+episode and lambda, with every warm-start agent's J).
 """
 
 from __future__ import annotations
