@@ -16,7 +16,7 @@ File format ``wmr-front`` version 2 (version 1, without the bound, is still read
 block (env id and fingerprint, scenario, difficulty, dt, horizon) that ``wmr bench --front`` checks, ``runs`` (each
 command that wrote fronts into the file, with its provenance: ``--merge`` keeps the other fronts of the file it
 writes, ``--merge-lambdas`` also the points of a front at the lambdas a piece did not run), ``tracers`` (front -> the
-agent that traced it, when not :data:`FRONTS`'s; absent in files written before) and ``bound_episodes`` (the bound per
+agent that traced it; absent in files written before) and ``bound_episodes`` (the bound per
 episode and lambda, with every warm-start agent's J).
 """
 
