@@ -20,6 +20,8 @@ distilled      PPO started from an expert's clone (``wmr distill``, ``train/mode
 LAW-predicted  LAW fed the observation predicted over the loop's delay   :mod:`wmr_baselines.prediction`
                and actuator lag (Smith predictor; opt-in), for each law
                above from fbtc to stsmc, and mpc
+mpc-real-loop  mpc with delay compensation, the actuator lag in its      :mod:`wmr_baselines.real_loop`
+               model and an EKF of pose and disturbance (opt-in)
 ============== ========================================================= =================================
 
 Every classical agent also has tuned gains, found by ``wmr tune NAME`` (:mod:`wmr_bench.tuning`)
@@ -52,6 +54,7 @@ from wmr_baselines.fsmc import FSMC
 from wmr_baselines.kanayama import Kanayama
 from wmr_baselines.mpc import MPC, MPCOracle
 from wmr_baselines.prediction import Loop, Predicted, loop_of
+from wmr_baselines.real_loop import RealLoopMPC, noise_of
 from wmr_baselines.stsmc import STSMC
 
 
@@ -122,6 +125,24 @@ def predicted(law: str) -> Callable[..., Predicted]:
     return factory
 
 
+NOISE_SETTINGS = ("position_noise", "heading_noise", "velocity_noise")
+"""The nominal measurement noise ``mpc-real-loop``'s estimator assumes: ``make_agent(name, env=env)`` takes it from the env's
+configuration (:func:`wmr_baselines.real_loop.noise_of`), beside :data:`LOOP_SETTINGS`."""
+
+
+def real_loop_mpc(latency: int = 0, actuator_lag: float = 0.0, r: float = 0.1, b: float = 0.15, wheel_speed_limit: float = 60.0,
+                  position_noise: float = 0.0, heading_noise: float = 0.0, velocity_noise: float = 0.0, delay: bool = True,
+                  lag: bool = True, estimator: bool = True, lag_share: float = 1.0, dt: float = 0.01,
+                  **gains: Any) -> RealLoopMPC:  # fmt: skip
+    """``mpc-real-loop``: the realistic MPC with delay compensation (``delay``), the actuator lag in its model (``lag``, the
+    model's tau ``lag_share`` x the nominal) and an EKF (``estimator``) for the nominal loop of :data:`LOOP_SETTINGS` and
+    noise of :data:`NOISE_SETTINGS` (:mod:`wmr_baselines.real_loop`); ``gains``: the MPC's."""
+    from wmr_baselines.estimation import Noise
+
+    return RealLoopMPC(Loop(latency, actuator_lag, dt, r, b, wheel_speed_limit), Noise(position_noise, heading_noise, velocity_noise),
+                       delay=delay, lag=lag, estimator=estimator, lag_share=lag_share, dt=dt, **gains)  # fmt: skip
+
+
 AGENTS: dict[str, Callable[..., Any]] = {
     "fbtc": FBTC,
     "fsmc": FSMC,
@@ -142,15 +163,19 @@ PREDICTED = tuple(f"{law}-predicted" for law in ("fbtc", "fsmc", "fsmc-sign", "b
 is the realistic MPC so compensated (its delay compensation: eq. 23 forward over the commands in flight), needing CasADi
 as the MPC does."""
 AGENTS.update({name: predicted(name.removesuffix("-predicted")) for name in PREDICTED})
+REAL_LOOP = ("mpc-real-loop",)
+"""The MPC on a real loop (:mod:`wmr_baselines.real_loop`): opt-in, needing CasADi as the MPC does."""
+AGENTS["mpc-real-loop"] = real_loop_mpc
 
 LEARNED = ("ppo", "residual-stsmc", "distilled")
 """Agents whose behaviour comes from a trained model, not from gains."""
 PRIVILEGED = ("mpc-oracle",)
 """Agents given information no other agent sees (the env's ``privileged_preview``): bounds, never ranked."""
-OPT_IN = ("mpc", "mpc-oracle", *PREDICTED)
+OPT_IN = ("mpc", "mpc-oracle", *PREDICTED, *REAL_LOOP)
 """Agents a run without ``--agents`` leaves out (an optimization per robot and period is slow; the predicted laws
 serve loops with delay, and leave the default run's set of agents as it was)."""
-CLASSICAL = tuple(name for name in AGENTS if name not in LEARNED and name not in PRIVILEGED and name not in PREDICTED)
+CLASSICAL = tuple(name for name in AGENTS if name not in LEARNED and name not in PRIVILEGED and name not in PREDICTED
+                  and name not in REAL_LOOP)
 """The control laws: every one has gains that ``wmr tune`` can search (the predicted ones wrap them)."""
 SETTINGS = ("dt", "v_min", "intervals", "max_iterations", "compiled")
 """Keyword arguments of the classical agents that are settings of the loop, not gains."""
@@ -189,7 +214,8 @@ def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
         takes its control period ``dt`` from the env's configuration, and a ``dt`` given beside it
         that differs is refused. Without ``env`` the agent assumes dt = 0.01 s, the env's default.
         A ``-predicted`` agent takes the loop's nominal latency, actuator lag, r, b and wheel limit from it too
-        (:data:`LOOP_SETTINGS`, the env's arguments, never an episode's draws), refusing ones given that differ.
+        (:data:`LOOP_SETTINGS`, the env's arguments, never an episode's draws), refusing ones given that differ;
+        ``mpc-real-loop`` those and the nominal noise levels (:data:`NOISE_SETTINGS`).
 
     ValueError for an unknown name or a gain the agent does not have; a tuned agent's gains are
     those of its file and only its settings (``dt``, ``v_min``) may be passed.
@@ -201,8 +227,10 @@ def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
         if "dt" in gains and gains["dt"] != config.dt:
             raise ValueError(f"dt {gains['dt']!r} differs from the env's control period {config.dt} s; give one of them")
         gains["dt"] = config.dt
-        if name in PREDICTED:
-            for key, value in vars(loop_of(env)).items():
+        if name in PREDICTED or name in REAL_LOOP:
+            noise = dict(zip(NOISE_SETTINGS, vars(noise_of(env)).values(), strict=True)) if name in REAL_LOOP else {}
+            nominal = vars(loop_of(env)) | noise
+            for key, value in nominal.items():
                 if key in gains and gains[key] != value:
                     raise ValueError(f"{key} {gains[key]!r} differs from the env's {value!r}; give one of them")
                 gains[key] = value
@@ -227,4 +255,4 @@ def make_agent(name: str, env: Any = None, **gains: Any) -> Any:
 
 
 __all__ = ["AGENTS", "CLASSICAL", "LEARNED", "OPT_IN", "PREDICTED", "PRIVILEGED", "Agent", "BSMC", "FBTC", "FSMC", "Kanayama",
-           "KinematicBSMC", "Loop", "MPC", "MPCOracle", "Predicted", "STSMC", "make_agent", "wrapped_law"]
+           "KinematicBSMC", "Loop", "MPC", "MPCOracle", "Predicted", "REAL_LOOP", "RealLoopMPC", "STSMC", "make_agent", "wrapped_law"]

@@ -92,6 +92,34 @@ def smoothed_abs(e: Any, smoothing: Any) -> Any:
     return casadi.sqrt(e * e + smoothing * smoothing) - smoothing
 
 
+def runge_kutta(field: Any, state: Any, h: Any) -> Any:
+    """The state after h of state' = field(state, tau) (tau [s] from the interval's start) by :data:`RK4_STEPS` classical
+    Runge-Kutta steps: eq. 23 over one interval of the horizon."""
+    step = h / RK4_STEPS
+    for k in range(RK4_STEPS):
+        tau = k * step
+        a = field(state, tau)
+        b = field(state + 0.5 * step * a, tau + 0.5 * step)
+        c = field(state + 0.5 * step * b, tau + 0.5 * step)
+        d = field(state + step * c, tau + step)
+        state = state + step / 6.0 * (a + 2 * b + 2 * c + d)
+    return state
+
+
+def interval_pose(pose: tuple[Any, Any, Any], speed: Any, turn: Any, slip: Disturbance, wind_x: Any, wind_y: Any, h: Any,
+                  ) -> tuple[Any, Any, Any]:  # fmt: skip
+    """(x, y, theta) after one interval h of eq. 23 from ``pose``, the forward speed ``speed(tau)`` and turn rate
+    ``turn(tau)`` (tau from the interval's start), the slip and the interval's wind, by :func:`runge_kutta`."""
+    import casadi
+
+    def field(state: Any, tau: Any) -> Any:
+        dx, dy = ground_velocity(casadi.cos(state[2]), casadi.sin(state[2]), speed(tau), slip, wind_x, wind_y)  # eq. 23
+        return casadi.vertcat(dx, dy, turn(tau) + slip.omega_s)
+
+    state = runge_kutta(field, casadi.vertcat(*pose), h)
+    return state[0], state[1], state[2]
+
+
 def problem(intervals: int) -> dict[str, Any]:
     """One robot's problem (module docstring) as CasADi SX: decision variables x (2N), parameters p
     (:data:`SCALARS`, then the wind (p_x, p_y) of each interval and the reference (x_r, y_r) at each node 1..N,
@@ -113,20 +141,8 @@ def problem(intervals: int) -> dict[str, Any]:
         v_end, omega = speeds[i], turns[i]
         rate = (v_end - v_start) / h  # u_1 of eq. 12 over the interval
 
-        def field(state: Any, tau: Any, i: int = i, omega: Any = omega, v_start: Any = v_start, rate: Any = rate) -> Any:
-            v = v_start + rate * tau
-            dx, dy = ground_velocity(casadi.cos(state[2]), casadi.sin(state[2]), v, slip, wind[0, i], wind[1, i])  # eq. 23
-            return casadi.vertcat(dx, dy, omega + omega_s)
-
-        state, step = casadi.vertcat(x, y, theta), h / RK4_STEPS
-        for k in range(RK4_STEPS):
-            tau = k * step
-            a = field(state, tau)
-            b = field(state + 0.5 * step * a, tau + 0.5 * step)
-            c = field(state + 0.5 * step * b, tau + 0.5 * step)
-            d = field(state + step * c, tau + step)
-            state = state + step / 6.0 * (a + 2 * b + 2 * c + d)
-        x, y, theta = state[0], state[1], state[2]
+        x, y, theta = interval_pose((x, y, theta), lambda tau, v_start=v_start, rate=rate: v_start + rate * tau,
+                                    lambda tau, omega=omega: omega, slip, wind[0, i], wind[1, i], h)  # fmt: skip
         weight = terminal_weight if i == n - 1 else 1.0
         tracking += weight * h * (smoothed_abs(x - ref[0, i], smoothing) + smoothed_abs(y - ref[1, i], smoothing))
         effort += h * (rate * rate + omega * omega)  # eq. 42's P integrand, u = (v', omega)
@@ -166,8 +182,9 @@ def c_compiler() -> tuple[list[str] | None, str]:
 
 
 @lru_cache(maxsize=4)
-def compilation(intervals: int) -> Compilation:
-    """The problem's functions and their derivatives as a shared library (CasADi's C code generation, compiled with
+def compilation(intervals: int, builder: Any = problem) -> Compilation:
+    """The problem's functions (``builder(intervals)``, by default :func:`problem`; :func:`compilation_of` calls it so that
+    the plain problem has one cache entry) and their derivatives as a shared library (CasADi's C code generation, compiled with
     :data:`COMPILER_FLAGS` by :func:`c_compiler`) in a temporary folder of this process, removed at its exit, and
     loaded once by IPOPT to check it; where no compiler works, or it builds nothing loadable, the problem is evaluated
     by CasADi's SX virtual machine (about 2 x slower), and :attr:`Compilation.mode` says why."""
@@ -187,7 +204,7 @@ def compilation(intervals: int) -> Compilation:
     # removed at this process's exit, a forked worker's too (multiprocessing ends those without atexit)
     multiprocessing.util.Finalize(None, shutil.rmtree, (folder, True), exitpriority=0)
     source, library = Path(folder) / "mpc_nlp.c", Path(folder) / "mpc_nlp.so"
-    reference = casadi.nlpsol("mpc", "ipopt", problem(intervals), {"print_time": False})
+    reference = casadi.nlpsol("mpc", "ipopt", builder(intervals), {"print_time": False})
     with contextlib.chdir(folder):  # CasADi writes the file into the working folder and refuses a path in its name
         reference.generate_dependencies(source.name, {"with_header": False})
     try:
@@ -205,14 +222,20 @@ def compilation(intervals: int) -> Compilation:
     return Compilation(str(library), f"compiled C ({name} {' '.join(COMPILER_FLAGS)})")
 
 
-def compiled_problem(intervals: int) -> str | None:
+def compilation_of(intervals: int, builder: Any = problem) -> Compilation:
+    """:func:`compilation` of ``builder``'s problem, the plain one by :func:`compilation`'s default (one cache entry)."""
+    return compilation(intervals) if builder is problem else compilation(intervals, builder)
+
+
+def compiled_problem(intervals: int, builder: Any = problem) -> str | None:
     """The path of the compiled library of :func:`compilation`, None where the problem is interpreted."""
-    return compilation(intervals).library
+    return compilation_of(intervals, builder).library
 
 
 @lru_cache(maxsize=16)
-def build_solver(intervals: int, max_iterations: int, compiled: bool = True) -> tuple[Any, np.ndarray, np.ndarray]:
-    """IPOPT on one robot's problem (:func:`problem`) and its constant constraint bounds.
+def build_solver(intervals: int, max_iterations: int, compiled: bool = True, builder: Any = problem) -> tuple[Any, np.ndarray, np.ndarray]:
+    """IPOPT on one robot's problem (``builder(intervals)``: :func:`problem`, or the real-loop MPC's
+    :func:`wmr_baselines.real_loop.lagged_problem`) and its constant constraint bounds.
 
     ``compiled``: from the compiled functions of :func:`compilation` where a C compiler works, else (and when
     False) from the SX expressions. Returns (solver, lbg, ubg): the wheel-speed bounds of g [rad/s]."""
@@ -221,10 +244,10 @@ def build_solver(intervals: int, max_iterations: int, compiled: bool = True) -> 
     options = {"print_time": False, "error_on_fail": False,
                "ipopt": {"print_level": 0, "sb": "yes", "max_iter": max_iterations, "tol": 1e-4, "acceptable_tol": 1e-2,
                          "acceptable_iter": 2, "warm_start_init_point": "yes", "mu_init": 1e-3, "linear_solver": "mumps"}}
-    library = compiled_problem(intervals) if compiled else None
-    solver = casadi.nlpsol("mpc", "ipopt", library if library is not None else problem(intervals), options)
+    library = compiled_problem(intervals, builder) if compiled else None
+    solver = casadi.nlpsol("mpc", "ipopt", library if library is not None else builder(intervals), options)
     limit = GEOMETRY.wheel_speed_limit
-    bounds = np.full(4 * intervals, limit)
+    bounds = np.full(4 * intervals if builder is problem else builder(intervals)["g"].numel(), limit)
     return solver, -bounds, bounds
 
 
@@ -240,6 +263,8 @@ class MPC(Agent):
 
     name = "mpc"
     privileged = False
+    builder = staticmethod(problem)
+    """The problem one robot's solve is (:func:`problem`; the real-loop MPC's adds the actuator lag)."""
     TUNING_RANGES = {"horizon": (0.12, 1.5)}
     """``wmr tune``'s range of the horizon [s]: from 12 intervals of one control period (a shorter one has intervals
     shorter than a period) to the usual 10 x the default."""
@@ -285,13 +310,13 @@ class MPC(Agent):
         prints it once and records it in results.json."""
         if not self.compiled:
             return "CasADi's SX virtual machine (compiled=False)"
-        return compilation(self.intervals).mode
+        return compilation_of(self.intervals, self.builder).mode
 
     def solver(self, cold: bool = False) -> tuple[Any, np.ndarray, np.ndarray]:
         """The solver and its bounds; ``cold``: for an episode's first solve, which has no plan to start from and may
         take :data:`COLD_START_ITERATIONS` times ``max_iterations``."""
         iterations = self.max_iterations * (COLD_START_ITERATIONS if cold else 1)
-        return build_solver(self.intervals, iterations, self.compiled)
+        return build_solver(self.intervals, iterations, self.compiled, self.builder)
 
     def act(self, obs: np.ndarray, state: np.ndarray | None, preview: dict[str, np.ndarray] | None = None):
         n, count = obs.shape[0], self.intervals
@@ -299,7 +324,7 @@ class MPC(Agent):
         started = state[:, 2] > 0.5
         held = np.concatenate((np.repeat(v0[:, None], count, 1), np.repeat(obs[:, [Obs.APPLIED_TURN_RATE]], count, 1)), 1)
         plan = np.where(started[:, None], state[:, 3 : 3 + 2 * count], held)  # the shifted previous plan: the fallback
-        guess = np.where(started[:, None], state[:, 3 + 2 * count :], held)  # the shifted last iterate: the warm start
+        guess = np.where(started[:, None], state[:, 3 + 2 * count : 3 + 4 * count], held)  # the shifted last iterate: the warm start
         parameters = self.problem_parameters(obs, state, preview)
         plans, iterates, fallbacks, times = np.empty((n, 2 * count)), np.empty((n, 2 * count)), np.zeros(n, dtype=bool), np.zeros(n)
         for row in range(n):
@@ -310,10 +335,20 @@ class MPC(Agent):
             fallbacks[row] = not ok
             plans[row] = iterates[row] if ok else plan[row]
         self.last_fallbacks, self.last_solve_times = fallbacks, times
-        v = v0 + (plans[:, 0] - v0) * self.dt / self.interval  # eq. 12 over one period: v' = u_1 of the first interval
-        v, omega, _, _ = apply_wheel_limits(GEOMETRY, v, plans[:, count])  # inside them but for the solver's tolerance
-        next_state = np.concatenate((cos_th[:, None], sin_th[:, None], np.ones((n, 1)), self.shifted(plans), self.shifted(iterates)), 1)
+        v, omega = self.command(plans, v0)
+        v, omega, _, _ = apply_wheel_limits(GEOMETRY, v, omega)  # inside them but for the solver's tolerance
+        next_state = np.concatenate((cos_th[:, None], sin_th[:, None], np.ones((n, 1)), self.shifted(plans), self.shifted(iterates),
+                                     self.carried(v, omega)), 1)  # fmt: skip
         return v, omega, next_state
+
+    def command(self, plans: np.ndarray, v0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(v, omega) to send from the plans (n, 2N): v = v_0 + u_10 dt (eq. 12 over one period: v' = u_1 of the first
+        interval) and omega_0."""
+        return v0 + (plans[:, 0] - v0) * self.dt / self.interval, plans[:, self.intervals]
+
+    def carried(self, v: np.ndarray, omega: np.ndarray) -> np.ndarray:
+        """(n, k) what the state carries after the plans beyond this class's (none here; the real-loop MPC its command)."""
+        return np.zeros((v.shape[0], 0))
 
     def solve(self, solver: Any, guess: np.ndarray, parameters: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> tuple[np.ndarray, bool]:
         """(the last iterate, or ``guess`` if it is not finite; whether it is a converged solve): one robot's problem.
@@ -397,4 +432,5 @@ class MPCOracle(MPC):
         return parameters
 
 
-__all__ = ["MPC", "Compilation", "MPCOracle", "build_solver", "c_compiler", "compilation", "extrapolated_reference"]
+__all__ = ["MPC", "Compilation", "MPCOracle", "build_solver", "c_compiler", "compilation", "compilation_of", "extrapolated_reference",
+           "interval_pose", "runge_kutta"]
