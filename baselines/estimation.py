@@ -75,7 +75,8 @@ the benchmark's (assumption 33): against the noise-free twin (the same commands,
 (measured: 5.8 mm), of the heading 4.6, 3.9, 3.8 and 3.8 mrad."""
 ANGULAR_SLIP_WALK = 0.02
 """Random-walk step [rad/s] per period of omega_s (constant per episode in the benchmark; the mismatch of b adds a
-part proportional to omega)."""
+part proportional to omega). Among 0.005, 0.02 and 0.1 on the seeds of :data:`DRIFT_WALK` the heading's rms error was
+5.4, 3.9 and 3.7 mrad (d's walk 0.02); 0.02 keeps omega_s, which the MPC holds over its horizon, the smoother."""
 ANGULAR_SLIP_PRIOR = 2.0
 """Prior standard deviation [rad/s] of omega_s at an episode's start: the random scenario's largest at difficulty 1."""
 NOISE_FLOOR = {"position": 1e-4, "heading": 1e-4, "velocity": 1e-3}

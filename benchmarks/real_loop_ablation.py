@@ -4,7 +4,8 @@ switches off, rebuilt for each condition's env by its ``for_env`` as the registe
 
 - ``lag_model``: the actuator lag in the MPC's model only (no delay compensation, no estimator);
 - ``estimator``: the extended Kalman filter only;
-- ``delay_lag``: delay compensation and the lag model, no estimator.
+- ``delay_lag``: delay compensation and the lag model, no estimator;
+- ``effort_1e_4``: all three parts at the effort weight lam = 1e-4 (the default, the MPC's: 3e-6).
 
 ``mpc`` is none of them and ``mpc-predicted`` the delay compensation (with the predictor's lag inversion), both registered.
 """
@@ -29,3 +30,8 @@ def estimator(env: Any) -> Any:
 def delay_lag(env: Any) -> Any:
     """``mpc-real-loop`` with delay compensation and the lag model, without the estimator."""
     return make_agent("mpc-real-loop", env=env, estimator=False)
+
+
+def effort_1e_4(env: Any) -> Any:
+    """``mpc-real-loop`` at the effort weight lam = 1e-4."""
+    return make_agent("mpc-real-loop", env=env, lam=1e-4)

@@ -18,7 +18,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 
 import wmr_gym
-from wmr_baselines import AGENTS, FSMC, OPT_IN, PREDICTED, PRIVILEGED, make_agent
+from wmr_baselines import AGENTS, FSMC, OPT_IN, PREDICTED, PRIVILEGED, REAL_LOOP, make_agent
 from wmr_baselines.flatness import V_MIN, invert_b_rob
 from wmr_bench.tuning import rollout
 from wmr_gym.observation import OBS_DIM, Obs
@@ -77,7 +77,7 @@ def paper_runs():
 
 def test_registry_builds_every_agent_by_name():
     assert set(AGENTS) == {"fbtc", "fsmc", "fsmc-sign", "bsmc", "bsmc-kinematic", "kanayama", "stsmc", "ppo", "residual-stsmc",
-                           "distilled", "mpc", "mpc-oracle", *PREDICTED}
+                           "distilled", "mpc", "mpc-oracle", *PREDICTED, *REAL_LOOP}
     for name in CLASSICAL:
         agent = make_agent(name)
         assert agent.name == name and agent.dt == DT

@@ -47,6 +47,14 @@ ideal-loop tuned and realistic tuned gains and every ``-predicted`` law, on ``WM
 random episodes (``held-out``, seeds 100000..) and on 100 episodes no tuning, training or evaluation had used
 (``fresh``, ``--seed 200000``); each file's ``settings.command`` is its run, its rows cut by :func:`trimmed`,
 outside ``make results``."""
+REAL_LOOP_MPC = {"held-out": ("ablation", "estimator")}
+"""The MPC on a real loop (``mpc-real-loop``, docs/mpc.md), in ``docs/results/real-loop-mpc/<run>/results.json``: per episode
+set of :data:`REALISTIC_TUNED`, the ``wmr bench --env WMRSlipRealistic-v0`` runs of its parts on that set's episodes (each
+file's ``settings.command``; rows cut by :func:`trimmed`), outside ``make results``; their agents are set against the
+classical laws of the same set's realistic-tuned run."""
+REAL_LOOP_PARTS = {"mpc": "none", "mpc-predicted": "delay (with the predictor's lag inversion)", "mpc-lag-model": "lag model",
+                   "mpc-estimated": "estimator", "mpc-delay-lag": "delay + lag model", "mpc-real-loop": "delay + lag model + estimator"}
+"""The parts each agent of the real-loop runs has (``benchmarks/real_loop_ablation.py``), in the table's order."""
 DISTILLATION = ROOT / "docs" / "distillation_results.json"
 """The distilled agent's training seeds evaluated together: the ranking, per-seed figures and rliable statistics of a
 ``wmr bench --model NAME=DIR,DIR,DIR`` run (its ``command`` field), whose runs ``wmr distill`` makes, outside
@@ -401,6 +409,41 @@ def realistic_tuned_table(documents: dict[str, dict[str, Any]], condition: str =
     return report.markdown_table(header, [[agent, *cells[agent]] for agent in sorted(shown, key=lambda agent: first[agent]["iae_mean"])])
 
 
+def real_loop_table(runs: dict[str, list[dict[str, Any]]], realistic_tuned: dict[str, dict[str, Any]], condition: str = "random") -> str:
+    """Each agent of the real-loop runs (:data:`REAL_LOOP_MPC`: episode set -> its runs' documents) with its parts
+    (:data:`REAL_LOOP_PARTS`; another agent, an effort weight of ``mpc-real-loop``, by its name), and per set its mean
+    IAE and P_avg with their BCa 95 % intervals and the classical laws of that set's realistic-tuned run it does not
+    dominate ("none": it dominates every one; more than three: how many of how many); a set's runs and its
+    realistic-tuned run must hold the same env and episodes (ValueError)."""
+    by_set: dict[str, dict[str, dict[str, Any]]] = {}
+    for name, documents in runs.items():
+        reference = realistic_tuned[name]
+        for document in documents:
+            for key in ("env_id",):
+                if document[key] != reference[key]:
+                    raise ValueError(f"real-loop set {name!r}: {key} {document[key]!r} is not the realistic-tuned run's {reference[key]!r}")
+            if document["settings"]["seeds"] != reference["settings"]["seeds"]:
+                raise ValueError(f"real-loop set {name!r}: its episodes are not the realistic-tuned run's")
+            by_set.setdefault(name, {}).update({entry["agent"]: entry for entry in document["ranking"][condition]})
+    laws = {name: {e["agent"]: e for e in realistic_tuned[name]["ranking"][condition] if classical_law(e["agent"])} for name in by_set}
+    agents = list(dict.fromkeys([*(agent for agent in REAL_LOOP_PARTS if agent in by_set.get("held-out", {})),
+                                 *(agent for entries in by_set.values() for agent in entries)]))  # fmt: skip
+    rows = []
+    for agent in agents:
+        row = [agent, REAL_LOOP_PARTS.get(agent, "delay + lag model + estimator")]
+        for name, entries in by_set.items():
+            if agent not in entries:
+                row += ["", "", ""]
+                continue
+            entry = entries[agent]
+            spared = [law for law, other in laws[name].items() if not dominates(entry, other)]
+            row += [report.with_interval(entry, "iae"), report.with_interval(entry, "p_avg"),
+                    (", ".join(spared) if len(spared) <= 3 else f"{len(spared)} of {len(laws[name])}") or "none"]  # fmt: skip
+        rows.append(row)
+    header = ["agent", "parts", *(f"{name}: {column}" for name in by_set for column in ("IAE", "P_avg", "classical laws not dominated"))]
+    return report.markdown_table(header, rows)
+
+
 def load_sets(root: Path = RESULTS) -> dict[str, dict[str, Any]]:
     """Each result set's document (:data:`SETS`), as committed under ``root``."""
     documents = {}
@@ -417,6 +460,8 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
     distillation = json.loads(DISTILLATION.read_text())
     curves = json.loads(DISTILLATION_CURVES.read_text())
     realistic_tuned = {name: read_results(root / "realistic-tuned" / name / file) for name, file in REALISTIC_TUNED.items()}
+    real_loop = {name: [read_results(root / "real-loop-mpc" / run / "results.json") for run in folders]
+                 for name, folders in REAL_LOOP_MPC.items()}  # fmt: skip
     bench, realistic, paper, mpc = sets["bench"], sets["realistic"], sets["paper"], sets["mpc"]
     made: dict[str, Callable[[], str]] = {
         "ranking_random": lambda: ranking_table(bench, "random"),
@@ -442,6 +487,7 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
         "distillation_statistics": lambda: statistics_table(distillation),
         "distillation_curves": lambda: curves_table(curves),
         "realistic_tuned": lambda: realistic_tuned_table(realistic_tuned),
+        "real_loop_mpc": lambda: real_loop_table(real_loop, realistic_tuned),
         **{f"gains_{agent}": functools.partial(gains_table, agent, tuned_folder) for agent in tuned_agents(tuned_folder)},
     }
     return {name: make() + "\n" for name, make in made.items()}
