@@ -5,7 +5,8 @@ switches off, rebuilt for each condition's env by its ``for_env`` as the registe
 - ``lag_model``: the actuator lag in the MPC's model only (no delay compensation, no estimator);
 - ``estimator``: the extended Kalman filter only;
 - ``delay_lag``: delay compensation and the lag model, no estimator;
-- ``effort_1e_4``: all three parts at the effort weight lam = 1e-4 (the default, the MPC's: 3e-6).
+- ``effort_1e_4``: all three parts at the effort weight lam = 1e-4 (the default, the MPC's: 3e-6);
+- ``lag_share_half``: all three parts, the lag model's tau half the nominal one.
 
 ``mpc`` is none of them and ``mpc-predicted`` the delay compensation (with the predictor's lag inversion), both registered.
 """
@@ -35,3 +36,8 @@ def delay_lag(env: Any) -> Any:
 def effort_1e_4(env: Any) -> Any:
     """``mpc-real-loop`` at the effort weight lam = 1e-4."""
     return make_agent("mpc-real-loop", env=env, lam=1e-4)
+
+
+def lag_share_half(env: Any) -> Any:
+    """``mpc-real-loop`` whose lag model has half the nominal tau (the random scenario's mean draw)."""
+    return make_agent("mpc-real-loop", env=env, lag_share=0.5)

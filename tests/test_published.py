@@ -274,3 +274,14 @@ def test_a_classical_law_is_a_law_with_its_paper_ideal_loop_or_realistic_tuned_g
     laws = ("stsmc", "fsmc-sign-tuned", "bsmc-kinematic-tuned-lam0.01", "fsmc-realistic-tuned-lam0.1")
     others = ("stsmc-predicted", "stsmc-predicted-realistic-tuned", "mpc", "mpc-tuned", "ppo", "distilled", "stsmc-realistic")
     assert all(map(published.classical_law, laws)) and not any(map(published.classical_law, others))
+
+
+def test_the_real_loop_table_refuses_runs_of_other_episodes():
+    entry = {"agent": "mpc-real-loop", "n": 2, **{f"{m}_{k}": 1.0 for m in ("iae", "p_avg") for k in ("mean", "ci_low", "ci_high")}}
+    reference = {"env_id": "WMRSlipRealistic-v0", "settings": {"seeds": [1, 2]}, "ranking": {"random": [{**entry, "agent": "stsmc"}]}}
+    run = {"env_id": "WMRSlipRealistic-v0", "settings": {"seeds": [1, 2]}, "ranking": {"random": [entry]}}
+    assert "| mpc-real-loop | delay + lag model + estimator | 1 [1, 1] | 1 [1, 1] | stsmc |" in published.real_loop_table(
+        {"held-out": [run]}, {"held-out": reference})
+    for changed in ({"env_id": "WMRSlip-v0"}, {"settings": {"seeds": [1, 3]}}):
+        with pytest.raises(ValueError, match="held-out"):
+            published.real_loop_table({"held-out": [{**run, **changed}]}, {"held-out": reference})
