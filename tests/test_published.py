@@ -285,3 +285,27 @@ def test_the_real_loop_table_refuses_runs_of_other_episodes():
     for changed in ({"env_id": "WMRSlip-v0"}, {"settings": {"seeds": [1, 3]}}):
         with pytest.raises(ValueError, match="held-out"):
             published.real_loop_table({"held-out": [{**run, **changed}]}, {"held-out": reference})
+
+
+def test_what_the_mpc_page_says_of_the_real_loop_mpc_holds_in_the_committed_files():
+    """docs/mpc.md, "The MPC on a real loop": the runs hold the realistic-tuned run's held-out episodes; no part and no
+    effort weight dominates every classical law, paper FBTC's P_avg out of reach; and on the ideal loop's same seeds
+    the clairvoyant bound's points that track as well as the best classical law all spend more than FBTC's P_avg."""
+    folder = published.RESULTS / "real-loop-mpc"
+    reference = published.read_results(published.RESULTS / "realistic-tuned" / "held-out" / "results.json")
+    laws = {e["agent"]: e for e in reference["ranking"]["random"] if published.classical_law(e["agent"])}
+    entries = {}
+    for run in published.REAL_LOOP_MPC["held-out"]:
+        document = published.read_results(folder / run / "results.json")
+        assert document["settings"]["seeds"] == list(range(100000, 100100)) and document["env_id"] == "WMRSlipRealistic-v0"
+        entries.update({entry["agent"]: entry for entry in document["ranking"]["random"]})
+    assert set(published.REAL_LOOP_PARTS) == set(entries)
+    iae = {agent: entry["iae_mean"] for agent, entry in entries.items()}
+    assert iae["mpc-predicted"] < iae["mpc"] and iae["mpc-lag-model"] < iae["mpc"]
+    for agent, entry in entries.items():
+        assert not published.dominates(entry, laws["fbtc"]) and entry["p_avg_mean"] > laws["fbtc"]["p_avg_mean"], agent
+    best = min(law["iae_mean"] for law in laws.values())
+    bound = json.loads(published.FRONT.read_text())["fronts"]["bound"]
+    assert json.loads(published.FRONT.read_text())["seeds"][0] == 100000
+    tracking = [point["p_avg_mean"] for point in bound if point["iae_mean"] <= best]  # the bound's points as good as the best law
+    assert tracking and min(tracking) > laws["fbtc"]["p_avg_mean"]

@@ -53,8 +53,11 @@ set of :data:`REALISTIC_TUNED`, the ``wmr bench --env WMRSlipRealistic-v0`` runs
 file's ``settings.command``; rows cut by :func:`trimmed`), outside ``make results``; their agents are set against the
 classical laws of the same set's realistic-tuned run."""
 REAL_LOOP_PARTS = {"mpc": "none", "mpc-predicted": "delay (with the predictor's lag inversion)", "mpc-lag-model": "lag model",
-                   "mpc-estimated": "estimator", "mpc-delay-lag": "delay + lag model", "mpc-real-loop": "delay + lag model + estimator"}
-"""The parts each agent of the real-loop runs has (``benchmarks/real_loop_ablation.py``), in the table's order."""
+                   "mpc-estimated": "estimator", "mpc-delay-lag": "delay + lag model", "mpc-real-loop": "delay + lag model + estimator",
+                   "mpc-real-loop-share0.5": "delay + lag model (tau half the nominal) + estimator",
+                   "mpc-real-loop-lam1e-04": "delay + lag model + estimator, lam = 1e-4"}
+"""The parts each agent of the real-loop runs has (``benchmarks/real_loop_ablation.py``), in the table's order; the MPC's gains
+are ``mpc``'s defaults (lam = 3e-6) unless said."""
 DISTILLATION = ROOT / "docs" / "distillation_results.json"
 """The distilled agent's training seeds evaluated together: the ranking, per-seed figures and rliable statistics of a
 ``wmr bench --model NAME=DIR,DIR,DIR`` run (its ``command`` field), whose runs ``wmr distill`` makes, outside
