@@ -309,3 +309,9 @@ def test_what_the_mpc_page_says_of_the_real_loop_mpc_holds_in_the_committed_file
     assert json.loads(published.FRONT.read_text())["seeds"][0] == 100000
     tracking = [point["p_avg_mean"] for point in bound if point["iae_mean"] <= best]  # the bound's points as good as the best law
     assert tracking and min(tracking) > laws["fbtc"]["p_avg_mean"]
+    latency = json.loads((folder / "latency-5.json").read_text())
+    assert latency["condition"] == "random+latency=5" and latency["seeds"] == [100000, 100099] and len(latency["episodes"]) == 100
+    (entry,) = latency["ranking"]
+    episodes = sorted((row["iae"] for row in latency["episodes"]), reverse=True)
+    assert entry["agent"] == "mpc-real-loop" and entry["iae_mean"] > 0.06 and round(entry["iae_mean"], 3) == 0.080  # the goal not met
+    assert round(episodes[49] / 2 + episodes[50] / 2, 3) == 0.031 and 0.3 < sum(episodes[:3]) / sum(episodes) < 0.4
