@@ -315,3 +315,11 @@ def test_what_the_mpc_page_says_of_the_real_loop_mpc_holds_in_the_committed_file
     episodes = sorted((row["iae"] for row in latency["episodes"]), reverse=True)
     assert entry["agent"] == "mpc-real-loop" and entry["iae_mean"] > 0.06 and round(entry["iae_mean"], 3) == 0.080  # the goal not met
     assert round(episodes[49] / 2 + episodes[50] / 2, 3) == 0.031 and 0.3 < sum(episodes[:3]) / sum(episodes) < 0.4
+    fresh = published.read_results(folder / "fresh" / "results.json")
+    fresh_reference = published.read_results(published.RESULTS / "realistic-tuned" / "fresh" / "results.json")
+    assert fresh["settings"]["seeds"] == list(range(200000, 200100)) == fresh_reference["settings"]["seeds"]
+    (half,) = fresh["ranking"]["random"]
+    assert half["agent"] == "mpc-real-loop-share0.5" and half["iae_mean"] < min(e["iae_mean"] for e in fresh_reference["ranking"]["random"])
+    held_out = [entry for agent, entry in entries.items() if agent != "mpc-real-loop-share0.5"] + reference["ranking"]["random"]
+    assert published.dominates(entries["mpc-real-loop-share0.5"], entries["mpc-predicted"])
+    assert entries["mpc-real-loop-share0.5"]["iae_mean"] < min(entry["iae_mean"] for entry in held_out)

@@ -47,7 +47,7 @@ ideal-loop tuned and realistic tuned gains and every ``-predicted`` law, on ``WM
 random episodes (``held-out``, seeds 100000..) and on 100 episodes no tuning, training or evaluation had used
 (``fresh``, ``--seed 200000``); each file's ``settings.command`` is its run, its rows cut by :func:`trimmed`,
 outside ``make results``."""
-REAL_LOOP_MPC = {"held-out": ("ablation", "estimator")}
+REAL_LOOP_MPC = {"held-out": ("ablation", "estimator"), "fresh": ("fresh",)}
 """The MPC on a real loop (``mpc-real-loop``, docs/mpc.md), in ``docs/results/real-loop-mpc/<run>/results.json``: per episode
 set of :data:`REALISTIC_TUNED`, the ``wmr bench --env WMRSlipRealistic-v0`` runs of its parts on that set's episodes (each
 file's ``settings.command``; rows cut by :func:`trimmed`), outside ``make results``; their agents are set against the
