@@ -274,3 +274,52 @@ def test_a_classical_law_is_a_law_with_its_paper_ideal_loop_or_realistic_tuned_g
     laws = ("stsmc", "fsmc-sign-tuned", "bsmc-kinematic-tuned-lam0.01", "fsmc-realistic-tuned-lam0.1")
     others = ("stsmc-predicted", "stsmc-predicted-realistic-tuned", "mpc", "mpc-tuned", "ppo", "distilled", "stsmc-realistic")
     assert all(map(published.classical_law, laws)) and not any(map(published.classical_law, others))
+
+
+def test_the_real_loop_table_refuses_runs_of_other_episodes():
+    entry = {"agent": "mpc-real-loop", "n": 2, **{f"{m}_{k}": 1.0 for m in ("iae", "p_avg") for k in ("mean", "ci_low", "ci_high")}}
+    reference = {"env_id": "WMRSlipRealistic-v0", "settings": {"seeds": [1, 2]}, "ranking": {"random": [{**entry, "agent": "stsmc"}]}}
+    run = {"env_id": "WMRSlipRealistic-v0", "settings": {"seeds": [1, 2]}, "ranking": {"random": [entry]}}
+    assert "| mpc-real-loop | delay + lag model + estimator | 1 [1, 1] | 1 [1, 1] | stsmc |" in published.real_loop_table(
+        {"held-out": [run]}, {"held-out": reference})
+    for changed in ({"env_id": "WMRSlip-v0"}, {"settings": {"seeds": [1, 3]}}):
+        with pytest.raises(ValueError, match="held-out"):
+            published.real_loop_table({"held-out": [{**run, **changed}]}, {"held-out": reference})
+
+
+def test_what_the_mpc_page_says_of_the_real_loop_mpc_holds_in_the_committed_files():
+    """docs/mpc.md, "The MPC on a real loop": the runs hold the realistic-tuned run's held-out episodes; no part and no
+    effort weight dominates every classical law, paper FBTC's P_avg out of reach; and on the ideal loop's same seeds
+    the clairvoyant bound's points that track as well as the best classical law all spend more than FBTC's P_avg."""
+    folder = published.RESULTS / "real-loop-mpc"
+    reference = published.read_results(published.RESULTS / "realistic-tuned" / "held-out" / "results.json")
+    laws = {e["agent"]: e for e in reference["ranking"]["random"] if published.classical_law(e["agent"])}
+    entries = {}
+    for run in published.REAL_LOOP_MPC["held-out"]:
+        document = published.read_results(folder / run / "results.json")
+        assert document["settings"]["seeds"] == list(range(100000, 100100)) and document["env_id"] == "WMRSlipRealistic-v0"
+        entries.update({entry["agent"]: entry for entry in document["ranking"]["random"]})
+    assert set(published.REAL_LOOP_PARTS) == set(entries)
+    iae = {agent: entry["iae_mean"] for agent, entry in entries.items()}
+    assert iae["mpc-predicted"] < iae["mpc"] and iae["mpc-lag-model"] < iae["mpc"]
+    for agent, entry in entries.items():
+        assert not published.dominates(entry, laws["fbtc"]) and entry["p_avg_mean"] > laws["fbtc"]["p_avg_mean"], agent
+    best = min(law["iae_mean"] for law in laws.values())
+    bound = json.loads(published.FRONT.read_text())["fronts"]["bound"]
+    assert json.loads(published.FRONT.read_text())["seeds"][0] == 100000
+    tracking = [point["p_avg_mean"] for point in bound if point["iae_mean"] <= best]  # the bound's points as good as the best law
+    assert tracking and min(tracking) > laws["fbtc"]["p_avg_mean"]
+    latency = json.loads((folder / "latency-5.json").read_text())
+    assert latency["condition"] == "random+latency=5" and latency["seeds"] == [100000, 100099] and len(latency["episodes"]) == 100
+    (entry,) = latency["ranking"]
+    episodes = sorted((row["iae"] for row in latency["episodes"]), reverse=True)
+    assert entry["agent"] == "mpc-real-loop" and entry["iae_mean"] > 0.06 and round(entry["iae_mean"], 3) == 0.080  # the goal not met
+    assert round(episodes[49] / 2 + episodes[50] / 2, 3) == 0.031 and 0.3 < sum(episodes[:3]) / sum(episodes) < 0.4
+    fresh = published.read_results(folder / "fresh" / "results.json")
+    fresh_reference = published.read_results(published.RESULTS / "realistic-tuned" / "fresh" / "results.json")
+    assert fresh["settings"]["seeds"] == list(range(200000, 200100)) == fresh_reference["settings"]["seeds"]
+    (half,) = fresh["ranking"]["random"]
+    assert half["agent"] == "mpc-real-loop-share0.5" and half["iae_mean"] < min(e["iae_mean"] for e in fresh_reference["ranking"]["random"])
+    held_out = [entry for agent, entry in entries.items() if agent != "mpc-real-loop-share0.5"] + reference["ranking"]["random"]
+    assert published.dominates(entries["mpc-real-loop-share0.5"], entries["mpc-predicted"])
+    assert entries["mpc-real-loop-share0.5"]["iae_mean"] < min(entry["iae_mean"] for entry in held_out)

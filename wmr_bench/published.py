@@ -47,11 +47,22 @@ ideal-loop tuned and realistic tuned gains and every ``-predicted`` law, on ``WM
 random episodes (``held-out``, seeds 100000..) and on 100 episodes no tuning, training or evaluation had used
 (``fresh``, ``--seed 200000``); each file's ``settings.command`` is its run, its rows cut by :func:`trimmed`,
 outside ``make results``."""
-REAL_LOOP = "real-loop-learned"
+REAL_LOOP_LEARNED = "real-loop-learned"
 """The real loop's learned agent (``distilled-realistic``, its five training seeds as one ``--model``) beside every agent of
-:data:`REALISTIC_TUNED`'s runs, on the same two episode sets, in ``docs/results/<REAL_LOOP>/<set>/results.json`` (each
+:data:`REALISTIC_TUNED`'s runs, on the same two episode sets, in ``docs/results/<REAL_LOOP_LEARNED>/<set>/results.json`` (each
 file's ``settings.command`` is its run, its rows cut by :func:`trimmed`), outside ``make results``."""
-REAL_LOOP_AGENT = "distilled-realistic"
+REAL_LOOP_LEARNED_AGENT = "distilled-realistic"
+REAL_LOOP_MPC = {"held-out": ("ablation", "estimator"), "fresh": ("fresh",)}
+"""The MPC on a real loop (``mpc-real-loop``, docs/mpc.md), in ``docs/results/real-loop-mpc/<run>/results.json``: per episode
+set of :data:`REALISTIC_TUNED`, the ``wmr bench --env WMRSlipRealistic-v0`` runs of its parts on that set's episodes (each
+file's ``settings.command``; rows cut by :func:`trimmed`), outside ``make results``; their agents are set against the
+classical laws of the same set's realistic-tuned run."""
+REAL_LOOP_PARTS = {"mpc": "none", "mpc-predicted": "delay (with the predictor's lag inversion)", "mpc-lag-model": "lag model",
+                   "mpc-estimated": "estimator", "mpc-delay-lag": "delay + lag model", "mpc-real-loop": "delay + lag model + estimator",
+                   "mpc-real-loop-share0.5": "delay + lag model (tau half the nominal) + estimator",
+                   "mpc-real-loop-lam1e-04": "delay + lag model + estimator, lam = 1e-4"}
+"""The parts each agent of the real-loop runs has (``benchmarks/real_loop_ablation.py``), in the table's order; the MPC's gains
+are ``mpc``'s defaults (lam = 3e-6) unless said."""
 DISTILLATION = ROOT / "docs" / "distillation_results.json"
 """The distilled agent's training seeds evaluated together: the ranking, per-seed figures and rliable statistics of a
 ``wmr bench --model NAME=DIR,DIR,DIR`` run (its ``command`` field), whose runs ``wmr distill`` makes, outside
@@ -429,6 +440,41 @@ def dominators_table(documents: dict[str, dict[str, Any]], agent: str, condition
     return report.markdown_table(["episodes", "IAE [m s]", "P_avg", "classical laws dominating it", "other agents dominating it"], rows)
 
 
+def real_loop_table(runs: dict[str, list[dict[str, Any]]], realistic_tuned: dict[str, dict[str, Any]], condition: str = "random") -> str:
+    """Each agent of the real-loop runs (:data:`REAL_LOOP_MPC`: episode set -> its runs' documents) with its parts
+    (:data:`REAL_LOOP_PARTS`; another agent, an effort weight of ``mpc-real-loop``, by its name), and per set its mean
+    IAE and P_avg with their BCa 95 % intervals and the classical laws of that set's realistic-tuned run it does not
+    dominate ("none": it dominates every one; more than three: how many of how many); a set's runs and its
+    realistic-tuned run must hold the same env and episodes (ValueError)."""
+    by_set: dict[str, dict[str, dict[str, Any]]] = {}
+    for name, documents in runs.items():
+        reference = realistic_tuned[name]
+        for document in documents:
+            for key in ("env_id",):
+                if document[key] != reference[key]:
+                    raise ValueError(f"real-loop set {name!r}: {key} {document[key]!r} is not the realistic-tuned run's {reference[key]!r}")
+            if document["settings"]["seeds"] != reference["settings"]["seeds"]:
+                raise ValueError(f"real-loop set {name!r}: its episodes are not the realistic-tuned run's")
+            by_set.setdefault(name, {}).update({entry["agent"]: entry for entry in document["ranking"][condition]})
+    laws = {name: {e["agent"]: e for e in realistic_tuned[name]["ranking"][condition] if classical_law(e["agent"])} for name in by_set}
+    agents = list(dict.fromkeys([*(agent for agent in REAL_LOOP_PARTS if agent in by_set.get("held-out", {})),
+                                 *(agent for entries in by_set.values() for agent in entries)]))  # fmt: skip
+    rows = []
+    for agent in agents:
+        row = [agent, REAL_LOOP_PARTS.get(agent, "delay + lag model + estimator")]
+        for name, entries in by_set.items():
+            if agent not in entries:
+                row += ["", "", ""]
+                continue
+            entry = entries[agent]
+            spared = [law for law, other in laws[name].items() if not dominates(entry, other)]
+            row += [report.with_interval(entry, "iae"), report.with_interval(entry, "p_avg"),
+                    (", ".join(spared) if len(spared) <= 3 else f"{len(spared)} of {len(laws[name])}") or "none"]  # fmt: skip
+        rows.append(row)
+    header = ["agent", "parts", *(f"{name}: {column}" for name in by_set for column in ("IAE", "P_avg", "classical laws not dominated"))]
+    return report.markdown_table(header, rows)
+
+
 def load_sets(root: Path = RESULTS) -> dict[str, dict[str, Any]]:
     """Each result set's document (:data:`SETS`), as committed under ``root``."""
     documents = {}
@@ -445,8 +491,10 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
     distillation = json.loads(DISTILLATION.read_text())
     curves = json.loads(DISTILLATION_CURVES.read_text())
     realistic_tuned = {name: read_results(root / "realistic-tuned" / name / file) for name, file in REALISTIC_TUNED.items()}
-    real_loop = {name: read_results(root / REAL_LOOP / name / file) for name, file in REALISTIC_TUNED.items()
-                 if (root / REAL_LOOP / name / file).is_file()}  # fmt: skip
+    real_loop_learned = {name: read_results(root / REAL_LOOP_LEARNED / name / file) for name, file in REALISTIC_TUNED.items()
+                 if (root / REAL_LOOP_LEARNED / name / file).is_file()}  # fmt: skip
+    real_loop_mpc = {name: [read_results(root / "real-loop-mpc" / run / "results.json") for run in folders]
+                 for name, folders in REAL_LOOP_MPC.items()}  # fmt: skip
     bench, realistic, paper, mpc = sets["bench"], sets["realistic"], sets["paper"], sets["mpc"]
     made: dict[str, Callable[[], str]] = {
         "ranking_random": lambda: ranking_table(bench, "random"),
@@ -472,10 +520,12 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
         "distillation_statistics": lambda: statistics_table(distillation),
         "distillation_curves": lambda: curves_table(curves),
         "realistic_tuned": lambda: realistic_tuned_table(realistic_tuned),
-        **({"real_loop_dominators": lambda: dominators_table(real_loop, REAL_LOOP_AGENT),
+        **({"real_loop_dominators": lambda: dominators_table(real_loop_learned, REAL_LOOP_LEARNED_AGENT),
             **{f"real_loop_{name}_{kind}": functools.partial(make, distillation_summary(document))
-               for name, document in real_loop.items() for kind, make in (("seeds", seeds_table), ("statistics", statistics_table))}}
-           if len(real_loop) == len(REALISTIC_TUNED) else {}),
+               for name, document in real_loop_learned.items()
+               for kind, make in (("seeds", seeds_table), ("statistics", statistics_table))}}
+           if len(real_loop_learned) == len(REALISTIC_TUNED) else {}),
+        "real_loop_mpc": lambda: real_loop_table(real_loop_mpc, realistic_tuned),
         **{f"gains_{agent}": functools.partial(gains_table, agent, tuned_folder) for agent in tuned_agents(tuned_folder)},
     }
     return {name: make() + "\n" for name, make in made.items()}

@@ -177,13 +177,13 @@ def test_what_the_real_loop_section_says_holds_in_the_committed_files() -> None:
     from wmr_bench import published
 
     for name, seeds in (("held-out", range(100000, 100100)), ("fresh", range(200000, 200100))):
-        run = published.read_results(published.RESULTS / published.REAL_LOOP / name / "results.json")
+        run = published.read_results(published.RESULTS / published.REAL_LOOP_LEARNED / name / "results.json")
         assert run["settings"]["seeds"] == list(seeds)
         entries = {entry["agent"]: entry for entry in run["ranking"]["random"]}
-        learned = entries[published.REAL_LOOP_AGENT]
+        learned = entries[published.REAL_LOOP_LEARNED_AGENT]
         laws = [agent for agent in entries if published.classical_law(agent)]
         assert len(laws) == 39 and len(entries) == 59
-        runs = run["per_seed"]["random"][published.REAL_LOOP_AGENT]
+        runs = run["per_seed"]["random"][published.REAL_LOOP_LEARNED_AGENT]
         assert [seed["training_seed"] for seed in runs] == [0, 1, 2, 3, 4]
         for entry in (learned, *runs):
             assert not any(published.dominates(entries[law], entry) for law in laws)
