@@ -41,12 +41,23 @@ docs: install-docs
 # The model-predictive agents (opt-in) and the tuned laws they are compared with on the MPC page (docs/mpc.md).
 MPC_SET = mpc,mpc-tuned,mpc-oracle,bsmc-tuned,stsmc-tuned,fsmc-tuned
 
+# The default run's agents (the classical laws with their paper and tuned gains, the learned ones), and the stressor sweeps'
+# and the realistic env's additions: the laws fed the observation predicted over the delay and the real loop's learned
+# agent (cheap: they run in the sweeps), and on the realistic env the laws tuned there and both real-loop MPCs.
+DEFAULT_SET = fbtc,fsmc,fsmc-sign,bsmc,bsmc-kinematic,kanayama,stsmc,ppo,residual-stsmc,distilled,fbtc-tuned,fsmc-tuned,fsmc-sign-tuned,$\
+	bsmc-tuned,bsmc-kinematic-tuned,kanayama-tuned,stsmc-tuned
+STRESSOR_SET = $(DEFAULT_SET),stsmc-predicted,bsmc-predicted,fsmc-predicted,distilled-realistic
+REALISTIC_SET = $(STRESSOR_SET),fbtc-predicted,fsmc-sign-predicted,bsmc-kinematic-predicted,kanayama-predicted,$\
+	stsmc-realistic-tuned,fsmc-realistic-tuned,bsmc-realistic-tuned,stsmc-predicted-realistic-tuned,bsmc-predicted-realistic-tuned,$\
+	mpc-predicted,mpc-real-loop
+
 # The result files under docs/results/ and the site's tables generated from them (docs/development.md, "The results on
 # this site"): the runs go to results/published/, wmr_bench.published keeps their aggregates, a slice of their episodes
 # and the figures the pages show. Long (minutes): run it when a change moves the results; commit docs/results/ with it.
 results: install
-	$(VENV)/bin/wmr bench --stressors all --no-progress --out results/published/bench
-	$(VENV)/bin/wmr bench --env WMRSlipRealistic-v0 --scenarios random --difficulties 1 --no-progress --out results/published/realistic
+	$(VENV)/bin/wmr bench --agents $(STRESSOR_SET) --stressors all --no-progress --out results/published/bench
+	$(VENV)/bin/wmr bench --agents $(REALISTIC_SET) --env WMRSlipRealistic-v0 --scenarios random --difficulties 1 --no-progress \
+		--out results/published/realistic
 	$(VENV)/bin/wmr paper --out results/published/paper
 	$(VENV)/bin/wmr bench --agents $(MPC_SET) --scenarios paper,random --difficulties 1 --no-progress --out results/published/mpc
 	$(PY) -m wmr_bench.published

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from wmr_baselines import LEARNED, OPT_IN
+from wmr_baselines import LEARNED, OPT_IN, PREDICTED
 from wmr_baselines.tuned import shipped_names, tuned_gains
 from wmr_bench import published
 from wmr_bench.bench import BenchSettings, run_bench
@@ -167,6 +167,8 @@ def test_what_the_mpc_page_says_of_the_bound_holds_in_the_committed_files():
     to 2.7 times its IAE, the paper's FSMC at 7.5; the bound tracks to centimetre-seconds at P_avg 13 to 20, where
     both MPCs' last points reach IAE 3.0 and 3.8."""
     bench = {entry["agent"]: entry for entry in committed("bench")["ranking"]["random"]}
+    for name in [agent for agent in bench if agent in PREDICTED]:  # without a delay a -predicted law is its law, row for row
+        assert bench.pop(name)["regret_bound"] == bench[name.removesuffix("-predicted")]["regret_bound"]
     closest = sorted(bench.values(), key=lambda entry: entry["regret_bound"])[:4]
     assert {entry["agent"] for entry in closest} == {"stsmc", "distilled", "fsmc-tuned", "stsmc-tuned"}
     assert all(2.2 <= entry["regret_bound"] <= 2.7 for entry in closest) and round(bench["fsmc"]["regret_bound"], 1) == 7.5
