@@ -401,6 +401,35 @@ PARAMETERS = 7
 t_0..t_K and the wind's drift (x, y) over each period."""
 
 
+def _episode_parameters(p: Any, k_count: int) -> tuple[Any, ...]:
+    """The episode's part of a problem's parameter vector p (:data:`PARAMETERS`, :func:`parameters`): the start (x_0, y_0,
+    theta_0, v_0), the slip, lambda, the reference (x_r, y_r) at t_0..t_K, the wind's drift (x, y) over each period, and
+    the offset of what follows them."""
+    x0, y0, theta0, v0, k_t, k_s, omega_s = (p[i] for i in range(PARAMETERS))
+    lam = p[PARAMETERS]
+    offset = PARAMETERS + 1
+    reference = p[offset : offset + k_count + 1], p[offset + k_count + 1 : offset + 2 * (k_count + 1)]
+    offset += 2 * (k_count + 1)
+    drift = p[offset : offset + k_count], p[offset + k_count : offset + 2 * k_count]
+    return (x0, y0, theta0, v0), Disturbance(k_t, k_s, omega_s, None, None, None, None), lam, reference, drift, offset + 2 * k_count
+
+
+def _slacks(slack_x: Any, slack_y: Any, e_x: Any, e_y: Any) -> list[Any]:
+    """The four constraints >= 0 that make a period's slacks its |e_x| and |e_y| at the optimum."""
+    return [slack_x - e_x, slack_x + e_x, slack_y - e_y, slack_y + e_y]
+
+
+def _iae(dt: float, first_x: Any, first_y: Any, slack_x: Any, slack_y: Any) -> Any:
+    """eq. 42's IAE by the trapezoidal rule of :mod:`wmr_gym.metrics`: the fixed first error (first_x, first_y) and the
+    K periods' slacks, the last sample halved."""
+    import casadi
+
+    weights = np.ones(slack_x.shape[0])
+    weights[-1] = 0.5  # the trapezoidal rule's last sample; the first, e_0, is fixed
+    first = 0.5 * (casadi.fabs(first_x) + casadi.fabs(first_y))
+    return dt * (first + casadi.dot(casadi.DM(weights), slack_x + slack_y))
+
+
 def problem(setting: Setting) -> dict[str, Any]:
     """The problem of one episode (module docstring) as CasADi SX: decision variables x (7 K), parameters p, objective f,
     constraints g (dynamics 3 K = 0, slacks 4 K >= 0, wheel speeds 2 K in the limits, squared error K <= its bound)."""
@@ -410,13 +439,7 @@ def problem(setting: Setting) -> dict[str, Any]:
     w = casadi.SX.sym("w", 7 * k_count)
     p = casadi.SX.sym("p", PARAMETERS + 1 + 2 * (k_count + 1) + 2 * k_count)
     v, omega, x, y, theta, slack_x, slack_y = _unpack(setting, w)
-    x0, y0, theta0, v0, k_t, k_s, omega_s = (p[i] for i in range(PARAMETERS))
-    lam = p[PARAMETERS]
-    offset = PARAMETERS + 1
-    ref_x, ref_y = p[offset : offset + k_count + 1], p[offset + k_count + 1 : offset + 2 * (k_count + 1)]
-    offset += 2 * (k_count + 1)
-    drift_x, drift_y = p[offset : offset + k_count], p[offset + k_count : offset + 2 * k_count]
-    slip = Disturbance(k_t, k_s, omega_s, None, None, None, None)
+    (x0, y0, theta0, v0), slip, lam, (ref_x, ref_y), (drift_x, drift_y), _ = _episode_parameters(p, k_count)
     dynamics, slacks, wheels, distance = [], [], [], []
     px, py, ptheta, pv = x0, y0, theta0, v0
     effort = 0
@@ -425,18 +448,14 @@ def problem(setting: Setting) -> dict[str, Any]:
                                           drift_x[k], drift_y[k], xp=CasadiMath)  # fmt: skip
         dynamics += [x[k] - nx, y[k] - ny, theta[k] - ntheta]
         e_x, e_y = x[k] - ref_x[k + 1], y[k] - ref_y[k + 1]
-        slacks += [slack_x[k] - e_x, slack_x[k] + e_x, slack_y[k] - e_y, slack_y[k] + e_y]
+        slacks += _slacks(slack_x[k], slack_y[k], e_x, e_y)
         wheels += [(v[k] + setting.b * omega[k]) / setting.r, (v[k] - setting.b * omega[k]) / setting.r]  # eq. 2-3
         distance.append(e_x * e_x + e_y * e_y)
         rate = (v[k] - pv) / dt  # v' of eq. 12, as eq. 42 counts it
         effort += rate * rate + omega[k] * omega[k]
         px, py, ptheta, pv = x[k], y[k], theta[k], v[k]
-    weights = np.ones(k_count)
-    weights[-1] = 0.5  # the trapezoidal rule's last sample; the first, e_0, is fixed
-    first = 0.5 * (casadi.fabs(x0 - ref_x[0]) + casadi.fabs(y0 - ref_y[0]))
-    iae = dt * (first + casadi.dot(casadi.DM(weights), slack_x + slack_y))
     g = casadi.vertcat(*dynamics, *slacks, *wheels, *distance)
-    return {"x": w, "p": p, "f": iae + lam * dt * effort, "g": g}
+    return {"x": w, "p": p, "f": _iae(dt, x0 - ref_x[0], y0 - ref_y[0], slack_x, slack_y) + lam * dt * effort, "g": g}
 
 
 LOOP_PARAMETERS = 6
@@ -456,18 +475,11 @@ def actuated_problem(setting: Setting) -> dict[str, Any]:
     w = casadi.SX.sym("w", 9 * k_count)
     p = casadi.SX.sym("p", PARAMETERS + 1 + 2 * (k_count + 1) + 2 * k_count + LOOP_PARAMETERS + 2 * latency)
     v, omega, x, y, theta, slack_x, slack_y, motor_r, motor_l = _unpack(setting, w)
-    x0, y0, theta0, v0, k_t, k_s, omega_s = (p[i] for i in range(PARAMETERS))
-    lam = p[PARAMETERS]
-    offset = PARAMETERS + 1
-    ref_x, ref_y = p[offset : offset + k_count + 1], p[offset + k_count + 1 : offset + 2 * (k_count + 1)]
-    offset += 2 * (k_count + 1)
-    drift_x, drift_y = p[offset : offset + k_count], p[offset + k_count : offset + 2 * k_count]
-    offset += 2 * k_count
+    (x0, y0, theta0, v0), slip, lam, (ref_x, ref_y), (drift_x, drift_y), offset = _episode_parameters(p, k_count)
     loop = [p[offset + i] for i in range(4)]
     pr, pl = p[offset + 4], p[offset + 5]
     offset += LOOP_PARAMETERS
     pending_v, pending_omega = p[offset : offset + latency], p[offset + latency : offset + 2 * latency]
-    slip = Disturbance(k_t, k_s, omega_s, None, None, None, None)
     dynamics, slacks, wheels, distance = [], [], [], []
     px, py, ptheta, pv = x0, y0, theta0, v0
     effort = 0
@@ -477,18 +489,14 @@ def actuated_problem(setting: Setting) -> dict[str, Any]:
                                                                                      (drift_x[k], drift_y[k]), loop)  # fmt: skip
         dynamics += [x[k] - nx, y[k] - ny, theta[k] - ntheta, motor_r[k] - nr, motor_l[k] - nl]
         e_x, e_y = x[k] - ref_x[k + 1], y[k] - ref_y[k + 1]
-        slacks += [slack_x[k] - e_x, slack_x[k] + e_x, slack_y[k] - e_y, slack_y[k] + e_y]
+        slacks += _slacks(slack_x[k], slack_y[k], e_x, e_y)
         wheels += [mean_r, mean_l]
         distance.append(e_x * e_x + e_y * e_y)
         rate = (body_v - pv) / dt  # v' of eq. 12 of the true body velocity, as the env's applied_action and eq. 42 count it
         effort += rate * rate + body_omega * body_omega
         px, py, ptheta, pv, pr, pl = x[k], y[k], theta[k], body_v, motor_r[k], motor_l[k]
-    weights = np.ones(k_count)
-    weights[-1] = 0.5  # the trapezoidal rule's last sample; the first, e_0, is fixed
-    first = 0.5 * (casadi.fabs(x0 - ref_x[0]) + casadi.fabs(y0 - ref_y[0]))
-    iae = dt * (first + casadi.dot(casadi.DM(weights), slack_x + slack_y))
     g = casadi.vertcat(*dynamics, *slacks, *wheels, *distance)
-    return {"x": w, "p": p, "f": iae + lam * dt * effort, "g": g}
+    return {"x": w, "p": p, "f": _iae(dt, x0 - ref_x[0], y0 - ref_y[0], slack_x, slack_y) + lam * dt * effort, "g": g}
 
 
 def variable_bounds(setting: Setting) -> tuple[np.ndarray, np.ndarray]:
