@@ -42,8 +42,6 @@ from wmr_gym.validation import check_choice, check_integer
 ALGORITHMS = ("ppo", "sac", "td3", "tqc", "crossq")
 """What ``wmr tune-learner`` tunes: PPO and the off-policy algorithms of ``wmr train``."""
 MAX_TRIALS, MAX_STEPS, MAX_EPISODES = 10_000, 10**9, 4096
-HORIZON_S = 10.0
-"""t_f of the tuning episodes [s] (WMRSlip-v0's 1000 periods of 10 ms): lambda t_f weighs P_avg in the score."""
 
 
 def _widths(*sizes: int, critic: str | None = None, critic_factor: int = 1) -> dict[str, Any]:
@@ -244,7 +242,7 @@ def evaluate_trial(params: dict[str, Any], *, algo: str, base: dict[str, Any], s
         return {"value": math.inf, "error": f"wmr train exited with status {status}", "env_steps": 0}
     shutil.rmtree(folder / "run" / "last_model", ignore_errors=True)  # its replay buffer; the selected model is the same policy
     run = rollout(LearnedAgent(folder / "run" / selected_name(algo), name=f"{algo}-trial"), num_envs=episodes, seed=TUNING_SEED)
-    objective = Objective("iae", lam * HORIZON_S)
+    objective = Objective("iae", lam * len(run.errors) * run.dt)  # lambda t_f, t_f the tuning episodes' horizon
     metrics = run.metrics()
     return {"value": objective.value(metrics), "iae": float(np.mean([m["iae"] for m in metrics])),
             "p_avg": float(np.mean([m["p_avg"] for m in metrics])), "diverged": int(run.terminated.sum()), "env_steps": steps,
@@ -304,7 +302,7 @@ def tune_learner(settings: LearnerTuneSettings, engine: Any, progress: Callable[
     card = {
         "format": "wmr-tuned-learner", "version": 1, "algo": settings.algo, "base_conf_file": str(settings.base_file),
         "objective": {"lambda": settings.lam,
-                      "formula": f"mean of IAE + {settings.lam:g} t_f P_avg (eq. 42, t_f = {HORIZON_S:g} s), minimised"},
+                      "formula": f"mean of IAE + {settings.lam:g} t_f P_avg (eq. 42, t_f the episodes' horizon), minimised"},
         "result": {"best_trial": best.number, "value": best.value, **{f"tuning_{k}": best.user_attrs.get(k) for k in figures},
                    "base_value": _first_value(completed, params_of(settings.algo, base))},
         "hyperparameters": entry,
