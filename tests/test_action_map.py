@@ -1,5 +1,5 @@
-"""wmr_train.action_map: the residual over a base agent and the acceleration command, in single and vector
-envs, their card entries, and their refusal when a model's map is not the one asked for."""
+"""wmr_train.action_map: the residual over a base agent, the acceleration and the velocity command, in single and
+vector envs, their card entries, and their refusal when a model's map is not the one asked for."""
 
 from __future__ import annotations
 
@@ -24,6 +24,9 @@ from wmr_train.action_map import (
     ResidualMap,
     VecAccelerationAction,
     VecResidualAction,
+    VecVelocityAction,
+    VelocityAction,
+    VelocityMap,
     from_description,
 )
 from wmr_train.agent import LearnedAgent
@@ -183,8 +186,33 @@ def test_the_acceleration_maps_error_features_are_linear_within_the_scale_and_lo
         AccelerationMap(4.0, 10.0, error_scale=-1.0)
 
 
-def conf(tmp_path: Path, wrapper: dict, extra: dict | None = None) -> Path:
-    document = yaml.safe_load(Path("train/ppo.yml").read_text())
+def test_the_velocity_map_is_the_envs_normalized_box_and_adds_the_same_error_features() -> None:
+    """Without features, VelocityAction on the physical env steps exactly as the env built with action_scale='normalized';
+    with an error_scale the policy sees the acceleration map's features of the same observation."""
+    plain = VelocityAction(gym.make(wmr_gym.ENV_ID))
+    normalized = gym.make(wmr_gym.ENV_ID, action_scale="normalized")
+    (mapped, _), (reference, _) = plain.reset(seed=11), normalized.reset(seed=11)
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        action = rng.uniform(-1.2, 1.2, size=2).astype(np.float32)  # beyond the box too: both clip
+        (mapped, r1, *_), (reference, r2, *_) = plain.step(action), normalized.step(action)
+        np.testing.assert_array_equal(mapped, reference)
+        assert r1 == r2
+    assert VelocityMap().describe() == {"kind": "velocity", "max_speed": 6.0, "max_turn_rate": 40.0}
+    featured, accelerated = VelocityMap(error_scale=0.005), AccelerationMap(error_scale=0.005)
+    observation = rng.normal(size=(6, 16))
+    np.testing.assert_array_equal(featured.prepare(observation, None, None)[0], accelerated.prepare(observation, None, None)[0])
+    assert from_description(featured.describe(), 0.01).extra_observations == 6
+    commands = featured.command(observation, None, rng.uniform(-1, 1, size=(6, 2))).astype(np.float64)
+    np.testing.assert_allclose(featured.command(observation, None, featured.action_of(observation, commands)), commands, atol=1e-6)
+    vector = VecVelocityAction(make_sb3_vec_env(3, seed=2), error_scale=0.005)
+    assert vector.reset().shape == (3, 22) and vector.observation_space.shape == (22,)
+    with pytest.raises(ValueError, match="max_speed"):
+        VelocityMap(max_speed=0.0)
+
+
+def conf(tmp_path: Path, wrapper: dict, extra: dict | None = None, algo: str = "ppo") -> Path:
+    document = yaml.safe_load(Path("train/sac.yml" if algo == "sac" else "train/ppo.yml").read_text())
     entry = document[wmr_gym.ENV_ID]
     entry["env_wrapper"] = [wrapper]
     entry["env_kwargs"] = {"reward": {"effort_weight": 0.5, "effort_scale": 300.0, "effort_shape": "linear"}}
@@ -199,6 +227,7 @@ LEARNERS = {
     "acceleration": ({"wmr_train.action_map.AccelerationAction": {"max_acceleration": 10.0, "max_turn_rate": 10.0}}, "ppo", None),
     "acceleration-features": ({"wmr_train.action_map.AccelerationAction": {"max_acceleration": 10.0, "max_turn_rate": 10.0,
                                                                            "error_scale": 0.002}}, "ppo", None),  # fmt: skip
+    "velocity-features": ({"wmr_train.action_map.VelocityAction": {"error_scale": 0.005}}, "sac", None),
     "caps": ({"wmr_train.action_scaling.RescaledAction": {}}, "caps-ppo", {"caps_temporal": 0.1, "caps_spatial": 0.1, "caps_sigma": 0.05}),
 }
 
@@ -207,12 +236,15 @@ LEARNERS = {
 def test_each_new_learner_trains_and_its_model_acts_finite_everywhere(learner: str, tmp_path: Path) -> None:
     wrapper, algo, extra = LEARNERS[learner]
     out = tmp_path / "run"
-    argv = ["--conf-file", str(conf(tmp_path, wrapper, extra)), "--algo", algo, "--total-steps", "1024", "--out", str(out), *FAST]
+    argv = ["--conf-file", str(conf(tmp_path, wrapper, extra, algo)), "--algo", algo, "--total-steps", "1024", "--out", str(out), *FAST]
     assert main(argv) == 0
-    card = json.loads((out / "ppo" / "card.json").read_text())
-    assert card["algorithm"] == {"ppo": "PPO", "caps-ppo": "CAPSPPO"}[algo] and card["env_kwargs"]["reward"]["effort_shape"] == "linear"
-    assert card["action_map"]["kind"] == {"caps": "rescale", "acceleration-features": "acceleration"}.get(learner, learner)
-    agent = make_agent("ppo", model_path=out / "ppo")
+    selected = out / ("sac" if algo == "sac" else "ppo")
+    card = json.loads((selected / "card.json").read_text())
+    assert card["algorithm"] == {"ppo": "PPO", "caps-ppo": "CAPSPPO", "sac": "SAC"}[algo]
+    assert card["env_kwargs"]["reward"]["effort_shape"] == "linear"
+    expected_kind = {"caps": "rescale", "acceleration-features": "acceleration", "velocity-features": "velocity"}
+    assert card["action_map"]["kind"] == expected_kind.get(learner, learner)
+    agent = make_agent("ppo", model_path=selected)
     for scenario in SCENARIOS:
         env = gym.make_vec(wmr_gym.ENV_ID, num_envs=3, vectorization_mode="vector_entry_point", scenario=scenario)
         observation, _ = env.reset(seed=5)
@@ -252,9 +284,10 @@ def test_every_wrapper_refuses_an_env_that_already_takes_normalized_actions() ->
     """The wrappers output physical (v, omega): on action_scale='normalized' the env would scale them again."""
     from wmr_train.action_scaling import RescaledAction, VecRescaledAction
 
-    single = [lambda env: RescaledAction(env), lambda env: ResidualAction(env, base="stsmc", bound=[0.5, 1.0]), AccelerationAction]
+    single = [lambda env: RescaledAction(env), lambda env: ResidualAction(env, base="stsmc", bound=[0.5, 1.0]), AccelerationAction,
+              VelocityAction]  # fmt: skip
     vector = [lambda venv: VecRescaledAction(venv), lambda venv: VecResidualAction(venv, base="stsmc", bound=[0.5, 1.0]),
-              VecAccelerationAction]  # fmt: skip
+              VecAccelerationAction, VecVelocityAction]  # fmt: skip
     for wrap in single:
         wrap(gym.make(wmr_gym.ENV_ID))  # physical: accepted
         with pytest.raises(ValueError, match="action_scale"):

@@ -1,8 +1,8 @@
-"""Action maps beyond the plain rescaling: how a policy's [-1, 1]^2 action becomes the env's (v, omega).
+"""Action maps: how a policy's [-1, 1]^2 action becomes the env's (v, omega).
 
-Two maps, each usable by any stable-baselines3 algorithm through an env wrapper (a single env:
-``ResidualAction``, ``AccelerationAction``, usable as rl-zoo3's ``env_wrapper``; an SB3 VecEnv:
-``VecResidualAction``, ``VecAccelerationAction``, which ``wmr train`` applies to the native vector
+Three maps, each usable by any stable-baselines3 algorithm through an env wrapper (a single env:
+``ResidualAction``, ``AccelerationAction``, ``VelocityAction``, usable as rl-zoo3's ``env_wrapper``; an SB3 VecEnv:
+``VecResidualAction``, ``VecAccelerationAction``, ``VecVelocityAction``, which ``wmr train`` applies to the native vector
 env), and by the trained agent, which rebuilds the map from its card (:func:`from_description`):
 
 - **Residual** over a classical agent (``ResidualMap``): (v, omega) = base(obs) + bound * a, with
@@ -29,7 +29,10 @@ env), and by the trained agent, which rebuilds the map from its card (:func:`fro
   as the flatness agents do (assumption 11), so wheel saturation cannot wind it up. The effort
   P_avg of eq. 42 is then the mean of what the policy commands, |u|^2, wherever the wheel limits
   do not cut in. With ``error_scale`` the policy's input is the observation followed by its errors
-  in log scale (``AccelerationMap.features``).
+  in log scale (``ErrorFeatures``).
+- **Velocity** (``VelocityMap``): (v, omega) = (a_0 max_speed, a_1 max_turn_rate), the plain rescaling of
+  :func:`wmr_gym.actions.to_physical`, with the acceleration map's ``error_scale`` features: what a learner from
+  scratch commands when it should see millimetres and decimetres alike (docs/learning.md).
 
 A map turns a raw observation batch into the policy's input and a context (``prepare``, which
 advances the base agent's state) and the policy's action into the env's command (``command``).
@@ -46,7 +49,7 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
-from wmr_gym.actions import normalized_action_space
+from wmr_gym.actions import normalized_action_space, to_physical
 from wmr_gym.dynamics import RobotGeometry
 from wmr_gym.observation import OBS_DIM, OBSERVATION_LIMIT, Obs
 from wmr_gym.validation import check_number
@@ -193,50 +196,93 @@ MAX_HISTORY = 100
 """The longest history of commands sent (periods) a residual map carries: one second at dt = 0.01 s."""
 
 ERROR_FEATURES = (Obs.ERROR_X, Obs.ERROR_Y, Obs.ROBOT_ERROR_X, Obs.ROBOT_ERROR_Y, Obs.VELOCITY_ERROR_X, Obs.VELOCITY_ERROR_Y)
-"""The observation entries an acceleration map with an ``error_scale`` adds in log scale (:meth:`AccelerationMap.features`)."""
+"""The observation entries a map with an ``error_scale`` adds in log scale (:class:`ErrorFeatures`)."""
 ERROR_RATE = 10.0
 """[1/s]: the velocity errors' scale is ``error_scale`` times this rate (an error closed in a tenth of a second)."""
 
 
-class AccelerationMap:
-    """u = (v', omega) = clip(a, -1, 1) * (max_acceleration [m/s^2], max_turn_rate [rad/s]);
-    v = observed applied v + v' dt (eq. 12).
+class ErrorFeatures:
+    """What a map with an ``error_scale`` [m] adds to the policy's input: asinh(e / error_scale) of the world- and
+    robot-frame position errors, and asinh(e' / (error_scale :data:`ERROR_RATE`)) of the velocity errors, linear
+    within the scale and logarithmic beyond, so that one network resolves the millimetres of a tracker in steady state
+    and the decimetres of a start alike (normalized linearly, a 0.5 mm error is a hundredth of the errors' spread)."""
 
-    With ``error_scale`` [m] the policy also sees the errors in log scale (:meth:`features`), so that one
-    network resolves the millimetres an expert holds in steady state and the decimetres of a start alike
-    (normalized linearly, a 0.5 mm error is a hundredth of the errors' spread)."""
-
-    kind = "acceleration"
-
-    def __init__(self, max_acceleration: float = 10.0, max_turn_rate: float = 40.0, error_scale: float | None = None,
-                 dt: float = 0.01) -> None:  # fmt: skip
-        self.scale = np.array([check_number("max_acceleration", max_acceleration), check_number("max_turn_rate", max_turn_rate)])
-        self.error_scale = None if error_scale is None else check_number("error_scale", error_scale)
-        self.extra_observations = 0 if error_scale is None else len(ERROR_FEATURES)
+    def __init__(self, error_scale: float) -> None:
+        self.error_scale = check_number("error_scale", error_scale)
         # each of ERROR_FEATURES' scale: error_scale [m] for the positions, times ERROR_RATE for the velocities [m/s]
-        self.feature_scales = None if error_scale is None else np.array([error_scale] * 4 + [error_scale * ERROR_RATE] * 2)
+        self.scales = np.array([self.error_scale] * 4 + [self.error_scale * ERROR_RATE] * 2)
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        """(n, 6) features of raw observations (n, 16)."""
+        return np.arcsinh(observation[:, list(ERROR_FEATURES)] / self.scales)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The box of the features: asinh of the saturated observation (``OBSERVATION_LIMIT``) over its scale."""
+        high = np.arcsinh(OBSERVATION_LIMIT / self.scales)
+        return -high, high
+
+
+class CommandMap:
+    """A map whose command is the policy's action scaled per axis, its input the observation, with an ``error_scale``
+    followed by its :class:`ErrorFeatures`; subclasses say what the scaled action commands (:meth:`command`)."""
+
+    kind = ""
+    scale_names = ("", "")
+
+    def __init__(self, scale: tuple[float, float], error_scale: float | None, dt: float) -> None:
+        self.scale = np.array([check_number(name, value) for name, value in zip(self.scale_names, scale, strict=True)])
+        self.features = None if error_scale is None else ErrorFeatures(error_scale)
+        self.error_scale = None if error_scale is None else self.features.error_scale
+        self.extra_observations = 0 if error_scale is None else len(ERROR_FEATURES)
         self.dt = check_number("dt", dt)
 
     def describe(self) -> dict[str, Any]:
-        described = {"kind": self.kind, "max_acceleration": float(self.scale[0]), "max_turn_rate": float(self.scale[1])}
+        described = {"kind": self.kind, **{name: float(value) for name, value in zip(self.scale_names, self.scale, strict=True)}}
         return described if self.error_scale is None else {**described, "error_scale": self.error_scale}
 
-    def features(self, observation: np.ndarray) -> np.ndarray:
-        """(n, 6): asinh(e / error_scale) of the world- and robot-frame position errors, and asinh(e' / (error_scale
-        :data:`ERROR_RATE`)) of the velocity errors: linear within the scale, logarithmic beyond."""
-        return np.arcsinh(observation[:, list(ERROR_FEATURES)] / self.feature_scales)
-
     def extra_bounds(self, action_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
-        """The box of :meth:`features`: asinh of the saturated observation (``OBSERVATION_LIMIT``) over its scale."""
-        high = np.arcsinh(OBSERVATION_LIMIT / self.feature_scales)
-        return -high, high
+        """The box of the error features (:meth:`ErrorFeatures.bounds`)."""
+        return self.features.bounds()
 
     def prepare(self, observation: np.ndarray, state: Any, episode_start: np.ndarray | None):
-        """(the observation, followed by its :meth:`features` with an ``error_scale``, as the policy's input; no context,
+        """(the observation, followed by its error features with an ``error_scale``, as the policy's input; no context,
         no state)."""
-        if self.error_scale is None:
+        if self.features is None:
             return observation, None, state
         return np.concatenate((observation, self.features(observation)), axis=1), None, state
+
+
+class VelocityMap(CommandMap):
+    """(v, omega) = clip(a, -1, 1) * (max_speed [m/s], max_turn_rate [rad/s]): the env's own body-velocity command
+    (eq. 1's inputs), rescaled as :func:`wmr_gym.actions.to_physical`, by default at the env's bounds (6 m/s,
+    40 rad/s); with ``error_scale`` the policy also sees the errors in log scale (:class:`ErrorFeatures`)."""
+
+    kind = "velocity"
+    scale_names = ("max_speed", "max_turn_rate")
+
+    def __init__(self, max_speed: float = RobotGeometry().max_speed, max_turn_rate: float = RobotGeometry().max_turn_rate,
+                 error_scale: float | None = None, dt: float = 0.01) -> None:  # fmt: skip
+        super().__init__((max_speed, max_turn_rate), error_scale, dt)
+
+    def command(self, observation: np.ndarray, context: Any, action: np.ndarray) -> np.ndarray:
+        return to_physical(action, self.scale)
+
+    def action_of(self, observation: np.ndarray, command: np.ndarray) -> np.ndarray:
+        """The inverse of :meth:`command`: command / scale, clipped where a command is beyond the box."""
+        return np.clip(command / self.scale, -1.0, 1.0)
+
+
+class AccelerationMap(CommandMap):
+    """u = (v', omega) = clip(a, -1, 1) * (max_acceleration [m/s^2], max_turn_rate [rad/s]);
+    v = observed applied v + v' dt (eq. 12). With ``error_scale`` [m] the policy also sees the errors in log scale
+    (:class:`ErrorFeatures`)."""
+
+    kind = "acceleration"
+    scale_names = ("max_acceleration", "max_turn_rate")
+
+    def __init__(self, max_acceleration: float = 10.0, max_turn_rate: float = 40.0, error_scale: float | None = None,
+                 dt: float = 0.01) -> None:  # fmt: skip
+        super().__init__((max_acceleration, max_turn_rate), error_scale, dt)
 
     def command(self, observation: np.ndarray, context: Any, action: np.ndarray) -> np.ndarray:
         u = np.clip(action, -1.0, 1.0) * self.scale
@@ -250,10 +296,10 @@ class AccelerationMap:
         return np.clip(np.stack((rate, command[:, 1]), axis=1) / self.scale, -1.0, 1.0)
 
 
-MAPS = {ResidualMap.kind: ResidualMap, AccelerationMap.kind: AccelerationMap}
+MAPS = {ResidualMap.kind: ResidualMap, AccelerationMap.kind: AccelerationMap, VelocityMap.kind: VelocityMap}
 
 
-def from_description(description: dict[str, Any], dt: float) -> ResidualMap | AccelerationMap:
+def from_description(description: dict[str, Any], dt: float) -> ResidualMap | CommandMap:
     """The map a card's ``action_map`` describes; ValueError naming what is wrong."""
     if not isinstance(description, dict) or description.get("kind") not in MAPS:
         raise ValueError(f"action_map must be a mapping with kind one of {sorted(MAPS)}, got {description!r}")
@@ -284,7 +330,7 @@ def policy_observation_space(observation_space: spaces.Box, action_space: spaces
 class MappedAction(gym.Wrapper):
     """A single WMRSlip-v0 env acting from [-1, 1]^2 through an action map (raw observations in)."""
 
-    def __init__(self, env: gym.Env, action_map: ResidualMap | AccelerationMap) -> None:
+    def __init__(self, env: gym.Env, action_map: ResidualMap | CommandMap) -> None:
         super().__init__(env)
         _check_action_space(env.action_space)
         self.action_map = action_map
@@ -317,7 +363,7 @@ class VecMappedAction(VecEnvWrapper):
     a robot whose episode ended (SB3 resets it in the same step) restarts the map's state, and its
     ``terminal_observation`` becomes the policy's input too (for SB3's bootstrap of truncations)."""
 
-    def __init__(self, venv: VecEnv, action_map: ResidualMap | AccelerationMap) -> None:
+    def __init__(self, venv: VecEnv, action_map: ResidualMap | CommandMap) -> None:
         _check_action_space(venv.action_space)
         self.action_map = action_map
         super().__init__(venv, observation_space=policy_observation_space(venv.observation_space, venv.action_space, action_map),
@@ -389,11 +435,25 @@ class VecAccelerationAction(VecMappedAction):
         super().__init__(venv, AccelerationMap(max_acceleration, max_turn_rate, error_scale, dt=_dt(venv)))
 
 
-VEC_FORMS = {ResidualAction: VecResidualAction, AccelerationAction: VecAccelerationAction}
+class VelocityAction(MappedAction):
+    """``MappedAction`` with a :class:`VelocityMap` (YAML: ``wmr_train.action_map.VelocityAction``)."""
+
+    def __init__(self, env: gym.Env, max_speed: float = RobotGeometry().max_speed, max_turn_rate: float = RobotGeometry().max_turn_rate,
+                 error_scale: float | None = None) -> None:  # fmt: skip
+        super().__init__(env, VelocityMap(max_speed, max_turn_rate, error_scale, dt=_dt(env)))
+
+
+class VecVelocityAction(VecMappedAction):
+    def __init__(self, venv: VecEnv, max_speed: float = RobotGeometry().max_speed, max_turn_rate: float = RobotGeometry().max_turn_rate,
+                 error_scale: float | None = None) -> None:  # fmt: skip
+        super().__init__(venv, VelocityMap(max_speed, max_turn_rate, error_scale, dt=_dt(venv)))
+
+
+VEC_FORMS = {ResidualAction: VecResidualAction, AccelerationAction: VecAccelerationAction, VelocityAction: VecVelocityAction}
 """Each single-env wrapper's VecEnv form, for ``wmr train`` on the native vector env."""
 
 
-def action_map_of(venv: VecEnv) -> ResidualMap | AccelerationMap | None:
+def action_map_of(venv: VecEnv) -> ResidualMap | CommandMap | None:
     """The action map a wrapped VecEnv applies, or None."""
     while True:
         if isinstance(venv, VecMappedAction):

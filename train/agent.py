@@ -13,6 +13,8 @@ kind         env action
 ``residual`` a base agent's command plus ``bound * clip(a, -1, 1)`` (:mod:`wmr_train.action_map`);
              the base's state is carried, and the policy may also see the base's command
 ``acceleration`` u = (v', omega) commanded, v integrated by eq. 12 (:mod:`wmr_train.action_map`)
+``velocity`` ``rescale``'s command, the policy also seeing the errors in log scale with an ``error_scale``
+             (:mod:`wmr_train.action_map`)
 ============ =================================================================================
 
 Any algorithm of :data:`wmr_train.model_store.ALGORITHMS` loads the same way; a recurrent policy's
@@ -83,11 +85,11 @@ def action_map(card: dict[str, Any]) -> Any:
         if scale.shape != (2,) or not (np.isfinite(scale).all() and (scale > 0).all()):
             raise ModelFileError(f"action_map scale must be two positive numbers, got {spec.get('scale')!r}")
         return lambda action: to_physical(action, scale)
-    raise ModelFileError(f"action_map {spec!r} is not one of: identity, rescale (with a scale), residual, acceleration")
+    raise ModelFileError(f"action_map {spec!r} is not one of: identity, rescale (with a scale), residual, acceleration, velocity")
 
 
 def observation_map(card: dict[str, Any], model: Path, dt: float, expected: dict[str, Any] | None) -> Any:
-    """The card's ``wmr_train.action_map`` map (residual, acceleration), which also shapes the policy's
+    """The card's ``wmr_train.action_map`` map (residual, acceleration, velocity), which also shapes the policy's
     input, or None for a plain action map; ModelFileError if the card's map lacks an entry of
     ``expected`` (for instance ``{"kind": "residual", "base": "stsmc"}``) or is malformed."""
     spec = card.get("action_map")

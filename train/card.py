@@ -59,7 +59,8 @@ OPTIMIZERS = ("torch.optim.adam.Adam", "torch.optim.adamw.AdamW", "torch.optim.s
               "stable_baselines3.common.sb2_compat.rmsprop_tf_like.RMSpropTFLike")  # fmt: skip
 FEATURES_EXTRACTORS = ("stable_baselines3.common.torch_layers.FlattenExtractor",)
 ENV_WRAPPERS = ("wmr_train.action_scaling.RescaledAction", "wmr_train.shaping.SurvivalBonus",
-                "wmr_train.action_map.ResidualAction", "wmr_train.action_map.AccelerationAction")  # fmt: skip
+                "wmr_train.action_map.ResidualAction", "wmr_train.action_map.AccelerationAction",
+                "wmr_train.action_map.VelocityAction")  # fmt: skip
 """The env wrappers a YAML's ``env_wrapper`` may name (:mod:`wmr_train.hyperparams`)."""
 ARGUMENT_CLASSES = (*ACTIVATIONS, *OPTIMIZERS, *FEATURES_EXTRACTORS)
 """Classes a card's policy arguments may name (``activation_fn``, ``optimizer_class``, ``features_extractor_class``)."""
