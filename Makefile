@@ -65,8 +65,9 @@ results: install
 # The RL leaderboard (docs/learning.md). First `make tune-learners`: each algorithm's hyperparameters tuned on one budget,
 # TUNE_TRIALS trials of TUNE_STEPS env steps each, the same for every algorithm (wmr tune-learner; resumable). Then `make
 # leaderboard`: five seeds of each from scratch on its tuned YAML (else its shipped one: train/<algo>.yml, PPO's
-# train/ppo_objective.yml), and their ranking on the benchmark's held-out episodes. Resumable: rerun either after a kill,
-# finished trials and seeds are kept.
+# train/ppo_objective.yml), each chosen on held-out evaluations at the benchmark's 0.01 s whatever the period it trains
+# at, and their ranking on the benchmark's held-out episodes. Resumable: rerun either after a kill, finished trials and
+# seeds are kept.
 LEADERBOARD_ALGOS ?= ppo sac td3 tqc crossq
 LEADERBOARD_SEEDS ?= 0-4
 LEADERBOARD_STEPS ?= 1000000
@@ -84,7 +85,7 @@ leaderboard: install
 		if [ -f $$tuned ]; then conf=$$tuned; elif [ $$algo = ppo ]; then conf=train/ppo_objective.yml; else conf=train/$$algo.yml; fi; \
 		if [ -d $$run ]; then start="--resume $$run"; else start="--out $$run"; fi; \
 		$(VENV)/bin/wmr train --algo $$algo --conf-file $$conf --seeds $(LEADERBOARD_SEEDS) --total-steps $(LEADERBOARD_STEPS) \
-			--no-progress-bar $$start || exit 1; \
+			--eval-dt 0.01 --no-progress-bar $$start || exit 1; \
 	done
 	$(VENV)/bin/wmr bench $(foreach algo,$(LEADERBOARD_ALGOS),--model $(algo)-scratch=runs/leaderboard/$(algo)) --scenarios random \
 		--difficulties 1 --no-progress --out results/leaderboard

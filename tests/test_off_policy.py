@@ -25,7 +25,7 @@ NETWORKS = {
 }
 QUIET = ["--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar"]
 EASY = {"scenario": "nominal", "max_episode_steps": 200}
-"""The easy task: the paper's circle without slip or wind (one episode), 2 s long."""
+"""The easy task: the paper's circle without slip or wind (one episode), 200 periods (4 s at the YAMLs' 0.02 s)."""
 
 
 def easy_conf(algo: str, directory: Path, **changes) -> Path:
@@ -54,16 +54,23 @@ def episode_return(model: Path, env_kwargs: dict) -> float:
     return total
 
 
+EASY_STEPS = {"sac": 8000, "td3": 24000, "tqc": 8000, "crossq": 16000}
+"""Each algorithm's budget on the easy task (seconds each; test_a_short_run_learns_the_easy_task)."""
+
+
 @pytest.mark.parametrize("algo", list(OFF_POLICY))
 def test_a_short_run_learns_the_easy_task(algo: str, tmp_path: Path) -> None:
-    """8000 steps (about 4000 gradient steps, seconds) cut the objective J_lambda (minus the return) of the untrained
-    policy, which mostly stands still while the reference drives off at 1 m/s, by more than 1.3 times. Measured on an
-    AMD EPYC with AVX-512, this CPU's dispatch / the baseline dispatch (tests/cross_cpu.py): SAC 1.9 / 2.25, TD3 3.8 /
-    2.35, TQC 3.2 / 3.4, CrossQ 4.7 / 4.1 times: training rounds differently on another CPU, and learns either way."""
+    """A short run (EASY_STEPS: 8000 to 24000 steps, 2000 to 6000 gradient steps per critic, seconds) cuts the objective
+    J_lambda (minus the return) of the untrained policy, which mostly stands still while the reference drives off at
+    1 m/s, by more than 1.3 times, on the shipped representation (0.02 s, the velocity map with the log-scale errors).
+    Measured on an AMD EPYC with AVX-512, this CPU's dispatch / the baseline dispatch (tests/cross_cpu.py): SAC 7.6 /
+    9.7, TD3 5.4 / 6.1, TQC 3.2 / 4.6, CrossQ 9.9 / 4.7 times: training rounds differently on another CPU, and learns
+    either way. At 8000 steps TD3 gave 0.95 and CrossQ 2.55 / 1.31, and at 16,000 TD3 1.39 / 4.41: too near the bar."""
     conf = easy_conf(algo, tmp_path)
     env_kwargs = yaml.safe_load(conf.read_text())["WMRSlip-v0"]["env_kwargs"]
     assert main(["--algo", algo, "--conf-file", str(conf), "--total-steps", "4", "--out", str(tmp_path / "untrained"), *QUIET]) == 0
-    assert main(["--algo", algo, "--conf-file", str(conf), "--total-steps", "8000", "--out", str(tmp_path / "trained"), *QUIET]) == 0
+    trained = ["--total-steps", str(EASY_STEPS[algo]), "--out", str(tmp_path / "trained")]
+    assert main(["--algo", algo, "--conf-file", str(conf), *trained, *QUIET]) == 0
     before, after = (episode_return(tmp_path / run / algo, env_kwargs) for run in ("untrained", "trained"))
     assert after > before / 1.3, (before, after)
 
@@ -82,7 +89,7 @@ def test_a_resumed_run_continues_with_its_optimizers_and_replay_buffer(tmp_path:
     assert sorted(first.card["files"]) == ["normalization.json", "optimizer.pt", "policy.pt", REPLAY_BUFFER]
     assert REPLAY_BUFFER not in read_model(out / "sac").card["files"]  # the selected model is the policy, not the run
     buffer = first.replay_buffer()
-    assert int(buffer["position"]) == 600 // 4 and buffer["observations"].shape == (150, 4, 16)
+    assert int(buffer["position"]) == 600 // 4 and buffer["observations"].shape == (150, 4, 16 + 6)  # with the velocity map's features
     steps_before = _optimizer_steps(out / "last_model")
     entropy_before = float(torch.load(out / "last_model" / "optimizer.pt", weights_only=True)["log_ent_coef"])
     assert steps_before > 0 and entropy_before != 0.0  # trained: Adam has stepped and the temperature moved from log 1
@@ -103,15 +110,17 @@ def test_a_resumed_run_continues_with_its_optimizers_and_replay_buffer(tmp_path:
 
 def test_the_stored_policy_acts_as_sb3_predicts(tmp_path: Path) -> None:
     """The benchmark's agent reads the stored model as data and acts as the policy SB3 trained (its deterministic
-    action, mapped by the card's normalized-box map to v, omega)."""
+    action on the observation and its log-scale errors, mapped by the card's velocity map to v, omega)."""
     conf = easy_conf("td3", tmp_path)
     assert main(["--algo", "td3", "--conf-file", str(conf), "--total-steps", "800", "--out", str(tmp_path / "run"), *QUIET]) == 0
     agent = LearnedAgent(tmp_path / "run" / "td3", name="td3")
     observations = np.random.default_rng(0).normal(size=(5, 16)).astype(np.float32)
-    normalized = agent.normalization.normalize(observations)
+    features = np.arcsinh(observations[:, [0, 1, 12, 13, 2, 3]].astype(np.float64) / ([0.005] * 4 + [0.05] * 2))  # log-scale errors
+    normalized = agent.normalization.normalize(np.concatenate((observations, features), axis=1).astype(np.float32))
     expected, _ = agent.policy.predict(normalized, deterministic=True)
     card = json.loads((tmp_path / "run" / "td3" / CARD).read_text())
-    assert card["algorithm"] == "TD3" and card["action_map"] == {"kind": "rescale", "scale": [6.0, 40.0]}
+    assert card["algorithm"] == "TD3"
+    assert card["action_map"] == {"kind": "velocity", "max_speed": 6.0, "max_turn_rate": 40.0, "error_scale": 0.005}
     np.testing.assert_allclose(agent.predict(observations)[0], np.clip(expected, -1, 1) * [6.0, 40.0], rtol=1e-6)
 
 
@@ -186,3 +195,48 @@ def test_the_learning_curves_read_an_rl_zoo3_runs_logs_as_the_objective(tmp_path
     arguments.write_text(yaml.safe_dump({**recorded, "eval_env_kwargs": None}))
     with pytest.raises(ValueError, match="objective_lambda"):
         logged_curve(default)
+
+
+def test_a_policy_trained_at_a_coarser_period_is_chosen_and_runs_at_the_benchmarks(tmp_path: Path) -> None:
+    """train/sac.yml trains at 0.02 s; with --eval-dt 0.01 its held-out evaluations run at 0.01 s over episodes as long
+    (1000 periods, the objective's horizon rescaled alike), and the agent runs at 0.01 s as the policy it stores,
+    evaluated every period. A longer period than trained, a period that does not divide it, or a stateful map at
+    another period than its own are refused."""
+    from wmr_train.agent import deployed_dt
+    from wmr_train.cli import evaluation_params
+    from wmr_train.hyperparams import load
+
+    params = load(Path(__file__).parents[1] / "train" / "sac.yml")
+    assert params.env_kwargs["dt"] == 0.02 and params.env_kwargs["max_episode_steps"] == 500
+    at_benchmark = evaluation_params(params, 0.01).env_kwargs
+    assert (at_benchmark["dt"], at_benchmark["max_episode_steps"], at_benchmark["reward"]["objective_horizon"]) == (0.01, 1000, 1000)
+    assert at_benchmark["reward"]["objective_lambda"] == params.env_kwargs["reward"]["objective_lambda"]
+    assert evaluation_params(params, None) is params
+    for bad in (0.03, 0.04, 0.0, -0.01, 0.015):
+        with pytest.raises(ValueError, match="--eval-dt must divide"):
+            evaluation_params(params, bad)
+    conf = tmp_path / "sac.yml"
+    document = yaml.safe_load((Path(__file__).parents[1] / "train" / "sac.yml").read_text())
+    document["WMRSlip-v0"].update({"learning_starts": 100, "policy_kwargs": NETWORKS["sac"]})
+    conf.write_text(yaml.safe_dump(document))
+    run = tmp_path / "run"
+    argv = ["--algo", "sac", "--conf-file", str(conf), "--total-steps", "400", "--n-envs", "2", "--eval-freq", "200",
+            "--eval-episodes", "2", "--eval-dt", "0.01", "--checkpoint-freq", "0", "--no-progress-bar", "--out", str(run)]  # fmt: skip
+    assert main(argv) == 0
+    card = json.loads((run / "sac" / CARD).read_text())
+    assert card["evaluation_dt"] == 0.01 and card["env_kwargs"]["dt"] == 0.02 and card["action_map"]["kind"] == "velocity"
+    lengths = np.load(run / "evaluations" / "evaluations.npz")["ep_lengths"]
+    assert lengths.max() == 1000 and lengths.min() > 0, lengths  # twice the training's 500 periods (an untrained one may diverge first)
+    agent = LearnedAgent(run / "sac", name="sac", dt=0.01)
+    observations = np.random.default_rng(1).normal(size=(4, 16)).astype(np.float32)
+    policy_input = agent.normalization.normalize(agent.mapped.prepare(observations.astype(np.float64), None, None)[0].astype(np.float32))
+    expected, _ = agent.policy.predict(policy_input, deterministic=True)
+    np.testing.assert_allclose(agent.predict(observations)[0], np.clip(expected, -1, 1) * [6.0, 40.0], rtol=1e-6)
+    with pytest.raises(ValueError, match=r"trained with \(0.02 s\) or a shorter one"):
+        LearnedAgent(run / "sac", dt=0.04)
+    stateful = {"env_kwargs": {"dt": 0.02}, "action_map": {"kind": "acceleration"}}
+    assert deployed_dt(stateful, 0.02) == 0.02
+    with pytest.raises(ValueError, match=r"trained with \(0.02 s\), got 0.01"):
+        deployed_dt(stateful, 0.01)
+    with pytest.raises(ValueError, match="positive number"):
+        deployed_dt(card, float("nan"))

@@ -107,12 +107,34 @@ def observation_map(card: dict[str, Any], model: Path, dt: float, expected: dict
         raise ModelFileError(f"model {model}: {error}") from None
 
 
+FEEDBACK_MAPS = ("identity", "rescale", "velocity")
+"""The action maps whose command is the policy's action alone, with no state and no period in it: such a policy is a
+state feedback (v, omega) = pi(observation), which may run at a shorter control period than it was trained at."""
+
+
+def deployed_dt(card: dict[str, Any], dt: Any) -> float:
+    """The control period [s] a model runs at: ``dt``, if it is the period the model was trained with (its card's
+    ``env_kwargs``), or shorter for a policy of :data:`FEEDBACK_MAPS` (trained at a coarser period, for instance 0.02 s
+    where the benchmark steps 0.01 s, it is evaluated at every period of the env); ValueError otherwise. A residual's base
+    agent and the acceleration map integrate over the period, and a longer period than trained is never accepted."""
+    trained_dt = card["env_kwargs"].get("dt", 0.01)
+    if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) or dt <= 0:
+        raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
+    spec = card.get("action_map")
+    feedback = isinstance(spec, dict) and spec.get("kind") in FEEDBACK_MAPS
+    if math.isclose(dt, trained_dt) or (feedback and dt < trained_dt):
+        return float(dt)
+    shorter = " or a shorter one" if feedback else ""
+    raise ValueError(f"dt must be the control period the model was trained with ({trained_dt} s){shorter}, got {dt!r}")
+
+
 class LearnedAgent:
     """A stored policy acting on raw WMRSlip-v0 observations.
 
     :param model_path: a model directory (:mod:`wmr_train.model_store`); default: the shipped PPO
         ``train/models/ppo/``.
-    :param dt: the env's control period [s]; must equal the one the model was trained with.
+    :param dt: the env's control period [s]: the one the model was trained with, or a shorter one for a policy
+        commanding (v, omega) itself (:func:`deployed_dt`).
     :param device: torch device.
     :param name: the name shown in tables and plots.
     :param expected_action_map: entries the card's ``action_map`` must have (a registered residual
@@ -132,10 +154,7 @@ class LearnedAgent:
             raise ModelFileError(f"model {self.model_path} is missing; train one with `wmr train` (see `wmr train --help`)")
         stored = read_model(self.model_path)
         self.card = stored.card
-        trained_dt = self.card["env_kwargs"].get("dt", 0.01)
-        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not math.isfinite(dt) or not math.isclose(dt, trained_dt):
-            raise ValueError(f"dt must be the control period the model was trained with ({trained_dt} s), got {dt!r}")
-        self.dt = float(dt)
+        self.dt = deployed_dt(self.card, dt)
         self.mapped = observation_map(self.card, self.model_path, self.dt, expected_action_map)
         self.to_env_action = action_map(self.card) if self.mapped is None else None
         inputs = OBS_DIM + (0 if self.mapped is None else self.mapped.extra_observations)

@@ -28,6 +28,7 @@ off-policy one's ``<algo>/`` to ``train/models/<algo>/``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import shlex
 import shutil
 import sys
@@ -99,6 +100,9 @@ def parser() -> argparse.ArgumentParser:
                    help="start from this model's weights and statistics (a distilled expert, wmr distill), at step 0")  # fmt: skip
     p.add_argument("--eval-freq", type=int, default=100_000, help="env steps between held-out evaluations (0: none, keep the last model)")
     p.add_argument("--eval-episodes", type=int, default=20, help="held-out episodes per evaluation")
+    p.add_argument("--eval-dt", type=float, default=None,
+                   help="control period [s] of the held-out evaluations, at most the YAML's dt (default: the YAML's): a policy "
+                        "trained at a coarser period is then chosen at the period it is benchmarked at, over episodes as long")  # fmt: skip
     p.add_argument("--checkpoint-freq", type=int, default=250_000, help="env steps between checkpoints (0: none)")
     p.add_argument("--vec-env", choices=VEC_ENVS, default="native", help="native: wmr_gym's vector env; dummy: SB3 DummyVecEnv")
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads (1 is fastest for small MLPs)")
@@ -169,6 +173,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
         raise ValueError(f"--threads must be at most {MAX_THREADS}, --n-envs at most {hyperparams.MAX_N_ENVS} and --total-steps at most "
                          f"{hyperparams.MAX_TIMESTEPS:.0e}; got {args.threads}, {n_envs}, {total_steps}")  # fmt: skip
     check_device(args.device)
+    eval_params = evaluation_params(params, args.eval_dt)
     if params.normalize_kwargs is None:
         raise ValueError(f"{args.conf_file}: normalize must be set: the agent applies the saved VecNormalize statistics")
     torch.set_num_threads(args.threads)
@@ -201,6 +206,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
         "vec_env": args.vec_env,
         "training_seeds": f"{TRAINING_SEEDS + args.seed} + robot index",
         "evaluation_seeds": f"{EVALUATION_SEEDS + args.seed} + robot index",
+        **({"evaluation_dt": args.eval_dt} if args.eval_dt is not None else {}),
         **({"init_from": started_from} if started_from else {}),
     }
     segments = completed_segments(previous.get("segments", []), start_steps)
@@ -213,7 +219,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
     evaluation = None
     if args.eval_freq:
         eval_seed = EVALUATION_SEEDS + args.seed
-        eval_env = make_env(args.vec_env, min(args.eval_episodes, 20), eval_seed, params)
+        eval_env = make_env(args.vec_env, min(args.eval_episodes, 20), eval_seed, eval_params)
         eval_env = VecNormalize(eval_env, **{**params.normalize_kwargs, "training": False, "norm_reward": False})
         evaluation = HeldOutEvaluation(eval_env, eval_seed, out, card, max(args.eval_freq // n_envs, 1), args.eval_episodes, verbose=1)
         if args.resume is not None and (out / BEST_MODEL).exists():
@@ -243,6 +249,25 @@ def train(args: argparse.Namespace, command: str) -> Path:
         replace_directory_atomically(chosen, lambda temporary: shutil.copytree(out / selected, temporary, dirs_exist_ok=True))
     print(f"wmr train: {model.num_timesteps} steps in {wall_time:.0f} s; selected {selected} -> {chosen}")
     return chosen
+
+
+def evaluation_params(params: hyperparams.Hyperparameters, eval_dt: float | None) -> hyperparams.Hyperparameters:
+    """The YAML's entry with its env at control period ``eval_dt`` (None: the entry itself) over episodes as long: its
+    ``max_episode_steps`` and its objective reward's ``objective_horizon`` rescaled to the new period. ValueError unless
+    0 < ``eval_dt`` <= the YAML's dt, a whole number of evaluation periods per training period, and a finite episode."""
+    if eval_dt is None:
+        return params
+    config = WMRConfig.from_kwargs(**params.env_kwargs)
+    ratio = config.dt / eval_dt if isinstance(eval_dt, float) and eval_dt > 0 else 0.0
+    if not (ratio >= 1.0 and abs(ratio - round(ratio)) < 1e-9) or config.max_episode_steps is None:
+        raise ValueError(f"--eval-dt must divide the YAML's dt ({config.dt} s) a whole number of times and the YAML's episodes be "
+                         f"finite (max_episode_steps), got {eval_dt!r}")  # fmt: skip
+    steps = round(ratio)
+    kwargs = {**params.env_kwargs, "dt": eval_dt, "max_episode_steps": config.max_episode_steps * steps}
+    reward = kwargs.get("reward")
+    if isinstance(reward, dict) and reward.get("objective_lambda") is not None:
+        kwargs["reward"] = {**reward, "objective_horizon": config.reward.objective_horizon * steps}
+    return dataclasses.replace(params, env_kwargs=kwargs)
 
 
 def selected_name(algo: str) -> str:

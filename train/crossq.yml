@@ -1,17 +1,25 @@
 # CrossQ hyperparameters for WMRSlip-v0, rl-baselines3-zoo format (`wmr train --algo crossq`; sb3-contrib).
 # Start: rl-zoo3's CrossQ entries (no target networks, batch renormalization, learning rate 1e-3, Adam beta1 0.5 as
-# sb3-contrib's default), on the objective reward (lambda 1e-5) and the normalized action box; the critic narrowed
+# sb3-contrib's default), on the objective reward (lambda 1e-5); the critic narrowed
 # from 1024 x 1024 to 256 x 256 (on this machine's CPU the wide critic trains at a tenth of SAC's rate), the actor
 # 128 x 128, and sac.yml's update-to-data ratio.
+# The representation of train/sac.yml (its search in its comments, run with SAC; carried over, not searched here): a
+# control period of 0.02 s, the agent then running at the benchmark's 0.01 s (`wmr train --eval-dt 0.01`), and the
+# velocity map with the errors in log scale (error_scale 5 mm).
 WMRSlip-v0:
   n_envs: 8
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
   normalize: "dict(norm_obs=True, norm_reward=False)"
+  env_wrapper:
+    - wmr_train.action_map.VelocityAction:
+        error_scale: 0.005
   env_kwargs:
-    action_scale: normalized
+    dt: 0.02
+    max_episode_steps: 500
     reward:
       objective_lambda: !!float 1e-5
+      objective_horizon: 500
   learning_rate: !!float 1e-3
   buffer_size: 300000
   batch_size: 256

@@ -1,0 +1,136 @@
+"""What an off-policy learner needs to learn WMRSlip-v0 from scratch: the control period and the errors in log scale.
+
+SAC with the hyperparameters of ``train/sac.yml`` (seed 0, its 8 training robots), trained at control period ``--dt``
+(10 s episodes: 10 / dt periods, the objective reward's horizon alike) through the velocity map
+(:class:`wmr_train.action_map.VecVelocityAction`) with or without its log-scale error features (``--error-scale``, 0:
+none, which steps exactly as the env's normalized box). Every ``--chunk`` steps the deterministic policy drives the 20
+first robots of the training-time evaluation range (seeds 1,000,000 + i) at the benchmark's 0.01 s, evaluated every
+period (``--hold K``: each action held K periods instead), and the script prints and records J_lambda (minus the
+objective return times 0.1 m dt), the IAE (rectangle rule on the observed errors) and the P_avg it implies.
+
+The search of ``train/sac.yml``'s comments ran SBX's SAC (JAX; ``pip install sbx-rl``, not a dependency of wmr-gym),
+three times faster here than stable-baselines3's at the same hyperparameters, with ``--backend sbx``; ``--backend
+torch`` runs SB3's. Writes ``docs/results/off-policy-representation/<name>.jsonl`` (``--out``), one line per chunk;
+``--table`` writes ``docs/results/tables/off_policy_representation.md`` from every ``.jsonl`` there instead.
+
+    .venv/bin/python -m benchmarks.off_policy_representation --backend sbx --dt 0.02 --error-scale 0.005 --steps 500000
+    .venv/bin/python -m benchmarks.off_policy_representation --table
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+from stable_baselines3.common.vec_env import VecNormalize
+
+from wmr_files.atomic import write_text
+from wmr_gym.observation import Obs
+from wmr_gym.sb3 import make_sb3_vec_env
+from wmr_train import hyperparams
+from wmr_train.action_map import VecVelocityAction
+from wmr_train.cli import EVALUATION_SEEDS, TRAINING_SEEDS
+
+BENCHMARK_DT = 0.01
+EPISODE_SECONDS = 10.0
+
+
+def env_kwargs(params: hyperparams.Hyperparameters, dt: float) -> dict:
+    """The YAML's env at control period ``dt`` over 10 s episodes."""
+    horizon = round(EPISODE_SECONDS / dt)
+    reward = {**params.env_kwargs["reward"], "objective_horizon": horizon}
+    return {**params.env_kwargs, "dt": dt, "max_episode_steps": horizon, "reward": reward}
+
+
+def robots(params: hyperparams.Hyperparameters, n: int, seed: int, dt: float, error_scale: float) -> VecVelocityAction:
+    return VecVelocityAction(make_sb3_vec_env(n, seed=seed, **env_kwargs(params, dt)), error_scale=error_scale or None)
+
+
+def evaluate(model, train_env: VecNormalize, params: hyperparams.Hyperparameters, error_scale: float, hold: int, n: int = 20):
+    """(J_lambda, IAE, P_avg, diverged episodes) of the deterministic policy on ``n`` evaluation robots at 0.01 s."""
+    env = VecNormalize(robots(params, n, EVALUATION_SEEDS, BENCHMARK_DT, error_scale), training=False, norm_reward=False)
+    env.obs_rms = train_env.obs_rms
+    observation, done = env.reset(), np.zeros(n, dtype=bool)
+    total, iae, length, period = np.zeros(n), np.zeros(n), np.zeros(n), 0
+    while not done.all():
+        if period % hold == 0:
+            action, _ = model.predict(observation, deterministic=True)
+        observation, reward, ended, _ = env.step(action)
+        raw = env.get_original_obs()
+        iae += np.where(done | ended, 0.0, np.abs(raw[:, Obs.ERROR_X]) + np.abs(raw[:, Obs.ERROR_Y])) * BENCHMARK_DT
+        total += np.where(done, 0.0, reward)
+        length += ~done
+        done |= ended
+        period += 1
+    j = -total * 0.1 * BENCHMARK_DT  # the objective reward's unit e_u = 0.1 m (wmr_gym.reward)
+    effort_weight = params.env_kwargs["reward"]["objective_lambda"] * EPISODE_SECONDS  # lambda t_f
+    return float(j.mean()), float(iae.mean()), float((j.mean() - iae.mean()) / effort_weight), int((length < 1000).sum())
+
+
+TABLE = Path("docs/results/tables/off_policy_representation.md")
+
+
+def table(folder: Path) -> str:
+    """The runs of ``folder``'s ``.jsonl`` files as a markdown table: J_lambda per 50,000 steps, the last IAE / P_avg."""
+    runs: dict[str, dict[int, dict]] = {}
+    for path in sorted(folder.glob("*.jsonl")):
+        for line in path.read_text().splitlines():
+            row = json.loads(line)
+            runs.setdefault(row["run"], {})[row["steps"]] = row
+    columns = sorted({steps for rows in runs.values() for steps in rows})
+    lines = ["| run (SAC, seed 0) | " + " | ".join(f"J at {steps // 1000} k" for steps in columns) + " | last IAE / P_avg |",
+             "|---" * (len(columns) + 2) + "|"]  # fmt: skip
+    for run, rows in sorted(runs.items()):
+        last = rows[max(rows)]
+        final = "" if last["IAE"] is None else f"{last['IAE']:.3g} / {last['P_avg']:.0f}"
+        cells = [f"{rows[steps]['J']:.3g}" if steps in rows else "" for steps in columns]
+        lines.append(f"| `{run}` | " + " | ".join(cells) + f" | {final} |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--backend", choices=("sbx", "torch"), default="torch")
+    p.add_argument("--conf-file", type=Path, default=Path("train/sac.yml"))
+    p.add_argument("--dt", type=float, default=0.02, help="training control period [s]")
+    p.add_argument("--error-scale", type=float, default=0.005, help="the velocity map's error_scale [m]; 0: no features")
+    p.add_argument("--steps", type=int, default=500_000)
+    p.add_argument("--chunk", type=int, default=50_000)
+    p.add_argument("--hold", type=int, default=1, help="periods each evaluation action is held")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, default=Path("docs/results/off-policy-representation"))
+    p.add_argument("--table", action="store_true", help=f"write {TABLE} from the runs in --out, and stop")
+    args = p.parse_args()
+    if args.table:
+        write_text(TABLE, table(args.out))
+        return
+    if args.backend == "sbx":
+        from sbx import SAC
+    else:
+        import torch
+        from stable_baselines3 import SAC
+
+        torch.set_num_threads(1)
+    params = hyperparams.load(args.conf_file)
+    kwargs = dict(params.algorithm_kwargs)
+    kwargs.pop("policy", None)
+    training_robots = robots(params, params.n_envs, TRAINING_SEEDS + args.seed, args.dt, args.error_scale)
+    train_env = VecNormalize(training_robots, **params.normalize_kwargs)
+    model = SAC("MlpPolicy", train_env, seed=args.seed, **kwargs)
+    name = f"sac-{args.backend}-dt{args.dt:g}-features{args.error_scale:g}-hold{args.hold}-seed{args.seed}"
+    lines, began = [], time.perf_counter()
+    while model.num_timesteps < args.steps:
+        model.learn(args.chunk, reset_num_timesteps=False)
+        j, iae, effort, diverged = evaluate(model, train_env, params, args.error_scale, args.hold)
+        line = {"steps": int(model.num_timesteps), "wall_s": round(time.perf_counter() - began, 1), "J": j, "IAE": iae, "P_avg": effort,
+                "diverged": diverged}  # fmt: skip
+        print(name, json.dumps(line), flush=True)
+        lines.append(json.dumps({"run": name, "conf_file": str(args.conf_file), **line}))
+        write_text(args.out / f"{name}.jsonl", "\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
