@@ -10,11 +10,10 @@ objective return times 0.1 m dt), the IAE (rectangle rule on the observed errors
 
 The search of ``train/sac.yml``'s comments ran SBX's SAC (JAX; ``pip install sbx-rl``, not a dependency of wmr-gym),
 three times faster here than stable-baselines3's at the same hyperparameters, with ``--backend sbx``; ``--backend
-torch`` runs SB3's. Writes ``docs/results/off-policy-representation/<name>.jsonl`` (``--out``), one line per chunk;
-``--table`` writes ``docs/results/tables/off_policy_representation.md`` from every ``.jsonl`` there instead.
+torch`` runs SB3's. Writes ``docs/results/off-policy-representation/<name>.jsonl`` (``--out``), one line per chunk,
+from which ``python -m wmr_bench.published --tables-only`` makes the table of docs/learning.md.
 
     .venv/bin/python -m benchmarks.off_policy_representation --backend sbx --dt 0.02 --error-scale 0.005 --steps 500000
-    .venv/bin/python -m benchmarks.off_policy_representation --table
 """
 
 from __future__ import annotations
@@ -70,27 +69,6 @@ def evaluate(model, train_env: VecNormalize, params: hyperparams.Hyperparameters
     return float(j.mean()), float(iae.mean()), float((j.mean() - iae.mean()) / effort_weight), int((length < 1000).sum())
 
 
-TABLE = Path("docs/results/tables/off_policy_representation.md")
-
-
-def table(folder: Path) -> str:
-    """The runs of ``folder``'s ``.jsonl`` files as a markdown table: J_lambda per 50,000 steps, the last IAE / P_avg."""
-    runs: dict[str, dict[int, dict]] = {}
-    for path in sorted(folder.glob("*.jsonl")):
-        for line in path.read_text().splitlines():
-            row = json.loads(line)
-            runs.setdefault(row["run"], {})[row["steps"]] = row
-    columns = sorted({steps for rows in runs.values() for steps in rows})
-    lines = ["| run (SAC, seed 0) | " + " | ".join(f"J at {steps // 1000} k" for steps in columns) + " | last IAE / P_avg |",
-             "|---" * (len(columns) + 2) + "|"]  # fmt: skip
-    for run, rows in sorted(runs.items()):
-        last = rows[max(rows)]
-        final = "" if last["IAE"] is None else f"{last['IAE']:.3g} / {last['P_avg']:.0f}"
-        cells = [f"{rows[steps]['J']:.3g}" if steps in rows else "" for steps in columns]
-        lines.append(f"| `{run}` | " + " | ".join(cells) + f" | {final} |")
-    return "\n".join(lines) + "\n"
-
-
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--backend", choices=("sbx", "torch"), default="torch")
@@ -102,11 +80,7 @@ def main() -> None:
     p.add_argument("--hold", type=int, default=1, help="periods each evaluation action is held")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=Path("docs/results/off-policy-representation"))
-    p.add_argument("--table", action="store_true", help=f"write {TABLE} from the runs in --out, and stop")
     args = p.parse_args()
-    if args.table:
-        write_text(TABLE, table(args.out))
-        return
     if args.backend == "sbx":
         from sbx import SAC
     else:

@@ -52,6 +52,16 @@ REAL_LOOP_LEARNED = "real-loop-learned"
 :data:`REALISTIC_TUNED`'s runs, on the same two episode sets, in ``docs/results/<REAL_LOOP_LEARNED>/<set>/results.json`` (each
 file's ``settings.command`` is its run, its rows cut by :func:`trimmed`), outside ``make results``."""
 REAL_LOOP_LEARNED_AGENT = "distilled-realistic"
+LEADERBOARD = "leaderboard"
+"""The RL leaderboard (docs/learning.md): the learners trained from scratch, each a ``--model ALGO-scratch=DIR`` of its
+training seeds, beside the default run's agents on WMRSlip-v0's two episode sets of :data:`REALISTIC_TUNED` (held-out and
+fresh), in ``docs/results/<LEADERBOARD>/<set>/results.json`` (``python -m wmr_bench.published --leaderboard SOURCE``
+trims ``SOURCE/<set>/results.json`` into it; each file's ``settings.command`` is its run), outside ``make results``."""
+REPRESENTATION = ROOT / "docs" / "results" / "off-policy-representation"
+"""The search of ``train/sac.yml``'s representation (``benchmarks/off_policy_representation.py``): one ``.jsonl`` line per
+evaluated chunk of a run."""
+SCRATCH_SUFFIX = "-scratch"
+"""The name ending of a leaderboard learner (``sac-scratch``): trained from scratch, no expert, no classical base."""
 REAL_LOOP_MPC = {"held-out": ("ablation", "estimator"), "fresh": ("fresh",)}
 """The MPC on a real loop (``mpc-real-loop``, docs/mpc.md), in ``docs/results/real-loop-mpc/<run>/results.json``: per episode
 set of :data:`REALISTIC_TUNED`, the ``wmr bench --env WMRSlipRealistic-v0`` runs of its parts on that set's episodes (each
@@ -475,6 +485,50 @@ def real_loop_table(runs: dict[str, list[dict[str, Any]]], realistic_tuned: dict
     return report.markdown_table(header, rows)
 
 
+def representation_table(folder: Path = REPRESENTATION) -> str:
+    """The runs of ``folder``'s ``.jsonl`` files (:data:`REPRESENTATION`): J_lambda at each step count evaluated, and the last
+    IAE / P_avg where the run recorded them."""
+    runs: dict[str, dict[int, dict]] = {}
+    for path in sorted(folder.glob("*.jsonl")):
+        for line in path.read_text().splitlines():
+            row = json.loads(line)
+            runs.setdefault(row["run"], {})[row["steps"]] = row
+    columns = sorted({steps for rows in runs.values() for steps in rows})
+    rows = []
+    for run, by_steps in sorted(runs.items()):
+        last = by_steps[max(by_steps)]
+        final = "" if last["IAE"] is None else f"{report.number(last['IAE'])} / {report.number(last['P_avg'])}"
+        rows.append([f"`{run}`", *(report.number(by_steps[steps]["J"]) if steps in by_steps else "" for steps in columns), final])
+    return report.markdown_table(["run (SAC, seed 0)", *(f"J at {steps // 1000} k" for steps in columns), "last IAE / P_avg"], rows)
+
+
+def leaderboard_tables(documents: dict[str, dict[str, Any]], condition: str = "random") -> dict[str, Callable[[], str]]:
+    """The leaderboard's tables (:data:`LEADERBOARD`), none until both episode sets are committed: per set its ranking
+    (with the regret columns) and, per learner of several seeds, its figures per training seed and rliable's
+    statistics; per learner trained from scratch, the agents that dominate it on each set."""
+    if len(documents) != len(REALISTIC_TUNED):
+        return {}
+    learners = [entry["agent"] for entry in documents["held-out"]["ranking"][condition] if entry["agent"].endswith(SCRATCH_SUFFIX)]
+    made: dict[str, Callable[[], str]] = {}
+    for name, document in documents.items():
+        made[f"leaderboard_{name}_ranking"] = functools.partial(ranking_table, document, condition)
+        made[f"leaderboard_{name}_seeds"] = functools.partial(seeds_table, distillation_summary(document, condition))
+        made[f"leaderboard_{name}_statistics"] = functools.partial(statistics_table, distillation_summary(document, condition))
+    for agent in learners:
+        made[f"leaderboard_dominators_{agent}"] = functools.partial(dominators_table, documents, agent, condition)
+    return made
+
+
+def publish_leaderboard(source: Path, target: Path = RESULTS) -> list[Path]:
+    """``source/<set>/results.json`` of each set of :data:`REALISTIC_TUNED` into ``target/<LEADERBOARD>/<set>/``, trimmed."""
+    written = []
+    for name, file in REALISTIC_TUNED.items():
+        document = trimmed(json.loads((source / name / file).read_text()))
+        written.append(write_text(target / LEADERBOARD / name / file, json.dumps(document, indent=None, separators=(",", ":"),
+                                                                                allow_nan=False) + "\n"))  # fmt: skip
+    return written
+
+
 def load_sets(root: Path = RESULTS) -> dict[str, dict[str, Any]]:
     """Each result set's document (:data:`SETS`), as committed under ``root``."""
     documents = {}
@@ -495,6 +549,8 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
                  if (root / REAL_LOOP_LEARNED / name / file).is_file()}  # fmt: skip
     real_loop_mpc = {name: [read_results(root / "real-loop-mpc" / run / "results.json") for run in folders]
                  for name, folders in REAL_LOOP_MPC.items()}  # fmt: skip
+    leaderboard = {name: read_results(root / LEADERBOARD / name / file) for name, file in REALISTIC_TUNED.items()
+                   if (root / LEADERBOARD / name / file).is_file()}  # fmt: skip
     bench, realistic, paper, mpc = sets["bench"], sets["realistic"], sets["paper"], sets["mpc"]
     made: dict[str, Callable[[], str]] = {
         "ranking_random": lambda: ranking_table(bench, "random"),
@@ -526,6 +582,8 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
                for kind, make in (("seeds", seeds_table), ("statistics", statistics_table))}}
            if len(real_loop_learned) == len(REALISTIC_TUNED) else {}),
         "real_loop_mpc": lambda: real_loop_table(real_loop_mpc, realistic_tuned),
+        "off_policy_representation": representation_table,
+        **leaderboard_tables(leaderboard),
         **{f"gains_{agent}": functools.partial(gains_table, agent, tuned_folder) for agent in tuned_agents(tuned_folder)},
     }
     return {name: make() + "\n" for name, make in made.items()}
@@ -547,6 +605,8 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help=f"comma-separated result sets to publish, of {', '.join(SETS)} (default: all)")
     parser.add_argument("--distillation", type=Path, metavar="RESULTS_JSON",
                         help=f"also write {DISTILLATION.relative_to(ROOT)} from this multi-seed wmr bench run's results.json")
+    parser.add_argument("--leaderboard", type=Path, metavar="SOURCE",
+                        help=f"also publish the RL leaderboard's runs SOURCE/held-out and SOURCE/fresh into docs/results/{LEADERBOARD}/")
     args = parser.parse_args(argv)
     unknown = sorted(set(args.sets) - set(SETS))
     if unknown:
@@ -554,6 +614,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     published = [] if args.tables_only or args.refront else publish(args.source, names=args.sets)
     if args.refront:
         published += refront()
+    if args.leaderboard is not None:
+        published += publish_leaderboard(args.leaderboard)
     if args.distillation is not None:
         summary = distillation_summary(read_results(args.distillation))
         published.append(write_text(DISTILLATION, json.dumps(summary, indent=1, allow_nan=False) + "\n"))
