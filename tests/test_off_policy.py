@@ -180,9 +180,10 @@ def test_the_learning_curves_read_an_rl_zoo3_runs_logs_as_the_objective(tmp_path
     curve = logged_curve(run)
     with np.load(run / "evaluations.npz") as record:
         returns, steps = record["results"], record["timesteps"]
-    assert curve["lambda"] == entry["env_kwargs"]["reward"]["objective_lambda"] and curve["dt"] == 0.01
+    dt = entry["env_kwargs"]["dt"]  # the YAML's 0.02 s, which --eval-env-kwargs gave the evaluation env too
+    assert curve["lambda"] == entry["env_kwargs"]["reward"]["objective_lambda"] and curve["dt"] == dt == 0.02
     assert [p["steps"] for p in curve["points"]] == steps.tolist() == [200, 400, 600, 800]
-    np.testing.assert_allclose([p["j_mean"] for p in curve["points"]], -returns.mean(axis=1) * 0.1 * 0.01, rtol=1e-12)
+    np.testing.assert_allclose([p["j_mean"] for p in curve["points"]], -returns.mean(axis=1) * 0.1 * dt, rtol=1e-12)
     assert all(p["j_ci_low"] <= p["j_mean"] <= p["j_ci_high"] for p in curve["points"])
     walls = [p["wall_s"] for p in curve["points"]]
     assert 0.0 < walls[0] < walls[-1] and walls == sorted(walls)
@@ -227,6 +228,10 @@ def test_a_policy_trained_at_a_coarser_period_is_chosen_and_runs_at_the_benchmar
     assert card["evaluation_dt"] == 0.01 and card["env_kwargs"]["dt"] == 0.02 and card["action_map"]["kind"] == "velocity"
     lengths = np.load(run / "evaluations" / "evaluations.npz")["ep_lengths"]
     assert lengths.max() == 1000 and lengths.min() > 0, lengths  # twice the training's 500 periods (an untrained one may diverge first)
+    from wmr_bench.curves import evaluation_env_kwargs
+
+    evaluated = evaluation_env_kwargs(run)  # the curves read its returns as J at the evaluation's period, not the training's
+    assert (evaluated["dt"], evaluated["max_episode_steps"], evaluated["reward"]["objective_horizon"]) == (0.01, 1000, 1000)
     agent = LearnedAgent(run / "sac", name="sac", dt=0.01)
     observations = np.random.default_rng(1).normal(size=(4, 16)).astype(np.float32)
     policy_input = agent.normalization.normalize(agent.mapped.prepare(observations.astype(np.float64), None, None)[0].astype(np.float32))

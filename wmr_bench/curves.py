@@ -56,8 +56,22 @@ def has_checkpoints(run: Path) -> bool:
     return any(CHECKPOINT.match(path.name) for path in (run / "checkpoints").glob("*_steps"))
 
 
+def wmr_train_evaluation_env(card: dict[str, Any]) -> dict[str, Any]:
+    """The env a ``wmr train`` run evaluated on, from its card: the training env, at its ``evaluation_dt`` if it has one
+    (``wmr train --eval-dt``: the period and the episode's periods as ``wmr_train.cli.evaluation_params`` set them)."""
+    from wmr_train.cli import evaluation_params
+    from wmr_train.hyperparams import Hyperparameters
+
+    env_kwargs = dict(card.get("env_kwargs") or {})
+    if card.get("evaluation_dt") is None:
+        return env_kwargs
+    training = Hyperparameters(n_envs=1, n_timesteps=1, normalize_kwargs=None, wrappers=[], env_kwargs=env_kwargs)
+    return evaluation_params(training, float(card["evaluation_dt"])).env_kwargs
+
+
 def evaluation_env_kwargs(run: Path) -> dict[str, Any]:
-    """The arguments of the env ``run``'s evaluations ran on: a ``wmr train`` run's card; an rl-zoo3 run's ``args.yml``:
+    """The arguments of the env ``run``'s evaluations ran on: a ``wmr train`` run's card (at its ``evaluation_dt``); an
+    rl-zoo3 run's ``args.yml``:
     its ``eval_env_kwargs``, or its ``env_kwargs`` without them (module docstring)."""
     import yaml
 
@@ -65,7 +79,7 @@ def evaluation_env_kwargs(run: Path) -> dict[str, Any]:
 
     for card in (run / "last_model" / "card.json", run / "best_model" / "card.json"):
         if card.is_file():
-            return dict(json.loads(card.read_text()).get("env_kwargs") or {})
+            return wmr_train_evaluation_env(json.loads(card.read_text()))
     arguments = sorted(run.glob("*/args.yml"))
     if not arguments:
         raise ValueError(f"run {run} has neither a wmr train card nor an rl-zoo3 <env id>/args.yml: its evaluation env is unknown")
