@@ -9,8 +9,8 @@ period (``--hold K``: each action held K periods instead), and the script prints
 objective return times 0.1 m dt), the IAE (rectangle rule on the observed errors) and the P_avg it implies.
 
 The search of ``train/sac.yml``'s comments ran SBX's SAC (JAX; ``pip install sbx-rl``, not a dependency of wmr-gym),
-three times faster here than stable-baselines3's at the same hyperparameters, with ``--backend sbx``; ``--backend
-torch`` runs SB3's. Writes ``docs/results/off-policy-representation/<name>.jsonl`` (``--out``), one line per chunk,
+faster here than stable-baselines3's at the same hyperparameters (``benchmarks/sbx_speed.py``), with ``--backend sbx``;
+``--backend torch`` runs SB3's. Writes ``docs/results/off-policy-representation/<name>.jsonl`` (``--out``), one line per chunk,
 from which ``python -m wmr_bench.published --tables-only`` makes the table of docs/learning.md.
 
     .venv/bin/python -m benchmarks.off_policy_representation --backend sbx --dt 0.02 --error-scale 0.005 --steps 500000
