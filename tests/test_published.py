@@ -102,6 +102,28 @@ def test_a_rerun_slice_of_the_benchmark_gives_the_committed_episodes(name, setti
             assert not agree({"agent": row["agent"], "iae": row["iae"]}, {"iae": paper[row["agent"]]["iae_mean"]}, keys=("iae",))
 
 
+@pytest.mark.regression
+def test_a_rerun_of_the_leaderboards_learners_gives_the_committed_episodes(tmp_path):
+    """The leaderboard's stored seeds (data/leaderboard/) load as data, run at the benchmark's 0.01 s though trained at
+    0.02 s, and give the committed held-out rows of every training seed (two episodes each)."""
+    document = json.loads((published.RESULTS / published.LEADERBOARD / "held-out" / "results.json").read_text())
+    learners = {entry["agent"] for entry in document["ranking"]["random"] if entry["agent"].endswith(published.SCRATCH_SUFFIX)}
+    assert learners == {"sac-scratch"}
+    models = {"sac-scratch": str(published.ROOT / "data" / "leaderboard" / "sac")}
+    rerun = run_bench(BenchSettings(agents=[], models=models, scenarios=("random",), episodes=2, difficulties=[1.0],
+                                    out=tmp_path / "slice", plots=False, json_only=True, progress=False),
+                      stream=open("/dev/null", "w"))  # fmt: skip
+    rows = {(r["agent"], r["seed"], r["training_seed"]): r for r in document["episodes"]}
+    compared = 0
+    for row in rerun["episodes"]:
+        key = (row["agent"], row["seed"], row["training_seed"])
+        mismatches = [f"{k}: {row[k]!r} != committed {rows[key][k]!r}" for k in METRICS
+                      if not math.isclose(float(row[k]), float(rows[key][k]), rel_tol=LEARNED_AGREEMENT, abs_tol=1e-15)]  # fmt: skip
+        assert not mismatches, f"docs/results/leaderboard is stale for {key}: {mismatches}"
+        compared += 1
+    assert compared == 2 * len({r["training_seed"] for r in document["episodes"] if r["agent"] == "sac-scratch"}) == 8
+
+
 def test_the_optimizers_rule_covers_a_moved_iteration_cap():
     """mpc-tuned on the MPC set's slice episodes with IPOPT's iteration cap one and two below and above its own: each
     episode agrees with the cap's own run by the optimizer's rule, though the fallbacks (where the cap is reached) and
