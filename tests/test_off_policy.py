@@ -204,18 +204,18 @@ def test_a_policy_trained_at_a_coarser_period_is_chosen_and_runs_at_the_benchmar
     evaluated every period. A longer period than trained, a period that does not divide it, or a stateful map at
     another period than its own are refused."""
     from wmr_train.agent import deployed_dt
-    from wmr_train.cli import evaluation_params
+    from wmr_train.cli import evaluation_env
     from wmr_train.hyperparams import load
 
     params = load(Path(__file__).parents[1] / "train" / "sac.yml")
     assert params.env_kwargs["dt"] == 0.02 and params.env_kwargs["max_episode_steps"] == 500
-    at_benchmark = evaluation_params(params, 0.01).env_kwargs
+    at_benchmark = evaluation_env(params.env_kwargs, 0.01)
     assert (at_benchmark["dt"], at_benchmark["max_episode_steps"], at_benchmark["reward"]["objective_horizon"]) == (0.01, 1000, 1000)
     assert at_benchmark["reward"]["objective_lambda"] == params.env_kwargs["reward"]["objective_lambda"]
-    assert evaluation_params(params, None) is params
+    assert evaluation_env(params.env_kwargs, None) is params.env_kwargs
     for bad in (0.03, 0.04, 0.0, -0.01, 0.015):
         with pytest.raises(ValueError, match="--eval-dt must divide"):
-            evaluation_params(params, bad)
+            evaluation_env(params.env_kwargs, bad)
     conf = tmp_path / "sac.yml"
     document = yaml.safe_load((Path(__file__).parents[1] / "train" / "sac.yml").read_text())
     document["WMRSlip-v0"].update({"learning_starts": 100, "policy_kwargs": NETWORKS["sac"]})

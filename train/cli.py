@@ -173,7 +173,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
         raise ValueError(f"--threads must be at most {MAX_THREADS}, --n-envs at most {hyperparams.MAX_N_ENVS} and --total-steps at most "
                          f"{hyperparams.MAX_TIMESTEPS:.0e}; got {args.threads}, {n_envs}, {total_steps}")  # fmt: skip
     check_device(args.device)
-    eval_params = evaluation_params(params, args.eval_dt)
+    eval_params = dataclasses.replace(params, env_kwargs=evaluation_env(params.env_kwargs, args.eval_dt))
     if params.normalize_kwargs is None:
         raise ValueError(f"{args.conf_file}: normalize must be set: the agent applies the saved VecNormalize statistics")
     torch.set_num_threads(args.threads)
@@ -251,23 +251,23 @@ def train(args: argparse.Namespace, command: str) -> Path:
     return chosen
 
 
-def evaluation_params(params: hyperparams.Hyperparameters, eval_dt: float | None) -> hyperparams.Hyperparameters:
-    """The YAML's entry with its env at control period ``eval_dt`` (None: the entry itself) over episodes as long: its
+def evaluation_env(env_kwargs: dict[str, Any], eval_dt: float | None) -> dict[str, Any]:
+    """The env ``env_kwargs`` at control period ``eval_dt`` (None: ``env_kwargs`` themselves) over episodes as long: its
     ``max_episode_steps`` and its objective reward's ``objective_horizon`` rescaled to the new period. ValueError unless
-    0 < ``eval_dt`` <= the YAML's dt, a whole number of evaluation periods per training period, and a finite episode."""
+    0 < ``eval_dt`` <= the env's dt, a whole number of evaluation periods per training period, and a finite episode."""
     if eval_dt is None:
-        return params
-    config = WMRConfig.from_kwargs(**params.env_kwargs)
+        return env_kwargs
+    config = WMRConfig.from_kwargs(**env_kwargs)
     ratio = config.dt / eval_dt if isinstance(eval_dt, float) and eval_dt > 0 else 0.0
     if not (ratio >= 1.0 and abs(ratio - round(ratio)) < 1e-9) or config.max_episode_steps is None:
         raise ValueError(f"--eval-dt must divide the YAML's dt ({config.dt} s) a whole number of times and the YAML's episodes be "
                          f"finite (max_episode_steps), got {eval_dt!r}")  # fmt: skip
     steps = round(ratio)
-    kwargs = {**params.env_kwargs, "dt": eval_dt, "max_episode_steps": config.max_episode_steps * steps}
+    kwargs = {**env_kwargs, "dt": eval_dt, "max_episode_steps": config.max_episode_steps * steps}
     reward = kwargs.get("reward")
     if isinstance(reward, dict) and reward.get("objective_lambda") is not None:
         kwargs["reward"] = {**reward, "objective_horizon": config.reward.objective_horizon * steps}
-    return dataclasses.replace(params, env_kwargs=kwargs)
+    return kwargs
 
 
 def selected_name(algo: str) -> str:

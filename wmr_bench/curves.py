@@ -58,15 +58,11 @@ def has_checkpoints(run: Path) -> bool:
 
 def wmr_train_evaluation_env(card: dict[str, Any]) -> dict[str, Any]:
     """The env a ``wmr train`` run evaluated on, from its card: the training env, at its ``evaluation_dt`` if it has one
-    (``wmr train --eval-dt``: the period and the episode's periods as ``wmr_train.cli.evaluation_params`` set them)."""
-    from wmr_train.cli import evaluation_params
-    from wmr_train.hyperparams import Hyperparameters
+    (``wmr train --eval-dt``: :func:`wmr_train.cli.evaluation_env`)."""
+    from wmr_train.cli import evaluation_env
 
-    env_kwargs = dict(card.get("env_kwargs") or {})
-    if card.get("evaluation_dt") is None:
-        return env_kwargs
-    training = Hyperparameters(n_envs=1, n_timesteps=1, normalize_kwargs=None, wrappers=[], env_kwargs=env_kwargs)
-    return evaluation_params(training, float(card["evaluation_dt"])).env_kwargs
+    evaluation_dt = card.get("evaluation_dt")
+    return evaluation_env(dict(card.get("env_kwargs") or {}), None if evaluation_dt is None else float(evaluation_dt))
 
 
 def evaluation_env_kwargs(run: Path) -> dict[str, Any]:
