@@ -28,6 +28,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from wmr_files.atomic import write_text
 from wmr_gym.observation import Obs
+from wmr_gym.reward import OBJECTIVE_UNIT
 from wmr_gym.sb3 import make_sb3_vec_env
 from wmr_train import hyperparams
 from wmr_train.action_map import VecVelocityAction
@@ -64,9 +65,10 @@ def evaluate(model, train_env: VecNormalize, params: hyperparams.Hyperparameters
         length += ~done
         done |= ended
         period += 1
-    j = -total * 0.1 * BENCHMARK_DT  # the objective reward's unit e_u = 0.1 m (wmr_gym.reward)
+    j = -total * OBJECTIVE_UNIT * BENCHMARK_DT  # the objective reward's unit e_u (wmr_gym.reward)
     effort_weight = params.env_kwargs["reward"]["objective_lambda"] * EPISODE_SECONDS  # lambda t_f
-    return float(j.mean()), float(iae.mean()), float((j.mean() - iae.mean()) / effort_weight), int((length < 1000).sum())
+    diverged = int((length < round(EPISODE_SECONDS / BENCHMARK_DT)).sum())  # ended before the horizon
+    return float(j.mean()), float(iae.mean()), float((j.mean() - iae.mean()) / effort_weight), diverged
 
 
 def main() -> None:

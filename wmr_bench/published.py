@@ -512,8 +512,9 @@ def leaderboard_tables(documents: dict[str, dict[str, Any]], condition: str = "r
     made: dict[str, Callable[[], str]] = {}
     for name, document in documents.items():
         made[f"leaderboard_{name}_ranking"] = functools.partial(ranking_table, document, condition)
-        made[f"leaderboard_{name}_seeds"] = functools.partial(seeds_table, distillation_summary(document, condition))
-        made[f"leaderboard_{name}_statistics"] = functools.partial(statistics_table, distillation_summary(document, condition))
+        summary = distillation_summary(document, condition)
+        made[f"leaderboard_{name}_seeds"] = functools.partial(seeds_table, summary)
+        made[f"leaderboard_{name}_statistics"] = functools.partial(statistics_table, summary)
     for agent in learners:
         made[f"leaderboard_dominators_{agent}"] = functools.partial(dominators_table, documents, agent, condition)
     return made
