@@ -297,11 +297,16 @@ def test_a_run_resumed_from_a_killed_segments_checkpoint_keeps_that_segment(run:
     out = tmp_path / "resumed"
     shutil.copytree(run, out)
     checkpoint = out / "checkpoints" / "ppo_1024_steps"
-    assert read_model(checkpoint).card["segments"][-1]["to_step"] is None  # in progress when the checkpoint was written
+    at_checkpoint = read_model(checkpoint).card
+    assert at_checkpoint["segments"][-1]["to_step"] is None  # in progress when the checkpoint was written
+    assert at_checkpoint["wall_time_s"] == at_checkpoint["segments"][-1]["wall_time_s"] > 0  # its time up to the checkpoint
     assert main(["--total-steps", str(STEPS), "--out", str(out), "--resume", str(checkpoint), *FAST]) == 0
-    segments = json.loads((out / "last_model" / CARD).read_text())["segments"]
+    card = json.loads((out / "last_model" / CARD).read_text())
+    segments = card["segments"]
     assert [(s["from_step"], s["to_step"], s.get("interrupted", False)) for s in segments] == [(0, 1024, True), (1024, STEPS, False)]
     assert segments[0]["command"].startswith("wmr train --total-steps 2048") and "--resume" in segments[1]["command"]
+    assert segments[0]["wall_time_s"] == at_checkpoint["wall_time_s"]  # the killed segment's time counts, up to its checkpoint
+    assert card["wall_time_s"] == pytest.approx(segments[0]["wall_time_s"] + segments[1]["wall_time_s"], abs=0.11)
 
 
 @pytest.mark.parametrize(("argv", "message", "status"), [

@@ -3,6 +3,7 @@ each stored as a model directory (:mod:`wmr_train.model_store`) with its card.""
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Any
 
@@ -60,14 +61,22 @@ class HeldOutEvaluation(EvalCallback):
 
 class Checkpoints(BaseCallback):
     """Every ``every`` calls (one call steps every robot), store ``directory/<prefix>_<steps>_steps/`` (an off-policy
-    run's with its replay buffer, which a resumed run continues with)."""
+    run's with its replay buffer, which a resumed run continues with). Its card's ``wall_time_s`` is the training's
+    so far (``wall_time_before``, the resumed model's, plus this segment's), and so is its segment in progress (this
+    segment's), so that a run resumed from a checkpoint of a killed segment counts that segment's time up to it."""
 
-    def __init__(self, every: int, directory: Path, card: dict[str, Any], prefix: str = "ppo") -> None:
+    def __init__(self, every: int, directory: Path, card: dict[str, Any], prefix: str = "ppo", wall_time_before: float = 0.0) -> None:
         super().__init__()
         self.every, self.directory, self.card, self.prefix = every, Path(directory), card, prefix
+        self.wall_time_before, self.began = wall_time_before, 0.0
+
+    def _on_training_start(self) -> None:
+        self.began = time.perf_counter()
 
     def _on_step(self) -> bool:
         if self.n_calls % self.every == 0:
-            steps = int(self.num_timesteps)
-            save_model(self.model, self.directory / f"{self.prefix}_{steps}_steps", {**self.card, "model_steps": steps}, with_buffer=True)
+            steps, elapsed = int(self.num_timesteps), time.perf_counter() - self.began
+            segments = [*self.card["segments"][:-1], {**self.card["segments"][-1], "wall_time_s": round(elapsed, 1)}]
+            card = {**self.card, "model_steps": steps, "wall_time_s": round(self.wall_time_before + elapsed, 1), "segments": segments}
+            save_model(self.model, self.directory / f"{self.prefix}_{steps}_steps", card, with_buffer=True)
         return True

@@ -215,7 +215,8 @@ def train(args: argparse.Namespace, command: str) -> Path:
     model.set_logger(configure(str(out / "logs" / f"segment_{start_steps}"), formats))
     callbacks = []
     if args.checkpoint_freq:
-        callbacks.append(Checkpoints(max(args.checkpoint_freq // n_envs, 1), out / "checkpoints", card, selected_name(args.algo)))
+        callbacks.append(Checkpoints(max(args.checkpoint_freq // n_envs, 1), out / "checkpoints", card, selected_name(args.algo),
+                                     previous.get("wall_time_s") or 0.0))  # fmt: skip
     evaluation = None
     if args.eval_freq:
         eval_seed = EVALUATION_SEEDS + args.seed
@@ -232,7 +233,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
 
     card.update({
         "total_steps": int(model.num_timesteps),
-        "wall_time_s": round(previous.get("wall_time_s", 0.0) + wall_time, 1),
+        "wall_time_s": round((previous.get("wall_time_s") or 0.0) + wall_time, 1),
         "segments": [*segments, {"command": command, "from_step": start_steps, "to_step": int(model.num_timesteps),
                                                       "wall_time_s": round(wall_time, 1)}],
     })  # fmt: skip
