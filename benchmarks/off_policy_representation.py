@@ -10,7 +10,8 @@ objective return times 0.1 m dt), the IAE (rectangle rule on the observed errors
 
 The search of ``train/sac.yml``'s comments ran SBX's SAC (JAX; ``pip install sbx-rl``, not a dependency of wmr-gym),
 faster here than stable-baselines3's at the same hyperparameters (``benchmarks/sbx_speed.py``), with ``--backend sbx``;
-``--backend torch`` runs SB3's. Writes ``docs/results/off-policy-representation/<name>.jsonl`` (``--out``), one line per chunk,
+``--backend torch`` runs SB3's. ``--set NAME=VALUE`` replaces one of the YAML's hyperparameters (the run's
+name says which). Writes ``docs/results/off-policy-representation/<name>.jsonl`` (``--out``), one line per chunk,
 from which ``python -m wmr_bench.published --tables-only`` makes the table of docs/learning.md.
 
     .venv/bin/python -m benchmarks.off_policy_representation --backend sbx --dt 0.02 --error-scale 0.005 --steps 500000
@@ -24,6 +25,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 from stable_baselines3.common.vec_env import VecNormalize
 
 from wmr_files.atomic import write_text
@@ -71,6 +73,14 @@ def evaluate(model, train_env: VecNormalize, params: hyperparams.Hyperparameters
     return float(j.mean()), float(iae.mean()), float((j.mean() - iae.mean()) / effort_weight), diverged
 
 
+def override(text: str) -> tuple[str, object]:
+    """``NAME=VALUE`` of ``--set`` as (NAME, VALUE read as YAML)."""
+    name, equals, value = text.partition("=")
+    if not equals or not name.isidentifier():
+        raise argparse.ArgumentTypeError(f"--set takes NAME=VALUE, got {text!r}")
+    return name, yaml.safe_load(value)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--backend", choices=("sbx", "torch"), default="torch")
@@ -81,6 +91,8 @@ def main() -> None:
     p.add_argument("--chunk", type=int, default=50_000)
     p.add_argument("--hold", type=int, default=1, help="periods each evaluation action is held")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", type=override,
+                   help="a hyperparameter of the YAML replaced (VALUE read as YAML), e.g. target_entropy=-6.0; repeatable")  # fmt: skip
     p.add_argument("--out", type=Path, default=Path("docs/results/off-policy-representation"))
     args = p.parse_args()
     if args.backend == "sbx":
@@ -91,12 +103,13 @@ def main() -> None:
 
         torch.set_num_threads(1)
     params = hyperparams.load(args.conf_file)
-    kwargs = dict(params.algorithm_kwargs)
+    kwargs = dict(params.algorithm_kwargs) | dict(args.set)
     kwargs.pop("policy", None)
     training_robots = robots(params, params.n_envs, TRAINING_SEEDS + args.seed, args.dt, args.error_scale)
     train_env = VecNormalize(training_robots, **params.normalize_kwargs)
     model = SAC("MlpPolicy", train_env, seed=args.seed, **kwargs)
-    name = f"sac-{args.backend}-dt{args.dt:g}-features{args.error_scale:g}-hold{args.hold}-seed{args.seed}"
+    changed = "".join(f"-{key}{value:g}" if isinstance(value, float) else f"-{key}{value}" for key, value in args.set)
+    name = f"sac-{args.backend}-dt{args.dt:g}-features{args.error_scale:g}-hold{args.hold}{changed}-seed{args.seed}"
     lines, began = [], time.perf_counter()
     while model.num_timesteps < args.steps:
         model.learn(args.chunk, reset_num_timesteps=False)
@@ -104,7 +117,7 @@ def main() -> None:
         line = {"steps": int(model.num_timesteps), "wall_s": round(time.perf_counter() - began, 1), "J": j, "IAE": iae, "P_avg": effort,
                 "diverged": diverged}  # fmt: skip
         print(name, json.dumps(line), flush=True)
-        lines.append(json.dumps({"run": name, "conf_file": str(args.conf_file), **line}))
+        lines.append(json.dumps({"run": name, "conf_file": str(args.conf_file), **({"set": dict(args.set)} if args.set else {}), **line}))
         write_text(args.out / f"{name}.jsonl", "\n".join(lines) + "\n")
 
 
