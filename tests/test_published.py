@@ -121,7 +121,7 @@ def test_a_rerun_of_the_leaderboards_learners_gives_the_committed_episodes(tmp_p
                       if not math.isclose(float(row[k]), float(rows[key][k]), rel_tol=LEARNED_AGREEMENT, abs_tol=1e-15)]  # fmt: skip
         assert not mismatches, f"docs/results/leaderboard is stale for {key}: {mismatches}"
         compared += 1
-    assert compared == 2 * len({r["training_seed"] for r in document["episodes"] if r["agent"] == "sac-scratch"}) == 8
+    assert compared == 2 * len({r["training_seed"] for r in document["episodes"] if r["agent"] == "sac-scratch"}) == 10
 
 
 def test_the_optimizers_rule_covers_a_moved_iteration_cap():
@@ -347,3 +347,18 @@ def test_what_the_mpc_page_says_of_the_real_loop_mpc_holds_in_the_committed_file
     held_out = [entry for agent, entry in entries.items() if agent != "mpc-real-loop-share0.5"] + reference["ranking"]["random"]
     assert published.dominates(entries["mpc-real-loop-share0.5"], entries["mpc-predicted"])
     assert entries["mpc-real-loop-share0.5"]["iae_mean"] < min(entry["iae_mean"] for entry in held_out)
+
+
+@pytest.mark.parametrize("episodes", ["held-out", "fresh"])
+def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_files(episodes):
+    """docs/learning.md, "The RL leaderboard", "What this shows", on both committed episode sets."""
+    document = json.loads((published.RESULTS / published.LEADERBOARD / episodes / "results.json").read_text())
+    ranking = {entry["agent"]: entry for entry in document["ranking"]["random"]}
+    sac = ranking["sac-scratch"]
+    assert sac["n"] == 500 and sac["n_diverged"] == 0  # five seeds of 100 episodes, none diverged
+    assert all(dominates(ranking[law], sac) for law in ("stsmc-tuned", "fsmc-tuned", "stsmc"))
+    assert not dominates(sac, ranking["ppo"]) and not dominates(ranking["ppo"], sac)  # the bar is not met
+    # its loss is the steady state: the start's error is the laws', the last half's RMS error over ten times tuned STSMC's
+    assert abs(sac["max_error_mean"] / ranking["stsmc-tuned"]["max_error_mean"] - 1) < 0.05
+    assert sac["rms_error_last_half_mean"] > 10 * ranking["stsmc-tuned"]["rms_error_last_half_mean"]
+    assert sac["rms_error_last_half_mean"] > 3 * ranking["ppo"]["rms_error_last_half_mean"]
