@@ -144,16 +144,21 @@ def test_bad_algorithms_hyperparameters_and_lambdas_fail_in_one_line(tmp_path: P
     assert not (tmp_path / "run" / "last_model").exists()
 
 
-def test_the_learning_curves_read_an_off_policy_runs_checkpoints(tmp_path: Path) -> None:
+def test_the_learning_curves_read_an_off_policy_runs_checkpoints_or_its_logs(tmp_path: Path) -> None:
     from wmr_bench.curves import checkpoints
+    from wmr_bench.curves import main as curves_main
 
     conf = easy_conf("td3", tmp_path)
     out = tmp_path / "run"
-    argv = ["--algo", "td3", "--conf-file", str(conf), "--total-steps", "1000", "--checkpoint-freq", "400", "--eval-freq", "0",
-            "--no-progress-bar", "--out", str(out)]  # fmt: skip
+    argv = ["--algo", "td3", "--conf-file", str(conf), "--total-steps", "1000", "--checkpoint-freq", "400", "--eval-freq", "500",
+            "--eval-episodes", "2", "--no-progress-bar", "--out", str(out)]  # fmt: skip
     assert main(argv) == 0
     assert checkpoints(out) == [(400, out / "checkpoints" / "td3_400_steps"), (800, out / "checkpoints" / "td3_800_steps"),
                                 (1000, out / "last_model")]  # fmt: skip
+    figure = tmp_path / "curves.png"
+    assert curves_main([str(out), "--from-logs", "--episodes", "2", "--out", str(figure)]) == 0  # its evaluations, not its checkpoints
+    result = json.loads(figure.with_suffix(".json").read_text())
+    assert result["runs"] == {} and [p["steps"] for p in result["logged"][str(out)]["points"]] == [500, 1000]
 
 
 def test_the_learning_curves_read_an_rl_zoo3_runs_logs_as_the_objective(tmp_path: Path, capsys) -> None:

@@ -62,3 +62,19 @@ def test_learning_curves_evaluate_every_checkpoint(conf: Path, tmp_path: Path) -
     assert all(p["wall_s"] >= 0 for p in points) and points[0]["wall_s"] <= points[1]["wall_s"]
     assert set(result["references"]) == {"fsmc", "stsmc", "base stsmc"} and out.stat().st_size > 10_000
     assert curves.main([str(tmp_path / "nothing"), "--episodes", "2", "--out", str(out)]) == 2
+
+
+def test_a_resumed_runs_wall_time_follows_its_earlier_segments(tmp_path: Path) -> None:
+    """Each segment's clock starts at 0 (SB3's time_elapsed); a resumed segment's follows the earlier segments' time at its
+    first step, the steps a killed segment ran past its checkpoint dropped, the segments in the order of their steps."""
+    logs = {0: [(100, 10.0), (200, 20.0), (300, 30.0)], 200: [(300, 12.0), (1000, 50.0)], 1000: [(1100, 5.0)]}
+    for first, rows in logs.items():  # segment_1000 sorts before segment_200 as text
+        folder = tmp_path / "logs" / f"segment_{first}"
+        folder.mkdir(parents=True)
+        lines = ["time/total_timesteps,time/time_elapsed,train/loss", *(f"{steps},{seconds},0.5" for steps, seconds in rows), "1200,,0.4"]
+        (folder / "progress.csv").write_text("\n".join(lines) + "\n")
+    assert curves.wall_seconds(tmp_path, [0, 100, 200, 300, 1000, 1100]).tolist() == [0.0, 10.0, 20.0, 32.0, 70.0, 75.0]
+    (tmp_path / "empty" / "logs" / "segment_0").mkdir(parents=True)
+    (tmp_path / "empty" / "logs" / "segment_0" / "progress.csv").write_text("time/total_timesteps,time/time_elapsed\n")
+    with pytest.raises(ValueError, match="no progress.csv with time/time_elapsed"):
+        curves.wall_seconds(tmp_path / "empty", [100])

@@ -12,8 +12,9 @@ and mean P_avg at or below FSMC's on these episodes). A run of ``wmr distill`` s
 distilled model (``RUN/distilled/``) at step 0, at the distillation's wall time, and its PPO wall
 times follow it: its curve's clock starts with the expert's first rollout, a from-scratch run's with PPO's.
 
-A run without checkpoints is read from its logs: SB3's evaluation record (``evaluations.npz``, the EvalCallback's, read as
-plain arrays) of an rl-zoo3 run folder (``logs/<algo>/<env id>_<n>/``) or of ``wmr train`` (``RUN/evaluations/``). When
+A run without checkpoints, or every run with ``--from-logs``, is read from its logs: SB3's evaluation record
+(``evaluations.npz``, the EvalCallback's, read as plain arrays) of an rl-zoo3 run folder (``logs/<algo>/<env id>_<n>/``)
+or of ``wmr train`` (``RUN/evaluations/``). When
 its evaluation env had the objective reward (``reward={"objective_lambda": lam}``, :mod:`wmr_gym.reward`), each
 evaluation's return R is minus its objective over the unit: J_lam = -R e_u dt (e_u = 0.1 m; IAE + lam t_f P_avg but
 for the trapezoid's half end samples), and the figure gains a row of J_lam with the references' J at that lambda
@@ -142,16 +143,26 @@ def checkpoints(run: Path) -> list[tuple[int, Path]]:
 
 
 def wall_seconds(run: Path, steps: Sequence[int]) -> np.ndarray:
-    """Training wall time [s] at each of ``steps``, interpolated in the run's progress logs."""
-    points = []
-    for log in sorted((run / "logs").glob("segment_*/progress.csv")):
-        for row in csv.DictReader(log.open()):
-            if row.get("time/time_elapsed"):
-                points.append((float(row["time/total_timesteps"]), float(row["time/time_elapsed"])))
-    if not points:
+    """Training wall time [s] at each of ``steps``, interpolated in the run's progress logs: one per segment
+    (``logs/segment_<first step>/``), each segment's clock starting at 0, so a resumed segment's times follow the
+    earlier segments' time at its first step (of a killed segment, the steps it ran past its checkpoint were run again)."""
+    segments = sorted((int(log.parent.name.removeprefix("segment_")), log) for log in (run / "logs").glob("segment_*/progress.csv")
+                      if log.parent.name.removeprefix("segment_").isdigit())  # fmt: skip
+    at, elapsed, logged = [0.0], [0.0], False
+    for first, log in segments:
+        rows = [(float(row["time/total_timesteps"]), float(row["time/time_elapsed"])) for row in csv.DictReader(log.open())
+                if row.get("time/time_elapsed")]  # fmt: skip
+        if not rows:
+            continue
+        logged = True
+        offset = float(np.interp(first, at, elapsed))
+        kept = [index for index, value in enumerate(at) if value <= first]
+        at, elapsed = [at[i] for i in kept] + [first], [elapsed[i] for i in kept] + [offset]
+        for done, seconds in sorted(rows):
+            at.append(done)
+            elapsed.append(offset + seconds)
+    if not logged:
         raise ValueError(f"run {run} has no progress.csv with time/time_elapsed")
-    points.sort()
-    at, elapsed = np.array([(0.0, 0.0), *points]).T
     return np.interp(steps, at, elapsed) + distillation_seconds(run)
 
 
@@ -202,8 +213,8 @@ def evaluate(runs: Sequence[Path], seeds: list[int]) -> dict[str, Any]:
 def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
     """IAE (top) and P_avg (middle) against steps (left) and wall time (right): each run's checkpoints with their 95 %
     intervals shaded, the references as horizontal lines, each in its :mod:`wmr_bench.styles` colour (a run by its folder's
-    name); with runs read from their logs, J_lam (bottom) of their evaluations and the references' J at each run's lambda;
-    the legend outside the axes."""
+    name); with runs read from their logs, J_lam (bottom) of their evaluations and the references' J at each run's lambda
+    (the only row when every run is read from its logs); the legend outside the axes."""
     from matplotlib.figure import Figure
 
     from wmr_bench.plots import OUTSIDE, interval_label
@@ -211,7 +222,7 @@ def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
     from wmr_gym import MAX_EPISODE_STEPS
 
     logged = result.get("logged") or {}
-    rows = [("iae", "IAE [m s]", result["runs"]), ("p_avg", "P_avg", result["runs"])]
+    rows = [("iae", "IAE [m s]", result["runs"]), ("p_avg", "P_avg", result["runs"])] if result["runs"] or not logged else []
     rows += [("j", "J_lambda [m s]", logged)] if logged else []
     figure = Figure(figsize=(11.5, 3.5 * len(rows)), dpi=110, layout="constrained")
     grid = figure.subplots(len(rows), 2, sharey="row", squeeze=False)
@@ -239,7 +250,7 @@ def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
             axes.grid(alpha=0.3, which="both")
         grid[row, 0].set_ylabel(f"{label}\n{interval_label(n) if metric != 'j' else 'per evaluation, 95 % BCa'}")
     grid[0, 1].legend(**OUTSIDE)
-    if logged:
+    if logged and len(rows) > 1:
         grid[-1, 1].legend(**OUTSIDE)
     figure.suptitle(f"Learning curves: {subtitle}", fontsize=10)
     return save_figure(figure, path, bbox_inches="tight")
@@ -251,10 +262,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--episodes", type=int, default=20, help="random-scenario episodes per checkpoint")
     p.add_argument("--first-seed", type=int, default=EVALUATION_SEED, help="their first seed")
     p.add_argument("--out", type=Path, default=Path("results/learning_curves.png"), help="PNG to write (JSON beside it)")
+    p.add_argument("--from-logs", action="store_true", help="read every run from its logs, one with checkpoints too")
     args = p.parse_args(argv)
+    evaluated = [run for run in args.runs if has_checkpoints(run) and not args.from_logs]
     try:
-        result = evaluate([run for run in args.runs if has_checkpoints(run)], list(range(args.first_seed, args.first_seed + args.episodes)))
-        result["logged"] = {str(run): logged_curve(run) for run in args.runs if not has_checkpoints(run)}
+        result = evaluate(evaluated, list(range(args.first_seed, args.first_seed + args.episodes)))
+        result["logged"] = {str(run): logged_curve(run) for run in args.runs if run not in evaluated}
     except ValueError as error:
         print(f"curves: error: {error}", file=sys.stderr)
         return 2
