@@ -307,6 +307,9 @@ def test_a_run_resumed_from_a_killed_segments_checkpoint_keeps_that_segment(run:
     assert segments[0]["command"].startswith("wmr train --total-steps 2048") and "--resume" in segments[1]["command"]
     assert segments[0]["wall_time_s"] == at_checkpoint["wall_time_s"]  # the killed segment's time counts, up to its checkpoint
     assert card["wall_time_s"] == pytest.approx(segments[0]["wall_time_s"] + segments[1]["wall_time_s"], abs=0.11)
+    with np.load(run / "evaluations" / "evaluations.npz") as before, np.load(out / "evaluations" / "evaluations.npz") as after:
+        assert before["timesteps"].tolist() == after["timesteps"].tolist() == [1024, STEPS]  # the record goes on
+        np.testing.assert_array_equal(after["results"][0], before["results"][0])  # the killed segment's, up to its checkpoint
 
 
 @pytest.mark.parametrize(("argv", "message", "status"), [

@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecEnv
 
@@ -36,7 +37,8 @@ class HeldOutEvaluation(EvalCallback):
     """SB3's EvalCallback on the same episodes every time: the eval env is reseeded with
     ``eval_seed`` (robot i: eval_seed + i) before each evaluation, so the best-model choice compares
     policies, not episode draws. Deterministic actions; the best model goes to
-    ``directory/best_model/``; ``best_mean_reward`` may carry over a resumed run's best."""
+    ``directory/best_model/``; ``best_mean_reward`` may carry over a resumed run's best, and
+    :meth:`continue_record` its record of evaluations."""
 
     def __init__(self, eval_env: VecEnv, eval_seed: int, directory: Path, card: dict[str, Any], eval_freq: int, n_eval_episodes: int,
                  **kwargs: Any) -> None:  # fmt: skip
@@ -52,6 +54,18 @@ class HeldOutEvaluation(EvalCallback):
         )
         self.eval_seed = eval_seed
         self.saved_best: dict[str, Any] | None = None
+
+    def continue_record(self, resumed_at: int) -> None:
+        """Keep the evaluations a resumed run's folder records (``evaluations/evaluations.npz``, plain arrays) up to
+        ``resumed_at``, the step it resumes at, so that its record goes on instead of starting again; those after it
+        (a killed segment's, past the checkpoint it resumes from) are dropped: the resumed run evaluates those steps again."""
+        if self.log_path is None or not Path(self.log_path + ".npz").is_file():
+            return
+        with np.load(self.log_path + ".npz", allow_pickle=False) as record:
+            kept = np.asarray(record["timesteps"]) <= resumed_at
+            self.evaluations_timesteps = [int(steps) for steps in record["timesteps"][kept]]
+            self.evaluations_results = [list(results) for results in record["results"][kept]]
+            self.evaluations_length = [list(lengths) for lengths in record["ep_lengths"][kept]]
 
     def _on_step(self) -> bool:
         if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:

@@ -225,6 +225,8 @@ def train(args: argparse.Namespace, command: str) -> Path:
         evaluation = HeldOutEvaluation(eval_env, eval_seed, out, card, max(args.eval_freq // n_envs, 1), args.eval_episodes, verbose=1)
         if args.resume is not None and (out / BEST_MODEL).exists():
             evaluation.best_mean_reward = read_model(out / BEST_MODEL).card.get("evaluation", {}).get("mean_reward", -np.inf)
+        if args.resume is not None:
+            evaluation.continue_record(start_steps)
         callbacks.append(evaluation)
 
     began = time.perf_counter()
