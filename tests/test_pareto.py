@@ -78,3 +78,9 @@ def test_a_resumed_runs_wall_time_follows_its_earlier_segments(tmp_path: Path) -
     (tmp_path / "empty" / "logs" / "segment_0" / "progress.csv").write_text("time/total_timesteps,time/time_elapsed\n")
     with pytest.raises(ValueError, match="no progress.csv with time/time_elapsed"):
         curves.wall_seconds(tmp_path / "empty", [100])
+
+
+def test_the_curves_name_each_run_by_the_fewest_path_parts_that_tell_the_runs_apart() -> None:
+    assert curves.run_labels(["runs/a", "other/b"]) == {"runs/a": "a", "other/b": "b"}
+    assert curves.run_labels(["lb/sac/seed_0", "lb/ppo/seed_0", "lb/sac/seed_1"]) == {
+        "lb/sac/seed_0": "sac/seed_0", "lb/ppo/seed_0": "ppo/seed_0", "lb/sac/seed_1": "sac/seed_1"}  # fmt: skip

@@ -210,10 +210,20 @@ def evaluate(runs: Sequence[Path], seeds: list[int]) -> dict[str, Any]:
     return result
 
 
+def run_labels(runs: Sequence[str]) -> dict[str, str]:
+    """Each run's name in a figure: its folder's name, or, where two runs' folders share a name, the fewest last parts of
+    their paths that tell every run apart (``sac/seed_0`` beside ``ppo/seed_0``)."""
+    parts = {run: Path(run).parts for run in runs}
+    depth = 1
+    while len({own[-depth:] for own in parts.values()}) < len(parts) and depth < max(map(len, parts.values())):
+        depth += 1
+    return {run: "/".join(own[-depth:]) for run, own in parts.items()}
+
+
 def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
     """IAE (top) and P_avg (middle) against steps (left) and wall time (right): each run's checkpoints with their 95 %
-    intervals shaded, the references as horizontal lines, each in its :mod:`wmr_bench.styles` colour (a run by its folder's
-    name); with runs read from their logs, J_lam (bottom) of their evaluations and the references' J at each run's lambda
+    intervals shaded, the references as horizontal lines, each in its :mod:`wmr_bench.styles` colour (a run by its name,
+    :func:`run_labels`); with runs read from their logs, J_lam (bottom) of their evaluations and the references' J at each run's lambda
     (the only row when every run is read from its logs); the legend outside the axes."""
     from matplotlib.figure import Figure
 
@@ -222,6 +232,7 @@ def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
     from wmr_gym import MAX_EPISODE_STEPS
 
     logged = result.get("logged") or {}
+    labels = run_labels([*result["runs"], *logged])
     rows = [("iae", "IAE [m s]", result["runs"]), ("p_avg", "P_avg", result["runs"])] if result["runs"] or not logged else []
     rows += [("j", "J_lambda [m s]", logged)] if logged else []
     figure = Figure(figsize=(11.5, 3.5 * len(rows)), dpi=110, layout="constrained")
@@ -231,10 +242,10 @@ def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
         for column, (axis, xlabel) in enumerate((("steps", "environment steps"), ("wall_s", "training wall time [s]"))):
             axes = grid[row, column]
             for run, curve in curves.items():
-                colour = agent_style(Path(run).name).colour
+                colour = agent_style(labels[run]).colour
                 x = np.array([p[axis] for p in curve["points"]])
                 mean = np.array([p[f"{metric}_mean"] for p in curve["points"]])
-                axes.plot(x, mean, "o-", color=colour, markersize=3, label=Path(run).name)
+                axes.plot(x, mean, "o-", color=colour, markersize=3, label=labels[run])
                 axes.fill_between(x, [p[f"{metric}_ci_low"] for p in curve["points"]], [p[f"{metric}_ci_high"] for p in curve["points"]],
                                   color=colour, alpha=0.15, linewidth=0)  # fmt: skip
             for name in agent_order(result["references"]):
