@@ -65,12 +65,16 @@ results: install
 # The RL leaderboard (docs/learning.md). First `make tune-learners`: each algorithm's hyperparameters tuned on one budget,
 # TUNE_TRIALS trials of TUNE_STEPS env steps each, the same for every algorithm (wmr tune-learner; resumable). Then `make
 # leaderboard`: five seeds of each from scratch on its tuned YAML (else its shipped one: train/<algo>.yml, PPO's
-# train/ppo_objective.yml), each chosen on held-out evaluations at the benchmark's 0.01 s whatever the period it trains
-# at, and their ranking on the benchmark's held-out episodes. Resumable: rerun either after a kill, finished trials and
-# seeds are kept.
+# train/ppo_objective.yml), PPO for LEADERBOARD_PPO_STEPS env steps and the off-policy learners for
+# LEADERBOARD_OFF_POLICY_STEPS (about the same wall time per seed here), each chosen on held-out evaluations at the
+# benchmark's 0.01 s whatever the period it trains at; the models copied to data/leaderboard/<algo>/seed_S/, and their
+# ranking beside the default set on the benchmark's held-out episodes and on fresh ones, published into
+# docs/results/leaderboard/. Resumable: rerun either after a kill, finished trials and seeds are kept.
 LEADERBOARD_ALGOS ?= ppo sac td3 tqc crossq
 LEADERBOARD_SEEDS ?= 0-4
-LEADERBOARD_STEPS ?= 1000000
+LEADERBOARD_PPO_STEPS ?= 10000000
+LEADERBOARD_OFF_POLICY_STEPS ?= 600000
+LEADERBOARD_CPUS ?= 2
 TUNE_TRIALS ?= 16
 TUNE_STEPS ?= 200000
 tune-learners: install
@@ -83,12 +87,19 @@ leaderboard: install
 	for algo in $(LEADERBOARD_ALGOS); do \
 		run=runs/leaderboard/$$algo; tuned=runs/tune-learner/$$algo/$$algo-tuned.yml; \
 		if [ -f $$tuned ]; then conf=$$tuned; elif [ $$algo = ppo ]; then conf=train/ppo_objective.yml; else conf=train/$$algo.yml; fi; \
+		if [ $$algo = ppo ]; then steps="--total-steps $(LEADERBOARD_PPO_STEPS) --eval-freq 500000"; \
+		else steps="--total-steps $(LEADERBOARD_OFF_POLICY_STEPS) --eval-freq 50000"; fi; \
 		if [ -d $$run ]; then start="--resume $$run"; else start="--out $$run"; fi; \
-		$(VENV)/bin/wmr train --algo $$algo --conf-file $$conf --seeds $(LEADERBOARD_SEEDS) --total-steps $(LEADERBOARD_STEPS) \
+		$(VENV)/bin/wmr train --algo $$algo --conf-file $$conf --seeds $(LEADERBOARD_SEEDS) $$steps --num-cpus $(LEADERBOARD_CPUS) \
 			--eval-dt 0.01 --no-progress-bar $$start || exit 1; \
+		for seed in $$run/seed_*; do mkdir -p data/leaderboard/$$algo; \
+			[ -e data/leaderboard/$$algo/$$(basename $$seed) ] || cp -r $$seed/$$algo data/leaderboard/$$algo/$$(basename $$seed); done; \
 	done
-	$(VENV)/bin/wmr bench $(foreach algo,$(LEADERBOARD_ALGOS),--model $(algo)-scratch=runs/leaderboard/$(algo)) --scenarios random \
-		--difficulties 1 --no-progress --out results/leaderboard
+	for set in "held-out --seed 100000" "fresh --seed 200000"; do \
+		OMP_NUM_THREADS=1 $(VENV)/bin/wmr bench --agents $(DEFAULT_SET) $(foreach algo,$(LEADERBOARD_ALGOS),--model $(algo)-scratch=data/leaderboard/$(algo)) \
+			--scenarios random --difficulties 1 --no-plots --no-progress --num-cpus 1 --out results/leaderboard/$${set%% *} $${set#* } || exit 1; \
+	done
+	$(PY) -m wmr_bench.published --tables-only --leaderboard results/leaderboard
 
 paper: install
 	$(VENV)/bin/wmr paper
