@@ -91,6 +91,20 @@ def test_each_learned_agent_is_also_compared_with_every_classical_agent_it_domin
     assert ppo["probability_of_improvement"]["kanayama"]["value"] == pytest.approx(1.0)  # every score of ppo is below 30
 
 
+def test_learned_agents_of_several_seeds_are_compared_with_one_another():
+    """The leaderboard's algorithms, one against the other, both ways (P(X < Y) + P(Y < X) = 1 without ties); a learned
+    agent of one training seed is compared with no learned agent."""
+    rows = rows_of(SCORES, "sac", [0, 1]) + rows_of(SCORES[::-1] * 2, "ppo", [0, 1]) + rows_of([[1.0] * 4], "fsmc", [None]) \
+        + rows_of([[0.5] * 4], "shipped", [None])  # fmt: skip
+    found = across_runs(rows, "random", learned=["sac", "ppo", "shipped"], reps=200)["agents"]
+    sac, ppo = found["sac"]["probability_of_improvement"], found["ppo"]["probability_of_improvement"]
+    assert list(sac) == ["fsmc", "ppo"] and list(ppo) == ["fsmc", "sac"] and list(found["shipped"]["probability_of_improvement"]) == ["fsmc"]
+    # by hand: per episode, of the 4 pairs of a sac and a ppo score, how many have sac's lower
+    hand = np.mean([np.mean([[a < b for b in 2 * SCORES[:, k]] for a in SCORES[:, k]]) for k in range(4)])
+    assert sac["ppo"]["value"] == pytest.approx(hand) and sac["ppo"]["value"] + ppo["sac"]["value"] == pytest.approx(1.0)
+    assert sac["ppo"]["ci_low"] <= sac["ppo"]["value"] <= sac["ppo"]["ci_high"]
+
+
 def test_rank_per_seed_summarises_each_training_seed_apart():
     rows = [{**row, "diverged": False, "compute_time_us": 1.0, **{m: row["iae"] for m in ("iae_x", "iae_y", "p_avg", "wheel_effort",
             "chattering", "max_error", "rms_error_last_half")}} for row in rows_of(SCORES, "ppo", [3, 7])]  # fmt: skip

@@ -12,7 +12,8 @@ matters (probability of improvement, performance profiles); IQM and mean are com
   classical agent's interval over episodes is the ranking's (``wmr_gym.metrics.mean_ci``).
 - Probability of improvement P(X < Y) of each learned agent over FSMC, over the best classical
   agent (lowest mean IAE, tuned gains included) and over every classical agent it dominates (``dominates``:
-  a higher mean IAE at no less mean P_avg): per episode the Mann-Whitney probability that a run
+  a higher mean IAE at no less mean P_avg), and of a learned agent of several training seeds over every other such one
+  (the leaderboard's algorithms, one against the other): per episode the Mann-Whitney probability that a run
   of X scores a lower IAE than a run of Y (ties count half), averaged over episodes
   (``rliable.metrics.probability_of_improvement``, computed here with numpy over all episodes at once:
   :func:`improvement_probability`, checked equal to it in the tests), with the 95 % stratified
@@ -141,9 +142,10 @@ def across_runs(rows: Sequence[dict[str, Any]], condition: str, learned: Sequenc
                                  for i, run in enumerate(runs)]  # fmt: skip
             dominated = [other for other in classical if float(matrices[other][0].mean()) > float(matrix.mean())
                          and effort[other] >= effort[agent]]  # fmt: skip
+            rivals = [other for other in learned if other != agent and other in matrices and len(runs) > 1 and len(matrices[other][1]) > 1]
             entry["probability_of_improvement"] = {
                 other: {"over": other, **probability_of_improvement(matrix, matrices[other][0], reps, seed)}
-                for other in dict.fromkeys(name for name in (reference, best, *dominated) if name in matrices)
+                for other in dict.fromkeys(name for name in (reference, best, *dominated, *rivals) if name in matrices)
             }
             entry["best_classical"] = best
             entry["dominates"] = dominated
