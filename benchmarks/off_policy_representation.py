@@ -20,7 +20,9 @@ from which ``python -m wmr_bench.published --tables-only`` makes the table of do
 from __future__ import annotations
 
 import argparse
+import copy
 import json
+import re
 import time
 from pathlib import Path
 
@@ -81,6 +83,13 @@ def override(text: str) -> tuple[str, object]:
     return name, yaml.safe_load(value)
 
 
+def slug(value: object) -> str:
+    """A ``--set`` value as part of a file name: a float as %g, anything else its JSON with every run of other characters
+    than letters, digits, '.', '+' and '-' one '_' (``{"net_arch": [256, 256]}``: ``net_arch_256_256``)."""
+    text = f"{value:g}" if isinstance(value, float) else json.dumps(value)
+    return re.sub(r"[^A-Za-z0-9.+-]+", "_", text).strip("_")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--backend", choices=("sbx", "torch"), default="torch")
@@ -107,9 +116,9 @@ def main() -> None:
     kwargs.pop("policy", None)
     training_robots = robots(params, params.n_envs, TRAINING_SEEDS + args.seed, args.dt, args.error_scale)
     train_env = VecNormalize(training_robots, **params.normalize_kwargs)
-    model = SAC("MlpPolicy", train_env, seed=args.seed, **kwargs)
-    changed = "".join(f"-{key}{value:g}" if isinstance(value, float) else f"-{key}{value}" for key, value in args.set)
+    changed = "".join(f"-{key}{slug(value)}" for key, value in args.set)
     name = f"sac-{args.backend}-dt{args.dt:g}-features{args.error_scale:g}-hold{args.hold}{changed}-seed{args.seed}"
+    model = SAC("MlpPolicy", train_env, seed=args.seed, **copy.deepcopy(kwargs))  # SBX adds to a policy_kwargs it is given
     lines, began = [], time.perf_counter()
     while model.num_timesteps < args.steps:
         model.learn(args.chunk, reset_num_timesteps=False)
