@@ -84,3 +84,6 @@ def test_the_curves_name_each_run_by_the_fewest_path_parts_that_tell_the_runs_ap
     assert curves.run_labels(["runs/a", "other/b"]) == {"runs/a": "a", "other/b": "b"}
     assert curves.run_labels(["lb/sac/seed_0", "lb/ppo/seed_0", "lb/sac/seed_1"]) == {
         "lb/sac/seed_0": "sac/seed_0", "lb/ppo/seed_0": "ppo/seed_0", "lb/sac/seed_1": "sac/seed_1"}  # fmt: skip
+    labels = curves.run_labels(["lb/sac/seed_0", "lb/ppo/seed_0", "lb/sac/seed_1"])
+    assert curves.run_families(labels) == {"lb/sac/seed_0": ("sac", "o"), "lb/ppo/seed_0": ("ppo", "o"), "lb/sac/seed_1": ("sac", "s")}
+    assert curves.run_families({"runs/a": "a", "runs/b": "b"}) == {"runs/a": ("a", "o"), "runs/b": ("b", "o")}  # each its own

@@ -105,23 +105,32 @@ def test_a_rerun_slice_of_the_benchmark_gives_the_committed_episodes(name, setti
 @pytest.mark.regression
 def test_a_rerun_of_the_leaderboards_learners_gives_the_committed_episodes(tmp_path):
     """The leaderboard's stored seeds (data/leaderboard/) load as data, run at the benchmark's 0.01 s though trained at
-    0.02 s, and give the committed held-out rows of every training seed (two episodes each)."""
+    0.02 s, and give the committed held-out rows of every training seed and each learner's whole ranking entry. All 100
+    episodes run, as in the committed run: a policy's actions round differently with the number of robots it acts for
+    at once (PPO's P_avg of an episode moved 4 % between 2 and 100 robots, SAC's 1e-6), not with the CPU's dispatch."""
     document = json.loads((published.RESULTS / published.LEADERBOARD / "held-out" / "results.json").read_text())
     learners = {entry["agent"] for entry in document["ranking"]["random"] if entry["agent"].endswith(published.SCRATCH_SUFFIX)}
-    assert learners == {"sac-scratch"}
-    models = {"sac-scratch": str(published.ROOT / "data" / "leaderboard" / "sac")}
-    rerun = run_bench(BenchSettings(agents=[], models=models, scenarios=("random",), episodes=2, difficulties=[1.0],
-                                    out=tmp_path / "slice", plots=False, json_only=True, progress=False),
-                      stream=open("/dev/null", "w"))  # fmt: skip
+    models = {f"{folder.name}{published.SCRATCH_SUFFIX}": str(folder) for folder in (published.ROOT / "data" / "leaderboard").iterdir()}
+    assert learners == set(models)
+    rerun = run_bench(BenchSettings(agents=[], models=models, scenarios=("random",), episodes=document["settings"]["episodes"],
+                                    seed=document["settings"]["seeds"][0], difficulties=[1.0], out=tmp_path / "rerun", plots=False,
+                                    json_only=True, progress=False), stream=open("/dev/null", "w"))  # fmt: skip
     rows = {(r["agent"], r["seed"], r["training_seed"]): r for r in document["episodes"]}
     compared = 0
     for row in rerun["episodes"]:
         key = (row["agent"], row["seed"], row["training_seed"])
+        if key not in rows:  # the committed file keeps each run's first episodes
+            continue
         mismatches = [f"{k}: {row[k]!r} != committed {rows[key][k]!r}" for k in METRICS
                       if not math.isclose(float(row[k]), float(rows[key][k]), rel_tol=LEARNED_AGREEMENT, abs_tol=1e-15)]  # fmt: skip
         assert not mismatches, f"docs/results/leaderboard is stale for {key}: {mismatches}"
         compared += 1
-    assert compared == 2 * len({r["training_seed"] for r in document["episodes"] if r["agent"] == "sac-scratch"}) == 10
+    seeds = {(r["agent"], r["training_seed"]) for r in document["episodes"] if r["agent"] in learners}
+    assert compared == 3 * len(seeds) == 3 * 5 * len(learners)  # the first three episodes of each of five training seeds
+    entries = {entry["agent"]: entry for entry in document["ranking"]["random"]}
+    for entry in rerun["ranking"]["random"]:
+        for metric in ("iae_mean", "p_avg_mean", "rms_error_last_half_mean"):
+            assert math.isclose(entry[metric], entries[entry["agent"]][metric], rel_tol=LEARNED_AGREEMENT), (entry["agent"], metric)
 
 
 def test_the_optimizers_rule_covers_a_moved_iteration_cap():
@@ -362,3 +371,7 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     assert abs(sac["max_error_mean"] / ranking["stsmc-tuned"]["max_error_mean"] - 1) < 0.05
     assert sac["rms_error_last_half_mean"] > 10 * ranking["stsmc-tuned"]["rms_error_last_half_mean"]
     assert sac["rms_error_last_half_mean"] > 3 * ranking["ppo"]["rms_error_last_half_mean"]
+    ppo = ranking["ppo-scratch"]  # PPO from scratch on the same representation: behind SAC, which dominates it
+    assert ppo["n"] == 500 and dominates(sac, ppo) and not dominates(ppo, ranking["ppo"])
+    improvement = document["statistics"]["random"]["agents"]["sac-scratch"]["probability_of_improvement"]["ppo-scratch"]
+    assert 0.7 < improvement["ci_low"] <= improvement["value"] < 0.85

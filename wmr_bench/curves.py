@@ -220,11 +220,28 @@ def run_labels(runs: Sequence[str]) -> dict[str, str]:
     return {run: "/".join(own[-depth:]) for run, own in parts.items()}
 
 
+MARKERS = "os^Dv<>ph*"
+"""The markers that tell the runs of one family apart in a figure."""
+
+
+def run_families(labels: dict[str, str]) -> dict[str, tuple[str, str]]:
+    """Each run's family, whose colour it is drawn in, and its marker: a label of several parts (``sac/seed_0``) is of the
+    family of its first part (``sac``), its seeds told apart by their markers, in turn; any other label is its own family."""
+    seen: dict[str, int] = {}
+    families = {}
+    for run, label in labels.items():
+        family = label.split("/")[0] if "/" in label else label
+        families[run] = (family, MARKERS[seen.get(family, 0) % len(MARKERS)])
+        seen[family] = seen.get(family, 0) + 1
+    return families
+
+
 def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
     """IAE (top) and P_avg (middle) against steps (left) and wall time (right): each run's checkpoints with their 95 %
-    intervals shaded, the references as horizontal lines, each in its :mod:`wmr_bench.styles` colour (a run by its name,
-    :func:`run_labels`); with runs read from their logs, J_lam (bottom) of their evaluations and the references' J at each run's lambda
-    (the only row when every run is read from its logs); the legend outside the axes."""
+    intervals shaded, the references as horizontal lines, each in its :mod:`wmr_bench.styles` colour (a run in its
+    family's, :func:`run_families`, named by :func:`run_labels`); with runs read from their logs, J_lam (bottom) of their
+    evaluations and the references' J at each run's lambda (the only row when every run is read from its logs); the
+    legend outside the axes."""
     from matplotlib.figure import Figure
 
     from wmr_bench.plots import OUTSIDE, interval_label
@@ -233,6 +250,7 @@ def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
 
     logged = result.get("logged") or {}
     labels = run_labels([*result["runs"], *logged])
+    families = run_families(labels)
     rows = [("iae", "IAE [m s]", result["runs"]), ("p_avg", "P_avg", result["runs"])] if result["runs"] or not logged else []
     rows += [("j", "J_lambda [m s]", logged)] if logged else []
     figure = Figure(figsize=(11.5, 3.5 * len(rows)), dpi=110, layout="constrained")
@@ -242,10 +260,11 @@ def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
         for column, (axis, xlabel) in enumerate((("steps", "environment steps"), ("wall_s", "training wall time [s]"))):
             axes = grid[row, column]
             for run, curve in curves.items():
-                colour = agent_style(labels[run]).colour
+                family, marker = families[run]
+                colour = agent_style(family).colour
                 x = np.array([p[axis] for p in curve["points"]])
                 mean = np.array([p[f"{metric}_mean"] for p in curve["points"]])
-                axes.plot(x, mean, "o-", color=colour, markersize=3, label=labels[run])
+                axes.plot(x, mean, f"{marker}-", color=colour, markersize=3, label=labels[run])
                 axes.fill_between(x, [p[f"{metric}_ci_low"] for p in curve["points"]], [p[f"{metric}_ci_high"] for p in curve["points"]],
                                   color=colour, alpha=0.15, linewidth=0)  # fmt: skip
             for name in agent_order(result["references"]):
