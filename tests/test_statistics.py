@@ -98,7 +98,8 @@ def test_learned_agents_of_several_seeds_are_compared_with_one_another():
         + rows_of([[0.5] * 4], "shipped", [None])  # fmt: skip
     found = across_runs(rows, "random", learned=["sac", "ppo", "shipped"], reps=200)["agents"]
     sac, ppo = found["sac"]["probability_of_improvement"], found["ppo"]["probability_of_improvement"]
-    assert list(sac) == ["fsmc", "ppo"] and list(ppo) == ["fsmc", "sac"] and list(found["shipped"]["probability_of_improvement"]) == ["fsmc"]
+    assert list(sac) == ["fsmc", "ppo"] and list(ppo) == ["fsmc", "sac"]
+    assert list(found["shipped"]["probability_of_improvement"]) == ["fsmc"]
     # by hand: per episode, of the 4 pairs of a sac and a ppo score, how many have sac's lower
     hand = np.mean([np.mean([[a < b for b in 2 * SCORES[:, k]] for a in SCORES[:, k]]) for k in range(4)])
     assert sac["ppo"]["value"] == pytest.approx(hand) and sac["ppo"]["value"] + ppo["sac"]["value"] == pytest.approx(1.0)
