@@ -373,5 +373,8 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     assert sac["rms_error_last_half_mean"] > 3 * ranking["ppo"]["rms_error_last_half_mean"]
     ppo = ranking["ppo-scratch"]  # PPO from scratch on the same representation: behind SAC, which dominates it
     assert ppo["n"] == 500 and dominates(sac, ppo) and not dominates(ppo, ranking["ppo"])
-    improvement = document["statistics"]["random"]["agents"]["sac-scratch"]["probability_of_improvement"]["ppo-scratch"]
-    assert 0.7 < improvement["ci_low"] <= improvement["value"] < 0.85
+    improvement = document["statistics"]["random"]["agents"]["sac-scratch"]["probability_of_improvement"]
+    assert 0.7 < improvement["ppo-scratch"]["ci_low"] <= improvement["ppo-scratch"]["value"] < 0.85
+    td3 = ranking["td3-scratch"]  # TD3 from scratch: last of the three, dominated by SAC and by the shipped ppo
+    assert td3["n"] == 500 and dominates(sac, td3) and dominates(ranking["ppo"], td3)
+    assert improvement["td3-scratch"]["ci_low"] > 0.9
