@@ -211,12 +211,13 @@ def train(args: argparse.Namespace, command: str) -> Path:
     }
     segments = completed_segments(previous.get("segments", []), start_steps)
     card["segments"] = [*segments, {"command": command, "from_step": start_steps, "to_step": None, "wall_time_s": None}]  # in progress
+    wall_time_before = previous.get("wall_time_s") or 0.0  # the resumed model's training time (a checkpoint's included)
     formats = ["csv", "tensorboard", *(["stdout"] if args.verbose else [])]
     model.set_logger(configure(str(out / "logs" / f"segment_{start_steps}"), formats))
     callbacks = []
     if args.checkpoint_freq:
         callbacks.append(Checkpoints(max(args.checkpoint_freq // n_envs, 1), out / "checkpoints", card, selected_name(args.algo),
-                                     previous.get("wall_time_s") or 0.0))  # fmt: skip
+                                     wall_time_before))  # fmt: skip
     evaluation = None
     if args.eval_freq:
         eval_seed = EVALUATION_SEEDS + args.seed
@@ -235,7 +236,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
 
     card.update({
         "total_steps": int(model.num_timesteps),
-        "wall_time_s": round((previous.get("wall_time_s") or 0.0) + wall_time, 1),
+        "wall_time_s": round(wall_time_before + wall_time, 1),
         "segments": [*segments, {"command": command, "from_step": start_steps, "to_step": int(model.num_timesteps),
                                                       "wall_time_s": round(wall_time, 1)}],
     })  # fmt: skip

@@ -142,7 +142,8 @@ def across_runs(rows: Sequence[dict[str, Any]], condition: str, learned: Sequenc
                                  for i, run in enumerate(runs)]  # fmt: skip
             dominated = [other for other in classical if float(matrices[other][0].mean()) > float(matrix.mean())
                          and effort[other] >= effort[agent]]  # fmt: skip
-            rivals = [other for other in learned if other != agent and other in matrices and len(runs) > 1 and len(matrices[other][1]) > 1]
+            several = [other for other in learned if other in matrices and len(matrices[other][1]) > 1]  # of several training seeds
+            rivals = [other for other in several if other != agent] if len(runs) > 1 else []
             entry["probability_of_improvement"] = {
                 other: {"over": other, **probability_of_improvement(matrix, matrices[other][0], reps, seed)}
                 for other in dict.fromkeys(name for name in (reference, best, *dominated, *rivals) if name in matrices)
