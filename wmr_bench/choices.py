@@ -177,7 +177,8 @@ def check_output_folder(path: Path, option: str = "--out") -> Path:
         raise UsageError(f"{option} {path} is under {existing}, which is a file")
     folder = path.parent if path.exists() else existing
     try:
-        shutil.rmtree(tempfile.mkdtemp(prefix=f".{path.name}.probe.", dir=folder))
+        # named as the atomic writer's temporaries, so that one a kill leaves is a stale temporary the next run removes
+        shutil.rmtree(tempfile.mkdtemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=folder))
     except OSError as error:
         raise UsageError(f"{option} {path} is not writable: cannot create a folder in {folder} ({error.strerror})") from None
     if path.exists() and not os.access(path, os.W_OK | os.X_OK):
