@@ -17,6 +17,7 @@ from typing import Any
 
 from wmr_baselines import LEARNED
 from wmr_bench.usage import UsageError, did_you_mean, one_line
+from wmr_files.atomic import temporary_prefix
 from wmr_gym import SCENARIOS
 
 DEFAULT_SCENARIOS = ("paper", "nominal", "random")
@@ -178,7 +179,7 @@ def check_output_folder(path: Path, option: str = "--out") -> Path:
     folder = path.parent if path.exists() else existing
     try:
         # named as the atomic writer's temporaries, so that one a kill leaves is a stale temporary the next run removes
-        shutil.rmtree(tempfile.mkdtemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp", dir=folder))
+        shutil.rmtree(tempfile.mkdtemp(prefix=temporary_prefix(path), suffix=".tmp", dir=folder))
     except OSError as error:
         raise UsageError(f"{option} {path} is not writable: cannot create a folder in {folder} ({error.strerror})") from None
     if path.exists() and not os.access(path, os.W_OK | os.X_OK):

@@ -102,7 +102,7 @@ def replace_directory_atomically(path: str | os.PathLike, write: Callable[[Path]
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     remove_stale_temporaries(path)
-    tag = f".{path.name}.{os.getpid()}."
+    tag = temporary_prefix(path)
     temporary = Path(tempfile.mkdtemp(prefix=tag, suffix=".tmp", dir=path.parent))
     previous = None
     try:
@@ -129,6 +129,11 @@ def replace_directory_atomically(path: str | os.PathLike, write: Callable[[Path]
     if previous is not None:
         shutil.rmtree(previous, ignore_errors=True)
     return path
+
+
+def temporary_prefix(path: Path) -> str:
+    """The start of this process's temporaries for ``path`` (``.<name>.<pid>.``; :data:`TEMPORARY_NAME`)."""
+    return f".{path.name}.{os.getpid()}."
 
 
 TEMPORARY_NAME = r"\.{name}\.(\d+)\.[a-z0-9_]{{8}}\.(tmp|old)"
