@@ -49,13 +49,20 @@ def env_kwargs(params: hyperparams.Hyperparameters, dt: float) -> dict:
     return {**params.env_kwargs, "dt": dt, "max_episode_steps": horizon, "reward": reward}
 
 
-def robots(params: hyperparams.Hyperparameters, n: int, seed: int, dt: float, error_scale: float) -> VecVelocityAction:
-    return VecVelocityAction(make_sb3_vec_env(n, seed=seed, **env_kwargs(params, dt)), error_scale=error_scale or None)
+def robots(params: hyperparams.Hyperparameters, n: int, seed: int, dt: float, mapping: dict) -> VecVelocityAction:
+    """``n`` robots from ``seed`` at period ``dt`` acting through the velocity map of keyword arguments ``mapping``."""
+    return VecVelocityAction(make_sb3_vec_env(n, seed=seed, **env_kwargs(params, dt)), **mapping)
 
 
-def evaluate(model, train_env: VecNormalize, params: hyperparams.Hyperparameters, error_scale: float, hold: int, n: int = 20):
+def velocity_map(args: argparse.Namespace) -> dict:
+    """The velocity map's keyword arguments the command line gives (0: the feature left out; the box: the env's unless given)."""
+    box = {name: value for name, value in (("max_speed", args.max_speed), ("max_turn_rate", args.max_turn_rate)) if value}
+    return {**box, "error_scale": args.error_scale or None, "error_memory": args.error_memory or None}
+
+
+def evaluate(model, train_env: VecNormalize, params: hyperparams.Hyperparameters, mapping: dict, hold: int, n: int = 20):
     """(J_lambda, IAE, P_avg, diverged episodes) of the deterministic policy on ``n`` evaluation robots at 0.01 s."""
-    env = VecNormalize(robots(params, n, EVALUATION_SEEDS, BENCHMARK_DT, error_scale), training=False, norm_reward=False)
+    env = VecNormalize(robots(params, n, EVALUATION_SEEDS, BENCHMARK_DT, mapping), training=False, norm_reward=False)
     env.obs_rms = train_env.obs_rms
     observation, done = env.reset(), np.zeros(n, dtype=bool)
     total, iae, length, period = np.zeros(n), np.zeros(n), np.zeros(n), 0
@@ -96,6 +103,10 @@ def main() -> None:
     p.add_argument("--conf-file", type=Path, default=Path("train/sac.yml"))
     p.add_argument("--dt", type=float, default=0.02, help="training control period [s]")
     p.add_argument("--error-scale", type=float, default=0.005, help="the velocity map's error_scale [m]; 0: no features")
+    p.add_argument("--error-memory", type=float, default=0.0,
+                   help="the velocity map's error_memory [s], the errors' weighted mean as an input too; 0: none")  # fmt: skip
+    p.add_argument("--max-speed", type=float, default=0.0, help="the velocity map's max_speed [m/s]; 0: the env's box")
+    p.add_argument("--max-turn-rate", type=float, default=0.0, help="the velocity map's max_turn_rate [rad/s]; 0: the env's box")
     p.add_argument("--steps", type=int, default=500_000)
     p.add_argument("--chunk", type=int, default=50_000)
     p.add_argument("--hold", type=int, default=1, help="periods each evaluation action is held")
@@ -112,17 +123,22 @@ def main() -> None:
 
         torch.set_num_threads(1)
     params = hyperparams.load(args.conf_file)
-    kwargs = dict(params.algorithm_kwargs) | dict(args.set)
+    # each --set read as the YAML's own entry would be (a schedule 'lin_<x>', a 'dict(...)' policy_kwargs)
+    kwargs = dict(params.algorithm_kwargs) | hyperparams.interpret({**params.raw, **dict(args.set)}).algorithm_kwargs
     kwargs.pop("policy", None)
-    training_robots = robots(params, params.n_envs, TRAINING_SEEDS + args.seed, args.dt, args.error_scale)
+    training_robots = robots(params, params.n_envs, TRAINING_SEEDS + args.seed, args.dt, velocity_map(args))
     train_env = VecNormalize(training_robots, **params.normalize_kwargs)
     changed = "".join(f"-{key}{slug(value)}" for key, value in args.set)
-    name = f"sac-{args.backend}-dt{args.dt:g}-features{args.error_scale:g}-hold{args.hold}{changed}-seed{args.seed}"
+    given = (("memory", args.error_memory), ("speed", args.max_speed), ("turn", args.max_turn_rate))
+    mapped = "".join(f"-{label}{value:g}" for label, value in given if value)
+    name = f"sac-{args.backend}-dt{args.dt:g}-features{args.error_scale:g}{mapped}-hold{args.hold}{changed}-seed{args.seed}"
     model = SAC("MlpPolicy", train_env, seed=args.seed, **copy.deepcopy(kwargs))  # SBX adds to a policy_kwargs it is given
+    if callable(kwargs["learning_rate"]):  # a schedule spans --steps, not each chunk's learn() (which restarts SB3's progress)
+        model.lr_schedule = lambda _progress: kwargs["learning_rate"](1.0 - model.num_timesteps / args.steps)
     lines, began = [], time.perf_counter()
     while model.num_timesteps < args.steps:
         model.learn(args.chunk, reset_num_timesteps=False)
-        j, iae, effort, diverged = evaluate(model, train_env, params, args.error_scale, args.hold)
+        j, iae, effort, diverged = evaluate(model, train_env, params, velocity_map(args), args.hold)
         line = {"steps": int(model.num_timesteps), "wall_s": round(time.perf_counter() - began, 1), "J": j, "IAE": iae, "P_avg": effort,
                 "diverged": diverged}  # fmt: skip
         print(name, json.dumps(line), flush=True)

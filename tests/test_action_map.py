@@ -211,6 +211,34 @@ def test_the_velocity_map_is_the_envs_normalized_box_and_adds_the_same_error_fea
         VelocityMap(max_speed=0.0)
 
 
+def test_the_error_memory_is_the_errors_exponential_mean_at_any_control_period_and_restarts_with_each_episode() -> None:
+    """A constant error e held from t = 0: z(t) = e (1 - exp(-t / tau)), the closed form of tau z' = e - z, after t / dt
+    periods at 0.02 s and at 0.01 s alike; an episode's start empties that robot's memory alone."""
+    tau, e = 0.5, np.array([[0.004, -0.3]])
+    observation = np.zeros((1, 16))
+    observation[:, [Obs.ERROR_X, Obs.ERROR_Y]] = e
+    for dt in (0.02, 0.01):
+        mapping, state = VelocityMap(error_scale=0.005, error_memory=tau, dt=dt), None
+        for _ in range(round(0.4 / dt)):
+            policy_input, _, state = mapping.prepare(observation, state, None)
+        np.testing.assert_allclose(state, e * (1.0 - np.exp(-0.4 / tau)), rtol=1e-12)
+        np.testing.assert_allclose(policy_input[:, -2:], np.arcsinh(state / 0.005), rtol=1e-12)  # the errors' log scale
+        assert policy_input.shape == (1, 16 + 6 + 2)
+    two = np.repeat(observation, 2, axis=0)
+    _, _, state = mapping.prepare(two, None, None)
+    _, _, state = mapping.prepare(two, state, np.array([True, False]))
+    np.testing.assert_allclose(state[0], e[0] * (1.0 - mapping.memory.decay))  # restarted: one period's worth
+    np.testing.assert_allclose(state[1], e[0] * (1.0 - mapping.memory.decay**2))
+    assert from_description(mapping.describe(), 0.01).describe()["error_memory"] == tau
+    vector = VecVelocityAction(make_sb3_vec_env(3, seed=2), error_scale=0.005, error_memory=tau)
+    assert vector.reset().shape == (3, 24) and vector.observation_space.shape == (24,)
+    assert np.isfinite(vector.observation_space.high).all()
+    with pytest.raises(ValueError, match="error_memory"):
+        VelocityMap(error_memory=1.0)  # the mean is seen in the errors' log scale
+    with pytest.raises(ValueError, match="error_memory"):
+        VelocityMap(error_scale=0.005, error_memory=0.0)
+
+
 def conf(tmp_path: Path, wrapper: dict, extra: dict | None = None, algo: str = "ppo") -> Path:
     document = yaml.safe_load(Path("train/sac.yml" if algo == "sac" else "train/ppo.yml").read_text())
     entry = document[wmr_gym.ENV_ID]
@@ -228,6 +256,7 @@ LEARNERS = {
     "acceleration-features": ({"wmr_train.action_map.AccelerationAction": {"max_acceleration": 10.0, "max_turn_rate": 10.0,
                                                                            "error_scale": 0.002}}, "ppo", None),  # fmt: skip
     "velocity-features": ({"wmr_train.action_map.VelocityAction": {"error_scale": 0.005}}, "sac", None),
+    "velocity-memory": ({"wmr_train.action_map.VelocityAction": {"error_scale": 0.005, "error_memory": 1.0}}, "sac", None),
     "caps": ({"wmr_train.action_scaling.RescaledAction": {}}, "caps-ppo", {"caps_temporal": 0.1, "caps_spatial": 0.1, "caps_sigma": 0.05}),
 }
 
@@ -242,7 +271,8 @@ def test_each_new_learner_trains_and_its_model_acts_finite_everywhere(learner: s
     card = json.loads((selected / "card.json").read_text())
     assert card["algorithm"] == {"ppo": "PPO", "caps-ppo": "CAPSPPO", "sac": "SAC"}[algo]
     assert card["env_kwargs"]["reward"]["effort_shape"] == "linear"
-    expected_kind = {"caps": "rescale", "acceleration-features": "acceleration", "velocity-features": "velocity"}
+    expected_kind = {"caps": "rescale", "acceleration-features": "acceleration", "velocity-features": "velocity",
+                     "velocity-memory": "velocity"}  # fmt: skip
     assert card["action_map"]["kind"] == expected_kind.get(learner, learner)
     agent = make_agent("ppo", model_path=selected)
     for scenario in SCENARIOS:

@@ -32,7 +32,9 @@ env), and by the trained agent, which rebuilds the map from its card (:func:`fro
   in log scale (``ErrorFeatures``).
 - **Velocity** (``VelocityMap``): (v, omega) = (a_0 max_speed, a_1 max_turn_rate), the plain rescaling of
   :func:`wmr_gym.actions.to_physical`, with the acceleration map's ``error_scale`` features: what a learner from
-  scratch commands when it should see millimetres and decimetres alike (docs/learning.md).
+  scratch commands when it should see millimetres and decimetres alike (docs/learning.md). With ``error_memory`` tau
+  [s] (either command map) the policy also sees the world-frame errors' exponentially weighted mean over the last tau
+  seconds in the same log scale (``ErrorMemory``; the map's state, restarted with each episode).
 
 A map turns a raw observation batch into the policy's input and a context (``prepare``, which
 advances the base agent's state) and the policy's action into the env's command (``command``).
@@ -42,6 +44,7 @@ A map's ``describe()`` is plain JSON; the model card records it and the fingerpr
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium as gym
@@ -222,34 +225,88 @@ class ErrorFeatures:
         return -high, high
 
 
+class ErrorMemory:
+    """What a map with an ``error_memory`` tau [s] adds to the policy's input after its :class:`ErrorFeatures`: the
+    world-frame position errors' exponentially weighted mean over the last tau seconds, in the same log scale,
+    asinh(z / error_scale), with z_k = a z_{k-1} + (1 - a) e_k, a = exp(-dt / tau), and z = 0 before an episode's
+    first period. z is a leaky integral of the errors (times 1 / tau): over it a feedback policy can act as a PI law
+    does and cancel a slowly varying disturbance (slip, wind) that a law of the current error alone meets with a
+    standing error. Its recursion is the exact discretization of tau z' = e - z for e held over a period, so a policy
+    trained at one control period sees the same memory at a shorter one."""
+
+    def __init__(self, error_memory: float, error_scale: float, dt: float) -> None:
+        self.error_memory = check_number("error_memory", error_memory)
+        self.error_scale = error_scale
+        self.decay = math.exp(-dt / self.error_memory)
+
+    def __call__(self, observation: np.ndarray, state: Any, episode_start: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """(the features (n, 2), the next state: z (n, 2)) of raw observations (n, 16) and the state before (None: all
+        robots start)."""
+        errors = observation[:, list(MEMORY_ERRORS)]
+        if state is None:
+            state = np.zeros_like(errors)
+        else:
+            state = np.array(state, dtype=np.float64).reshape(errors.shape)
+            if episode_start is not None:
+                state[np.asarray(episode_start, dtype=bool).reshape(-1)] = 0.0
+        state = self.decay * state + (1.0 - self.decay) * errors
+        return np.arcsinh(state / self.error_scale), state
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The box of the features: a mean of saturated errors (``OBSERVATION_LIMIT``) in log scale."""
+        high = np.full(len(MEMORY_ERRORS), np.arcsinh(OBSERVATION_LIMIT / self.error_scale))
+        return -high, high
+
+
+MEMORY_ERRORS = (Obs.ERROR_X, Obs.ERROR_Y)
+"""The observation entries whose weighted mean a map with an ``error_memory`` adds (:class:`ErrorMemory`): the
+world-frame errors of the flat outputs x, y (eq. 8)."""
+
+
 class CommandMap:
     """A map whose command is the policy's action scaled per axis, its input the observation, with an ``error_scale``
-    followed by its :class:`ErrorFeatures`; subclasses say what the scaled action commands (:meth:`command`)."""
+    followed by its :class:`ErrorFeatures`, and with an ``error_memory`` also the errors' weighted mean
+    (:class:`ErrorMemory`); subclasses say what the scaled action commands (:meth:`command`)."""
 
     kind = ""
     scale_names = ("", "")
 
-    def __init__(self, scale: tuple[float, float], error_scale: float | None, dt: float) -> None:
+    def __init__(self, scale: tuple[float, float], error_scale: float | None, dt: float, error_memory: float | None = None) -> None:
         self.scale = np.array([check_number(name, value) for name, value in zip(self.scale_names, scale, strict=True)])
         self.features = None if error_scale is None else ErrorFeatures(error_scale)
         self.error_scale = None if error_scale is None else self.features.error_scale
-        self.extra_observations = 0 if error_scale is None else len(ERROR_FEATURES)
         self.dt = check_number("dt", dt)
+        if error_memory is not None and error_scale is None:
+            raise ValueError("error_memory needs an error_scale: the errors' mean is seen in the errors' log scale")
+        self.memory = None if error_memory is None else ErrorMemory(error_memory, self.error_scale, self.dt)
+        self.extra_observations = (0 if error_scale is None else len(ERROR_FEATURES)) + (0 if error_memory is None else len(MEMORY_ERRORS))
 
     def describe(self) -> dict[str, Any]:
         described = {"kind": self.kind, **{name: float(value) for name, value in zip(self.scale_names, self.scale, strict=True)}}
-        return described if self.error_scale is None else {**described, "error_scale": self.error_scale}
+        if self.error_scale is not None:
+            described["error_scale"] = self.error_scale
+        if self.memory is not None:
+            described["error_memory"] = self.memory.error_memory
+        return described
 
     def extra_bounds(self, action_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
-        """The box of the error features (:meth:`ErrorFeatures.bounds`)."""
-        return self.features.bounds()
+        """The box of the error features (:meth:`ErrorFeatures.bounds`), then of the memory's (:meth:`ErrorMemory.bounds`)."""
+        low, high = self.features.bounds()
+        if self.memory is None:
+            return low, high
+        memory_low, memory_high = self.memory.bounds()
+        return np.concatenate((low, memory_low)), np.concatenate((high, memory_high))
 
     def prepare(self, observation: np.ndarray, state: Any, episode_start: np.ndarray | None):
-        """(the observation, followed by its error features with an ``error_scale``, as the policy's input; no context,
-        no state)."""
+        """(the observation, followed by its error features with an ``error_scale`` and the errors' mean with an
+        ``error_memory``, as the policy's input; no context; the memory's next state, else the state as given)."""
         if self.features is None:
             return observation, None, state
-        return np.concatenate((observation, self.features(observation)), axis=1), None, state
+        parts = [observation, self.features(observation)]
+        if self.memory is not None:
+            remembered, state = self.memory(observation, state, episode_start)
+            parts.append(remembered)
+        return np.concatenate(parts, axis=1), None, state
 
 
 class VelocityMap(CommandMap):
@@ -261,8 +318,8 @@ class VelocityMap(CommandMap):
     scale_names = ("max_speed", "max_turn_rate")
 
     def __init__(self, max_speed: float = RobotGeometry().max_speed, max_turn_rate: float = RobotGeometry().max_turn_rate,
-                 error_scale: float | None = None, dt: float = 0.01) -> None:  # fmt: skip
-        super().__init__((max_speed, max_turn_rate), error_scale, dt)
+                 error_scale: float | None = None, dt: float = 0.01, error_memory: float | None = None) -> None:  # fmt: skip
+        super().__init__((max_speed, max_turn_rate), error_scale, dt, error_memory)
 
     def command(self, observation: np.ndarray, context: Any, action: np.ndarray) -> np.ndarray:
         return to_physical(action, self.scale)
@@ -281,8 +338,8 @@ class AccelerationMap(CommandMap):
     scale_names = ("max_acceleration", "max_turn_rate")
 
     def __init__(self, max_acceleration: float = 10.0, max_turn_rate: float = 40.0, error_scale: float | None = None,
-                 dt: float = 0.01) -> None:  # fmt: skip
-        super().__init__((max_acceleration, max_turn_rate), error_scale, dt)
+                 dt: float = 0.01, error_memory: float | None = None) -> None:  # fmt: skip
+        super().__init__((max_acceleration, max_turn_rate), error_scale, dt, error_memory)
 
     def command(self, observation: np.ndarray, context: Any, action: np.ndarray) -> np.ndarray:
         u = np.clip(action, -1.0, 1.0) * self.scale
@@ -439,14 +496,14 @@ class VelocityAction(MappedAction):
     """``MappedAction`` with a :class:`VelocityMap` (YAML: ``wmr_train.action_map.VelocityAction``)."""
 
     def __init__(self, env: gym.Env, max_speed: float = RobotGeometry().max_speed, max_turn_rate: float = RobotGeometry().max_turn_rate,
-                 error_scale: float | None = None) -> None:  # fmt: skip
-        super().__init__(env, VelocityMap(max_speed, max_turn_rate, error_scale, dt=_dt(env)))
+                 error_scale: float | None = None, error_memory: float | None = None) -> None:  # fmt: skip
+        super().__init__(env, VelocityMap(max_speed, max_turn_rate, error_scale, dt=_dt(env), error_memory=error_memory))
 
 
 class VecVelocityAction(VecMappedAction):
     def __init__(self, venv: VecEnv, max_speed: float = RobotGeometry().max_speed, max_turn_rate: float = RobotGeometry().max_turn_rate,
-                 error_scale: float | None = None) -> None:  # fmt: skip
-        super().__init__(venv, VelocityMap(max_speed, max_turn_rate, error_scale, dt=_dt(venv)))
+                 error_scale: float | None = None, error_memory: float | None = None) -> None:  # fmt: skip
+        super().__init__(venv, VelocityMap(max_speed, max_turn_rate, error_scale, dt=_dt(venv), error_memory=error_memory))
 
 
 VEC_FORMS = {ResidualAction: VecResidualAction, AccelerationAction: VecAccelerationAction, VelocityAction: VecVelocityAction}

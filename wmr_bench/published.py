@@ -499,7 +499,7 @@ def representation_table(folder: Path = REPRESENTATION) -> str:
         last = by_steps[max(by_steps)]
         final = "" if last["IAE"] is None else f"{report.number(last['IAE'])} / {report.number(last['P_avg'])}"
         rows.append([f"`{run}`", *(report.number(by_steps[steps]["J"]) if steps in by_steps else "" for steps in columns), final])
-    return report.markdown_table(["run (SAC, seed 0)", *(f"J at {steps // 1000} k" for steps in columns), "last IAE / P_avg"], rows)
+    return report.markdown_table(["run (SAC; its seed last)", *(f"J at {steps // 1000} k" for steps in columns), "last IAE / P_avg"], rows)
 
 
 def leaderboard_tables(documents: dict[str, dict[str, Any]], condition: str = "random") -> dict[str, Callable[[], str]]:
