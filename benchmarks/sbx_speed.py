@@ -44,7 +44,7 @@ def main() -> None:
     dt, error_scale = params.env_kwargs["dt"], params.wrappers[0][1]["error_scale"]
     models = {}
     for name, library in (("torch", stable_baselines3), ("sbx", sbx)):
-        env = VecNormalize(robots(params, params.n_envs, TRAINING_SEEDS, dt, error_scale), **params.normalize_kwargs)
+        env = VecNormalize(robots(params, params.n_envs, TRAINING_SEEDS, dt, {"error_scale": error_scale}), **params.normalize_kwargs)
         models[name] = library.SAC("MlpPolicy", env, seed=0, **kwargs)
         models[name].learn(kwargs["learning_starts"] + args.chunk)
     seconds = {name: [] for name in models}
