@@ -250,3 +250,20 @@ def test_a_policy_trained_at_a_coarser_period_is_chosen_and_runs_at_the_benchmar
         deployed_dt(stateful, 0.01)
     with pytest.raises(ValueError, match="positive number"):
         deployed_dt(card, float("nan"))
+
+
+def test_the_representation_probe_writes_its_row_with_the_map_and_the_hyperparameters_it_was_given(tmp_path: Path, monkeypatch) -> None:
+    """``benchmarks/off_policy_representation.py`` for a few steps (SB3's SAC): one row per chunk, named by what it changed,
+    with J_lambda evaluated at 0.01 s on its 20 robots, and a ``--set`` read as the YAML's entry (a schedule, a mapping)."""
+    from benchmarks import off_policy_representation
+
+    argv = ["--backend", "torch", "--steps", "64", "--chunk", "64", "--error-memory", "0.5", "--max-turn-rate", "10",
+            "--set", "learning_starts=32", "--set", "batch_size=16", "--set", "learning_rate=lin_1e-3",
+            "--set", "policy_kwargs={net_arch: [16, 16]}", "--out", str(tmp_path)]  # fmt: skip
+    monkeypatch.setattr("sys.argv", ["off_policy_representation", *argv])
+    off_policy_representation.main()
+    (written,) = tmp_path.glob("*.jsonl")
+    assert written.name.startswith("sac-torch-dt0.02-features0.005-memory0.5-turn10-hold1-learning_starts32")
+    (row,) = [json.loads(line) for line in written.read_text().splitlines()]
+    assert row["steps"] == 64 and row["set"]["learning_rate"] == "lin_1e-3" and np.isfinite(row["J"]) and row["J"] > 0
+    assert 0 <= row["diverged"] <= 20
