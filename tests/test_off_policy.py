@@ -4,6 +4,7 @@ buffer, stores data only, and bad input fails in one line naming it."""
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -15,7 +16,7 @@ import yaml
 import wmr_gym  # noqa: F401
 from wmr_train.agent import LearnedAgent
 from wmr_train.cli import OFF_POLICY, main
-from wmr_train.model_store import CARD, REPLAY_BUFFER, read_model
+from wmr_train.model_store import CARD, REPLAY_BUFFER, SBX_STATE, read_model
 
 NETWORKS = {
     "sac": "dict(net_arch=[64, 64])",
@@ -66,11 +67,16 @@ def test_a_short_run_learns_the_easy_task(algo: str, tmp_path: Path) -> None:
     Measured on an AMD EPYC with AVX-512, this CPU's dispatch / the baseline dispatch (tests/cross_cpu.py): SAC 7.6 /
     9.7, TD3 5.4 / 6.1, TQC 3.2 / 4.6, CrossQ 9.9 / 4.7 times: training rounds differently on another CPU, and learns
     either way. At 8000 steps TD3 gave 0.95 and CrossQ 2.55 / 1.31, and at 16,000 TD3 1.39 / 4.41: too near the bar."""
+    assert_learns(algo, tmp_path)
+
+
+def assert_learns(algo: str, tmp_path: Path, *options: str) -> None:
+    """A run of EASY_STEPS[algo] steps on the easy task returns more than 1.3 times closer to 0 than the untrained policy."""
     conf = easy_conf(algo, tmp_path)
     env_kwargs = yaml.safe_load(conf.read_text())["WMRSlip-v0"]["env_kwargs"]
-    assert main(["--algo", algo, "--conf-file", str(conf), "--total-steps", "4", "--out", str(tmp_path / "untrained"), *QUIET]) == 0
-    trained = ["--total-steps", str(EASY_STEPS[algo]), "--out", str(tmp_path / "trained")]
-    assert main(["--algo", algo, "--conf-file", str(conf), *trained, *QUIET]) == 0
+    common = ["--algo", algo, *options, "--conf-file", str(conf), *QUIET]
+    assert main([*common, "--total-steps", "4", "--out", str(tmp_path / "untrained")]) == 0
+    assert main([*common, "--total-steps", str(EASY_STEPS[algo]), "--out", str(tmp_path / "trained")]) == 0
     before, after = (episode_return(tmp_path / run / algo, env_kwargs) for run in ("untrained", "trained"))
     assert after > before / 1.3, (before, after)
 
@@ -267,3 +273,135 @@ def test_the_representation_probe_writes_its_row_with_the_map_and_the_hyperparam
     (row,) = [json.loads(line) for line in written.read_text().splitlines()]
     assert row["steps"] == 64 and row["set"]["learning_rate"] == "lin_1e-3" and np.isfinite(row["J"]) and row["J"] > 0
     assert 0 <= row["diverged"] <= 20
+
+
+# --- --backend sbx (wmr_train.sbx_backend): SBX's SAC, stored as SB3's torch policy ---------------------------------
+
+def test_the_converted_policy_acts_and_values_as_sbxs_own(tmp_path: Path) -> None:
+    """The SB3 torch policy holding an SBX SAC's weights (trained a little, three critics of another width than the actor)
+    acts as SBX's deterministic prediction and values as SBX's critics and their targets: the conversion is exact."""
+    sbx = pytest.importorskip("sbx")
+    from wmr_train.sbx_backend import torch_policy
+
+    env = gym.make("WMRSlip-v0", **EASY)
+    model = sbx.SAC("MlpPolicy", env, learning_starts=100, batch_size=32, seed=0,
+                    policy_kwargs={"net_arch": {"pi": [32, 16], "qf": [24, 8]}, "n_critics": 3})  # fmt: skip
+    model.learn(300)
+    policy = torch_policy(model)
+    rng = np.random.default_rng(0)
+    observations = rng.normal(size=(64, 16)).astype(np.float32)
+    expected, _ = model.predict(observations, deterministic=True)
+    actions, _ = policy.predict(observations, deterministic=True)
+    scale = env.action_space.high
+    assert np.abs(expected / scale).max() > 0.05  # not all at the initial zero
+    np.testing.assert_allclose(actions / scale, expected / scale, rtol=0, atol=1e-5)
+    taken = rng.uniform(-1, 1, size=(64, 2)).astype(np.float32)
+    for critic, params in ((policy.critic, model.policy.qf_state.params), (policy.critic_target, model.policy.qf_state.target_params)):
+        values = torch.stack(critic(torch.from_numpy(observations), torch.from_numpy(taken))).detach().numpy()
+        np.testing.assert_allclose(values, np.asarray(model.policy.qf.apply(params, observations, taken)), rtol=1e-5, atol=1e-5)
+
+
+def test_an_sbx_run_stores_a_model_torch_alone_runs(tmp_path: Path) -> None:
+    """A short SBX run with its held-out evaluations and checkpoints stores each model in the format of torch's, its card
+    saying backend sbx; the benchmark's agent loads the selected one and acts, finite, in a process where JAX cannot
+    be imported."""
+    import subprocess
+
+    pytest.importorskip("sbx")
+    conf = easy_conf("sac", tmp_path)
+    run = tmp_path / "run"
+    argv = ["--algo", "sac", "--backend", "sbx", "--conf-file", str(conf), "--total-steps", "800", "--eval-freq", "400",
+            "--eval-episodes", "2", "--checkpoint-freq", "400", "--no-progress-bar", "--out", str(run)]  # fmt: skip
+    assert main(argv) == 0
+    last, selected = read_model(run / "last_model"), read_model(run / "sac")
+    assert sorted(last.card["files"]) == ["normalization.json", "policy.pt", REPLAY_BUFFER, SBX_STATE]
+    assert sorted(selected.card["files"]) == ["normalization.json", "policy.pt", SBX_STATE]
+    assert read_model(run / "checkpoints" / "sac_400_steps").card["num_timesteps"] == 400
+    for model in (last, selected, read_model(run / "best_model")):
+        assert model.card["algorithm"] == "SAC" and model.card["backend"] == "sbx" and "jax" in model.card["libraries"]
+        assert model.card["policy"]["class"] == "stable_baselines3.sac.policies.SACPolicy"
+    script = ("import sys; sys.modules.update(jax=None, sbx=None, flax=None)\n"
+              "import numpy as np\nfrom wmr_train.agent import LearnedAgent\n"
+              f"agent = LearnedAgent({str(run / 'sac')!r}, name='sac')\n"
+              "action, _ = agent.predict(np.random.default_rng(0).normal(size=(5, 16)).astype(np.float32))\n"
+              "assert action.shape == (5, 2) and np.isfinite(action).all(), action\nprint('acted')\n")  # fmt: skip
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0 and "acted" in result.stdout, result.stderr[-2000:]
+
+
+def _arrays(path: Path) -> dict[str, np.ndarray]:
+    with np.load(path, allow_pickle=False) as arrays:
+        return {name: arrays[name] for name in arrays.files}
+
+
+def test_a_resumed_sbx_run_restores_its_whole_state_and_continues(tmp_path: Path, monkeypatch, capsys) -> None:
+    """Resuming an SBX run restores every array of its training state (networks, targets, optax states, entropy
+    coefficient, PRNG keys), its replay buffer and its policy exactly: resumed without learning, it stores them
+    unchanged. Resumed for 400 more steps, it counts 600 + 400 and its optimizers go on counting. A torch model resumed
+    with --backend sbx, or an SBX one with --backend torch, is refused in one line naming --backend."""
+    sbx = pytest.importorskip("sbx")
+    conf = easy_conf("sac", tmp_path)
+    run = tmp_path / "run"
+    common = ["--algo", "sac", "--conf-file", str(conf), *QUIET]
+    assert main([*common, "--backend", "sbx", "--out", str(run), "--total-steps", "600"]) == 0
+    stored = {name: _arrays(run / "last_model" / name) for name in (SBX_STATE, REPLAY_BUFFER)}
+    policy = torch.load(run / "last_model" / "policy.pt", weights_only=True)
+
+    with monkeypatch.context() as patch:
+        patch.setattr(sbx.SAC, "learn", lambda self, *args, **kwargs: self)
+        resume = ["--resume", str(run / "last_model"), "--total-steps", "1000"]
+        assert main([*common, "--backend", "sbx", "--out", str(tmp_path / "restored"), *resume]) == 0
+    for name, arrays in stored.items():
+        restored = _arrays(tmp_path / "restored" / "last_model" / name)
+        assert sorted(restored) == sorted(arrays)
+        for key, array in arrays.items():
+            assert restored[key].dtype == array.dtype and np.array_equal(restored[key], array), (name, key)
+    for name, tensor in torch.load(tmp_path / "restored" / "last_model" / "policy.pt", weights_only=True).items():
+        assert torch.equal(tensor, policy[name]), name
+
+    assert main([*common, "--backend", "sbx", "--out", str(run), "--resume", str(run / "last_model"), "--total-steps", "1000"]) == 0
+    resumed = read_model(run / "last_model")
+    assert resumed.card["num_timesteps"] == 1000 and [s["to_step"] for s in resumed.card["segments"]] == [600, 1000]
+    state, before = resumed.sbx_state(), stored[SBX_STATE]
+    updates = (1000 - 600) // 4 * 2
+    for counter in ("actor/step", "critic/step", "actor/opt_state/inner_state/0/count", "ent_coef/opt_state/0/count"):
+        assert int(state[counter]) == int(before[counter]) + updates, counter
+    np.testing.assert_array_equal(resumed.replay_buffer()["observations"][:150], stored[REPLAY_BUFFER]["observations"])
+
+    torch_run = tmp_path / "torch"
+    assert main([*common, "--out", str(torch_run), "--total-steps", "4"]) == 0
+    capsys.readouterr()
+    for backend, model in (("sbx", torch_run / "last_model"), ("torch", run / "last_model")):
+        assert main([*common, "--backend", backend, "--out", str(tmp_path / backend), "--resume", str(model), "--total-steps", "2000"]) == 2
+        message = capsys.readouterr().err.strip()
+        assert message.count("\n") == 0 and f"with --backend {backend}" in message, message
+
+
+@pytest.mark.parametrize(("algo", "changes", "message"), [
+    *((algo, {}, f"--backend sbx trains --algo sac, not {algo}") for algo in ("ppo", "caps-ppo", "bc-ppo", "td3", "tqc", "crossq")),
+    ("sac", {"policy_kwargs": "dict(net_arch=[64, 64], layer_norm=True)"}, "n_critics of policy_kwargs exactly, not layer_norm"),
+    ("sac", {"policy_kwargs": "dict(net_arch=[64, 64], activation_fn=nn.Tanh)"}, "not activation_fn"),
+    ("sac", {"use_sde": True}, "not use_sde"),
+])  # fmt: skip
+def test_backend_sbx_refuses_what_it_cannot_train_or_store_in_one_line(tmp_path: Path, capsys, algo, changes, message) -> None:
+    conf = easy_conf("sac", tmp_path, **changes)
+    argv = ["--algo", algo, "--backend", "sbx", "--conf-file", str(conf), "--total-steps", "20", "--out", str(tmp_path / "run"), *QUIET]
+    assert main(argv) == 2
+    error = capsys.readouterr().err.strip()
+    assert error.count("\n") == 0 and message in error, error
+    assert not (tmp_path / "run").exists()
+
+
+def test_backend_sbx_without_sbx_installed_fails_in_one_line(tmp_path: Path, capsys, monkeypatch) -> None:
+    monkeypatch.setitem(sys.modules, "sbx", None)  # import sbx raises ImportError, as where it is not installed
+    argv = ["--algo", "sac", "--backend", "sbx", "--conf-file", str(easy_conf("sac", tmp_path)), "--total-steps", "20",
+            "--out", str(tmp_path / "run"), *QUIET]  # fmt: skip
+    assert main(argv) == 2
+    error = capsys.readouterr().err.strip()
+    assert error.count("\n") == 0 and "--backend sbx needs SBX, which is not installed (pip install 'wmr-gym[sbx]')" in error, error
+
+
+def test_a_short_sbx_run_learns_the_easy_task(tmp_path: Path) -> None:
+    """SBX's SAC cuts J_lambda on the easy task as SB3's does (test_a_short_run_learns_the_easy_task, the same budget and bar)."""
+    pytest.importorskip("sbx")
+    assert_learns("sac", tmp_path, "--backend", "sbx")

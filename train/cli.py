@@ -2,7 +2,8 @@
 
 ``--algo`` picks the algorithm: ``ppo`` (and its variants ``caps-ppo``, ``bc-ppo``), or the off-policy ``sac``,
 ``td3`` (stable-baselines3), ``tqc`` and ``crossq`` (sb3-contrib), each with its YAML ``train/<algo>.yml``
-(``--conf-file`` to give another). The run directory (``--out``) receives, each model a directory of data
+(``--conf-file`` to give another); ``--backend sbx`` trains SAC with SBX, the JAX port of SB3, faster on a CPU, into the same
+model format (:mod:`wmr_train.sbx_backend`). The run directory (``--out``) receives, each model a directory of data
 (:mod:`wmr_train.model_store`: its card, policy and optimizer tensors, observation statistics and, for an
 off-policy run's last model and checkpoints, the replay buffer's arrays, with the card's SHA-256 of each)
 
@@ -28,6 +29,7 @@ off-policy one's ``<algo>/`` to ``train/models/<algo>/``.
 from __future__ import annotations
 
 import argparse
+import copy
 import dataclasses
 import shlex
 import shutil
@@ -52,7 +54,7 @@ from wmr_files.output_manifest import claim_run_folder, exclusive
 from wmr_files.provenance import git_commit
 from wmr_gym.env import action_scale_of
 from wmr_gym.scenarios import WMRConfig
-from wmr_train import hyperparams
+from wmr_train import hyperparams, sbx_backend
 from wmr_train.action_map import VEC_FORMS, action_map_of
 from wmr_train.action_scaling import RescaledAction, VecRescaledAction
 from wmr_train.callbacks import BEST_MODEL, Checkpoints, HeldOutEvaluation
@@ -67,6 +69,7 @@ OFF_POLICY = {"sac": ("stable_baselines3", "SAC"), "td3": ("stable_baselines3", 
               "crossq": ("sb3_contrib", "CrossQ")}  # fmt: skip
 """The off-policy algorithms of ``--algo``: their module and class."""
 ALGORITHMS = ("ppo", "caps-ppo", "bc-ppo", *OFF_POLICY)
+BACKENDS = ("torch", "sbx")
 VEC_ENVS = ("native", "dummy")
 VEC_COUNTERPARTS = {RescaledAction: VecRescaledAction, SurvivalBonus: VecSurvivalBonus, **VEC_FORMS}
 """Env wrappers the native vector env can apply, and their VecEnv form."""
@@ -92,6 +95,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--algo", choices=ALGORITHMS, default="ppo",
                    help="ppo; caps-ppo: PPO with the CAPS smoothness terms (wmr_train.caps); bc-ppo: PPO anchored to a distilled "
                         "model; sac, td3 (stable-baselines3), tqc, crossq (sb3-contrib): off-policy, from scratch")  # fmt: skip
+    p.add_argument("--backend", choices=BACKENDS, default="torch",
+                   help="torch: stable-baselines3's; sbx: SBX's SAC (JAX, pip install 'wmr-gym[sbx]'), stored as the same torch "
+                        "policy")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, help="seed of torch, numpy, the training and the evaluation robots")
     p.add_argument("--n-envs", type=int, default=None, help="parallel robots (default: YAML n_envs)")
     p.add_argument("--out", type=Path, default=None, help="run directory (default: runs/ppo, an off-policy algorithm's runs/<algo>)")
@@ -173,6 +179,10 @@ def train(args: argparse.Namespace, command: str) -> Path:
         raise ValueError(f"--threads must be at most {MAX_THREADS}, --n-envs at most {hyperparams.MAX_N_ENVS} and --total-steps at most "
                          f"{hyperparams.MAX_TIMESTEPS:.0e}; got {args.threads}, {n_envs}, {total_steps}")  # fmt: skip
     check_device(args.device)
+    backend = getattr(args, "backend", "torch")
+    algorithm = sbx_backend.algorithm(args.algo, params.algorithm_kwargs) if backend == "sbx" else _algorithm(args.algo)
+    if backend == "sbx" and getattr(args, "init_from", None) is not None:
+        raise ValueError("--init-from loads a torch policy into the run; --backend sbx trains from scratch")
     eval_params = dataclasses.replace(params, env_kwargs=evaluation_env(params.env_kwargs, args.eval_dt))
     if params.normalize_kwargs is None:
         raise ValueError(f"{args.conf_file}: normalize must be set: the agent applies the saved VecNormalize statistics")
@@ -184,8 +194,9 @@ def train(args: argparse.Namespace, command: str) -> Path:
     mapped = action_map_of(env)
     action_map = plain_action_map(env, params) if mapped is None else mapped.describe()
     env = VecNormalize(env, **params.normalize_kwargs)
+    kwargs = copy.deepcopy(params.algorithm_kwargs)  # SBX adds to the policy_kwargs it is given
     try:
-        model = _algorithm(args.algo)(env=env, seed=args.seed, device=args.device, verbose=int(args.verbose), **params.algorithm_kwargs)
+        model = algorithm(env=env, seed=args.seed, device=args.device, verbose=int(args.verbose), **kwargs)
     except TypeError as error:
         reason = " ".join(str(error).split())
         raise ValueError(f"{args.conf_file}: a hyperparameter is not one --algo {args.algo} takes ({reason})") from None
@@ -194,8 +205,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
     if initial is not None and args.resume is not None:
         raise ValueError("--init-from starts a run, --resume continues one: give one of them")
     if args.resume is not None:
-        previous = _resume(model, args.resume, action_map)
-        model.set_random_seed(args.seed + model.num_timesteps)
+        previous = _resume(model, args.resume, action_map, args.seed)
     started_from = _start_from(model, initial, previous, action_map)
     start_steps = model.num_timesteps
     if total_steps <= start_steps:
@@ -209,6 +219,8 @@ def train(args: argparse.Namespace, command: str) -> Path:
         **({"evaluation_dt": args.eval_dt} if args.eval_dt is not None else {}),
         **({"init_from": started_from} if started_from else {}),
     }
+    if backend == "sbx":
+        card.update(backend="sbx", libraries={**card["libraries"], **sbx_backend.library_versions()})
     segments = completed_segments(previous.get("segments", []), start_steps)
     card["segments"] = [*segments, {"command": command, "from_step": start_steps, "to_step": None, "wall_time_s": None}]  # in progress
     wall_time_before = previous.get("wall_time_s") or 0.0  # the resumed model's training time (a checkpoint's included)
@@ -381,22 +393,31 @@ def _start_from(model: PPO, directory: Path | None, previous: dict[str, Any], ac
     return record
 
 
-def _resume(model: PPO, directory: Path, action_map: dict[str, Any]) -> dict[str, Any]:
+def _resume(model: PPO, directory: Path, action_map: dict[str, Any], seed: int) -> dict[str, Any]:
     """Load a stored model's weights, optimizer state, statistics and step count into ``model``
-    (built from the YAML); returns its card. Nothing is unpickled (:mod:`wmr_train.model_store`).
-    The model must be of ``model``'s algorithm and act through the YAML's ``action_map``."""
+    (built from the YAML), its random generators reseeded ``seed`` + its steps (an SBX model's PRNG keys then
+    restored); returns its card. Nothing is unpickled (:mod:`wmr_train.model_store`).
+    The model must be of ``model``'s algorithm and backend and act through the YAML's ``action_map``."""
     stored = read_model(directory)
     if stored.card["algorithm"] != type(model).__name__:
         raise ModelFileError(f"cannot resume {directory}: it is a {stored.card['algorithm']} model, this run trains {type(model).__name__}")
+    backend = "sbx" if sbx_backend.is_sbx(model) else "torch"
+    if stored.card.get("backend", "torch") != backend:
+        raise ModelFileError(f"cannot resume {directory} with --backend {backend}: it was trained with --backend "
+                             f"{stored.card.get('backend', 'torch')}")  # fmt: skip
     if stored.card["action_map"] != action_map:
         raise ModelFileError(f"cannot resume {directory}: it acts through action map {stored.card['action_map']}, "
                              f"the conf file's env through {action_map}")  # fmt: skip
     statistics = stored.normalization(model.observation_space.shape[0])
     if statistics is None:
         raise ModelFileError(f"cannot resume {directory}: it holds no observation statistics")
+    model.set_random_seed(seed + int(stored.card["num_timesteps"]))
     try:
-        model.policy.load_state_dict(stored.tensors(POLICY))
-        load_optimizer_state(model, stored.optimizer_state())
+        if backend == "sbx":
+            sbx_backend.load_state(model, stored.sbx_state())
+        else:
+            model.policy.load_state_dict(stored.tensors(POLICY))
+            load_optimizer_state(model, stored.optimizer_state())
     except (RuntimeError, ValueError, KeyError) as error:
         raise ModelFileError(f"cannot resume {directory}: its network differs from the YAML's ({type(error).__name__}: {error})") from None
     statistics.apply_to(model.get_vec_normalize_env())

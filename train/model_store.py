@@ -10,13 +10,18 @@ file                what it holds, and how it is read
                     the action map, and the SHA-256 of every other file (``files``)
 ``card.sha256``     the SHA-256 of ``card.json`` (``sha256sum`` format): the model's digest, which
                     covers the card and, through its ``files``, every other file
-``policy.pt``       the policy's ``state_dict``: tensors only, ``torch.load(weights_only=True)``
+``policy.pt``       the policy's ``state_dict``: tensors only, ``torch.load(weights_only=True)``; an SBX model's
+                    (``wmr train --backend sbx``, card field ``backend``) is that of the SB3 policy holding its
+                    JAX weights (:mod:`wmr_train.sbx_backend`), so that torch alone runs it
 ``optimizer.pt``    the optimizer's ``state_dict`` (resumable models), read the same way; an off-policy
                     algorithm's (SAC, TD3, TQC, CrossQ) is a dict of its optimizers' (``actor``,
                     ``critic``, and ``ent_coef`` with the tensor ``log_ent_coef`` where it learns one)
 ``replay_buffer.npz`` an off-policy run's replay buffer (its last model and checkpoints, so that a resumed
                     run continues with it): numpy arrays, ``numpy.load(allow_pickle=False)``
 ``normalization.json`` VecNormalize's observation (and return) statistics as numbers, or absent
+``sbx_state.npz``   an SBX model's training state instead of ``optimizer.pt`` (its networks, their targets, optax
+                    states, entropy coefficient and PRNG keys, each array named by its pytree path):
+                    numpy arrays, ``numpy.load(allow_pickle=False)``
 =================== ==========================================================================
 
 Reading checks the card's own SHA-256 against ``card.sha256`` before the card is parsed (strictly:
@@ -51,13 +56,15 @@ import numpy as np
 from wmr_files.atomic import replace_directory_atomically
 from wmr_files.data_files import plain_files, sha256, strict_json
 from wmr_gym.observation import OBS_DIM
+from wmr_train import sbx_backend
 from wmr_train.card import ARGUMENT_CLASSES, POLICIES, ModelFileError, check_card, known_class
 
 FORMAT = "wmr-model/1"
 CARD, POLICY, OPTIMIZER, NORMALIZATION, REPLAY_BUFFER = "card.json", "policy.pt", "optimizer.pt", "normalization.json", "replay_buffer.npz"
+SBX_STATE = "sbx_state.npz"
 CARD_DIGEST = "card.sha256"
 """The SHA-256 of ``card.json``, as ``sha256sum`` writes it (``sha256sum -c card.sha256`` checks it)."""
-DATA_FILES = (POLICY, OPTIMIZER, NORMALIZATION, REPLAY_BUFFER)
+DATA_FILES = (POLICY, OPTIMIZER, NORMALIZATION, REPLAY_BUFFER, SBX_STATE)
 ALGORITHMS = {
     "PPO": "stable_baselines3.PPO", "A2C": "stable_baselines3.A2C", "SAC": "stable_baselines3.SAC",
     "TD3": "stable_baselines3.TD3", "DDPG": "stable_baselines3.DDPG",
@@ -298,14 +305,26 @@ class StoredModel:
         return self.tensors(OPTIMIZER)
 
     def replay_buffer(self) -> dict[str, np.ndarray] | None:
-        """The stored replay buffer's arrays (no pickle: ``allow_pickle=False``), None when the model holds none."""
-        if REPLAY_BUFFER not in self.card["files"]:
+        """The stored replay buffer's arrays, None when the model holds none."""
+        return self.arrays(REPLAY_BUFFER)
+
+    def sbx_state(self) -> dict[str, np.ndarray]:
+        """An SBX model's training state (:func:`wmr_train.sbx_backend.state_arrays`)."""
+        state = self.arrays(SBX_STATE)
+        if state is None:
+            raise ModelFileError(f"{self.directory} holds no SBX training state ({SBX_STATE}): it cannot be resumed with --backend sbx")
+        return state
+
+    def arrays(self, name: str) -> dict[str, np.ndarray] | None:
+        """An array file of the model (``replay_buffer.npz``, ``sbx_state.npz``; no pickle: ``allow_pickle=False``), None
+        when the model holds none."""
+        if name not in self.card["files"]:
             return None
         try:
-            with np.load(self.directory / REPLAY_BUFFER, allow_pickle=False) as arrays:
-                return {name: arrays[name] for name in arrays.files}
+            with np.load(self.directory / name, allow_pickle=False) as arrays:
+                return {key: arrays[key] for key in arrays.files}
         except (OSError, ValueError, zipfile.BadZipFile) as error:
-            raise ModelFileError(f"{self.directory / REPLAY_BUFFER} is not a plain array file ({type(error).__name__}); refused") from None
+            raise ModelFileError(f"{self.directory / name} is not a plain array file ({type(error).__name__}); refused") from None
 
     def normalization(self, observation_dim: int = OBS_DIM) -> Normalization | None:
         """The observation statistics, of ``observation_dim`` entries (the policy's input: more than
@@ -435,10 +454,10 @@ def seal_model(source: str | Path, out: str | Path) -> Path:
 
 def write_model(directory: str | Path, card: dict[str, Any], policy: Any, optimizer: dict[str, Any] | None = None,
                 normalization: Normalization | None = None, algorithm: str = "PPO",
-                replay_buffer: dict[str, np.ndarray] | None = None) -> Path:  # fmt: skip
-    """Store a policy (an SB3 BasePolicy), optionally its optimizer state (:func:`optimizer_state`), statistics and
-    replay buffer's arrays, with ``card`` completed by the format, algorithm, policy description and file hashes;
-    the directory is replaced whole. Returns the directory."""
+                replay_buffer: dict[str, np.ndarray] | None = None, sbx_state: dict[str, np.ndarray] | None = None) -> Path:  # fmt: skip
+    """Store a policy (an SB3 BasePolicy), optionally its optimizer state (:func:`optimizer_state`), statistics,
+    replay buffer's arrays and SBX training state, with ``card`` completed by the format, algorithm, policy description
+    and file hashes; the directory is replaced whole. Returns the directory."""
     import torch
 
     algorithm_class(algorithm)
@@ -449,9 +468,10 @@ def write_model(directory: str | Path, card: dict[str, Any], policy: Any, optimi
             torch.save(optimizer, temporary / OPTIMIZER)
         if normalization is not None:
             (temporary / NORMALIZATION).write_text(normalization.to_json())
-        if replay_buffer is not None:
-            with open(temporary / REPLAY_BUFFER, "wb") as file:
-                np.savez(file, **replay_buffer)
+        for name, arrays in ((REPLAY_BUFFER, replay_buffer), (SBX_STATE, sbx_state)):
+            if arrays is not None:
+                with open(temporary / name, "wb") as file:
+                    np.savez(file, **arrays)
         files = {path.name: sha256(path) for path in sorted(temporary.iterdir())}
         document = {**card, "format": FORMAT, "algorithm": algorithm, "policy": policy_description(policy), "files": files}
         (temporary / CARD).write_text(json.dumps(document, indent=2, allow_nan=False, default=str) + "\n")
@@ -525,12 +545,16 @@ def load_replay_arrays(model: Any, arrays: dict[str, np.ndarray]) -> None:
 
 def save_model(model: Any, directory: str | Path, card: dict[str, Any], with_buffer: bool = False) -> Path:
     """Store an SB3 algorithm's policy, optimizer state, VecNormalize statistics (if it trains on one) and, when
-    ``with_buffer``, an off-policy algorithm's replay buffer (what a resumed run continues with)."""
+    ``with_buffer``, an off-policy algorithm's replay buffer (what a resumed run continues with). An SBX algorithm's
+    policy is stored as SB3's torch policy, its optimizer state as its whole training state (:mod:`wmr_train.sbx_backend`)."""
     statistics = model.get_vec_normalize_env()
     steps = {"num_timesteps": int(model.num_timesteps), "n_updates": int(getattr(model, "_n_updates", 0))}
-    return write_model(directory, {**card, **steps}, model.policy, optimizer_state(model),
-                       None if statistics is None else Normalization.of(statistics), type(model).__name__,
-                       replay_arrays(model) if with_buffer else None)  # fmt: skip
+    if sbx_backend.is_sbx(model):
+        policy, optimizer, sbx_state = sbx_backend.torch_policy(model), None, sbx_backend.state_arrays(model)
+    else:
+        policy, optimizer, sbx_state = model.policy, optimizer_state(model), None
+    return write_model(directory, {**card, **steps}, policy, optimizer, None if statistics is None else Normalization.of(statistics),
+                       type(model).__name__, replay_arrays(model) if with_buffer else None, sbx_state)  # fmt: skip
 
 
 def rewrite_card(model: StoredModel, **fields: Any) -> None:

@@ -1,0 +1,141 @@
+"""``wmr train --backend sbx``: SAC trained by SBX (the JAX port of stable-baselines3, ``pip install 'wmr-gym[sbx]'``),
+stored in the format of torch's (:mod:`wmr_train.model_store`), so that torch alone runs the model.
+
+SBX is built on SB3: its algorithm takes SB3's vec env, ``ReplayBuffer``, logger and callbacks, so ``wmr train`` runs
+it as it runs SB3's. Its networks are flax modules, so a stored model holds them twice, as data:
+
+- ``policy.pt``: the ``state_dict`` of the SB3 torch ``SACPolicy`` of the same network holding SBX's weights
+  (:func:`torch_policy`): a flax ``Dense`` kernel is (in, out), the transpose of a torch ``Linear`` weight. SBX's actor is
+  SB3's (hidden ``Dense`` + ReLU layers, then a mean and a log-std head, the action tanh(mean) when deterministic), and
+  its critic ensemble one vmapped ``Dense`` stack whose kernels carry the critic index first, critic k being SB3's
+  ``qf<k>``; the targets go to ``critic_target`` alike. Only the networks this conversion is exact for are trained
+  (:func:`algorithm` refuses the other options, naming them).
+- ``sbx_state.npz``: what SBX resumes from (:func:`state_arrays`): every leaf of its training state (the actor's and the
+  critics' parameters, the critics' targets, their optax states, the entropy coefficient and its optimizer, the PRNG
+  keys) as an array named by its pytree path; :func:`load_state` puts them back into a model built from the same YAML.
+
+Nothing of JAX is imported until an SBX model is built or stored: ``import wmr_train`` and the agents need torch only.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from wmr_train.card import ModelFileError
+
+ALGORITHMS = {"sac": "SAC"}
+"""``--algo`` -> SBX's class, for the algorithms ``--backend sbx`` trains."""
+CONVERTED_POLICY_KWARGS = ("net_arch", "n_critics")
+"""The ``policy_kwargs`` whose SBX networks :func:`torch_policy` converts exactly (SBX's defaults for the rest: ReLU,
+no layer norm, no dropout, its MLP actor and critics)."""
+LIBRARIES = ("sbx", "jax", "flax", "optax")
+"""The libraries of an SBX run, which its card records besides torch's (:func:`wmr_train.card.library_versions`)."""
+
+
+def algorithm(algo: str, algorithm_kwargs: dict[str, Any]) -> type:
+    """SBX's class of ``--algo algo`` for the YAML's ``algorithm_kwargs``; ValueError naming ``--backend`` when SBX does not
+    train ``algo`` here, is not installed, or would build a network :func:`torch_policy` cannot convert exactly."""
+    if algo not in ALGORITHMS:
+        raise ValueError(f"--backend sbx trains --algo {', '.join(ALGORITHMS)}, not {algo}; use --backend torch")
+    options = sorted(set(algorithm_kwargs.get("policy_kwargs") or {}) - set(CONVERTED_POLICY_KWARGS))
+    if algorithm_kwargs.get("use_sde"):
+        options.insert(0, "use_sde")
+    if options:
+        raise ValueError(f"--backend sbx stores SBX's networks as SB3's and converts only {', '.join(CONVERTED_POLICY_KWARGS)} of "
+                         f"policy_kwargs exactly, not {options[0]}; use --backend torch")  # fmt: skip
+    try:
+        import sbx
+    except ImportError:
+        raise ValueError("--backend sbx needs SBX, which is not installed (pip install 'wmr-gym[sbx]')") from None
+    return getattr(sbx, ALGORITHMS[algo])
+
+
+def is_sbx(model: Any) -> bool:
+    """Whether ``model`` is an SBX algorithm (its networks flax modules, stored by :func:`torch_policy` and :func:`state_arrays`)."""
+    return type(model).__module__.partition(".")[0] == "sbx"
+
+
+def library_versions() -> dict[str, str]:
+    return {name: getattr(__import__(name), "__version__", "unknown") for name in LIBRARIES}
+
+
+def torch_policy(model: Any) -> Any:
+    """The SB3 torch ``SACPolicy`` of ``model``'s (an SBX SAC) network holding its weights: actor, critics and targets."""
+    import torch
+    from stable_baselines3.sac.policies import SACPolicy
+
+    sbx_policy = model.policy
+    net_arch = {"pi": list(sbx_policy.net_arch_pi), "qf": list(sbx_policy.net_arch_qf)}
+    policy = SACPolicy(model.observation_space, model.action_space, lambda _: 0.0, net_arch=net_arch, n_critics=sbx_policy.n_critics)
+    *hidden, mean, log_std = _dense_layers(sbx_policy.actor_state.params["params"])
+    state = {**_mlp("actor.latent_pi", hidden), **_linear("actor.mu", *mean), **_linear("actor.log_std", *log_std)}
+    for prefix, params in (("critic", sbx_policy.qf_state.params), ("critic_target", sbx_policy.qf_state.target_params)):
+        (ensemble,) = params["params"].values()  # the vmapped ContinuousCritic
+        layers = _dense_layers(ensemble)
+        for k in range(sbx_policy.n_critics):
+            state.update(_mlp(f"{prefix}.qf{k}", [(kernel[k], bias[k]) for kernel, bias in layers]))
+    policy.load_state_dict({name: torch.tensor(array) for name, array in state.items()})
+    policy.set_training_mode(False)
+    return policy
+
+
+def _dense_layers(params: Any) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The (kernel, bias) of a flax module's ``Dense_0``, ``Dense_1``, ... in order; nothing else may be there."""
+    names = [f"Dense_{i}" for i in range(len(params))]
+    if sorted(params) != sorted(names):
+        raise ValueError(f"SBX's network holds {sorted(params)}, not only Dense layers; it has no exact SB3 form")
+    return [(np.asarray(params[name]["kernel"]), np.asarray(params[name]["bias"])) for name in names]
+
+
+def _linear(name: str, kernel: np.ndarray, bias: np.ndarray) -> dict[str, np.ndarray]:
+    """A torch ``Linear``'s ``state_dict`` entries from a flax ``Dense``'s (in, out) kernel and its bias."""
+    return {f"{name}.weight": np.ascontiguousarray(kernel.T), f"{name}.bias": np.array(bias)}
+
+
+def _mlp(prefix: str, layers: list[tuple[np.ndarray, np.ndarray]]) -> dict[str, np.ndarray]:
+    """The entries of an SB3 MLP (``nn.Sequential`` of Linear and activation: the Linear layers at the even indices)."""
+    return {name: array for index, layer in enumerate(layers) for name, array in _linear(f"{prefix}.{2 * index}", *layer).items()}
+
+
+def _training_state(model: Any) -> dict[str, Any]:
+    """SBX SAC's training state as one pytree (the ``TrainState`` objects keep their functions as static fields)."""
+    policy = model.policy
+    return {"actor": policy.actor_state, "critic": policy.qf_state, "ent_coef": model.ent_coef_state, "key": model.key,
+            "policy_key": policy.key, "noise_key": policy.noise_key}  # fmt: skip
+
+
+def _path_name(path: tuple[Any, ...]) -> str:
+    """A pytree path as ``actor/opt_state/inner_state/0/mu/params/Dense_0/kernel``."""
+    return "/".join(str(getattr(entry, "key", getattr(entry, "name", getattr(entry, "idx", entry)))) for entry in path)
+
+
+def state_arrays(model: Any) -> dict[str, np.ndarray]:
+    """Every leaf of ``model``'s (an SBX SAC) training state as a numpy array, named by its pytree path."""
+    import jax
+
+    return {_path_name(path): np.asarray(leaf) for path, leaf in jax.tree_util.tree_leaves_with_path(_training_state(model))}
+
+
+def load_state(model: Any, arrays: dict[str, np.ndarray]) -> None:
+    """Put :func:`state_arrays`' ``arrays`` back into ``model`` (an SBX SAC built with the same network and optimizers);
+    ModelFileError naming the first leaf that is missing, extra or of another shape."""
+    import jax
+    import jax.numpy as jnp
+
+    leaves, treedef = jax.tree_util.tree_flatten_with_path(_training_state(model))
+    names = [_path_name(path) for path, _ in leaves]
+    unexpected = sorted(set(arrays) - set(names))
+    if unexpected:
+        raise ModelFileError(f"the stored SBX state holds {unexpected[0]!r}, which this run's SAC has not")
+    restored = []
+    for name, (_, leaf) in zip(names, leaves, strict=True):
+        if name not in arrays or arrays[name].shape != np.shape(leaf):
+            found = "nothing" if name not in arrays else f"shape {arrays[name].shape}"
+            raise ModelFileError(f"the stored SBX state's {name} ({found}) does not fit this run's (shape {np.shape(leaf)})")
+        restored.append(jnp.asarray(arrays[name], dtype=jnp.asarray(leaf).dtype))
+    state = jax.tree_util.tree_unflatten(treedef, restored)
+    policy = model.policy
+    policy.actor_state, policy.qf_state, model.ent_coef_state = state["actor"], state["critic"], state["ent_coef"]
+    model.key, policy.key, policy.noise_key = state["key"], state["policy_key"], state["noise_key"]
