@@ -277,15 +277,17 @@ def test_the_representation_probe_writes_its_row_with_the_map_and_the_hyperparam
 
 # --- --backend sbx (wmr_train.sbx_backend): SBX's SAC, stored as SB3's torch policy ---------------------------------
 
-def test_the_converted_policy_acts_and_values_as_sbxs_own(tmp_path: Path) -> None:
-    """The SB3 torch policy holding an SBX SAC's weights (trained a little, three critics of another width than the actor)
-    acts as SBX's deterministic prediction and values as SBX's critics and their targets: the conversion is exact."""
+@pytest.mark.parametrize("algo", ["sac", "td3"])
+def test_the_converted_policy_acts_and_values_as_sbxs_own(algo: str) -> None:
+    """The SB3 torch policy holding an SBX SAC's or TD3's weights (trained a little, three critics of another width than
+    the actor) acts as SBX's deterministic prediction and values as SBX's critics and their targets, and a TD3's actor
+    target acts as SBX's: the conversion is exact."""
     sbx = pytest.importorskip("sbx")
     from wmr_train.sbx_backend import torch_policy
 
     env = gym.make("WMRSlip-v0", **EASY)
-    model = sbx.SAC("MlpPolicy", env, learning_starts=100, batch_size=32, seed=0,
-                    policy_kwargs={"net_arch": {"pi": [32, 16], "qf": [24, 8]}, "n_critics": 3})  # fmt: skip
+    model = getattr(sbx, algo.upper())("MlpPolicy", env, learning_starts=100, batch_size=32, seed=0,
+                                       policy_kwargs={"net_arch": {"pi": [32, 16], "qf": [24, 8]}, "n_critics": 3})  # fmt: skip
     model.learn(300)
     policy = torch_policy(model)
     rng = np.random.default_rng(0)
@@ -299,30 +301,35 @@ def test_the_converted_policy_acts_and_values_as_sbxs_own(tmp_path: Path) -> Non
     for critic, params in ((policy.critic, model.policy.qf_state.params), (policy.critic_target, model.policy.qf_state.target_params)):
         values = torch.stack(critic(torch.from_numpy(observations), torch.from_numpy(taken))).detach().numpy()
         np.testing.assert_allclose(values, np.asarray(model.policy.qf.apply(params, observations, taken)), rtol=1e-5, atol=1e-5)
+    if algo == "td3":
+        target = policy.actor_target(torch.from_numpy(observations)).detach().numpy()
+        np.testing.assert_allclose(target, np.asarray(model.policy.actor.apply(model.policy.actor_state.target_params, observations)),
+                                   rtol=0, atol=1e-5)  # fmt: skip
 
 
-def test_an_sbx_run_stores_a_model_torch_alone_runs(tmp_path: Path) -> None:
+@pytest.mark.parametrize("algo", ["sac", "td3"])
+def test_an_sbx_run_stores_a_model_torch_alone_runs(algo: str, tmp_path: Path) -> None:
     """A short SBX run with its held-out evaluations and checkpoints stores each model in the format of torch's, its card
     saying backend sbx; the benchmark's agent loads the selected one and acts, finite, in a process where JAX cannot
     be imported."""
     import subprocess
 
     pytest.importorskip("sbx")
-    conf = easy_conf("sac", tmp_path)
+    conf = easy_conf(algo, tmp_path)
     run = tmp_path / "run"
-    argv = ["--algo", "sac", "--backend", "sbx", "--conf-file", str(conf), "--total-steps", "800", "--eval-freq", "400",
+    argv = ["--algo", algo, "--backend", "sbx", "--conf-file", str(conf), "--total-steps", "800", "--eval-freq", "400",
             "--eval-episodes", "2", "--checkpoint-freq", "400", "--no-progress-bar", "--out", str(run)]  # fmt: skip
     assert main(argv) == 0
-    last, selected = read_model(run / "last_model"), read_model(run / "sac")
+    last, selected = read_model(run / "last_model"), read_model(run / algo)
     assert sorted(last.card["files"]) == ["normalization.json", "policy.pt", REPLAY_BUFFER, SBX_STATE]
     assert sorted(selected.card["files"]) == ["normalization.json", "policy.pt", SBX_STATE]
-    assert read_model(run / "checkpoints" / "sac_400_steps").card["num_timesteps"] == 400
+    assert read_model(run / "checkpoints" / f"{algo}_400_steps").card["num_timesteps"] == 400
     for model in (last, selected, read_model(run / "best_model")):
-        assert model.card["algorithm"] == "SAC" and model.card["backend"] == "sbx" and "jax" in model.card["libraries"]
-        assert model.card["policy"]["class"] == "stable_baselines3.sac.policies.SACPolicy"
+        assert model.card["algorithm"] == algo.upper() and model.card["backend"] == "sbx" and "jax" in model.card["libraries"]
+        assert model.card["policy"]["class"] == f"stable_baselines3.{algo}.policies.{algo.upper()}Policy"
     script = ("import sys; sys.modules.update(jax=None, sbx=None, flax=None)\n"
               "import numpy as np\nfrom wmr_train.agent import LearnedAgent\n"
-              f"agent = LearnedAgent({str(run / 'sac')!r}, name='sac')\n"
+              f"agent = LearnedAgent({str(run / algo)!r}, name={algo!r})\n"
               "action, _ = agent.predict(np.random.default_rng(0).normal(size=(5, 16)).astype(np.float32))\n"
               "assert action.shape == (5, 2) and np.isfinite(action).all(), action\nprint('acted')\n")  # fmt: skip
     result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
@@ -378,7 +385,7 @@ def test_a_resumed_sbx_run_restores_its_whole_state_and_continues(tmp_path: Path
 
 
 @pytest.mark.parametrize(("algo", "changes", "message"), [
-    *((algo, {}, f"--backend sbx trains --algo sac, not {algo}") for algo in ("ppo", "caps-ppo", "bc-ppo", "td3", "tqc", "crossq")),
+    *((algo, {}, f"--backend sbx trains --algo sac, td3, not {algo}") for algo in ("ppo", "caps-ppo", "bc-ppo", "tqc", "crossq")),
     ("sac", {"policy_kwargs": "dict(net_arch=[64, 64], layer_norm=True)"}, "n_critics of policy_kwargs exactly, not layer_norm"),
     ("sac", {"policy_kwargs": "dict(net_arch=[64, 64], activation_fn=nn.Tanh)"}, "not activation_fn"),
     ("sac", {"use_sde": True}, "not use_sde"),

@@ -1,17 +1,18 @@
-"""``wmr train --backend sbx``: SAC trained by SBX (the JAX port of stable-baselines3, ``pip install 'wmr-gym[sbx]'``),
+"""``wmr train --backend sbx``: SAC and TD3 trained by SBX (the JAX port of stable-baselines3, ``pip install 'wmr-gym[sbx]'``),
 stored in the format of torch's (:mod:`wmr_train.model_store`), so that torch alone runs the model.
 
 SBX is built on SB3: its algorithm takes SB3's vec env, ``ReplayBuffer``, logger and callbacks, so ``wmr train`` runs
 it as it runs SB3's. Its networks are flax modules, so a stored model holds them twice, as data:
 
-- ``policy.pt``: the ``state_dict`` of the SB3 torch ``SACPolicy`` of the same network holding SBX's weights
-  (:func:`torch_policy`): a flax ``Dense`` kernel is (in, out), the transpose of a torch ``Linear`` weight. SBX's actor is
-  SB3's (hidden ``Dense`` + ReLU layers, then a mean and a log-std head, the action tanh(mean) when deterministic), and
-  its critic ensemble one vmapped ``Dense`` stack whose kernels carry the critic index first, critic k being SB3's
-  ``qf<k>``; the targets go to ``critic_target`` alike. Only the networks this conversion is exact for are trained
+- ``policy.pt``: the ``state_dict`` of the SB3 torch ``SACPolicy`` or ``TD3Policy`` of the same network holding SBX's
+  weights (:func:`torch_policy`): a flax ``Dense`` kernel is (in, out), the transpose of a torch ``Linear`` weight. SBX's
+  SAC actor is SB3's (hidden ``Dense`` + ReLU layers, then a mean and a log-std head, the action tanh(mean) when
+  deterministic), its TD3 actor SB3's too (``Dense`` + ReLU layers, tanh after the last; its target to
+  ``actor_target``), and its critic ensemble one vmapped ``Dense`` stack whose kernels carry the critic index first,
+  critic k being SB3's ``qf<k>``; the targets go to ``critic_target`` alike. Only the networks this conversion is exact for are trained
   (:func:`algorithm` refuses the other options, naming them).
 - ``sbx_state.npz``: what SBX resumes from (:func:`state_arrays`): every leaf of its training state (the actor's and the
-  critics' parameters, the critics' targets, their optax states, the entropy coefficient and its optimizer, the PRNG
+  critics' parameters, their targets, their optax states, SAC's entropy coefficient and its optimizer, the PRNG
   keys) as an array named by its pytree path; :func:`load_state` puts them back into a model built from the same YAML.
 
 Nothing of JAX is imported until an SBX model is built or stored: ``import wmr_train`` and the agents need torch only.
@@ -25,7 +26,7 @@ import numpy as np
 
 from wmr_train.card import ModelFileError
 
-ALGORITHMS = {"sac": "SAC"}
+ALGORITHMS = {"sac": "SAC", "td3": "TD3"}
 """``--algo`` -> SBX's class, for the algorithms ``--backend sbx`` trains."""
 CONVERTED_POLICY_KWARGS = ("net_arch", "n_critics")
 """The ``policy_kwargs`` whose SBX networks :func:`torch_policy` converts exactly (SBX's defaults for the rest: ReLU,
@@ -62,15 +63,22 @@ def library_versions() -> dict[str, str]:
 
 
 def torch_policy(model: Any) -> Any:
-    """The SB3 torch ``SACPolicy`` of ``model``'s (an SBX SAC) network holding its weights: actor, critics and targets."""
+    """The SB3 torch policy (``SACPolicy``, ``TD3Policy``) of ``model``'s (an SBX SAC or TD3) network holding its weights:
+    actor (and a TD3's actor target), critics and their targets."""
     import torch
     from stable_baselines3.sac.policies import SACPolicy
+    from stable_baselines3.td3.policies import TD3Policy
 
-    sbx_policy = model.policy
+    sbx_policy, actor = model.policy, model.policy.actor_state
     net_arch = {"pi": list(sbx_policy.net_arch_pi), "qf": list(sbx_policy.net_arch_qf)}
-    policy = SACPolicy(model.observation_space, model.action_space, lambda _: 0.0, net_arch=net_arch, n_critics=sbx_policy.n_critics)
-    *hidden, mean, log_std = _dense_layers(sbx_policy.actor_state.params["params"])
-    state = {**_mlp("actor.latent_pi", hidden), **_linear("actor.mu", *mean), **_linear("actor.log_std", *log_std)}
+    policy_class = {"SAC": SACPolicy, "TD3": TD3Policy}[type(model).__name__]
+    policy = policy_class(model.observation_space, model.action_space, lambda _: 0.0, net_arch=net_arch, n_critics=sbx_policy.n_critics)
+    if policy_class is SACPolicy:  # hidden layers, then the mean and log-std heads
+        *hidden, mean, log_std = _dense_layers(actor.params["params"])
+        state = {**_mlp("actor.latent_pi", hidden), **_linear("actor.mu", *mean), **_linear("actor.log_std", *log_std)}
+    else:  # one MLP, tanh after its last layer
+        state = {**_mlp("actor.mu", _dense_layers(actor.params["params"])),
+                 **_mlp("actor_target.mu", _dense_layers(actor.target_params["params"]))}
     for prefix, params in (("critic", sbx_policy.qf_state.params), ("critic_target", sbx_policy.qf_state.target_params)):
         (ensemble,) = params["params"].values()  # the vmapped ContinuousCritic
         layers = _dense_layers(ensemble)
@@ -100,10 +108,11 @@ def _mlp(prefix: str, layers: list[tuple[np.ndarray, np.ndarray]]) -> dict[str, 
 
 
 def _training_state(model: Any) -> dict[str, Any]:
-    """SBX SAC's training state as one pytree (the ``TrainState`` objects keep their functions as static fields)."""
+    """An SBX SAC's or TD3's training state as one pytree (its ``TrainState`` objects keep their functions as static fields)."""
     policy = model.policy
-    return {"actor": policy.actor_state, "critic": policy.qf_state, "ent_coef": model.ent_coef_state, "key": model.key,
-            "policy_key": policy.key, "noise_key": policy.noise_key}  # fmt: skip
+    state = {"actor": policy.actor_state, "critic": policy.qf_state, "key": model.key, "policy_key": policy.key,
+             "noise_key": policy.noise_key}  # fmt: skip
+    return {**state, "ent_coef": model.ent_coef_state} if hasattr(model, "ent_coef_state") else state
 
 
 def _path_name(path: tuple[Any, ...]) -> str:
@@ -137,5 +146,7 @@ def load_state(model: Any, arrays: dict[str, np.ndarray]) -> None:
         restored.append(jnp.asarray(arrays[name], dtype=jnp.asarray(leaf).dtype))
     state = jax.tree_util.tree_unflatten(treedef, restored)
     policy = model.policy
-    policy.actor_state, policy.qf_state, model.ent_coef_state = state["actor"], state["critic"], state["ent_coef"]
+    policy.actor_state, policy.qf_state = state["actor"], state["critic"]
     model.key, policy.key, policy.noise_key = state["key"], state["policy_key"], state["noise_key"]
+    if "ent_coef" in state:
+        model.ent_coef_state = state["ent_coef"]
