@@ -277,9 +277,13 @@ def test_the_representation_probe_writes_its_row_with_the_map_and_the_hyperparam
 
 # --- --backend sbx (wmr_train.sbx_backend): SBX's SAC, stored as SB3's torch policy ---------------------------------
 
-@pytest.mark.parametrize("algo", ["sac", "td3"])
+SBX_ALGORITHMS = {"sac": {"n_critics": 3}, "td3": {"n_critics": 3}, "tqc": {"n_quantiles": 5}}
+"""The algorithms of --backend sbx, and the critics of their conversion test (SBX's TQC has two, of n_quantiles outputs)."""
+
+
+@pytest.mark.parametrize("algo", list(SBX_ALGORITHMS))
 def test_the_converted_policy_acts_and_values_as_sbxs_own(algo: str) -> None:
-    """The SB3 torch policy holding an SBX SAC's or TD3's weights (trained a little, three critics of another width than
+    """The SB3 torch policy holding an SBX SAC's, TD3's or TQC's weights (trained a little, critics of another width than
     the actor) acts as SBX's deterministic prediction and values as SBX's critics and their targets, and a TD3's actor
     target acts as SBX's: the conversion is exact."""
     sbx = pytest.importorskip("sbx")
@@ -287,7 +291,7 @@ def test_the_converted_policy_acts_and_values_as_sbxs_own(algo: str) -> None:
 
     env = gym.make("WMRSlip-v0", **EASY)
     model = getattr(sbx, algo.upper())("MlpPolicy", env, learning_starts=100, batch_size=32, seed=0,
-                                       policy_kwargs={"net_arch": {"pi": [32, 16], "qf": [24, 8]}, "n_critics": 3})  # fmt: skip
+                                       policy_kwargs={"net_arch": {"pi": [32, 16], "qf": [24, 8]}, **SBX_ALGORITHMS[algo]})  # fmt: skip
     model.learn(300)
     policy = torch_policy(model)
     rng = np.random.default_rng(0)
@@ -298,16 +302,23 @@ def test_the_converted_policy_acts_and_values_as_sbxs_own(algo: str) -> None:
     assert np.abs(expected / scale).max() > 0.05  # not all at the initial zero
     np.testing.assert_allclose(actions / scale, expected / scale, rtol=0, atol=1e-5)
     taken = rng.uniform(-1, 1, size=(64, 2)).astype(np.float32)
-    for critic, params in ((policy.critic, model.policy.qf_state.params), (policy.critic_target, model.policy.qf_state.target_params)):
-        values = torch.stack(critic(torch.from_numpy(observations), torch.from_numpy(taken))).detach().numpy()
-        np.testing.assert_allclose(values, np.asarray(model.policy.qf.apply(params, observations, taken)), rtol=1e-5, atol=1e-5)
+    for critic, field in ((policy.critic, "params"), (policy.critic_target, "target_params")):
+        values = critic(torch.from_numpy(observations), torch.from_numpy(taken))
+        if algo == "tqc":  # (batch, critic, quantile), SBX's critics apart
+            states = (model.policy.qf1_state, model.policy.qf2_state)
+            values = values.detach().numpy().transpose(1, 0, 2)
+            expected = np.stack([np.asarray(model.policy.qf.apply(getattr(state, field), observations, taken)) for state in states])
+        else:  # a tuple of (batch, 1), SBX's (critic, batch, 1)
+            values = torch.stack(values).detach().numpy()
+            expected = np.asarray(model.policy.qf.apply(getattr(model.policy.qf_state, field), observations, taken))
+        np.testing.assert_allclose(values, expected, rtol=1e-5, atol=1e-5)
     if algo == "td3":
         target = policy.actor_target(torch.from_numpy(observations)).detach().numpy()
         np.testing.assert_allclose(target, np.asarray(model.policy.actor.apply(model.policy.actor_state.target_params, observations)),
                                    rtol=0, atol=1e-5)  # fmt: skip
 
 
-@pytest.mark.parametrize("algo", ["sac", "td3"])
+@pytest.mark.parametrize("algo", list(SBX_ALGORITHMS))
 def test_an_sbx_run_stores_a_model_torch_alone_runs(algo: str, tmp_path: Path) -> None:
     """A short SBX run with its held-out evaluations and checkpoints stores each model in the format of torch's, its card
     saying backend sbx; the benchmark's agent loads the selected one and acts, finite, in a process where JAX cannot
@@ -326,7 +337,7 @@ def test_an_sbx_run_stores_a_model_torch_alone_runs(algo: str, tmp_path: Path) -
     assert read_model(run / "checkpoints" / f"{algo}_400_steps").card["num_timesteps"] == 400
     for model in (last, selected, read_model(run / "best_model")):
         assert model.card["algorithm"] == algo.upper() and model.card["backend"] == "sbx" and "jax" in model.card["libraries"]
-        assert model.card["policy"]["class"] == f"stable_baselines3.{algo}.policies.{algo.upper()}Policy"
+        assert model.card["policy"]["class"].endswith(f".{algo}.policies.{algo.upper()}Policy")
     script = ("import sys; sys.modules.update(jax=None, sbx=None, flax=None)\n"
               "import numpy as np\nfrom wmr_train.agent import LearnedAgent\n"
               f"agent = LearnedAgent({str(run / algo)!r}, name={algo!r})\n"
@@ -385,10 +396,11 @@ def test_a_resumed_sbx_run_restores_its_whole_state_and_continues(tmp_path: Path
 
 
 @pytest.mark.parametrize(("algo", "changes", "message"), [
-    *((algo, {}, f"--backend sbx trains --algo sac, td3, not {algo}") for algo in ("ppo", "caps-ppo", "bc-ppo", "tqc", "crossq")),
+    *((algo, {}, f"--backend sbx trains --algo sac, td3, tqc, not {algo}") for algo in ("ppo", "caps-ppo", "bc-ppo", "crossq")),
     ("sac", {"policy_kwargs": "dict(net_arch=[64, 64], layer_norm=True)"}, "n_critics of policy_kwargs exactly, not layer_norm"),
     ("sac", {"policy_kwargs": "dict(net_arch=[64, 64], activation_fn=nn.Tanh)"}, "not activation_fn"),
     ("sac", {"use_sde": True}, "not use_sde"),
+    ("tqc", {"policy_kwargs": "dict(net_arch=[64, 64], n_critics=3)"}, "SBX's TQC has 2 critics, not policy_kwargs n_critics 3"),
 ])  # fmt: skip
 def test_backend_sbx_refuses_what_it_cannot_train_or_store_in_one_line(tmp_path: Path, capsys, algo, changes, message) -> None:
     conf = easy_conf("sac", tmp_path, **changes)

@@ -1,18 +1,19 @@
-"""``wmr train --backend sbx``: SAC and TD3 trained by SBX (the JAX port of stable-baselines3, ``pip install 'wmr-gym[sbx]'``),
-stored in the format of torch's (:mod:`wmr_train.model_store`), so that torch alone runs the model.
+"""``wmr train --backend sbx``: SAC, TD3 and TQC trained by SBX (the JAX port of stable-baselines3, ``pip install
+'wmr-gym[sbx]'``), stored in the format of torch's (:mod:`wmr_train.model_store`), so that torch alone runs the model.
 
 SBX is built on SB3: its algorithm takes SB3's vec env, ``ReplayBuffer``, logger and callbacks, so ``wmr train`` runs
 it as it runs SB3's. Its networks are flax modules, so a stored model holds them twice, as data:
 
-- ``policy.pt``: the ``state_dict`` of the SB3 torch ``SACPolicy`` or ``TD3Policy`` of the same network holding SBX's
-  weights (:func:`torch_policy`): a flax ``Dense`` kernel is (in, out), the transpose of a torch ``Linear`` weight. SBX's
-  SAC actor is SB3's (hidden ``Dense`` + ReLU layers, then a mean and a log-std head, the action tanh(mean) when
-  deterministic), its TD3 actor SB3's too (``Dense`` + ReLU layers, tanh after the last; its target to
-  ``actor_target``), and its critic ensemble one vmapped ``Dense`` stack whose kernels carry the critic index first,
-  critic k being SB3's ``qf<k>``; the targets go to ``critic_target`` alike. Only the networks this conversion is exact for are trained
-  (:func:`algorithm` refuses the other options, naming them).
+- ``policy.pt``: the ``state_dict`` of the SB3 torch ``SACPolicy``, ``TD3Policy`` or ``TQCPolicy`` (sb3-contrib's) of
+  the same network holding SBX's weights (:func:`torch_policy`): a flax ``Dense`` kernel is (in, out), the transpose of
+  a torch ``Linear`` weight. SBX's SAC and TQC actor is SB3's (hidden ``Dense`` + ReLU layers, then a mean and a
+  log-std head, the action tanh(mean) when deterministic), its TD3 actor SB3's too (``Dense`` + ReLU layers, tanh after
+  the last; its target to ``actor_target``), and its critic ensemble one vmapped ``Dense`` stack whose kernels carry the
+  critic index first, critic k being SB3's ``qf<k>`` (TQC's two critics, of ``n_quantiles`` outputs each, are apart);
+  the targets go to ``critic_target`` alike. Only the networks this conversion is exact for are trained (:func:`algorithm`
+  refuses the other options, naming them).
 - ``sbx_state.npz``: what SBX resumes from (:func:`state_arrays`): every leaf of its training state (the actor's and the
-  critics' parameters, their targets, their optax states, SAC's entropy coefficient and its optimizer, the PRNG
+  critics' parameters, their targets, their optax states, SAC's and TQC's entropy coefficient and its optimizer, the PRNG
   keys) as an array named by its pytree path; :func:`load_state` puts them back into a model built from the same YAML.
 
 Nothing of JAX is imported until an SBX model is built or stored: ``import wmr_train`` and the agents need torch only.
@@ -26,11 +27,12 @@ import numpy as np
 
 from wmr_train.card import ModelFileError
 
-ALGORITHMS = {"sac": "SAC", "td3": "TD3"}
+ALGORITHMS = {"sac": "SAC", "td3": "TD3", "tqc": "TQC"}
 """``--algo`` -> SBX's class, for the algorithms ``--backend sbx`` trains."""
-CONVERTED_POLICY_KWARGS = ("net_arch", "n_critics")
-"""The ``policy_kwargs`` whose SBX networks :func:`torch_policy` converts exactly (SBX's defaults for the rest: ReLU,
-no layer norm, no dropout, its MLP actor and critics)."""
+CONVERTED_POLICY_KWARGS = {"sac": ("net_arch", "n_critics"), "td3": ("net_arch", "n_critics"),
+                           "tqc": ("net_arch", "n_critics", "n_quantiles")}  # fmt: skip
+"""Each algorithm's ``policy_kwargs`` whose SBX networks :func:`torch_policy` converts exactly (SBX's defaults for the
+rest: ReLU, no layer norm, no dropout, its MLP actor and critics; SBX's TQC has two critics, whatever ``n_critics``)."""
 LIBRARIES = ("sbx", "jax", "flax", "optax")
 """The libraries of an SBX run, which its card records besides torch's (:func:`wmr_train.card.library_versions`)."""
 
@@ -40,12 +42,16 @@ def algorithm(algo: str, algorithm_kwargs: dict[str, Any]) -> type:
     train ``algo`` here, is not installed, or would build a network :func:`torch_policy` cannot convert exactly."""
     if algo not in ALGORITHMS:
         raise ValueError(f"--backend sbx trains --algo {', '.join(ALGORITHMS)}, not {algo}; use --backend torch")
-    options = sorted(set(algorithm_kwargs.get("policy_kwargs") or {}) - set(CONVERTED_POLICY_KWARGS))
+    policy_kwargs = algorithm_kwargs.get("policy_kwargs") or {}
+    options = sorted(set(policy_kwargs) - set(CONVERTED_POLICY_KWARGS[algo]))
     if algorithm_kwargs.get("use_sde"):
         options.insert(0, "use_sde")
     if options:
-        raise ValueError(f"--backend sbx stores SBX's networks as SB3's and converts only {', '.join(CONVERTED_POLICY_KWARGS)} of "
-                         f"policy_kwargs exactly, not {options[0]}; use --backend torch")  # fmt: skip
+        raise ValueError(f"--backend sbx stores SBX's networks as SB3's and converts only {', '.join(CONVERTED_POLICY_KWARGS[algo])} "
+                         f"of policy_kwargs exactly, not {options[0]}; use --backend torch")  # fmt: skip
+    if algo == "tqc" and policy_kwargs.get("n_critics", 2) != 2:
+        raise ValueError(f"--backend sbx: SBX's TQC has 2 critics, not policy_kwargs n_critics {policy_kwargs['n_critics']}; "
+                         f"use --backend torch")  # fmt: skip
     try:
         import sbx
     except ImportError:
@@ -63,30 +69,41 @@ def library_versions() -> dict[str, str]:
 
 
 def torch_policy(model: Any) -> Any:
-    """The SB3 torch policy (``SACPolicy``, ``TD3Policy``) of ``model``'s (an SBX SAC or TD3) network holding its weights:
-    actor (and a TD3's actor target), critics and their targets."""
+    """The SB3 torch policy (``SACPolicy``, ``TD3Policy``, sb3-contrib's ``TQCPolicy``) of ``model``'s (an SBX SAC, TD3 or
+    TQC) network holding its weights: actor (and a TD3's actor target), critics and their targets."""
     import torch
+    from sb3_contrib.tqc.policies import TQCPolicy
     from stable_baselines3.sac.policies import SACPolicy
     from stable_baselines3.td3.policies import TD3Policy
 
     sbx_policy, actor = model.policy, model.policy.actor_state
     net_arch = {"pi": list(sbx_policy.net_arch_pi), "qf": list(sbx_policy.net_arch_qf)}
-    policy_class = {"SAC": SACPolicy, "TD3": TD3Policy}[type(model).__name__]
-    policy = policy_class(model.observation_space, model.action_space, lambda _: 0.0, net_arch=net_arch, n_critics=sbx_policy.n_critics)
-    if policy_class is SACPolicy:  # hidden layers, then the mean and log-std heads
-        *hidden, mean, log_std = _dense_layers(actor.params["params"])
-        state = {**_mlp("actor.latent_pi", hidden), **_linear("actor.mu", *mean), **_linear("actor.log_std", *log_std)}
-    else:  # one MLP, tanh after its last layer
+    policy_class = {"SAC": SACPolicy, "TD3": TD3Policy, "TQC": TQCPolicy}[type(model).__name__]
+    quantiles = {"n_quantiles": sbx_policy.n_quantiles} if policy_class is TQCPolicy else {}
+    policy = policy_class(model.observation_space, model.action_space, lambda _: 0.0, net_arch=net_arch, n_critics=sbx_policy.n_critics,
+                          **quantiles)  # fmt: skip
+    if policy_class is TD3Policy:  # one MLP, tanh after its last layer
         state = {**_mlp("actor.mu", _dense_layers(actor.params["params"])),
                  **_mlp("actor_target.mu", _dense_layers(actor.target_params["params"]))}
-    for prefix, params in (("critic", sbx_policy.qf_state.params), ("critic_target", sbx_policy.qf_state.target_params)):
-        (ensemble,) = params["params"].values()  # the vmapped ContinuousCritic
-        layers = _dense_layers(ensemble)
-        for k in range(sbx_policy.n_critics):
-            state.update(_mlp(f"{prefix}.qf{k}", [(kernel[k], bias[k]) for kernel, bias in layers]))
+    else:  # hidden layers, then the mean and log-std heads
+        *hidden, mean, log_std = _dense_layers(actor.params["params"])
+        state = {**_mlp("actor.latent_pi", hidden), **_linear("actor.mu", *mean), **_linear("actor.log_std", *log_std)}
+    for prefix, field in (("critic", "params"), ("critic_target", "target_params")):
+        for k, layers in enumerate(_critics(sbx_policy, field)):
+            state.update(_mlp(f"{prefix}.qf{k}", layers))
     policy.load_state_dict({name: torch.tensor(array) for name, array in state.items()})
     policy.set_training_mode(False)
     return policy
+
+
+def _critics(sbx_policy: Any, field: str) -> list[list[tuple[np.ndarray, np.ndarray]]]:
+    """Each critic's (kernel, bias) layers of ``field`` (``params`` or ``target_params``): SAC's and TD3's ensemble is one
+    vmapped ContinuousCritic (each kernel with the critic index first), TQC's two ContinuousCritic apart."""
+    if hasattr(sbx_policy, "qf1_state"):
+        return [_dense_layers(getattr(state, field)["params"]) for state in (sbx_policy.qf1_state, sbx_policy.qf2_state)]
+    (ensemble,) = getattr(sbx_policy.qf_state, field)["params"].values()
+    layers = _dense_layers(ensemble)
+    return [[(kernel[k], bias[k]) for kernel, bias in layers] for k in range(sbx_policy.n_critics)]
 
 
 def _dense_layers(params: Any) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -107,12 +124,18 @@ def _mlp(prefix: str, layers: list[tuple[np.ndarray, np.ndarray]]) -> dict[str, 
     return {name: array for index, layer in enumerate(layers) for name, array in _linear(f"{prefix}.{2 * index}", *layer).items()}
 
 
+STATE = (("actor", "policy", "actor_state"), ("critic", "policy", "qf_state"), ("critic1", "policy", "qf1_state"),
+         ("critic2", "policy", "qf2_state"), ("ent_coef", "model", "ent_coef_state"), ("key", "model", "key"),
+         ("policy_key", "policy", "key"), ("noise_key", "policy", "noise_key"))  # fmt: skip
+"""An SBX model's training state: (its name in ``sbx_state.npz``, the object holding it, its attribute there), for those of
+the attributes the model has (TQC's two critics apart, TD3 without an entropy coefficient)."""
+
+
 def _training_state(model: Any) -> dict[str, Any]:
-    """An SBX SAC's or TD3's training state as one pytree (its ``TrainState`` objects keep their functions as static fields)."""
-    policy = model.policy
-    state = {"actor": policy.actor_state, "critic": policy.qf_state, "key": model.key, "policy_key": policy.key,
-             "noise_key": policy.noise_key}  # fmt: skip
-    return {**state, "ent_coef": model.ent_coef_state} if hasattr(model, "ent_coef_state") else state
+    """An SBX model's training state (:data:`STATE`) as one pytree (its ``TrainState`` objects keep their functions as
+    static fields)."""
+    owners = {"model": model, "policy": model.policy}
+    return {name: getattr(owners[owner], attribute) for name, owner, attribute in STATE if hasattr(owners[owner], attribute)}
 
 
 def _path_name(path: tuple[Any, ...]) -> str:
@@ -121,14 +144,14 @@ def _path_name(path: tuple[Any, ...]) -> str:
 
 
 def state_arrays(model: Any) -> dict[str, np.ndarray]:
-    """Every leaf of ``model``'s (an SBX SAC) training state as a numpy array, named by its pytree path."""
+    """Every leaf of ``model``'s (an SBX algorithm's) training state as a numpy array, named by its pytree path."""
     import jax
 
     return {_path_name(path): np.asarray(leaf) for path, leaf in jax.tree_util.tree_leaves_with_path(_training_state(model))}
 
 
 def load_state(model: Any, arrays: dict[str, np.ndarray]) -> None:
-    """Put :func:`state_arrays`' ``arrays`` back into ``model`` (an SBX SAC built with the same network and optimizers);
+    """Put :func:`state_arrays`' ``arrays`` back into ``model`` (an SBX algorithm built with the same network and optimizers);
     ModelFileError naming the first leaf that is missing, extra or of another shape."""
     import jax
     import jax.numpy as jnp
@@ -137,7 +160,7 @@ def load_state(model: Any, arrays: dict[str, np.ndarray]) -> None:
     names = [_path_name(path) for path, _ in leaves]
     unexpected = sorted(set(arrays) - set(names))
     if unexpected:
-        raise ModelFileError(f"the stored SBX state holds {unexpected[0]!r}, which this run's SAC has not")
+        raise ModelFileError(f"the stored SBX state holds {unexpected[0]!r}, which this run's {type(model).__name__} has not")
     restored = []
     for name, (_, leaf) in zip(names, leaves, strict=True):
         if name not in arrays or arrays[name].shape != np.shape(leaf):
@@ -145,8 +168,7 @@ def load_state(model: Any, arrays: dict[str, np.ndarray]) -> None:
             raise ModelFileError(f"the stored SBX state's {name} ({found}) does not fit this run's (shape {np.shape(leaf)})")
         restored.append(jnp.asarray(arrays[name], dtype=jnp.asarray(leaf).dtype))
     state = jax.tree_util.tree_unflatten(treedef, restored)
-    policy = model.policy
-    policy.actor_state, policy.qf_state = state["actor"], state["critic"]
-    model.key, policy.key, policy.noise_key = state["key"], state["policy_key"], state["noise_key"]
-    if "ent_coef" in state:
-        model.ent_coef_state = state["ent_coef"]
+    owners = {"model": model, "policy": model.policy}
+    for name, owner, attribute in STATE:
+        if name in state:
+            setattr(owners[owner], attribute, state[name])
