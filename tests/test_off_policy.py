@@ -400,6 +400,7 @@ def test_a_resumed_sbx_run_restores_its_whole_state_and_continues(tmp_path: Path
     ("sac", {"policy_kwargs": "dict(net_arch=[64, 64], layer_norm=True)"}, "n_critics of policy_kwargs exactly, not layer_norm"),
     ("sac", {"policy_kwargs": "dict(net_arch=[64, 64], activation_fn=nn.Tanh)"}, "not activation_fn"),
     ("sac", {"use_sde": True}, "not use_sde"),
+    ("sac", {"param_resets": [1000]}, "not param_resets"),
     ("tqc", {"policy_kwargs": "dict(net_arch=[64, 64], n_critics=3)"}, "SBX's TQC has 2 critics, not policy_kwargs n_critics 3"),
 ])  # fmt: skip
 def test_backend_sbx_refuses_what_it_cannot_train_or_store_in_one_line(tmp_path: Path, capsys, algo, changes, message) -> None:

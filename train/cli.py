@@ -418,6 +418,8 @@ def _resume(model: PPO, directory: Path, action_map: dict[str, Any], seed: int) 
         else:
             model.policy.load_state_dict(stored.tensors(POLICY))
             load_optimizer_state(model, stored.optimizer_state())
+    except ModelFileError as error:
+        raise ModelFileError(f"cannot resume {directory}: {error}") from None
     except (RuntimeError, ValueError, KeyError) as error:
         raise ModelFileError(f"cannot resume {directory}: its network differs from the YAML's ({type(error).__name__}: {error})") from None
     statistics.apply_to(model.get_vec_normalize_env())

@@ -44,8 +44,9 @@ def algorithm(algo: str, algorithm_kwargs: dict[str, Any]) -> type:
         raise ValueError(f"--backend sbx trains --algo {', '.join(ALGORITHMS)}, not {algo}; use --backend torch")
     policy_kwargs = algorithm_kwargs.get("policy_kwargs") or {}
     options = sorted(set(policy_kwargs) - set(CONVERTED_POLICY_KWARGS[algo]))
-    if algorithm_kwargs.get("use_sde"):
-        options.insert(0, "use_sde")
+    for unsupported in ("param_resets", "use_sde"):  # SBX does not store its reset counter; a gSDE actor is not converted
+        if algorithm_kwargs.get(unsupported):
+            options.insert(0, unsupported)
     if options:
         raise ValueError(f"--backend sbx stores SBX's networks as SB3's and converts only {', '.join(CONVERTED_POLICY_KWARGS[algo])} "
                          f"of policy_kwargs exactly, not {options[0]}; use --backend torch")  # fmt: skip
