@@ -23,9 +23,10 @@ class ModelFileError(ValueError):
     """A model, its statistics or its card is missing, unreadable, unsafe, or made for another environment."""
 
 
-def library_versions() -> dict[str, str]:
+def library_versions(extra: tuple[str, ...] = ()) -> dict[str, str]:
+    """Python's version and those of :data:`LIBRARIES`, then of the ``extra`` libraries (an SBX run's)."""
     versions = {"python": platform.python_version()}
-    for name in LIBRARIES:
+    for name in (*LIBRARIES, *extra):
         module = __import__(name)
         versions[name] = getattr(module, "__version__", "unknown")
     return versions

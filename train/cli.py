@@ -220,7 +220,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
         **({"init_from": started_from} if started_from else {}),
     }
     if backend == "sbx":
-        card.update(backend="sbx", libraries={**card["libraries"], **sbx_backend.library_versions()})
+        card.update(backend="sbx", libraries=library_versions(sbx_backend.LIBRARIES))
     segments = completed_segments(previous.get("segments", []), start_steps)
     card["segments"] = [*segments, {"command": command, "from_step": start_steps, "to_step": None, "wall_time_s": None}]  # in progress
     wall_time_before = previous.get("wall_time_s") or 0.0  # the resumed model's training time (a checkpoint's included)

@@ -65,10 +65,6 @@ def is_sbx(model: Any) -> bool:
     return type(model).__module__.partition(".")[0] == "sbx"
 
 
-def library_versions() -> dict[str, str]:
-    return {name: getattr(__import__(name), "__version__", "unknown") for name in LIBRARIES}
-
-
 def torch_policy(model: Any) -> Any:
     """The SB3 torch policy (``SACPolicy``, ``TD3Policy``, sb3-contrib's ``TQCPolicy``) of ``model``'s (an SBX SAC, TD3 or
     TQC) network holding its weights: actor (and a TD3's actor target), critics and their targets."""
