@@ -4,6 +4,7 @@ buffer, stores data only, and bad input fails in one line naming it."""
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -14,6 +15,7 @@ import torch
 import yaml
 
 import wmr_gym  # noqa: F401
+from wmr_train import sbx_backend
 from wmr_train.agent import LearnedAgent
 from wmr_train.cli import OFF_POLICY, main
 from wmr_train.model_store import CARD, REPLAY_BUFFER, SBX_STATE, read_model
@@ -419,6 +421,24 @@ def test_backend_sbx_without_sbx_installed_fails_in_one_line(tmp_path: Path, cap
     assert main(argv) == 2
     error = capsys.readouterr().err.strip()
     assert error.count("\n") == 0 and "--backend sbx needs SBX, which is not installed (pip install 'wmr-gym[sbx]')" in error, error
+
+
+@pytest.mark.parametrize(("threads", "before", "after"), [
+    (1, None, sbx_backend.ONE_THREAD_FLAGS),
+    (1, "--xla_dump_to=/tmp/x", f"--xla_dump_to=/tmp/x {sbx_backend.ONE_THREAD_FLAGS}"),
+    (1, "--xla_cpu_multi_thread_eigen=true", "--xla_cpu_multi_thread_eigen=true"),  # the user's own choice stands
+    (2, None, None),
+])  # fmt: skip
+def test_backend_sbx_keeps_xla_on_one_thread_at_threads_1(monkeypatch, threads, before, after) -> None:
+    """--threads 1 (the default) puts XLA's CPU work on one thread before SBX is imported, as it does torch's."""
+    monkeypatch.setitem(sys.modules, "sbx", None)  # the flags are set before the import, which fails here
+    if before is None:
+        monkeypatch.delenv("XLA_FLAGS", raising=False)
+    else:
+        monkeypatch.setenv("XLA_FLAGS", before)
+    with pytest.raises(ValueError, match="needs SBX"):
+        sbx_backend.algorithm("sac", {}, threads)
+    assert os.environ.get("XLA_FLAGS") == after
 
 
 def test_a_short_sbx_run_learns_the_easy_task(tmp_path: Path) -> None:

@@ -69,7 +69,6 @@ OFF_POLICY = {"sac": ("stable_baselines3", "SAC"), "td3": ("stable_baselines3", 
               "crossq": ("sb3_contrib", "CrossQ")}  # fmt: skip
 """The off-policy algorithms of ``--algo``: their module and class."""
 ALGORITHMS = ("ppo", "caps-ppo", "bc-ppo", *OFF_POLICY)
-BACKENDS = ("torch", "sbx")
 VEC_ENVS = ("native", "dummy")
 VEC_COUNTERPARTS = {RescaledAction: VecRescaledAction, SurvivalBonus: VecSurvivalBonus, **VEC_FORMS}
 """Env wrappers the native vector env can apply, and their VecEnv form."""
@@ -95,7 +94,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--algo", choices=ALGORITHMS, default="ppo",
                    help="ppo; caps-ppo: PPO with the CAPS smoothness terms (wmr_train.caps); bc-ppo: PPO anchored to a distilled "
                         "model; sac, td3 (stable-baselines3), tqc, crossq (sb3-contrib): off-policy, from scratch")  # fmt: skip
-    p.add_argument("--backend", choices=BACKENDS, default="torch",
+    p.add_argument("--backend", choices=sbx_backend.BACKENDS, default="torch",
                    help="torch: stable-baselines3's (sb3-contrib's); sbx: SBX's SAC, TD3 or TQC (JAX, pip install "
                         "'wmr-gym[sbx]'), stored as the same torch policy")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, help="seed of torch, numpy, the training and the evaluation robots")
@@ -111,7 +110,7 @@ def parser() -> argparse.ArgumentParser:
                         "trained at a coarser period is then chosen at the period it is benchmarked at, over episodes as long")  # fmt: skip
     p.add_argument("--checkpoint-freq", type=int, default=250_000, help="env steps between checkpoints (0: none)")
     p.add_argument("--vec-env", choices=VEC_ENVS, default="native", help="native: wmr_gym's vector env; dummy: SB3 DummyVecEnv")
-    p.add_argument("--threads", type=int, default=1, help="torch CPU threads (1 is fastest for small MLPs)")
+    p.add_argument("--threads", type=int, default=1, help="CPU threads of torch (of XLA too with --backend sbx; 1 is fastest)")
     p.add_argument("--device", default="cpu", help="torch device")
     p.add_argument("--no-progress-bar", action="store_true", help="hide the progress bar")
     p.add_argument("--verbose", action="store_true", help="print SB3's training tables")
@@ -180,7 +179,7 @@ def train(args: argparse.Namespace, command: str) -> Path:
                          f"{hyperparams.MAX_TIMESTEPS:.0e}; got {args.threads}, {n_envs}, {total_steps}")  # fmt: skip
     check_device(args.device)
     backend = getattr(args, "backend", "torch")
-    algorithm = sbx_backend.algorithm(args.algo, params.algorithm_kwargs) if backend == "sbx" else _algorithm(args.algo)
+    algorithm = sbx_backend.algorithm(args.algo, params.algorithm_kwargs, args.threads) if backend == "sbx" else _algorithm(args.algo)
     if backend == "sbx" and getattr(args, "init_from", None) is not None:
         raise ValueError("--init-from loads a torch policy into the run; --backend sbx trains from scratch")
     eval_params = dataclasses.replace(params, env_kwargs=evaluation_env(params.env_kwargs, args.eval_dt))

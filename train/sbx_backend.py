@@ -21,25 +21,34 @@ Nothing of JAX is imported until an SBX model is built or stored: ``import wmr_t
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
 
 from wmr_train.card import ModelFileError
 
+BACKENDS = ("torch", "sbx")
+"""``wmr train --backend`` (and ``wmr tune-learner``'s): stable-baselines3's torch algorithms, or SBX's."""
 ALGORITHMS = {"sac": "SAC", "td3": "TD3", "tqc": "TQC"}
 """``--algo`` -> SBX's class, for the algorithms ``--backend sbx`` trains."""
 CONVERTED_POLICY_KWARGS = {"sac": ("net_arch", "n_critics"), "td3": ("net_arch", "n_critics"),
                            "tqc": ("net_arch", "n_critics", "n_quantiles")}  # fmt: skip
 """Each algorithm's ``policy_kwargs`` whose SBX networks :func:`torch_policy` converts exactly (SBX's defaults for the
 rest: ReLU, no layer norm, no dropout, its MLP actor and critics; SBX's TQC has two critics, whatever ``n_critics``)."""
+ONE_THREAD_FLAGS = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
+"""XLA_FLAGS that keep XLA's CPU computations on one thread, as ``torch.set_num_threads(1)`` does torch's."""
 LIBRARIES = ("sbx", "jax", "flax", "optax")
 """The libraries of an SBX run, which its card records besides torch's (:func:`wmr_train.card.library_versions`)."""
 
 
-def algorithm(algo: str, algorithm_kwargs: dict[str, Any]) -> type:
+def algorithm(algo: str, algorithm_kwargs: dict[str, Any], threads: int = 1) -> type:
     """SBX's class of ``--algo algo`` for the YAML's ``algorithm_kwargs``; ValueError naming ``--backend`` when SBX does not
-    train ``algo`` here, is not installed, or would build a network :func:`torch_policy` cannot convert exactly."""
+    train ``algo`` here, is not installed, or would build a network :func:`torch_policy` cannot convert exactly.
+
+    ``threads`` is ``--threads``: at 1, :data:`ONE_THREAD_FLAGS` join ``XLA_FLAGS`` (unless it sets the multi-threaded
+    Eigen flag itself) before SBX is imported, since XLA reads them once, when its CPU backend starts; two seeds side by
+    side on two cores then do not contend. More threads leave XLA its default (every core)."""
     if algo not in ALGORITHMS:
         raise ValueError(f"--backend sbx trains --algo {', '.join(ALGORITHMS)}, not {algo}; use --backend torch")
     policy_kwargs = algorithm_kwargs.get("policy_kwargs") or {}
@@ -53,6 +62,9 @@ def algorithm(algo: str, algorithm_kwargs: dict[str, Any]) -> type:
     if algo == "tqc" and policy_kwargs.get("n_critics", 2) != 2:
         raise ValueError(f"--backend sbx: SBX's TQC has 2 critics, not policy_kwargs n_critics {policy_kwargs['n_critics']}; "
                          f"use --backend torch")  # fmt: skip
+    flags = os.environ.get("XLA_FLAGS", "")
+    if threads == 1 and "xla_cpu_multi_thread_eigen" not in flags:
+        os.environ["XLA_FLAGS"] = f"{flags} {ONE_THREAD_FLAGS}".strip()
     try:
         import sbx
     except ImportError:
