@@ -8,7 +8,7 @@ VENV ?= .venv
 TORCH_SPEC ?= torch==2.13.0
 PY := $(VENV)/bin/python
 
-.PHONY: install install-dev install-docs test docs results bench paper train lint clean mutate leaderboard tune-learners
+.PHONY: install install-dev install-docs install-sbx test docs results bench paper train lint clean mutate leaderboard tune-learners
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -75,23 +75,31 @@ LEADERBOARD_SEEDS ?= 0-4
 LEADERBOARD_PPO_STEPS ?= 10000000
 LEADERBOARD_OFF_POLICY_STEPS ?= 600000
 LEADERBOARD_CPUS ?= 2
+# torch, or sbx: SAC, TD3 and TQC tuned and trained by SBX (--backend sbx, the sbx extra installed); PPO and CrossQ by torch
+LEADERBOARD_BACKEND ?= torch
+SBX_ALGOS = sac td3 tqc
+BACKEND_OF_ALGO = case " $(SBX_ALGOS) " in *" $$algo "*) backend=$(LEADERBOARD_BACKEND);; *) backend=torch;; esac
 TUNE_TRIALS ?= 16
 TUNE_STEPS ?= 200000
-tune-learners: install
+tune-learners: install $(if $(filter sbx,$(LEADERBOARD_BACKEND)),install-sbx)
 	for algo in $(LEADERBOARD_ALGOS); do \
 		if [ -d runs/tune-learner/$$algo ]; then resume=--resume; else resume=; fi; \
-		$(VENV)/bin/wmr tune-learner $$algo --trials $(TUNE_TRIALS) --steps $(TUNE_STEPS) --out runs/tune-learner $$resume || exit 1; \
+		$(BACKEND_OF_ALGO); \
+		$(VENV)/bin/wmr tune-learner $$algo --backend $$backend --trials $(TUNE_TRIALS) --steps $(TUNE_STEPS) --out runs/tune-learner $$resume || exit 1; \
 	done
 
-leaderboard: install
+install-sbx: $(VENV)/.installed-sbx
+
+leaderboard: install $(if $(filter sbx,$(LEADERBOARD_BACKEND)),install-sbx)
 	for algo in $(LEADERBOARD_ALGOS); do \
 		run=runs/leaderboard/$$algo; tuned=runs/tune-learner/$$algo/$$algo-tuned.yml; \
+		$(BACKEND_OF_ALGO); \
 		if [ -f $$tuned ]; then conf=$$tuned; elif [ $$algo = ppo ]; then conf=train/ppo_objective.yml; else conf=train/$$algo.yml; fi; \
 		if [ $$algo = ppo ]; then steps="--total-steps $(LEADERBOARD_PPO_STEPS) --eval-freq 500000"; \
 		else steps="--total-steps $(LEADERBOARD_OFF_POLICY_STEPS) --eval-freq 50000"; fi; \
 		if [ -d $$run ]; then start="--resume $$run"; else start="--out $$run"; fi; \
-		$(VENV)/bin/wmr train --algo $$algo --conf-file $$conf --seeds $(LEADERBOARD_SEEDS) $$steps --num-cpus $(LEADERBOARD_CPUS) \
-			--eval-dt 0.01 --no-progress-bar $$start || exit 1; \
+		$(VENV)/bin/wmr train --algo $$algo --backend $$backend --conf-file $$conf --seeds $(LEADERBOARD_SEEDS) $$steps \
+			--num-cpus $(LEADERBOARD_CPUS) --eval-dt 0.01 --no-progress-bar $$start || exit 1; \
 		for seed in $$run/seed_*; do mkdir -p data/leaderboard/$$algo; \
 			[ -e data/leaderboard/$$algo/$$(basename $$seed) ] || cp -r $$seed/$$algo data/leaderboard/$$algo/$$(basename $$seed); done; \
 	done

@@ -87,6 +87,7 @@ def test_a_tiny_study_keeps_its_best_trial_scored_as_the_benchmark_scores_it_and
     assert len(values) == 3 and card["result"]["value"] == min(values)
     assert card["result"]["base_value"] == values[0]  # the shipped YAML's own trial came first
     assert card["budget"]["env_steps_used"] == 3 * 400 and card["seeds"]["tuning_first"] == 1000
+    assert card["backend"] == "torch"
     best = next(t for t in card["trials"] if t["number"] == card["result"]["best_trial"])
     tuned = load(out / "sac" / "sac-tuned.yml")
     assert tuned.algorithm_kwargs["gamma"] == pytest.approx(1.0 - best["params"]["one_minus_gamma"])
@@ -112,6 +113,9 @@ def test_a_tiny_study_keeps_its_best_trial_scored_as_the_benchmark_scores_it_and
     (["tune-learner", "sac", "--trials", "0"], "trials"),
     (["tune-learner", "sac", "--steps", "-5"], "steps"),
     (["tune-learner", "td3", "--conf-file", "train/td3.yml", "--episodes", "0"], "episodes"),
+    (["tune-learner", "ppo", "--backend", "sbx"], "--backend sbx trains --algo sac, td3, tqc, not ppo"),
+    (["tune-learner", "crossq", "--backend", "sbx"], "not crossq; use --backend torch"),
+    (["tune-learner", "sac", "--backend", "jax"], "invalid choice"),
 ])  # fmt: skip
 def test_bad_input_is_one_line_naming_it(argv, named, capsys, tmp_path) -> None:
     try:
@@ -130,3 +134,19 @@ def test_a_base_yaml_without_the_objective_reward_is_refused_naming_it(tmp_path:
     err = capsys.readouterr().err.strip()
     assert "objective_lambda" in err and "train/ppo.yml" in err and len(err.splitlines()) == 1
     assert math.isfinite(LearnerTuneSettings("ppo").lam)
+
+
+def test_a_tiny_sbx_study_trains_its_trials_with_sbx(tmp_path: Path, capsys) -> None:
+    """--backend sbx: every trial is an SBX run (its model's card says so), and the study records the backend."""
+    pytest.importorskip("sbx")
+    out = tmp_path / "tune"
+    argv = ["tune-learner", "sac", "--backend", "sbx", "--trials", "2", "--steps", "400", "--episodes", "2", "--serial",
+            "--conf-file", str(small_conf(tmp_path)), "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    card = json.loads((out / "sac" / "sac-tuned.json").read_text())
+    assert card["backend"] == "sbx" and len(card["trials"]) == 2 and all(math.isfinite(t["value"]) for t in card["trials"])
+    models = [json.loads(c.read_text()) for c in (out / "sac" / "trials").glob("*/run/sac/card.json")]
+    assert len(models) == 2 and all(m["backend"] == "sbx" for m in models)
+    capsys.readouterr()
+    assert main([*argv[:2], *argv[4:], "--resume"]) == 2  # a torch resume of an SBX study is refused
+    assert "its backend was 'sbx', now 'torch'" in capsys.readouterr().err

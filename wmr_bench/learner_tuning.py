@@ -5,7 +5,8 @@ A study searches one algorithm's hyperparameters (:data:`SPACES`, the parameters
 shipped YAML (``train/<algo>.yml``; PPO's is ``train/ppo_objective.yml``, both on the objective reward). A trial
 
 1. writes its YAML entry: the base entry with the sampled keys replaced (:func:`trial_entry`), a file of data;
-2. trains from scratch for ``steps`` env steps with ``wmr train`` on it (seed ``seed``, no evaluation or checkpoint);
+2. trains from scratch for ``steps`` env steps with ``wmr train`` on it (seed ``seed``, no evaluation or checkpoint; with
+   ``backend`` ``"sbx"`` SBX's SAC, TD3 or TQC, ``wmr train --backend sbx``, faster on a CPU: benchmarks/sbx_speed.py);
 3. runs the last model on the tuning robots of the laws' tuner (:data:`wmr_bench.tuning.TUNING_SEED` ..
    ``TUNING_SEED + episodes - 1`` of the random scenario of WMRSlip-v0: never a training, evaluation or benchmark seed)
    and scores mean(IAE + lambda t_f P_avg) (eq. 42), lambda the YAML's ``objective_lambda`` (the reward's own, in the
@@ -177,6 +178,7 @@ class LearnerTuneSettings:
     out: Path = Path("runs/tune-learner")
     resume: bool = False
     command: str = "wmr tune-learner"
+    backend: str = "torch"
 
     def __post_init__(self) -> None:
         check_choice("algo", self.algo, ALGORITHMS)
@@ -184,6 +186,11 @@ class LearnerTuneSettings:
         check_integer("steps", self.steps, 1, MAX_STEPS)
         check_integer("episodes", self.episodes, 1, MAX_EPISODES)
         check_integer("seed", self.seed, 0, 2**31 - 1)
+        from wmr_train import sbx_backend  # numpy only; SBX itself is imported by algorithm()
+
+        check_choice("backend", self.backend, sbx_backend.BACKENDS)
+        if self.backend == "sbx":  # refused before any trial: an algorithm SBX does not train here, SBX not installed
+            sbx_backend.algorithm(self.algo, {})
         self.lam  # noqa: B018 (the base conf is checked before any trial: an objective reward)
 
     @property
@@ -219,7 +226,7 @@ class LearnerTuneSettings:
 
 
 def evaluate_trial(params: dict[str, Any], *, algo: str, base: dict[str, Any], steps: int, seed: int, episodes: int, lam: float,
-                   directory: str) -> dict[str, Any]:  # fmt: skip
+                   directory: str, backend: str = "torch") -> dict[str, Any]:  # fmt: skip
     """One trial (module docstring): its YAML, ``wmr train`` from scratch, the last model on the tuning robots."""
     import yaml
 
@@ -230,8 +237,8 @@ def evaluate_trial(params: dict[str, Any], *, algo: str, base: dict[str, Any], s
     folder = trial_folder(Path(directory), params)
     entry = trial_entry(algo, base, params)
     conf = write_text(folder / "conf.yml", yaml.safe_dump({"WMRSlip-v0": entry}, sort_keys=False))
-    argv = ["--algo", algo, "--conf-file", str(conf), "--total-steps", str(steps), "--seed", str(seed), "--eval-freq", "0",
-            "--checkpoint-freq", "0", "--no-progress-bar", "--out", str(folder / "run")]  # fmt: skip
+    argv = ["--algo", algo, "--backend", backend, "--conf-file", str(conf), "--total-steps", str(steps), "--seed", str(seed),
+            "--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar", "--out", str(folder / "run")]  # fmt: skip
     began = time.perf_counter()
     try:
         status = train_main(argv)
@@ -274,12 +281,13 @@ def tune_learner(settings: LearnerTuneSettings, engine: Any, progress: Callable[
     space = search_space(settings.algo)
     attributes = {"algo": settings.algo, "base": base, "steps": settings.steps, "episodes": settings.episodes,
                   "first_seed": TUNING_SEED, "seed": settings.seed, "sampler_seed": settings.sampler_seed, "lambda": settings.lam,
-                  "space": {k: repr(v) for k, v in space.items()}}  # fmt: skip
+                  "space": {k: repr(v) for k, v in space.items()}, "backend": settings.backend}  # fmt: skip
     attributes = json.loads(json.dumps(attributes))  # the journal's JSON form, so a resumed study compares equal
     sampler = optuna.samplers.TPESampler(seed=settings.sampler_seed, multivariate=True, constant_liar=True)
     study = open_study(directory / "study.journal", "iae+lam*tf*p_avg", "minimize", sampler, attributes, settings.resume)
     evaluate = functools.partial(evaluate_trial, algo=settings.algo, base=base, steps=settings.steps, seed=settings.seed,
-                                 episodes=settings.episodes, lam=settings.lam, directory=str(directory))  # fmt: skip
+                                 episodes=settings.episodes, lam=settings.lam, directory=str(directory),
+                                 backend=settings.backend)  # fmt: skip
     started = time.perf_counter()
 
     def report(trial: Any) -> None:
@@ -300,7 +308,8 @@ def tune_learner(settings: LearnerTuneSettings, engine: Any, progress: Callable[
               "tuning_episodes_per_trial": settings.episodes}  # fmt: skip
     figures = ("iae", "p_avg", "diverged")
     card = {
-        "format": "wmr-tuned-learner", "version": 1, "algo": settings.algo, "base_conf_file": str(settings.base_file),
+        "format": "wmr-tuned-learner", "version": 1, "algo": settings.algo, "backend": settings.backend,
+        "base_conf_file": str(settings.base_file),
         "objective": {"lambda": settings.lam,
                       "formula": f"mean of IAE + {settings.lam:g} t_f P_avg (eq. 42, t_f the episodes' horizon), minimised"},
         "result": {"best_trial": best.number, "value": best.value, **{f"tuning_{k}": best.user_attrs.get(k) for k in figures},

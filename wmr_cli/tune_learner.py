@@ -11,6 +11,7 @@ from wmr_bench.engine import make_engine
 from wmr_bench.learner_tuning import ALGORITHMS, LearnerTuneSettings, tune_learner
 from wmr_cli.arguments import ENVIRONMENT_ERROR, USAGE_ERROR, Parser, add_engine_arguments, environment_failure
 from wmr_files.output_manifest import OutputFolderError, claim_run_folder, exclusive
+from wmr_train.sbx_backend import BACKENDS
 
 
 def parser() -> Parser:
@@ -23,6 +24,8 @@ def parser() -> Parser:
     p.add_argument("--sampler-seed", type=int, default=0, help="the TPE sampler's seed (default: %(default)s)")
     p.add_argument("--conf-file", type=Path, help="the base YAML (default: train/<algo>.yml, PPO's train/ppo_objective.yml)")
     p.add_argument("--out", type=Path, default=Path("runs/tune-learner"), help="study and result: OUT/ALGO/ (default: %(default)s)")
+    p.add_argument("--backend", choices=BACKENDS, default="torch",
+                   help="train the trials with wmr train --backend (sbx: SAC, TD3 or TQC by SBX; default: %(default)s)")
     p.add_argument("--resume", action="store_true", help="continue the study in OUT (a killed run): finished trials are kept")
     add_engine_arguments(p)
     p.add_argument("--verbose", action="store_true", help="print every trial")
@@ -35,7 +38,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     command = "wmr tune-learner " + " ".join(argv)
     try:
         settings = LearnerTuneSettings(args.algo, args.trials, args.steps, args.episodes, args.seed, args.sampler_seed, args.conf_file,
-                                       args.out, args.resume, command)  # fmt: skip
+                                       args.out, args.resume, command, args.backend)  # fmt: skip
         with exclusive(args.out):
             claim_run_folder(args.out, command)
             engine = make_engine(args.serial, args.ray_address, args.num_cpus, args.ray)
