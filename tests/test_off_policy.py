@@ -152,7 +152,7 @@ def test_bad_algorithms_hyperparameters_and_lambdas_fail_in_one_line(tmp_path: P
     assert not (tmp_path / "run" / "last_model").exists()
 
 
-def test_the_learning_curves_read_an_off_policy_runs_checkpoints_or_its_logs(tmp_path: Path) -> None:
+def test_the_learning_curves_read_an_off_policy_runs_checkpoints_or_its_logs_or_both(tmp_path: Path) -> None:
     from wmr_bench.curves import checkpoints
     from wmr_bench.curves import main as curves_main
 
@@ -167,6 +167,10 @@ def test_the_learning_curves_read_an_off_policy_runs_checkpoints_or_its_logs(tmp
     assert curves_main([str(out), "--from-logs", "--episodes", "2", "--out", str(figure)]) == 0  # its evaluations, not its checkpoints
     result = json.loads(figure.with_suffix(".json").read_text())
     assert result["runs"] == {} and [p["steps"] for p in result["logged"][str(out)]["points"]] == [500, 1000]
+    assert curves_main([str(out), "--logs-too", "--episodes", "2", "--out", str(figure)]) == 0  # both: IAE, P_avg and J rows
+    both = json.loads(figure.with_suffix(".json").read_text())
+    assert [p["steps"] for p in both["runs"][str(out)]["points"]] == [400, 800, 1000]
+    assert both["logged"][str(out)] == result["logged"][str(out)]
 
 
 def test_the_learning_curves_read_an_rl_zoo3_runs_logs_as_the_objective(tmp_path: Path, capsys) -> None:

@@ -10,6 +10,7 @@ import yaml
 
 import wmr_gym
 from wmr_bench import curves, pareto
+from wmr_bench.styles import agent_style
 from wmr_cli import pareto as pareto_command
 from wmr_cli.wmr import main as wmr
 
@@ -87,3 +88,8 @@ def test_the_curves_name_each_run_by_the_fewest_path_parts_that_tell_the_runs_ap
     labels = curves.run_labels(["lb/sac/seed_0", "lb/ppo/seed_0", "lb/sac/seed_1"])
     assert curves.run_families(labels) == {"lb/sac/seed_0": ("sac", "o"), "lb/ppo/seed_0": ("ppo", "o"), "lb/sac/seed_1": ("sac", "s")}
     assert curves.run_families({"runs/a": "a", "runs/b": "b"}) == {"runs/a": ("a", "o"), "runs/b": ("b", "o")}  # each its own
+    # no two families of a figure share a colour, though sac's and td3's names hash to one colour of the palette
+    assert agent_style("sac").colour == agent_style("td3").colour
+    colours = curves.family_colours(["sac", "ppo", "td3", "tqc", "sac"], taken=[agent_style("fsmc").colour])
+    assert list(colours) == ["sac", "ppo", "td3", "tqc"] and colours["ppo"] == agent_style("ppo").colour
+    assert len({*colours.values(), agent_style("fsmc").colour}) == 5

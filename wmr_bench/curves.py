@@ -12,7 +12,8 @@ and mean P_avg at or below FSMC's on these episodes). A run of ``wmr distill`` s
 distilled model (``RUN/distilled/``) at step 0, at the distillation's wall time, and its PPO wall
 times follow it: its curve's clock starts with the expert's first rollout, a from-scratch run's with PPO's.
 
-A run without checkpoints, or every run with ``--from-logs``, is read from its logs: SB3's evaluation record
+A run without checkpoints, or every run with ``--from-logs``, is read from its logs (with ``--logs-too``, every run is read
+from its logs as well as evaluated at its checkpoints, so the figure has both its IAE and P_avg rows and its J row): SB3's evaluation record
 (``evaluations.npz``, the EvalCallback's, read as plain arrays) of an rl-zoo3 run folder (``logs/<algo>/<env id>_<n>/``)
 or of ``wmr train`` (``RUN/evaluations/``). When
 its evaluation env had the objective reward (``reward={"objective_lambda": lam}``, :mod:`wmr_gym.reward`), each
@@ -236,12 +237,28 @@ def run_families(labels: dict[str, str]) -> dict[str, tuple[str, str]]:
     return families
 
 
+def family_colours(families: Sequence[str], taken: Sequence[str] = ()) -> dict[str, str]:
+    """Each family's colour, in order: its :mod:`wmr_bench.styles` colour, or, where an earlier family or ``taken`` (the
+    references' lines) holds that colour already (two unregistered names whose CRC-32s meet, ``sac`` and ``td3``), the
+    first colour of the unregistered palette not yet held, so that no two families of a figure share one."""
+    from wmr_bench.styles import OTHER_PALETTE, agent_style
+
+    held, colours = list(taken), {}
+    for family in dict.fromkeys(families):
+        colour = agent_style(family).colour
+        if colour in held:
+            colour = next((c for c in OTHER_PALETTE if c not in held), colour)
+        colours[family] = colour
+        held.append(colour)
+    return colours
+
+
 def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
     """IAE (top) and P_avg (middle) against steps (left) and wall time (right): each run's checkpoints with their 95 %
     intervals shaded, the references as horizontal lines, each in its :mod:`wmr_bench.styles` colour (a run in its
-    family's, :func:`run_families`, named by :func:`run_labels`); with runs read from their logs, J_lam (bottom) of their
-    evaluations and the references' J at each run's lambda (the only row when every run is read from its logs); the
-    legend outside the axes."""
+    family's, :func:`run_families` and :func:`family_colours`, named by :func:`run_labels`); with runs read from their
+    logs, J_lam (bottom) of their evaluations and the references' J at each run's lambda (the only row when every run is
+    read from its logs); the legend outside the axes."""
     from matplotlib.figure import Figure
 
     from wmr_bench.plots import OUTSIDE, interval_label
@@ -251,6 +268,7 @@ def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
     logged = result.get("logged") or {}
     labels = run_labels([*result["runs"], *logged])
     families = run_families(labels)
+    colours = family_colours([family for family, _ in families.values()], [agent_style(name).colour for name in result["references"]])
     rows = [("iae", "IAE [m s]", result["runs"]), ("p_avg", "P_avg", result["runs"])] if result["runs"] or not logged else []
     rows += [("j", "J_lambda [m s]", logged)] if logged else []
     figure = Figure(figsize=(11.5, 3.5 * len(rows)), dpi=110, layout="constrained")
@@ -261,7 +279,7 @@ def draw(result: dict[str, Any], path: Path, subtitle: str) -> Path:
             axes = grid[row, column]
             for run, curve in curves.items():
                 family, marker = families[run]
-                colour = agent_style(family).colour
+                colour = colours[family]
                 x = np.array([p[axis] for p in curve["points"]])
                 mean = np.array([p[f"{metric}_mean"] for p in curve["points"]])
                 axes.plot(x, mean, f"{marker}-", color=colour, markersize=3, label=labels[run])
@@ -292,12 +310,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--episodes", type=int, default=20, help="random-scenario episodes per checkpoint")
     p.add_argument("--first-seed", type=int, default=EVALUATION_SEED, help="their first seed")
     p.add_argument("--out", type=Path, default=Path("results/learning_curves.png"), help="PNG to write (JSON beside it)")
-    p.add_argument("--from-logs", action="store_true", help="read every run from its logs, one with checkpoints too")
+    source = p.add_mutually_exclusive_group()
+    source.add_argument("--from-logs", action="store_true", help="read every run from its logs, one with checkpoints too")
+    source.add_argument("--logs-too", action="store_true",
+                        help="evaluate the checkpoints of a run that has them (IAE, P_avg) and read every run's logs too (J_lambda)")
     args = p.parse_args(argv)
     evaluated = [run for run in args.runs if has_checkpoints(run) and not args.from_logs]
     try:
         result = evaluate(evaluated, list(range(args.first_seed, args.first_seed + args.episodes)))
-        result["logged"] = {str(run): logged_curve(run) for run in args.runs if run not in evaluated}
+        result["logged"] = {str(run): logged_curve(run) for run in args.runs if args.logs_too or run not in evaluated}
     except ValueError as error:
         print(f"curves: error: {error}", file=sys.stderr)
         return 2
