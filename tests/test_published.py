@@ -378,3 +378,17 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     td3 = ranking["td3-scratch"]  # TD3 from scratch: last of the three, dominated by SAC and by the shipped ppo
     assert td3["n"] == 500 and dominates(sac, td3) and dominates(ranking["ppo"], td3)
     assert improvement["td3-scratch"]["ci_low"] > 0.9
+    tqc = ranking["tqc-scratch"]  # TQC from scratch: the best learner from scratch, dominating the other three
+    assert tqc["n"] == 500 and tqc["n_diverged"] == 0
+    assert all(dominates(tqc, ranking[other]) for other in ("sac-scratch", "ppo-scratch", "td3-scratch"))
+    tqc_improvement = document["statistics"]["random"]["agents"]["tqc-scratch"]["probability_of_improvement"]
+    assert tqc_improvement["sac-scratch"]["ci_low"] > 0.9
+    scratch = [agent for agent in ranking if agent.endswith(published.SCRATCH_SUFFIX)]
+    assert tqc["chattering_mean"] == min(ranking[a]["chattering_mean"] for a in scratch) < ranking["fsmc-tuned"]["chattering_mean"]
+    # still dominated by laws, and the bar is not met: neither it nor the shipped ppo dominates the other
+    assert all(dominates(ranking[law], tqc) for law in ("fsmc-tuned", "stsmc")) and not dominates(ranking["stsmc-tuned"], tqc)
+    assert ranking["stsmc-tuned"]["iae_mean"] < 0.5 * tqc["iae_mean"]
+    assert not dominates(tqc, ranking["ppo"]) and not dominates(ranking["ppo"], tqc) and tqc["regret_realistic"] > 2
+    assert tqc["rms_error_last_half_mean"] > 5 * ranking["stsmc-tuned"]["rms_error_last_half_mean"]
+    seeds = sorted(r["iae_mean"] for r in document["per_seed"]["random"]["tqc-scratch"])
+    assert seeds[3] < 1.1 * seeds[0] and seeds[4] > 1.5 * seeds[3]  # four seeds agree to 10 %, one lags by half again
