@@ -63,8 +63,10 @@ results: install
 	$(PY) -m wmr_bench.published
 
 # The RL leaderboard (docs/learning.md). First `make tune-learners`: each algorithm's hyperparameters tuned on one budget,
-# TUNE_TRIALS trials of TUNE_STEPS env steps each, the same for every algorithm (wmr tune-learner; resumable). Then `make
-# leaderboard`: five seeds of each from scratch on its tuned YAML (else its shipped one: train/<algo>.yml, PPO's
+# TUNE_TRIALS trials of TUNE_STEPS env steps each, the same for every algorithm (wmr tune-learner; resumable), its result
+# and journal copied to data/tuning/learners/<algo>/ (commit them: the learning page's table reads them). Then `make
+# leaderboard`: five seeds of each from scratch on its tuned YAML (runs/tune-learner/, else the committed study's in
+# data/tuning/learners/, else its shipped one: train/<algo>.yml, PPO's
 # train/ppo_objective.yml), PPO for LEADERBOARD_PPO_STEPS env steps and the off-policy learners for
 # LEADERBOARD_OFF_POLICY_STEPS (about the same wall time per seed here), each chosen on held-out evaluations at the
 # benchmark's 0.01 s whatever the period it trains at; the models copied to data/leaderboard/<algo>/seed_S/, and their
@@ -86,6 +88,9 @@ tune-learners: install $(if $(filter sbx,$(LEADERBOARD_BACKEND)),install-sbx)
 		if [ -d runs/tune-learner/$$algo ]; then resume=--resume; else resume=; fi; \
 		$(BACKEND_OF_ALGO); \
 		$(VENV)/bin/wmr tune-learner $$algo --backend $$backend --trials $(TUNE_TRIALS) --steps $(TUNE_STEPS) --out runs/tune-learner $$resume || exit 1; \
+		mkdir -p data/tuning/learners/$$algo; \
+		cp runs/tune-learner/$$algo/$$algo-tuned.yml runs/tune-learner/$$algo/$$algo-tuned.json runs/tune-learner/$$algo/study.journal \
+			data/tuning/learners/$$algo/ || exit 1; \
 	done
 
 install-sbx: $(VENV)/.installed-sbx
@@ -93,6 +98,7 @@ install-sbx: $(VENV)/.installed-sbx
 leaderboard: install $(if $(filter sbx,$(LEADERBOARD_BACKEND)),install-sbx)
 	for algo in $(LEADERBOARD_ALGOS); do \
 		run=runs/leaderboard/$$algo; tuned=runs/tune-learner/$$algo/$$algo-tuned.yml; \
+		[ -f $$tuned ] || tuned=data/tuning/learners/$$algo/$$algo-tuned.yml; \
 		$(BACKEND_OF_ALGO); \
 		if [ -f $$tuned ]; then conf=$$tuned; elif [ $$algo = ppo ]; then conf=train/ppo_objective.yml; else conf=train/$$algo.yml; fi; \
 		if [ $$algo = ppo ]; then steps="--total-steps $(LEADERBOARD_PPO_STEPS) --eval-freq 500000"; \

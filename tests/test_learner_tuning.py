@@ -103,6 +103,14 @@ def test_a_tiny_study_keeps_its_best_trial_scored_as_the_benchmark_scores_it_and
     assert main([*argv[:3], "4", *argv[4:], "--resume"]) == 0
     again = json.loads((out / "sac" / "sac-tuned.json").read_text())
     assert [t["value"] for t in again["trials"]][:3] == values and len(again["trials"]) == 4
+    # the learning page's table of the committed studies: its base trial and its best, as the card has them
+    from wmr_bench.published import learner_tuning_table
+
+    row = learner_tuning_table(out).splitlines()[-1].split(" | ")
+    best = next(t for t in again["trials"] if t["number"] == again["result"]["best_trial"])
+    assert row[0].strip("| ") == "sac" and row[1] == "torch" and row[2] == "4 x 400"
+    assert row[4].startswith(f"{values[0]:.4g} (") and row[5].startswith(f"{again['result']['value']:.4g} (")
+    assert row[6].startswith(f"{best['number']}, ") and f"one_minus_gamma {best['params']['one_minus_gamma']:.3g}" in row[7]
     capsys.readouterr()
     assert main(argv) == 2  # without --resume, the study exists
     assert "--resume" in capsys.readouterr().err

@@ -392,3 +392,23 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     assert tqc["rms_error_last_half_mean"] > 5 * ranking["stsmc-tuned"]["rms_error_last_half_mean"]
     seeds = sorted(r["iae_mean"] for r in document["per_seed"]["random"]["tqc-scratch"])
     assert seeds[3] < 1.1 * seeds[0] and seeds[4] > 1.5 * seeds[3]  # four seeds agree to 10 %, one lags by half again
+
+
+def test_what_the_learning_page_says_of_the_tuned_learners_holds_in_the_committed_cards():
+    """docs/learning.md, "The studies so far": every study on the one budget, and TQC's tuned entry as the page gives it."""
+    cards = {path.parent.name: json.loads(path.read_text()) for path in published.LEARNER_TUNING.glob("*/*-tuned.json")}
+    assert "tqc" in cards
+    for algo, card in cards.items():
+        assert card["algo"] == algo and (published.LEARNER_TUNING / algo / "study.journal").is_file()
+        assert card["budget"]["trials_completed"] == 16 and card["budget"]["steps_per_trial"] == 200_000
+        assert card["seeds"] == {**card["seeds"], "training": 0, "tuning_first": 1000, "tuning_count": 16, "sampler": 0}
+        assert card["result"]["value"] == min(t["value"] for t in card["trials"]) <= card["result"]["base_value"]
+    tqc = cards["tqc"]
+    trials = {t["number"]: t for t in tqc["trials"]}
+    best, base = trials[tqc["result"]["best_trial"]], trials[0]
+    assert best["number"] == 3 and base["value"] == tqc["result"]["base_value"]
+    assert best["value"] < 0.65 * base["value"] and best["iae"] < 0.65 * base["iae"] and best["p_avg"] < base["p_avg"]
+    assert best["params"]["gradient_steps"] == 7 and best["params"]["net_arch"] == "64" and best["params"]["batch_size_pow"] == 7
+    assert 1.4 < best["train_s"] / base["train_s"] < 1.6 and 3 * best["train_s"] < 30 * 60
+    second = sorted(tqc["trials"], key=lambda t: t["value"])[1]
+    assert second["number"] == 12 and second["params"]["gradient_steps"] == 4

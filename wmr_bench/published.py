@@ -96,6 +96,9 @@ PARETO = ROOT / "docs" / "pareto.json"
 FRONT = ROOT / "wmr_bench" / "front.json"
 """The shipped fronts (``wmr front``), which the benchmark's regret columns read."""
 TUNED = ROOT / "baselines" / "tuned"
+LEARNER_TUNING = ROOT / "data" / "tuning" / "learners"
+"""The committed studies of ``wmr tune-learner`` (docs/learning.md): ``<algo>/<algo>-tuned.{yml,json}`` and the study's
+Optuna journal ``<algo>/study.journal``, copied from the study's ``--out`` folder (its trials' models are not kept)."""
 MACHINE_COLUMNS = ("µs/step", "µs/solve (p99)")
 """Ranking columns that are machine timings, left out of the published tables."""
 
@@ -178,6 +181,28 @@ def gains_table(agent: str, tuned_folder: Path = TUNED) -> str:
     rows = [[f"`{gain}`", f"{value:.4g}", *(f"{card['gains'][gain]:.4g}" if card else "" for _, card in columns)]
             for gain, value in defaults.items()]  # fmt: skip
     return report.markdown_table(["gain", "default", *(label for label, _ in columns)], rows)
+
+
+def learner_tuning_table(folder: Path = LEARNER_TUNING) -> str:
+    """Per committed study of ``wmr tune-learner`` (:data:`LEARNER_TUNING`, its card): the backend, the budget (trials x
+    env steps, the trials' training time), the objective J (mean IAE + lambda t_f P_avg on the tuning robots) with
+    its IAE and P_avg for the base YAML's own trial and for the best trial, and the best trial's sampled parameters
+    (the names of ``wmr_bench.learner_tuning.SPACES``)."""
+    header = ["algorithm", "backend", "budget: trials x env steps", "trials' training [min]", "base YAML: J (IAE, P_avg)",
+              "tuned: J (IAE, P_avg)", "best trial: number, training [s]", "its parameters"]  # fmt: skip
+    figures = lambda t: f"{report.number(t['value'])} ({report.number(t['iae'])}, {report.number(t['p_avg'])})"  # noqa: E731
+    rows = []
+    for path in sorted(folder.glob("*/*-tuned.json")):
+        card = json.loads(path.read_text())
+        trials, budget, result = card["trials"], card["budget"], card["result"]
+        base = next(t for t in trials if t["value"] == result["base_value"])
+        best = next(t for t in trials if t["number"] == result["best_trial"])
+        params = ", ".join(f"{name} {value:.3g}" if isinstance(value, float) else f"{name} {value}"
+                           for name, value in best["params"].items())  # fmt: skip
+        rows.append([card["algo"], card["backend"], f"{budget['trials_completed']} x {budget['steps_per_trial']:,}",
+                     f"{sum(t['train_s'] or 0 for t in trials) / 60:.0f}", figures(base), figures(best),
+                     f"{best['number']}, {best['train_s']:.0f}", params])  # fmt: skip
+    return report.markdown_table(header, rows)
 
 
 def tuned_agents(tuned_folder: Path = TUNED) -> list[str]:
@@ -584,6 +609,7 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
            if len(real_loop_learned) == len(REALISTIC_TUNED) else {}),
         "real_loop_mpc": lambda: real_loop_table(real_loop_mpc, realistic_tuned),
         "off_policy_representation": representation_table,
+        "learner_tuning": learner_tuning_table,
         **leaderboard_tables(leaderboard),
         **{f"gains_{agent}": functools.partial(gains_table, agent, tuned_folder) for agent in tuned_agents(tuned_folder)},
     }
