@@ -412,3 +412,10 @@ def test_what_the_learning_page_says_of_the_tuned_learners_holds_in_the_committe
     assert 1.4 < best["train_s"] / base["train_s"] < 1.6 and 3 * best["train_s"] < 30 * 60
     second = sorted(tqc["trials"], key=lambda t: t["value"])[1]
     assert second["number"] == 12 and second["params"]["gradient_steps"] == 4
+    # its leaderboard seeds trained so far: the tuned YAML's hyperparameters, within the moonshot's 30 minutes a seed
+    tuned_seeds = sorted((published.ROOT / "data" / "leaderboard" / "tqc-tuned").glob("seed_*/card.json"))
+    assert len(tuned_seeds) >= 2
+    for path in tuned_seeds:
+        run = json.loads(path.read_text())
+        assert run["backend"] == "sbx" and run["hyperparameters"]["gradient_steps"] == 7 and run["total_steps"] == 600_000
+        assert "--conf-file data/tuning/learners/tqc/tqc-tuned.yml" in run["command"] and run["wall_time_s"] < 30 * 60
