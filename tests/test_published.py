@@ -413,7 +413,7 @@ def test_what_the_learning_page_says_of_the_tuned_learners_holds_in_the_committe
     second = sorted(tqc["trials"], key=lambda t: t["value"])[1]
     assert second["number"] == 12 and second["params"]["gradient_steps"] == 4
     # its leaderboard seeds trained so far: the tuned YAML's hyperparameters, within the moonshot's 30 minutes a seed
-    tuned_seeds = sorted((published.ROOT / "data" / "leaderboard" / "tqc-tuned").glob("seed_*/card.json"))
+    tuned_seeds = sorted((published.ROOT / "data" / "leaderboard-unranked" / "tqc-tuned").glob("seed_*/card.json"))
     assert len(tuned_seeds) >= 2
     for path in tuned_seeds:
         run = json.loads(path.read_text())
