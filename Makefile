@@ -71,7 +71,8 @@ results: install
 # LEADERBOARD_OFF_POLICY_STEPS (about the same wall time per seed here), each chosen on held-out evaluations at the
 # benchmark's 0.01 s whatever the period it trains at; the models copied to data/leaderboard/<algo>/seed_S/, and their
 # ranking beside the default set on the benchmark's held-out episodes and on fresh ones, published into
-# docs/results/leaderboard/. Resumable: rerun either after a kill, finished trials and seeds are kept.
+# docs/results/leaderboard/. Resumable: rerun either after a kill, finished trials and seeds are kept. Neither replaces
+# what it did not make: a committed study or model folder that its runs/ did not produce stops it (move it away first).
 LEADERBOARD_ALGOS ?= ppo sac td3 tqc crossq
 LEADERBOARD_SEEDS ?= 0-4
 LEADERBOARD_PPO_STEPS ?= 10000000
@@ -85,7 +86,10 @@ TUNE_TRIALS ?= 16
 TUNE_STEPS ?= 200000
 tune-learners: install $(if $(filter sbx,$(LEADERBOARD_BACKEND)),install-sbx)
 	for algo in $(LEADERBOARD_ALGOS); do \
-		if [ -d runs/tune-learner/$$algo ]; then resume=--resume; else resume=; fi; \
+		if [ -d runs/tune-learner/$$algo ]; then resume=--resume; \
+		elif [ -d data/tuning/learners/$$algo ]; then echo "make tune-learners: data/tuning/learners/$$algo holds a study that" \
+			"runs/tune-learner/$$algo did not run; move it away first (a new study would replace it)" >&2; exit 1; \
+		else resume=; fi; \
 		$(BACKEND_OF_ALGO); \
 		$(VENV)/bin/wmr tune-learner $$algo --backend $$backend --trials $(TUNE_TRIALS) --steps $(TUNE_STEPS) --out runs/tune-learner $$resume || exit 1; \
 		mkdir -p data/tuning/learners/$$algo; \
@@ -103,11 +107,16 @@ leaderboard: install $(if $(filter sbx,$(LEADERBOARD_BACKEND)),install-sbx)
 		if [ -f $$tuned ]; then conf=$$tuned; elif [ $$algo = ppo ]; then conf=train/ppo_objective.yml; else conf=train/$$algo.yml; fi; \
 		if [ $$algo = ppo ]; then steps="--total-steps $(LEADERBOARD_PPO_STEPS) --eval-freq 500000"; \
 		else steps="--total-steps $(LEADERBOARD_OFF_POLICY_STEPS) --eval-freq 50000"; fi; \
-		if [ -d $$run ]; then start="--resume $$run"; else start="--out $$run"; fi; \
+		if [ -d $$run ]; then start="--resume $$run"; \
+		elif [ -d data/leaderboard/$$algo ]; then echo "make leaderboard: data/leaderboard/$$algo holds models that $$run did not train;" \
+			"move it away first (the ranking would read those, not the new seeds)" >&2; exit 1; \
+		else start="--out $$run"; fi; \
 		$(VENV)/bin/wmr train --algo $$algo --backend $$backend --conf-file $$conf --seeds $(LEADERBOARD_SEEDS) $$steps \
 			--num-cpus $(LEADERBOARD_CPUS) --eval-dt 0.01 --no-progress-bar $$start || exit 1; \
-		for seed in $$run/seed_*; do mkdir -p data/leaderboard/$$algo; \
-			[ -e data/leaderboard/$$algo/$$(basename $$seed) ] || cp -r $$seed/$$algo data/leaderboard/$$algo/$$(basename $$seed); done; \
+		for seed in $$run/seed_*; do kept=data/leaderboard/$$algo/$$(basename $$seed); mkdir -p data/leaderboard/$$algo; \
+			if [ ! -e $$kept ]; then cp -r $$seed/$$algo $$kept; \
+			elif ! diff -rq $$seed/$$algo $$kept > /dev/null; then echo "make leaderboard: $$kept is not the model of $$seed;" \
+				"move it away first" >&2; exit 1; fi; done; \
 	done
 	for set in "held-out --seed 100000" "fresh --seed 200000"; do \
 		OMP_NUM_THREADS=1 $(VENV)/bin/wmr bench --agents $(DEFAULT_SET) $(foreach algo,$(LEADERBOARD_ALGOS),--model $(algo)-scratch=data/leaderboard/$(algo)) \
