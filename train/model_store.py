@@ -557,9 +557,9 @@ def save_model(model: Any, directory: str | Path, card: dict[str, Any], with_buf
                        type(model).__name__, replay_arrays(model) if with_buffer else None, sbx_state)  # fmt: skip
 
 
-def rewrite_card(model: StoredModel, **fields: Any) -> None:
-    """Update fields of a stored model's card (the files and their hashes stay as they are); the directory is
-    replaced whole, so the card and its digest change together."""
+def rewrite_card(model: StoredModel, into: str | Path | None = None, **fields: Any) -> None:
+    """Update fields of a stored model's card (the files and their hashes stay as they are), in its own directory or
+    in a copy of it at ``into``; the directory is replaced whole, so the card and its digest change together."""
     text = json.dumps({**model.card, **fields}, indent=2, allow_nan=False, default=str) + "\n"
 
     def write(temporary: Path) -> None:
@@ -568,4 +568,4 @@ def rewrite_card(model: StoredModel, **fields: Any) -> None:
         (temporary / CARD).write_text(text)
         (temporary / CARD_DIGEST).write_text(digest_line(temporary / CARD), encoding="ascii")
 
-    replace_directory_atomically(model.directory, write)
+    replace_directory_atomically(model.directory if into is None else into, write)

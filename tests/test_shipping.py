@@ -1,0 +1,74 @@
+"""python -m wmr_bench.shipping: a learner's best training seed on the selection episodes, shipped with its choice on
+its card; every refusal names what is wrong, and nothing but a model directory is replaced."""
+
+from __future__ import annotations
+
+import filecmp
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from wmr_bench import shipping
+from wmr_cli.wmr import main as wmr
+from wmr_train.model_store import read_model
+
+LEADERBOARD_SAC = Path(__file__).resolve().parents[1] / "data" / "leaderboard" / "sac"
+
+
+def select(tmp_path: Path, seed: int = shipping.SELECTION_SEED) -> Path:
+    """A selection run of two committed SAC seeds (0 and 3) on 3 random episodes from ``seed``; its results.json."""
+    seeds = tmp_path / "seeds"
+    for s in (0, 3):
+        shutil.copytree(LEADERBOARD_SAC / f"seed_{s}", seeds / f"seed_{s}")
+    out = tmp_path / "selection"
+    argv = ["bench", "--agents", "fsmc", "--model", f"sac-seeds={seeds}", "--scenarios", "random", "--episodes", "3",
+            "--seed", str(seed), "--json-only", "--no-progress", "--num-cpus", "1", "--out", str(out)]  # fmt: skip
+    assert wmr(argv) == 0
+    return out / "results.json"
+
+
+def test_the_seed_of_lowest_mean_iae_on_the_selection_episodes_is_shipped_with_its_record(tmp_path: Path, capsys) -> None:
+    results = select(tmp_path)
+    runs = json.loads(results.read_text())["per_seed"]["random"]["sac-seeds"]
+    best = min(runs, key=lambda run: run["iae_mean"])["training_seed"]
+    out = tmp_path / "shipped" / "sac"
+    assert shipping.main([str(results), "sac-seeds", str(out)]) == 0
+    assert f"training seed {best} of [0, 3]" in capsys.readouterr().out
+    card = read_model(out).card  # its hashes and digest check
+    record = card["selection"]
+    assert record["selected_seed"] == best == card["seed"] and record["training_seeds"] == [0, 3]
+    assert record["evaluation_seeds"].startswith("1000100..1000102") and "--model sac-seeds=" in record["command"]
+    assert {s: v["iae_mean"] for s, v in record["scores"].items()} == {str(r["training_seed"]): r["iae_mean"] for r in runs}
+    source = tmp_path / "seeds" / f"seed_{best}"
+    assert all(filecmp.cmp(source / name, out / name, shallow=False) for name in card["files"])
+    assert {k: v for k, v in card.items() if k != "selection"} == read_model(source).card
+    # shipped again over its own model directory: replaced, the same choice
+    assert shipping.main([str(results), "sac-seeds", str(out)]) == 0
+    assert read_model(out).card["selection"] == record
+
+
+def test_a_tie_goes_to_the_lower_seed() -> None:
+    runs = [{"training_seed": s, "iae_mean": 0.05, "p_avg_mean": p} for s, p in ((4, 10.0), (2, 90.0), (7, 1.0))]
+    document = {"settings": {"seeds": [shipping.SELECTION_SEED], "models": {"a": ["x"]}}, "per_seed": {"random": {"a": runs}}}
+    assert shipping.selection(document, "a")["selected_seed"] == 2
+
+
+def test_refusals_name_the_episodes_the_agent_and_the_folder(tmp_path: Path, capsys) -> None:
+    held_out = select(tmp_path / "held-out", seed=100_000)
+    assert shipping.main([str(held_out), "sac-seeds", str(tmp_path / "out")]) == 2
+    assert "must start at seed 1000100" in capsys.readouterr().err and not (tmp_path / "out").exists()
+    results = select(tmp_path / "selection")
+    assert shipping.main([str(results), "td3-seeds", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "'td3-seeds' has no training seeds" in err and "it has: sac-seeds" in err
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("mine")
+    assert shipping.main([str(results), "sac-seeds", str(mine)]) == 2
+    assert "is not a model directory" in capsys.readouterr().err and (mine / "notes.txt").read_text() == "mine"
+    document = json.loads(results.read_text())
+    document["per_seed"]["random"]["sac-seeds"] = document["per_seed"]["random"]["sac-seeds"][:1]
+    with pytest.raises(ValueError, match="one training seed"):
+        shipping.selection(document, "sac-seeds")

@@ -1,0 +1,98 @@
+"""``python -m wmr_bench.shipping SELECTION AGENT OUT``: ship a learner's best training seed as a stored model.
+
+SELECTION is the ``results.json`` of a ``wmr bench`` run that ranked the training seeds of learner AGENT as one agent
+(``--model AGENT=FOLDER``, a folder of ``wmr train --seeds`` runs or models) on random-scenario episodes of the
+selection range: seeds from :data:`SELECTION_SEED` on (``wmr bench --seed 1000100``), apart from the training and
+tuning robots, the training-time evaluations (1,000,000 + seed + robot index, 20 robots) and the benchmark's held-out
+and fresh episodes (100,000 and 200,000 on), so that the shipped model's rankings there are not biased by its choice.
+
+The rule: the seed of lowest mean IAE (eq. 42) on those episodes, a tie to the lower seed. Its model is copied to OUT
+byte for byte but for its card, which gains a ``selection`` record (the rule, the episodes, every seed's mean IAE and
+P_avg, the chosen seed, the siblings' folder and the selection run's command) and its digest anew. OUT must be absent
+or a model directory: it is replaced whole and atomically (:func:`wmr_files.atomic.replace_directory_atomically`),
+and nothing else is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+SELECTION_SEED = 1_000_100
+"""The first seed of the selection episodes; a selection run with any seed below it is refused."""
+RULE = "of the training seeds' models, the lowest mean IAE on the selection episodes (a tie to the lower seed)"
+
+
+def selection(document: dict[str, Any], agent: str) -> dict[str, Any]:
+    """The ``selection`` record of ``agent``'s training seeds in a ``wmr bench`` document (its ``results.json``);
+    ValueError naming what is missing or wrong: the agent, its seeds, the scenario or the episodes' range."""
+    settings = document.get("settings", {})
+    seeds = settings.get("seeds") or []
+    if not seeds or min(seeds) < SELECTION_SEED:
+        raise ValueError(f"the selection run's episodes must start at seed {SELECTION_SEED} or later (wmr bench --seed {SELECTION_SEED}), "
+                         f"apart from the benchmark's and the training's; this one starts at {min(seeds, default=None)}")  # fmt: skip
+    runs = document.get("per_seed", {}).get("random", {}).get(agent)
+    if not runs:
+        known = sorted(document.get("per_seed", {}).get("random", {}))
+        raise ValueError(f"agent {agent!r} has no training seeds in the selection run's random scenario (--model {agent}=FOLDER); "
+                         f"it has: {', '.join(known) or 'none'}")  # fmt: skip
+    if len(runs) < 2:
+        raise ValueError(f"agent {agent!r} has one training seed in the selection run: there is nothing to choose from")
+    scores = {int(run["training_seed"]): {"iae_mean": run["iae_mean"], "p_avg_mean": run["p_avg_mean"]} for run in runs}
+    chosen = min(scores, key=lambda seed: (scores[seed]["iae_mean"], seed))
+    folders = settings.get("models", {}).get(agent, [])
+    return {"rule": RULE, "evaluation_seeds": f"{min(seeds)}..{max(seeds)}, random scenario ({len(seeds)} episodes)",
+            "training_seeds": sorted(scores), "selected_seed": chosen, "scores": {str(s): scores[s] for s in sorted(scores)},
+            "siblings": ",".join(map(str, folders)), "command": settings.get("command")}  # fmt: skip
+
+
+def seed_model(document: dict[str, Any], agent: str, seed: int) -> Path:
+    """The model directory of ``agent``'s training seed ``seed`` among the selection run's ``--model`` paths (each
+    model's card names its seed)."""
+    from wmr_bench.choices import model_directories
+    from wmr_train.model_store import CARD
+
+    folders = document.get("settings", {}).get("models", {}).get(agent, [])
+    paths = [model for folder in folders for model in model_directories(Path(folder))]
+    matching = [path for path in paths if (path / CARD).is_file() and json.loads((path / CARD).read_text()).get("seed") == seed]
+    if len(matching) != 1:
+        raise ValueError(f"{len(matching)} models of training seed {seed} under {', '.join(map(str, paths))}: expected one "
+                         f"(run this where the selection run ran)")  # fmt: skip
+    return matching[0]
+
+
+def ship(selection_file: Path, agent: str, out: Path) -> Path:
+    """Copy ``agent``'s chosen training seed (:func:`selection`) to ``out`` with its card's ``selection`` record; returns
+    ``out``. ``out`` must be absent or a model directory (:func:`wmr_train.model_store.is_model_directory`)."""
+    from wmr_train.model_store import is_model_directory, read_model, rewrite_card
+
+    if out.exists() and not is_model_directory(out):
+        raise ValueError(f"OUT {out} exists and is not a model directory: shipping replaces only a model")
+    document = json.loads(selection_file.read_text())
+    record = selection(document, agent)
+    rewrite_card(read_model(seed_model(document, agent, record["selected_seed"])), into=out, selection=record)
+    read_model(out)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m wmr_bench.shipping", description=__doc__.splitlines()[0])
+    p.add_argument("selection", type=Path, help="results.json of the wmr bench run over the selection episodes")
+    p.add_argument("agent", help="the --model name of the learner's seeds in that run")
+    p.add_argument("out", type=Path, help="the shipped model directory (absent, or a model directory it replaces)")
+    args = p.parse_args(argv)
+    try:
+        out = ship(args.selection, args.agent, args.out)
+    except (ValueError, OSError) as error:
+        print(f"python -m wmr_bench.shipping: error: {error}", file=sys.stderr)
+        return 2
+    record = json.loads((out / "card.json").read_text())["selection"]
+    print(f"{args.agent}: training seed {record['selected_seed']} of {record['training_seeds']} -> {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
