@@ -378,20 +378,24 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     td3 = ranking["td3-scratch"]  # TD3 from scratch: last of the three, dominated by SAC and by the shipped ppo
     assert td3["n"] == 500 and dominates(sac, td3) and dominates(ranking["ppo"], td3)
     assert improvement["td3-scratch"]["ci_low"] > 0.9
-    tqc = ranking["tqc-scratch"]  # TQC from scratch: the best learner from scratch, dominating the other three
+    tqc = ranking["tqc-scratch"]  # TQC from scratch on its tuned YAML: the best learner from scratch, dominating the other three
     assert tqc["n"] == 500 and tqc["n_diverged"] == 0
     assert all(dominates(tqc, ranking[other]) for other in ("sac-scratch", "ppo-scratch", "td3-scratch"))
     tqc_improvement = document["statistics"]["random"]["agents"]["tqc-scratch"]["probability_of_improvement"]
-    assert tqc_improvement["sac-scratch"]["ci_low"] > 0.9
+    assert tqc_improvement["sac-scratch"]["ci_low"] > 0.95
     scratch = [agent for agent in ranking if agent.endswith(published.SCRATCH_SUFFIX)]
     assert tqc["chattering_mean"] == min(ranking[a]["chattering_mean"] for a in scratch) < ranking["fsmc-tuned"]["chattering_mean"]
-    # still dominated by laws, and the bar is not met: neither it nor the shipped ppo dominates the other
+    # still dominated by laws; tuned STSMC tracks with about half its IAE at a higher effort
     assert all(dominates(ranking[law], tqc) for law in ("fsmc-tuned", "stsmc")) and not dominates(ranking["stsmc-tuned"], tqc)
-    assert ranking["stsmc-tuned"]["iae_mean"] < 0.5 * tqc["iae_mean"]
-    assert not dominates(tqc, ranking["ppo"]) and not dominates(ranking["ppo"], tqc) and tqc["regret_realistic"] > 2
-    assert tqc["rms_error_last_half_mean"] > 5 * ranking["stsmc-tuned"]["rms_error_last_half_mean"]
+    assert 0.45 < ranking["stsmc-tuned"]["iae_mean"] / tqc["iae_mean"] < 0.55 and ranking["stsmc-tuned"]["p_avg_mean"] > tqc["p_avg_mean"]
+    # against the shipped ppo: the same IAE (to 3 %) at a sixth of its effort or less; it dominates ppo on the fresh
+    # episodes, not on the held-out ones (where ppo's mean IAE is lower by 0.2 %): the bar is not met
+    assert abs(tqc["iae_mean"] / ranking["ppo"]["iae_mean"] - 1) < 0.03 and tqc["p_avg_mean"] < ranking["ppo"]["p_avg_mean"] / 6
+    assert dominates(tqc, ranking["ppo"]) == (episodes == "fresh") and not dominates(ranking["ppo"], tqc)
+    assert 2.2 < tqc["regret_realistic"] < 2.7
+    assert tqc["rms_error_last_half_mean"] > 4 * ranking["stsmc-tuned"]["rms_error_last_half_mean"]
     seeds = sorted(r["iae_mean"] for r in document["per_seed"]["random"]["tqc-scratch"])
-    assert seeds[3] < 1.1 * seeds[0] and seeds[4] > 1.5 * seeds[3]  # four seeds agree to 10 %, one lags by half again
+    assert seeds[-1] < 1.12 * seeds[0]  # the five seeds agree to 12 %
 
 
 def test_what_the_learning_page_says_of_the_tuned_learners_holds_in_the_committed_cards():
@@ -412,9 +416,9 @@ def test_what_the_learning_page_says_of_the_tuned_learners_holds_in_the_committe
     assert 1.4 < best["train_s"] / base["train_s"] < 1.6 and 3 * best["train_s"] < 30 * 60
     second = sorted(tqc["trials"], key=lambda t: t["value"])[1]
     assert second["number"] == 12 and second["params"]["gradient_steps"] == 4
-    # its leaderboard seeds trained so far: the tuned YAML's hyperparameters, within the moonshot's 30 minutes a seed
-    tuned_seeds = sorted((published.ROOT / "data" / "leaderboard-unranked" / "tqc-tuned").glob("seed_*/card.json"))
-    assert len(tuned_seeds) >= 2
+    # its five leaderboard seeds (tqc-scratch): the tuned YAML's hyperparameters, within the moonshot's 30 minutes a seed
+    tuned_seeds = sorted((published.ROOT / "data" / "leaderboard" / "tqc").glob("seed_*/card.json"))
+    assert len(tuned_seeds) == 5
     for path in tuned_seeds:
         run = json.loads(path.read_text())
         assert run["backend"] == "sbx" and run["hyperparameters"]["gradient_steps"] == 7 and run["total_steps"] == 600_000
