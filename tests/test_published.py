@@ -398,17 +398,22 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     assert seeds[-1] < 1.12 * seeds[0]  # the five seeds agree to 12 %
 
 
+def trials_of(card: dict) -> dict[int, dict]:
+    """A tuned learner's card's trials by number."""
+    return {t["number"]: t for t in card["trials"]}
+
+
 def test_what_the_learning_page_says_of_the_tuned_learners_holds_in_the_committed_cards():
     """docs/learning.md, "The studies so far": every study on the one budget, and TQC's tuned entry as the page gives it."""
     cards = {path.parent.name: json.loads(path.read_text()) for path in published.LEARNER_TUNING.glob("*/*-tuned.json")}
-    assert "tqc" in cards
+    assert {"tqc", "td3"} <= set(cards)
     for algo, card in cards.items():
         assert card["algo"] == algo and (published.LEARNER_TUNING / algo / "study.journal").is_file()
         assert card["budget"]["trials_completed"] == 16 and card["budget"]["steps_per_trial"] == 200_000
         assert card["seeds"] == {**card["seeds"], "training": 0, "tuning_first": 1000, "tuning_count": 16, "sampler": 0}
         assert card["result"]["value"] == min(t["value"] for t in card["trials"]) <= card["result"]["base_value"]
     tqc = cards["tqc"]
-    trials = {t["number"]: t for t in tqc["trials"]}
+    trials = trials_of(tqc)
     best, base = trials[tqc["result"]["best_trial"]], trials[0]
     assert best["number"] == 3 and base["value"] == tqc["result"]["base_value"]
     assert best["value"] < 0.65 * base["value"] and best["iae"] < 0.65 * base["iae"] and best["p_avg"] < base["p_avg"]
@@ -416,6 +421,11 @@ def test_what_the_learning_page_says_of_the_tuned_learners_holds_in_the_committe
     assert 1.4 < best["train_s"] / base["train_s"] < 1.6 and 3 * best["train_s"] < 30 * 60
     second = sorted(tqc["trials"], key=lambda t: t["value"])[1]
     assert second["number"] == 12 and second["params"]["gradient_steps"] == 4
+    td3 = cards["td3"]  # no trial learns to track in 200,000 steps; the best is 5 gradient steps on a slower target
+    values = sorted(t["value"] for t in td3["trials"])
+    assert td3["result"]["best_trial"] == 15 and values[0] < 0.9 < values[1] == td3["result"]["base_value"] < 1.1
+    assert sum(value > 1.3 for value in values) == 13 and 9 < values[1] / base["value"] < 10  # TQC's shipped YAML: about a tenth
+    assert trials_of(td3)[15]["params"]["gradient_steps"] == 5 and trials_of(td3)[15]["params"]["tau"] < 0.002
     # its five leaderboard seeds (tqc-scratch): the tuned YAML's hyperparameters, within the moonshot's 30 minutes a seed
     tuned_seeds = sorted((published.ROOT / "data" / "leaderboard" / "tqc").glob("seed_*/card.json"))
     assert len(tuned_seeds) == 5
