@@ -8,7 +8,7 @@ and fresh episodes (100,000 and 200,000 on), so that the shipped model's ranking
 
 The rule: the seed of lowest mean IAE (eq. 42) on those episodes, a tie to the lower seed. Its model is copied to OUT
 byte for byte but for its card, which gains a ``selection`` record (the rule, the episodes, every seed's mean IAE and
-P_avg, the chosen seed, the siblings' folder and the selection run's command) and its digest anew. OUT must be absent
+P_avg, the chosen seed, the siblings' folders and the selection run's command) and its digest anew. OUT must be absent
 or a model directory: it is replaced whole and atomically (:func:`wmr_files.atomic.replace_directory_atomically`),
 and nothing else is written.
 """
@@ -46,17 +46,17 @@ def selection(document: dict[str, Any], agent: str) -> dict[str, Any]:
     folders = settings.get("models", {}).get(agent, [])
     return {"rule": RULE, "evaluation_seeds": f"{min(seeds)}..{max(seeds)}, random scenario ({len(seeds)} episodes)",
             "training_seeds": sorted(scores), "selected_seed": chosen, "scores": {str(s): scores[s] for s in sorted(scores)},
-            "siblings": ",".join(map(str, folders)), "command": settings.get("command")}  # fmt: skip
+            "siblings": [str(folder) for folder in folders], "command": settings.get("command")}  # fmt: skip
 
 
-def seed_model(document: dict[str, Any], agent: str, seed: int) -> Path:
-    """The model directory of ``agent``'s training seed ``seed`` among the selection run's ``--model`` paths (each
-    model's card names its seed)."""
+def seed_model(record: dict[str, Any]) -> Path:
+    """The model directory of a :func:`selection` record's chosen seed among its siblings (the selection run's
+    ``--model`` paths; each model's card names its seed)."""
     from wmr_bench.choices import model_directories
     from wmr_train.model_store import CARD
 
-    folders = document.get("settings", {}).get("models", {}).get(agent, [])
-    paths = [model for folder in folders for model in model_directories(Path(folder))]
+    seed = record["selected_seed"]
+    paths = [model for folder in record["siblings"] for model in model_directories(Path(folder))]
     matching = [path for path in paths if (path / CARD).is_file() and json.loads((path / CARD).read_text()).get("seed") == seed]
     if len(matching) != 1:
         raise ValueError(f"{len(matching)} models of training seed {seed} under {', '.join(map(str, paths))}: expected one "
@@ -64,18 +64,18 @@ def seed_model(document: dict[str, Any], agent: str, seed: int) -> Path:
     return matching[0]
 
 
-def ship(selection_file: Path, agent: str, out: Path) -> Path:
-    """Copy ``agent``'s chosen training seed (:func:`selection`) to ``out`` with its card's ``selection`` record; returns
-    ``out``. ``out`` must be absent or a model directory (:func:`wmr_train.model_store.is_model_directory`)."""
+def ship(selection_file: Path, agent: str, out: Path) -> dict[str, Any]:
+    """Copy ``agent``'s chosen training seed (:func:`selection`) to ``out`` with its card's ``selection`` record, which
+    it returns. ``out`` must be absent or a model directory (:func:`wmr_train.model_store.is_model_directory`)."""
     from wmr_train.model_store import is_model_directory, read_model, rewrite_card
 
     if out.exists() and not is_model_directory(out):
         raise ValueError(f"OUT {out} exists and is not a model directory: shipping replaces only a model")
     document = json.loads(selection_file.read_text())
     record = selection(document, agent)
-    rewrite_card(read_model(seed_model(document, agent, record["selected_seed"])), into=out, selection=record)
+    rewrite_card(read_model(seed_model(record)), into=out, selection=record)
     read_model(out)
-    return out
+    return record
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -85,12 +85,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("out", type=Path, help="the shipped model directory (absent, or a model directory it replaces)")
     args = p.parse_args(argv)
     try:
-        out = ship(args.selection, args.agent, args.out)
+        record = ship(args.selection, args.agent, args.out)
     except (ValueError, OSError) as error:
         print(f"python -m wmr_bench.shipping: error: {error}", file=sys.stderr)
         return 2
-    record = json.loads((out / "card.json").read_text())["selection"]
-    print(f"{args.agent}: training seed {record['selected_seed']} of {record['training_seeds']} -> {out}")
+    print(f"{args.agent}: training seed {record['selected_seed']} of {record['training_seeds']} -> {args.out}")
     return 0
 
 
