@@ -45,8 +45,9 @@ def test_two_seeds_train_apart_and_a_resumed_run_skips_the_finished_one(tmp_path
     assert read_model(out / "seed_0" / "ppo").tensors("policy.pt") is not None
     assert main(["--seeds", "0-1", "--serial", "--out", str(out), *TINY]) == 2  # an existing multi-seed run is not overwritten
     assert "pass --resume" in capsys.readouterr().err
-    # seed 1 killed after its first checkpoint: no selected model, a checkpoint at 256 steps
+    # seed 1 killed after its first checkpoint: no selected or last model, a checkpoint at 256 steps
     shutil.rmtree(out / "seed_1" / "ppo")
+    shutil.rmtree(out / "seed_1" / "last_model")
     shutil.rmtree(out / "seed_1" / "checkpoints" / "ppo_512_steps")
     assert seed_state(out / "seed_0", 512) == ("done", None)
     assert seed_state(out / "seed_1", 512) == ("checkpoint", out / "seed_1" / "checkpoints" / "ppo_256_steps")
@@ -57,5 +58,9 @@ def test_two_seeds_train_apart_and_a_resumed_run_skips_the_finished_one(tmp_path
     killed, segment = resumed["segments"]  # the killed segment is kept, up to its checkpoint, with its command
     assert (killed["from_step"], killed["to_step"], killed["interrupted"]) == (0, 256, True) and "--seed 1" in killed["command"]
     assert segment["from_step"] == 256 and segment["to_step"] >= 512  # continued from the checkpoint (whole rollouts)
+    # a finished run trained on to more steps continues each seed from its latest model: a checkpoint, else last_model
+    assert seed_state(out / "seed_0", 1024) == ("checkpoint", out / "seed_0" / "checkpoints" / "ppo_512_steps")
+    shutil.rmtree(out / "seed_0" / "checkpoints")
+    assert seed_state(out / "seed_0", 1024) == ("checkpoint", out / "seed_0" / "last_model")
     summary = json.loads((out / SUMMARY).read_text())
     assert {seed: run["state"] for seed, run in summary["runs"].items()} == {"0": "done", "1": "checkpoint"}

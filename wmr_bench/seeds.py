@@ -12,7 +12,8 @@ what happened to each.
 
 ``--resume DIR`` continues the killed multi-seed run in DIR (its ``--out``): a seed whose selected model ``ppo/`` has reached
 the total steps is not trained again, a seed with checkpoints continues from its latest
-(``--resume OUT/seed_s/checkpoints/ppo_<N>_steps``: resumed training draws other random numbers
+(``--resume OUT/seed_s/checkpoints/ppo_<N>_steps``, or ``OUT/seed_s/last_model`` where that has more steps, as when a
+finished run is trained on to a larger ``--total-steps``: resumed training draws other random numbers
 than an uninterrupted one, so that seed is no longer bit-reproducible by its first command; its
 card lists both segments), and a seed without any starts anew. Without ``--resume`` an existing
 seed directory is refused.
@@ -71,16 +72,19 @@ def seed_argv(argv: list[str], seed: int, out: Path) -> list[str]:
 
 def seed_state(run: Path, total_steps: int, name: str = "ppo") -> tuple[str, Path | None]:
     """("done", None) when ``run/<name>`` (the selected model, ``wmr_train.cli.selected_name``) has ``total_steps``;
-    ("checkpoint", its directory) for the latest checkpoint; ("new", None) otherwise."""
+    ("checkpoint", its directory) for the latest checkpoint, or ``run/last_model`` where that has more steps (a finished
+    run trained on to a larger ``total_steps`` without checkpoints); ("new", None) otherwise."""
     from wmr_train.model_store import CARD
 
     card = run / name / CARD
     if card.is_file() and json.loads(card.read_text()).get("total_steps", 0) >= total_steps:
         return "done", None
-    checkpoints = [(int(match[1]), path) for path in (run / "checkpoints").glob(f"{name}_*_steps")
-                   if (match := _CHECKPOINT.match(path.name)) and (path / CARD).is_file()]  # fmt: skip
-    if checkpoints:
-        return "checkpoint", max(checkpoints)[1]
+    saved = [(int(match[1]), 1, path) for path in (run / "checkpoints").glob(f"{name}_*_steps")
+             if (match := _CHECKPOINT.match(path.name)) and (path / CARD).is_file()]  # fmt: skip
+    if (last := run / "last_model" / CARD).is_file():
+        saved.append((int(json.loads(last.read_text())["model_steps"]), 0, last.parent))  # a checkpoint of as many steps first
+    if saved:
+        return "checkpoint", max(saved)[2]
     return "new", None
 
 
