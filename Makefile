@@ -73,7 +73,13 @@ results: install
 # ranking beside the default set on the benchmark's held-out episodes and on fresh ones, published into
 # docs/results/leaderboard/. Resumable: rerun either after a kill, finished trials and seeds are kept. Neither replaces
 # what it did not make: a committed study or model folder that its runs/ did not produce stops it (move it away first).
+# An algorithm of LEADERBOARD_EXTENDED also trains on to LEADERBOARD_EXTENDED_STEPS: its run copied to
+# runs/leaderboard/<algo>-<K>k (K the steps in thousands) and resumed there, each seed from its latest model, the
+# models kept in data/leaderboard/<algo>-<K>k/ and ranked as <algo>-<K>k-scratch beside the budget's own.
 LEADERBOARD_ALGOS ?= ppo sac td3 tqc crossq
+LEADERBOARD_EXTENDED ?= tqc
+LEADERBOARD_EXTENDED_STEPS ?= 1200000
+EXTENDED_K = $(shell expr $(LEADERBOARD_EXTENDED_STEPS) / 1000)
 LEADERBOARD_SEEDS ?= 0-4
 LEADERBOARD_PPO_STEPS ?= 10000000
 LEADERBOARD_OFF_POLICY_STEPS ?= 600000
@@ -82,6 +88,15 @@ LEADERBOARD_CPUS ?= 2
 LEADERBOARD_BACKEND ?= torch
 SBX_ALGOS = sac td3 tqc
 BACKEND_OF_ALGO = case " $(SBX_ALGOS) " in *" $$algo "*) backend=$(LEADERBOARD_BACKEND);; *) backend=torch;; esac
+# The seeds of run $$run (models $$algo/) kept in data/leaderboard/$$name/, refusing to replace another model
+KEEP_SEEDS = for seed in $$run/seed_*; do kept=data/leaderboard/$$name/$$(basename $$seed); mkdir -p data/leaderboard/$$name; \
+		if [ ! -e $$kept ]; then cp -r $$seed/$$algo $$kept; \
+		elif ! diff -rq $$seed/$$algo $$kept > /dev/null; then echo "make leaderboard: $$kept is not the model of $$seed;" \
+			"move it away first" >&2; exit 1; fi; done
+# Stops if data/leaderboard/$$name holds models that runs/leaderboard/$$name did not train
+REFUSE_FOREIGN_SEEDS = if [ ! -d runs/leaderboard/$$name ] && [ -d data/leaderboard/$$name ]; then echo "make leaderboard:" \
+		"data/leaderboard/$$name holds models that runs/leaderboard/$$name did not train; move it away first (the ranking" \
+		"would read those, not the new seeds)" >&2; exit 1; fi
 TUNE_TRIALS ?= 16
 TUNE_STEPS ?= 200000
 tune-learners: install $(if $(filter sbx,$(LEADERBOARD_BACKEND)),install-sbx)
@@ -107,19 +122,22 @@ leaderboard: install $(if $(filter sbx,$(LEADERBOARD_BACKEND)),install-sbx)
 		if [ -f $$tuned ]; then conf=$$tuned; elif [ $$algo = ppo ]; then conf=train/ppo_objective.yml; else conf=train/$$algo.yml; fi; \
 		if [ $$algo = ppo ]; then steps="--total-steps $(LEADERBOARD_PPO_STEPS) --eval-freq 500000"; \
 		else steps="--total-steps $(LEADERBOARD_OFF_POLICY_STEPS) --eval-freq 50000"; fi; \
-		if [ -d $$run ]; then start="--resume $$run"; \
-		elif [ -d data/leaderboard/$$algo ]; then echo "make leaderboard: data/leaderboard/$$algo holds models that $$run did not train;" \
-			"move it away first (the ranking would read those, not the new seeds)" >&2; exit 1; \
-		else start="--out $$run"; fi; \
-		$(VENV)/bin/wmr train --algo $$algo --backend $$backend --conf-file $$conf --seeds $(LEADERBOARD_SEEDS) $$steps \
-			--num-cpus $(LEADERBOARD_CPUS) --eval-dt 0.01 --no-progress-bar $$start || exit 1; \
-		for seed in $$run/seed_*; do kept=data/leaderboard/$$algo/$$(basename $$seed); mkdir -p data/leaderboard/$$algo; \
-			if [ ! -e $$kept ]; then cp -r $$seed/$$algo $$kept; \
-			elif ! diff -rq $$seed/$$algo $$kept > /dev/null; then echo "make leaderboard: $$kept is not the model of $$seed;" \
-				"move it away first" >&2; exit 1; fi; done; \
+		name=$$algo; $(REFUSE_FOREIGN_SEEDS); \
+		if [ -d $$run ]; then start="--resume $$run"; else start="--out $$run"; fi; \
+		options="--algo $$algo --backend $$backend --conf-file $$conf --seeds $(LEADERBOARD_SEEDS) --num-cpus $(LEADERBOARD_CPUS) \
+			--eval-dt 0.01 --no-progress-bar"; \
+		$(VENV)/bin/wmr train $$options $$steps $$start || exit 1; \
+		$(KEEP_SEEDS); \
+		case " $(LEADERBOARD_EXTENDED) " in *" $$algo "*) \
+			name=$$algo-$(EXTENDED_K)k; $(REFUSE_FOREIGN_SEEDS); \
+			[ -d runs/leaderboard/$$name ] || cp -r $$run runs/leaderboard/$$name || exit 1; run=runs/leaderboard/$$name; \
+			$(VENV)/bin/wmr train $$options --total-steps $(LEADERBOARD_EXTENDED_STEPS) --eval-freq 50000 --resume $$run || exit 1; \
+			$(KEEP_SEEDS);; \
+		esac; \
 	done
 	for set in "held-out --seed 100000" "fresh --seed 200000"; do \
 		OMP_NUM_THREADS=1 $(VENV)/bin/wmr bench --agents $(DEFAULT_SET) $(foreach algo,$(LEADERBOARD_ALGOS),--model $(algo)-scratch=data/leaderboard/$(algo)) \
+			$(foreach algo,$(LEADERBOARD_EXTENDED),--model $(algo)-$(EXTENDED_K)k-scratch=data/leaderboard/$(algo)-$(EXTENDED_K)k) \
 			--scenarios random --difficulties 1 --no-plots --no-progress --num-cpus 1 --out results/leaderboard/$${set%% *} $${set#* } || exit 1; \
 	done
 	$(PY) -m wmr_bench.published --tables-only --leaderboard results/leaderboard
