@@ -43,7 +43,8 @@ def test_the_seed_of_lowest_mean_iae_on_the_selection_episodes_is_shipped_with_i
     assert {s: v["iae_mean"] for s, v in record["scores"].items()} == {str(r["training_seed"]): r["iae_mean"] for r in runs}
     source = tmp_path / "seeds" / f"seed_{best}"
     assert all(filecmp.cmp(source / name, out / name, shallow=False) for name in card["files"])
-    assert {k: v for k, v in card.items() if k != "selection"} == read_model(source).card
+    assert {k: v for k, v in card.items() if k not in ("selection", "from_scratch")} == read_model(source).card
+    assert card["from_scratch"].startswith("trained from random weights by SAC") and "action map: velocity" in card["from_scratch"]
     # shipped again over its own model directory: replaced, the same choice
     assert shipping.main([str(results), "sac-seeds", str(out)]) == 0
     assert read_model(out).card["selection"] == record
@@ -72,3 +73,15 @@ def test_refusals_name_the_episodes_the_agent_and_the_folder(tmp_path: Path, cap
     document["per_seed"]["random"]["sac-seeds"] = document["per_seed"]["random"]["sac-seeds"][:1]
     with pytest.raises(ValueError, match="one training seed"):
         shipping.selection(document, "sac-seeds")
+
+
+NOT_FROM_SCRATCH = [("init_from", {"init_from": {"model": "m"}}), ("distillation", {"distillation": {"expert": "mpc"}}),
+                    ("action_map", {"action_map": {"kind": "residual", "base": "stsmc"}})]  # fmt: skip
+
+
+@pytest.mark.parametrize(("field", "named"), NOT_FROM_SCRATCH)
+def test_a_model_not_learned_from_scratch_is_refused_naming_its_card_field(field: str, named: dict) -> None:
+    card = read_model(LEADERBOARD_SAC / "seed_0").card
+    assert "no expert data, no classical base" in shipping.from_scratch(card)
+    with pytest.raises(ValueError, match=f"card's {field}.*from scratch only"):
+        shipping.from_scratch({**card, **named})

@@ -7,7 +7,8 @@ tuning robots, the training-time evaluations (1,000,000 + seed + robot index, 20
 and fresh episodes (100,000 and 200,000 on), so that the shipped model's rankings there are not biased by its choice.
 
 The rule: the seed of lowest mean IAE (eq. 42) on those episodes, a tie to the lower seed. Its model is copied to OUT
-byte for byte but for its card, which gains a ``selection`` record (the rule, the episodes, every seed's mean IAE and
+byte for byte but for its card, which gains a ``from_scratch`` field (:func:`from_scratch`: a model started from
+another, distilled or acting over a classical law is refused) and a ``selection`` record (the rule, the episodes, every seed's mean IAE and
 P_avg, the chosen seed, the siblings' folders and the selection run's command) and its digest anew. OUT must be absent
 or a model directory: it is replaced whole and atomically (:func:`wmr_files.atomic.replace_directory_atomically`),
 and nothing else is written.
@@ -64,6 +65,21 @@ def seed_model(record: dict[str, Any]) -> Path:
     return matching[0]
 
 
+def from_scratch(card: dict[str, Any]) -> str:
+    """What a learner's card shows of its training from scratch, the ``from_scratch`` field of a shipped card;
+    ValueError naming what the card shows otherwise: a start from a stored model (``init_from``: cloning, bc-ppo), a
+    distillation, or an action map over a classical law (``residual``)."""
+    kind = card.get("action_map", {}).get("kind")
+    for key, shown in (("init_from", "started from a stored model"), ("distillation", "distilled from an expert")):
+        if card.get(key):
+            raise ValueError(f"the chosen model was {shown} (its card's {key}): the leaderboard ships learners from scratch only")
+    if kind == "residual":
+        raise ValueError("the chosen model acts through a residual over a classical law (its card's action_map): "
+                         "the leaderboard ships learners from scratch only")  # fmt: skip
+    return (f"trained from random weights by {card.get('algorithm')} on {card.get('env_id')}'s reward: no expert data, "
+            f"no classical base (its action map: {kind or 'the env action'}), no demonstrations")  # fmt: skip
+
+
 def ship(selection_file: Path, agent: str, out: Path) -> dict[str, Any]:
     """Copy ``agent``'s chosen training seed (:func:`selection`) to ``out`` with its card's ``selection`` record, which
     it returns. ``out`` must be absent or a model directory (:func:`wmr_train.model_store.is_model_directory`)."""
@@ -73,7 +89,8 @@ def ship(selection_file: Path, agent: str, out: Path) -> dict[str, Any]:
         raise ValueError(f"OUT {out} exists and is not a model directory: shipping replaces only a model")
     document = json.loads(selection_file.read_text())
     record = selection(document, agent)
-    rewrite_card(read_model(seed_model(record)), into=out, selection=record)
+    chosen = read_model(seed_model(record))
+    rewrite_card(chosen, into=out, from_scratch=from_scratch(chosen.card), selection=record)
     read_model(out)
     return record
 
