@@ -78,6 +78,10 @@ results: install
 # models kept in data/leaderboard/<algo>-<K>k/ and ranked as <algo>-<K>k-scratch beside the budget's own.
 LEADERBOARD_ALGOS ?= ppo sac td3 tqc crossq
 LEADERBOARD_EXTENDED ?= tqc
+# The shipped learners ranked beside the seeds (each `python -m wmr_bench.shipping`'s choice; opt-in agents), comma-separated
+LEADERBOARD_SHIPPED ?= tqc
+LEADERBOARD_AGENTS = $(DEFAULT_SET)$(if $(LEADERBOARD_SHIPPED),$(comma)$(LEADERBOARD_SHIPPED))
+comma = ,
 LEADERBOARD_EXTENDED_STEPS ?= 1200000
 EXTENDED_K = $(shell expr $(LEADERBOARD_EXTENDED_STEPS) / 1000)
 LEADERBOARD_SEEDS ?= 0-4
@@ -136,7 +140,7 @@ leaderboard: install $(if $(filter sbx,$(LEADERBOARD_BACKEND)),install-sbx)
 		esac; \
 	done
 	for set in "held-out --seed 100000" "fresh --seed 200000"; do \
-		OMP_NUM_THREADS=1 $(VENV)/bin/wmr bench --agents $(DEFAULT_SET) $(foreach algo,$(LEADERBOARD_ALGOS),--model $(algo)-scratch=data/leaderboard/$(algo)) \
+		OMP_NUM_THREADS=1 $(VENV)/bin/wmr bench --agents $(LEADERBOARD_AGENTS) $(foreach algo,$(LEADERBOARD_ALGOS),--model $(algo)-scratch=data/leaderboard/$(algo)) \
 			$(foreach algo,$(LEADERBOARD_EXTENDED),--model $(algo)-$(EXTENDED_K)k-scratch=data/leaderboard/$(algo)-$(EXTENDED_K)k) \
 			--scenarios random --difficulties 1 --no-plots --no-progress --num-cpus 1 --out results/leaderboard/$${set%% *} $${set#* } || exit 1; \
 	done

@@ -107,6 +107,7 @@ distilled = _learned("distilled", "``distilled``: a stored model distilled from 
 distilled_realistic = _learned("distilled-realistic", "``distilled-realistic``: the real loop's learned agent, a residual over "
                                "the delay-compensated STSMC distilled on WMRSlipRealistic-v0 "
                                "(``wmr_train.agent.distilled_realistic``).")  # fmt: skip
+tqc = _learned("tqc", "``tqc``: TQC learned from scratch, the RL leaderboard's shipped seed (``wmr_train.agent.tqc``).")
 
 
 LOOP_SETTINGS = ("latency", "actuator_lag", "r", "b", "wheel_speed_limit")
@@ -160,6 +161,7 @@ AGENTS: dict[str, Callable[..., Any]] = {
     "residual-stsmc": residual_stsmc,
     "distilled": distilled,
     "distilled-realistic": distilled_realistic,
+    "tqc": tqc,
     "mpc": MPC,
     "mpc-oracle": MPCOracle,
 }
@@ -173,13 +175,14 @@ REAL_LOOP = ("mpc-real-loop",)
 """The MPC on a real loop (:mod:`wmr_baselines.real_loop`): opt-in, needing CasADi as the MPC does."""
 AGENTS["mpc-real-loop"] = real_loop_mpc
 
-LEARNED = ("ppo", "residual-stsmc", "distilled", "distilled-realistic")
+LEARNED = ("ppo", "residual-stsmc", "distilled", "distilled-realistic", "tqc")
 """Agents whose behaviour comes from a trained model, not from gains."""
 PRIVILEGED = ("mpc-oracle",)
 """Agents given information no other agent sees (the env's ``privileged_preview``): bounds, never ranked."""
-OPT_IN = ("mpc", "mpc-oracle", *PREDICTED, *REAL_LOOP, "distilled-realistic")
+OPT_IN = ("mpc", "mpc-oracle", *PREDICTED, *REAL_LOOP, "distilled-realistic", "tqc")
 """Agents a run without ``--agents`` leaves out (an optimization per robot and period is slow; the predicted laws,
-the real-loop MPC and ``distilled-realistic`` serve loops with delay, and leave the default run's set of agents as it was)."""
+the real-loop MPC and ``distilled-realistic`` serve loops with delay; ``tqc`` is ranked on the RL leaderboard's runs; all
+leave the default run's set of agents as it was)."""
 CLASSICAL = tuple(name for name in AGENTS if name not in LEARNED and name not in PRIVILEGED and name not in PREDICTED
                   and name not in REAL_LOOP)
 """The control laws: every one has gains that ``wmr tune`` can search (the predicted ones wrap them)."""

@@ -77,7 +77,7 @@ def paper_runs():
 
 def test_registry_builds_every_agent_by_name():
     assert set(AGENTS) == {"fbtc", "fsmc", "fsmc-sign", "bsmc", "bsmc-kinematic", "kanayama", "stsmc", "ppo", "residual-stsmc",
-                           "distilled", "distilled-realistic", "mpc", "mpc-oracle", *PREDICTED, *REAL_LOOP}
+                           "distilled", "distilled-realistic", "tqc", "mpc", "mpc-oracle", *PREDICTED, *REAL_LOOP}
     for name in CLASSICAL:
         agent = make_agent(name)
         assert agent.name == name and agent.dt == DT

@@ -384,7 +384,8 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     tqc_improvement = document["statistics"]["random"]["agents"]["tqc-scratch"]["probability_of_improvement"]
     assert tqc_improvement["sac-scratch"]["ci_low"] > 0.95
     scratch = [agent for agent in ranking if agent.endswith(published.SCRATCH_SUFFIX)]
-    assert tqc["chattering_mean"] == min(ranking[a]["chattering_mean"] for a in scratch) < ranking["fsmc-tuned"]["chattering_mean"]
+    at_600k = [agent for agent in scratch if agent != "tqc-1200k-scratch"]  # the budget of the first four
+    assert tqc["chattering_mean"] == min(ranking[a]["chattering_mean"] for a in at_600k) < ranking["fsmc-tuned"]["chattering_mean"]
     # still dominated by laws; tuned STSMC tracks with about half its IAE at a higher effort
     assert all(dominates(ranking[law], tqc) for law in ("fsmc-tuned", "stsmc")) and not dominates(ranking["stsmc-tuned"], tqc)
     assert 0.45 < ranking["stsmc-tuned"]["iae_mean"] / tqc["iae_mean"] < 0.55 and ranking["stsmc-tuned"]["p_avg_mean"] > tqc["p_avg_mean"]
@@ -396,6 +397,61 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     assert tqc["rms_error_last_half_mean"] > 4 * ranking["stsmc-tuned"]["rms_error_last_half_mean"]
     seeds = sorted(r["iae_mean"] for r in document["per_seed"]["random"]["tqc-scratch"])
     assert seeds[-1] < 1.12 * seeds[0]  # the five seeds agree to 12 %
+    # trained on to 1.2 M steps: the best learner from scratch, 7 to 8 % below its 600,000 steps at about their effort
+    longer = ranking["tqc-1200k-scratch"]
+    assert longer["n"] == 500 and longer["n_diverged"] == 0
+    assert all(dominates(longer, ranking[a]) for a in scratch if a != "tqc-1200k-scratch") and dominates(longer, ranking["ppo"])
+    assert 0.91 < longer["iae_mean"] / tqc["iae_mean"] < 0.935 and abs(longer["p_avg_mean"] / tqc["p_avg_mean"] - 1) < 0.05
+    longer_improvement = document["statistics"]["random"]["agents"]["tqc-1200k-scratch"]["probability_of_improvement"]["tqc-scratch"]
+    assert 0.6 < longer_improvement["ci_low"] <= longer_improvement["value"] < 0.7
+    # the shipped tqc, seed 0 of those: dominates the shipped ppo on both sets, is dominated by tuned FSMC (and plain
+    # STSMC on the held-out episodes); its regret to the realistic front is above 2 held-out, below it fresh
+    shipped = ranking["tqc"]
+    assert shipped["n"] == 100 and shipped["n_diverged"] == 0 and dominates(shipped, ranking["ppo"])
+    dominating_laws = ["fsmc-tuned", "stsmc"] if episodes == "held-out" else ["fsmc-tuned"]
+    assert [law for law in ("fsmc-tuned", "stsmc") if dominates(ranking[law], shipped)] == dominating_laws
+    assert (shipped["regret_realistic"] > 2) == (episodes == "held-out") and 1.9 < shipped["regret_realistic"] < 2.3
+    stsmc_tuned = ranking["stsmc-tuned"]
+    assert 0.52 < stsmc_tuned["iae_mean"] / shipped["iae_mean"] < 0.6 and 1.25 < stsmc_tuned["p_avg_mean"] / shipped["p_avg_mean"] < 1.5
+    seed_0 = [r for r in document["per_seed"]["random"]["tqc-1200k-scratch"] if r["training_seed"] == 0]
+    assert [shipped["iae_mean"]] == [r["iae_mean"] for r in seed_0]  # the same model on the same episodes
+    assert shipped["iae_mean"] == min(r["iae_mean"] for r in document["per_seed"]["random"]["tqc-1200k-scratch"])
+
+
+def test_what_the_learning_page_says_of_the_tuned_tqc_curves_holds_in_their_committed_file():
+    """docs/learning.md, the tuned TQC seeds' curves to 1.2 M steps: still learning at 600,000, flat after it."""
+    document = json.loads((published.ROOT / "docs" / "leaderboard_curves_tqc.json").read_text())
+    assert len(document["runs"]) == len(document["logged"]) == 5
+    iae = {run: {p["steps"]: p["iae_mean"] for p in entry["points"]} for run, entry in document["runs"].items()}
+    j = {run: {p["steps"]: p["j_mean"] for p in entry["points"]} for run, entry in document["logged"].items()}
+    change = lambda curve, a, b: curve[b] / curve[a] - 1  # noqa: E731
+    assert all(-0.30 < change(curve, 400_000, 600_000) < -0.11 for curve in j.values())  # J fell by 11 to 29 %
+    assert all(-0.31 < change(curve, 400_000, 600_000) < -0.09 for curve in iae.values())
+    assert all(-0.19 < change(curve, 600_000, 1_200_000) < 0.10 for curve in iae.values())  # -18 to +9 %
+    assert all(-0.18 < change(curve, 600_000, 1_200_000) < 0.08 for curve in j.values())
+    assert all(550_000 <= min(curve, key=curve.get) and 0.040 < min(curve.values()) < 0.045 for curve in j.values())
+    diverged = {run: steps for run, curve in iae.items() for steps, value in curve.items() if steps > 600_000 and value > 0.1}
+    assert diverged == {"runs/leaderboard/tqc-tuned-1200k/seed_1": 1_100_000}
+
+
+def test_the_shipped_tqc_is_its_seeds_choice_on_the_selection_episodes_and_learned_from_scratch():
+    """train/models/tqc: python -m wmr_bench.shipping's seed, the lowest mean IAE on the selection episodes (the card's
+    record), byte for byte that seed's committed model; from scratch, as its card says."""
+    from wmr_bench.shipping import RULE, SELECTION_SEED, from_scratch
+    from wmr_train.agent import TQC_MODEL
+    from wmr_train.model_store import read_model
+
+    card = read_model(TQC_MODEL).card
+    record = card["selection"]
+    assert record["rule"] == RULE and record["evaluation_seeds"].startswith(f"{SELECTION_SEED}..") and "--seed 1000100" in record["command"]
+    scores = {int(seed): score["iae_mean"] for seed, score in record["scores"].items()}
+    assert sorted(scores) == record["training_seeds"] == [0, 1, 2, 3, 4]
+    assert record["selected_seed"] == min(scores, key=lambda seed: (scores[seed], seed)) == card["seed"] == 0
+    assert record["siblings"] == ["data/leaderboard/tqc-1200k"]
+    sibling = read_model(published.ROOT / "data" / "leaderboard" / "tqc-1200k" / f"seed_{card['seed']}")
+    assert all((sibling.directory / name).read_bytes() == (TQC_MODEL / name).read_bytes() for name in card["files"])
+    assert {k: v for k, v in card.items() if k not in ("selection", "from_scratch")} == sibling.card
+    assert card["from_scratch"] == from_scratch(sibling.card) and "no demonstrations" in card["from_scratch"]
 
 
 def trials_of(card: dict) -> dict[int, dict]:

@@ -37,6 +37,7 @@ SHIPPED_MODEL = Path(__file__).with_name("models") / "ppo"
 RESIDUAL_STSMC_MODEL = SHIPPED_MODEL.with_name("residual-stsmc")
 DISTILLED_MODEL = SHIPPED_MODEL.with_name("distilled")
 DISTILLED_REALISTIC_MODEL = SHIPPED_MODEL.with_name("distilled-realistic")
+TQC_MODEL = SHIPPED_MODEL.with_name("tqc")
 
 
 def mode_of(policy: Any) -> Any:
@@ -64,11 +65,11 @@ def mode_of(policy: Any) -> Any:
 
 def shipped_model_available(name: str = "ppo") -> bool:
     """Whether the shipped model's card of the registered learned agent ``name`` (``ppo``,
-    ``residual-stsmc``, ``distilled``, ``distilled-realistic``) is present (its files are checked when it is loaded)."""
+    ``residual-stsmc``, ``distilled``, ``distilled-realistic``, ``tqc``) is present (its files are checked when it is loaded)."""
     from wmr_train.model_store import CARD
 
     models = {"ppo": SHIPPED_MODEL, "residual-stsmc": RESIDUAL_STSMC_MODEL, "distilled": DISTILLED_MODEL,
-              "distilled-realistic": DISTILLED_REALISTIC_MODEL}  # fmt: skip
+              "distilled-realistic": DISTILLED_REALISTIC_MODEL, "tqc": TQC_MODEL}  # fmt: skip
     return (models[name] / CARD).is_file()
 
 
@@ -230,3 +231,9 @@ def distilled_realistic(model_path: Any = None, **kwargs: Any) -> LearnedAgent:
     a model with another action map than a residual over ``stsmc-predicted`` is refused."""
     return LearnedAgent(DISTILLED_REALISTIC_MODEL if model_path is None else model_path, name="distilled-realistic",
                         expected_action_map={"kind": "residual", "base": "stsmc-predicted"}, **kwargs)  # fmt: skip
+
+
+def tqc(model_path: Any = None, **kwargs: Any) -> LearnedAgent:
+    """``tqc``: TQC learned from scratch (default the shipped ``train/models/tqc/``: no expert data, no classical base, no
+    demonstrations; the leaderboard's best training seed on the selection episodes, its card's ``selection``)."""
+    return LearnedAgent(TQC_MODEL if model_path is None else model_path, name="tqc", **kwargs)
