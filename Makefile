@@ -78,12 +78,12 @@ results: install
 # models kept in data/leaderboard/<algo>-<K>k/ and ranked as <algo>-<K>k-scratch beside the budget's own.
 LEADERBOARD_ALGOS ?= ppo sac td3 tqc crossq
 LEADERBOARD_EXTENDED ?= tqc
-# The shipped learners ranked beside the seeds (each `python -m wmr_bench.shipping`'s choice; opt-in agents), comma-separated
-LEADERBOARD_SHIPPED ?= tqc
-LEADERBOARD_AGENTS = $(DEFAULT_SET)$(if $(LEADERBOARD_SHIPPED),$(comma)$(LEADERBOARD_SHIPPED))
-comma = ,
 LEADERBOARD_EXTENDED_STEPS ?= 1200000
 EXTENDED_K = $(shell expr $(LEADERBOARD_EXTENDED_STEPS) / 1000)
+# The shipped learners ranked beside the seeds (each `python -m wmr_bench.shipping`'s choice; opt-in agents), comma-separated
+LEADERBOARD_SHIPPED ?= tqc
+comma = ,
+LEADERBOARD_AGENTS = $(DEFAULT_SET)$(if $(LEADERBOARD_SHIPPED),$(comma)$(LEADERBOARD_SHIPPED))
 LEADERBOARD_SEEDS ?= 0-4
 LEADERBOARD_PPO_STEPS ?= 10000000
 LEADERBOARD_OFF_POLICY_STEPS ?= 600000
