@@ -3,8 +3,9 @@
 One robot of the random scenario (seed 0) is driven by FSMC for 300 periods from its reset; then, interleaved so that
 load on a shared machine hits both, each learner and the realistic MPC (``mpc``, compiled) act on that recorded stretch
 in order, their state carried (the MPC's warm start), one robot per call: the cost of the controller on the robot.
-The learners: the shipped PPO, and SAC, TD3, TQC and CrossQ with the networks of ``train/<algo>.yml`` (stored by
-``wmr train`` after a handful of steps: the cost of a forward pass does not depend on what the weights learned).
+The learners: the shipped ``ppo`` and ``tqc``, and SAC, TD3, TQC and CrossQ with the networks of ``train/<algo>.yml``
+(stored by ``wmr train`` after a handful of steps: the cost of a forward pass does not depend on what the weights
+learned), each row named by its agent or its YAML.
 One torch thread. Writes ``docs/results/performance/learner_cost.json`` (``--out``) with the machine and the date.
 
     .venv/bin/python -m benchmarks.learner_cost
@@ -37,12 +38,12 @@ STEPS = 300
 
 
 def learners(scratch: Path) -> dict[str, LearnedAgent]:
-    agents = {"ppo": make_agent("ppo")}
+    agents = {"ppo": make_agent("ppo"), "tqc": make_agent("tqc")}
     for algo in OFF_POLICY:
         run = scratch / algo
         train(["--algo", algo, "--total-steps", "8", "--n-envs", "8", "--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar",
                "--out", str(run)])  # fmt: skip
-        agents[algo] = LearnedAgent(run / algo, name=algo)
+        agents[f"train/{algo}.yml"] = LearnedAgent(run / algo, name=algo)
     return agents
 
 
@@ -60,7 +61,7 @@ def main(argv: list[str] | None = None) -> None:
                                               functools.partial(act_along, mpc, observations), calls=1, rounds=5)  # fmt: skip
             rows.append({"learner": name, "us_per_step": round(ours / STEPS * 1e6, 1), "mpc_us_per_step": round(theirs / STEPS * 1e6, 1),
                          "ratio_to_mpc": round(ratio, 5)})  # fmt: skip
-            print(f"{name:7s} {rows[-1]['us_per_step']:9.1f} us/step   mpc {rows[-1]['mpc_us_per_step']:9.1f} us/step   ratio {ratio:.4f}")
+            print(f"{name:18s} {rows[-1]['us_per_step']:9.1f} us/step   mpc {rows[-1]['mpc_us_per_step']:9.1f} us/step   ratio {ratio:.4f}")
     document = {"command": "python -m benchmarks.learner_cost", "machine": platform.processor() or platform.machine(),
                 "cpu_count": os.cpu_count(), "python": platform.python_version(), "torch": torch.__version__,
                 "threads": 1, "steps": STEPS, "mpc_mode": mpc.solver_mode, "date": datetime.now(UTC).strftime("%Y-%m-%d"),

@@ -114,6 +114,7 @@ def test_the_performance_pages_learner_table_is_the_committed_measurement():
     measured = json.loads((ROOT / "docs" / "results" / "performance" / "learner_cost.json").read_text())
     page = (ROOT / "docs" / "performance.md").read_text()
     assert measured["command"] == "python -m benchmarks.learner_cost" and measured["machine"]
-    assert {row["learner"] for row in measured["rows"]} == {"ppo", "sac", "td3", "tqc", "crossq"}
+    networks = {f"train/{algo}.yml" for algo in ("sac", "td3", "tqc", "crossq")}
+    assert {row["learner"] for row in measured["rows"]} == {"ppo", "tqc", *networks}  # the shipped agents, then each YAML's
     for row in measured["rows"]:
         assert f"| `{row['learner']}` | {row['us_per_step']:.1f} us | {row['mpc_us_per_step']:.1f} us | {row['ratio_to_mpc']:.4f} |" in page
