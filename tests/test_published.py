@@ -462,7 +462,7 @@ def trials_of(card: dict) -> dict[int, dict]:
 def test_what_the_learning_page_says_of_the_tuned_learners_holds_in_the_committed_cards():
     """docs/learning.md, "The studies so far": every study on the one budget, and TQC's tuned entry as the page gives it."""
     cards = {path.parent.name: json.loads(path.read_text()) for path in published.LEARNER_TUNING.glob("*/*-tuned.json")}
-    assert {"tqc", "td3", "ppo"} <= set(cards)
+    assert {"tqc", "td3", "ppo", "sac"} <= set(cards)
     for algo, card in cards.items():
         assert card["algo"] == algo and (published.LEARNER_TUNING / algo / "study.journal").is_file()
         assert card["budget"]["trials_completed"] == 16 and card["budget"]["steps_per_trial"] == 200_000
@@ -487,6 +487,11 @@ def test_what_the_learning_page_says_of_the_tuned_learners_holds_in_the_committe
     assert ppo["result"]["best_trial"] == 1 and values[0] < values[1] < values[2] == ppo["result"]["base_value"] < values[3]
     assert ppo["result"]["tuning_iae"] > 4 and 0.3 < values[0] / values[2] < 0.35 and ppo["wall_time_s_this_run"] < 4 * 60
     assert trials_of(ppo)[14]["value"] == values[1] and trials_of(ppo)[1]["params"]["net_arch"] == "64-64"
+    sac = cards["sac"]  # no trial beats the shipped YAML (trial 0); tuned TQC's J is about a ninth of its
+    values = sorted(t["value"] for t in sac["trials"])
+    assert sac["result"]["best_trial"] == 0 and values[0] == sac["result"]["base_value"] < 0.65 and 1 < values[1] < 1.1
+    assert sum(value > 1.3 for value in values) == 14 and 8 < values[0] / tqc["result"]["value"] < 9.5
+    assert trials_of(sac)[14]["value"] == values[1] and trials_of(sac)[14]["params"]["gradient_steps"] == 4
     # its five leaderboard seeds (tqc-scratch): the tuned YAML's hyperparameters, within the moonshot's 30 minutes a seed
     tuned_seeds = sorted((published.ROOT / "data" / "leaderboard" / "tqc").glob("seed_*/card.json"))
     assert len(tuned_seeds) == 5
