@@ -400,7 +400,7 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     # trained on to 1.2 M steps: the best learner from scratch, 7 to 8 % below its 600,000 steps at about their effort
     longer = ranking["tqc-1200k-scratch"]
     assert longer["n"] == 500 and longer["n_diverged"] == 0
-    assert all(dominates(longer, ranking[a]) for a in scratch if a != "tqc-1200k-scratch") and dominates(longer, ranking["ppo"])
+    assert all(dominates(longer, ranking[a]) for a in at_600k) and dominates(longer, ranking["ppo"])
     assert 0.91 < longer["iae_mean"] / tqc["iae_mean"] < 0.935 and abs(longer["p_avg_mean"] / tqc["p_avg_mean"] - 1) < 0.05
     longer_improvement = document["statistics"]["random"]["agents"]["tqc-1200k-scratch"]["probability_of_improvement"]["tqc-scratch"]
     assert 0.6 < longer_improvement["ci_low"] <= longer_improvement["value"] < 0.7
