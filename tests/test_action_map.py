@@ -239,6 +239,35 @@ def test_the_error_memory_is_the_errors_exponential_mean_at_any_control_period_a
         VelocityMap(error_scale=0.005, error_memory=0.0)
 
 
+def test_the_reference_motion_is_the_unicycle_motion_of_eq_10_11_in_closed_form() -> None:
+    """On a circle of radius R at rate W, p_r' = R W (-sin, cos)(W t), p_r'' = -R W^2 (cos, sin)(W t): v_r = R W,
+    w_r = W, v_r' = 0 (eq. 10-11); on a line speeding up at a, v_r = |p_r'|, w_r = 0, v_r' = a. A turn rate beyond the
+    wheels' reach is clipped to the box the policy's input space gives, and the map keeps its other features."""
+    radius, rate, t = 0.8, np.array([-1.5, 0.7, 2.0]), np.array([0.0, 1.3, 4.1])
+    observation = np.zeros((3, 16))
+    observation[:, Obs.REF_VELOCITY_X] = -radius * rate * np.sin(rate * t)
+    observation[:, Obs.REF_VELOCITY_Y] = radius * rate * np.cos(rate * t)
+    observation[:, Obs.REF_ACCELERATION_X] = -radius * rate**2 * np.cos(rate * t)
+    observation[:, Obs.REF_ACCELERATION_Y] = -radius * rate**2 * np.sin(rate * t)
+    mapping = VelocityMap(error_scale=0.005, reference_motion=True, dt=0.02)
+    policy_input, _, _ = mapping.prepare(observation, None, None)
+    assert policy_input.shape == (3, 16 + 6 + 3)
+    np.testing.assert_allclose(policy_input[:, -3:], np.stack((radius * np.abs(rate), rate, np.zeros(3)), axis=1), atol=1e-12)
+    line = np.zeros((2, 16))
+    reference = [Obs.REF_VELOCITY_X, Obs.REF_VELOCITY_Y, Obs.REF_ACCELERATION_X, Obs.REF_ACCELERATION_Y]
+    line[:, reference] = [[0.6, 0.8, 1.2, 1.6], [0.003, 0.004, 0.3, -0.5]]
+    motion = VelocityMap(reference_motion=True).prepare(line, None, None)[0][:, -3:]
+    np.testing.assert_allclose(motion[0], [1.0, 0.0, 2.0], atol=1e-12)
+    assert motion[1, 1] == -40.0  # (0.003 (-0.5) - 0.004 0.3) / 0.005^2 = -108 rad/s: clipped to the wheels' reach
+    low, high = mapping.extra_bounds(None)
+    assert (low[-3:] <= policy_input[:, -3:]).all() and (policy_input[:, -3:] <= high[-3:]).all()
+    assert from_description(mapping.describe(), 0.01).describe()["reference_motion"] is True
+    vector = VecVelocityAction(make_sb3_vec_env(3, seed=2), error_scale=0.005, reference_motion=True)
+    assert vector.reset().shape == (3, 25) and vector.observation_space.shape == (25,)
+    with pytest.raises(ValueError, match="reference_motion"):
+        VelocityMap(reference_motion="yes")
+
+
 def conf(tmp_path: Path, wrapper: dict, extra: dict | None = None, algo: str = "ppo") -> Path:
     document = yaml.safe_load(Path("train/sac.yml" if algo == "sac" else "train/ppo.yml").read_text())
     entry = document[wmr_gym.ENV_ID]

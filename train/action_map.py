@@ -34,7 +34,10 @@ env), and by the trained agent, which rebuilds the map from its card (:func:`fro
   :func:`wmr_gym.actions.to_physical`, with the acceleration map's ``error_scale`` features: what a learner from
   scratch commands when it should see millimetres and decimetres alike (docs/learning.md). With ``error_memory`` tau
   [s] (either command map) the policy also sees the world-frame errors' exponentially weighted mean over the last tau
-  seconds in the same log scale (``ErrorMemory``; the map's state, restarted with each episode).
+  seconds in the same log scale (``ErrorMemory``; the map's state, restarted with each episode). With
+  ``reference_motion`` (either command map) it also sees the reference's own unicycle motion (v_r, w_r, v_r') of
+  eq. 10-11 (``ReferenceMotion``): the feedforward every law of this package computes from the observation, which an
+  MLP would otherwise have to approximate, a ratio, to the precision of a millimetre in steady state.
 
 A map turns a raw observation batch into the policy's input and a context (``prepare``, which
 advances the base agent's state) and the policy's action into the env's command (``command``).
@@ -263,15 +266,44 @@ MEMORY_ERRORS = (Obs.ERROR_X, Obs.ERROR_Y)
 world-frame errors of the flat outputs x, y (eq. 8)."""
 
 
+REFERENCE_MOTION_LIMITS = (RobotGeometry().max_speed, RobotGeometry().max_turn_rate, 100.0)
+"""Where :class:`ReferenceMotion` clips v_r [m/s], w_r [rad/s] and v_r' [m/s^2]: the wheels' reach in speed and
+turn rate (a reference beyond it cannot be tracked), and a tangential acceleration 10 times the flatness agents'
+bound (the randomized references stay within 5 m/s^2)."""
+
+
+class ReferenceMotion:
+    """What a map with ``reference_motion`` adds to the policy's input: the reference's unicycle motion read from the
+    observation's p_r' and p_r'' (:func:`wmr_baselines.robot_frame.robot_frame`): its speed v_r = |p_r'| (eq. 10),
+    turn rate w_r = (x_r' y_r'' - y_r' x_r'') / v_r^2 (eq. 11) and tangential acceleration v_r', each clipped to
+    :data:`REFERENCE_MOTION_LIMITS`. They are the reference's own inputs (v_r, the dynamic extension's u_1 = v_r' of
+    eq. 12, w_r), no control law: the policy still has to learn every feedback gain."""
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        """(n, 3) features (v_r, w_r, v_r') of raw observations (n, 16)."""
+        from wmr_baselines.robot_frame import robot_frame
+
+        frame = robot_frame(observation)
+        high = np.array(REFERENCE_MOTION_LIMITS)
+        return np.clip(np.stack((frame.v_r, frame.w_r, frame.v_r_rate), axis=1), -high, high)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The box of the features: v_r in [0, its limit], the others within their limits."""
+        high = np.array(REFERENCE_MOTION_LIMITS)
+        return np.array([0.0, -high[1], -high[2]]), high
+
+
 class CommandMap:
     """A map whose command is the policy's action scaled per axis, its input the observation, with an ``error_scale``
-    followed by its :class:`ErrorFeatures`, and with an ``error_memory`` also the errors' weighted mean
-    (:class:`ErrorMemory`); subclasses say what the scaled action commands (:meth:`command`)."""
+    followed by its :class:`ErrorFeatures`, with an ``error_memory`` also the errors' weighted mean
+    (:class:`ErrorMemory`), with ``reference_motion`` then the reference's motion (:class:`ReferenceMotion`);
+    subclasses say what the scaled action commands (:meth:`command`)."""
 
     kind = ""
     scale_names = ("", "")
 
-    def __init__(self, scale: tuple[float, float], error_scale: float | None, dt: float, error_memory: float | None = None) -> None:
+    def __init__(self, scale: tuple[float, float], error_scale: float | None, dt: float, error_memory: float | None = None,
+                 reference_motion: bool = False) -> None:  # fmt: skip
         self.scale = np.array([check_number(name, value) for name, value in zip(self.scale_names, scale, strict=True)])
         self.features = None if error_scale is None else ErrorFeatures(error_scale)
         self.error_scale = None if error_scale is None else self.features.error_scale
@@ -279,7 +311,11 @@ class CommandMap:
         if error_memory is not None and error_scale is None:
             raise ValueError("error_memory needs an error_scale: the errors' mean is seen in the errors' log scale")
         self.memory = None if error_memory is None else ErrorMemory(error_memory, self.error_scale, self.dt)
-        self.extra_observations = (0 if error_scale is None else len(ERROR_FEATURES)) + (0 if error_memory is None else len(MEMORY_ERRORS))
+        if not isinstance(reference_motion, bool):
+            raise ValueError(f"reference_motion must be true or false, got {reference_motion!r}")
+        self.motion = ReferenceMotion() if reference_motion else None
+        self.extra_observations = ((0 if error_scale is None else len(ERROR_FEATURES)) + (0 if error_memory is None else len(MEMORY_ERRORS))
+                                   + (len(REFERENCE_MOTION_LIMITS) if reference_motion else 0))  # fmt: skip
 
     def describe(self) -> dict[str, Any]:
         described = {"kind": self.kind, **{name: float(value) for name, value in zip(self.scale_names, self.scale, strict=True)}}
@@ -287,25 +323,28 @@ class CommandMap:
             described["error_scale"] = self.error_scale
         if self.memory is not None:
             described["error_memory"] = self.memory.error_memory
+        if self.motion is not None:
+            described["reference_motion"] = True
         return described
 
     def extra_bounds(self, action_space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
-        """The box of the error features (:meth:`ErrorFeatures.bounds`), then of the memory's (:meth:`ErrorMemory.bounds`)."""
-        low, high = self.features.bounds()
-        if self.memory is None:
-            return low, high
-        memory_low, memory_high = self.memory.bounds()
-        return np.concatenate((low, memory_low)), np.concatenate((high, memory_high))
+        """The box of the error features (:meth:`ErrorFeatures.bounds`), then of the memory's (:meth:`ErrorMemory.bounds`),
+        then of the reference's motion (:meth:`ReferenceMotion.bounds`), each where the map has it."""
+        boxes = [part.bounds() for part in (self.features, self.memory, self.motion) if part is not None]
+        return np.concatenate([low for low, _ in boxes]), np.concatenate([high for _, high in boxes])
 
     def prepare(self, observation: np.ndarray, state: Any, episode_start: np.ndarray | None):
-        """(the observation, followed by its error features with an ``error_scale`` and the errors' mean with an
-        ``error_memory``, as the policy's input; no context; the memory's next state, else the state as given)."""
-        if self.features is None:
+        """(the observation, followed by its error features with an ``error_scale``, the errors' mean with an
+        ``error_memory`` and the reference's motion with ``reference_motion``, as the policy's input; no context; the
+        memory's next state, else the state as given)."""
+        if self.extra_observations == 0:
             return observation, None, state
-        parts = [observation, self.features(observation)]
+        parts = [observation] + ([] if self.features is None else [self.features(observation)])
         if self.memory is not None:
             remembered, state = self.memory(observation, state, episode_start)
             parts.append(remembered)
+        if self.motion is not None:
+            parts.append(self.motion(observation))
         return np.concatenate(parts, axis=1), None, state
 
 
@@ -318,8 +357,9 @@ class VelocityMap(CommandMap):
     scale_names = ("max_speed", "max_turn_rate")
 
     def __init__(self, max_speed: float = RobotGeometry().max_speed, max_turn_rate: float = RobotGeometry().max_turn_rate,
-                 error_scale: float | None = None, dt: float = 0.01, error_memory: float | None = None) -> None:  # fmt: skip
-        super().__init__((max_speed, max_turn_rate), error_scale, dt, error_memory)
+                 error_scale: float | None = None, dt: float = 0.01, error_memory: float | None = None,
+                 reference_motion: bool = False) -> None:  # fmt: skip
+        super().__init__((max_speed, max_turn_rate), error_scale, dt, error_memory, reference_motion)
 
     def command(self, observation: np.ndarray, context: Any, action: np.ndarray) -> np.ndarray:
         return to_physical(action, self.scale)
@@ -338,8 +378,8 @@ class AccelerationMap(CommandMap):
     scale_names = ("max_acceleration", "max_turn_rate")
 
     def __init__(self, max_acceleration: float = 10.0, max_turn_rate: float = 40.0, error_scale: float | None = None,
-                 dt: float = 0.01, error_memory: float | None = None) -> None:  # fmt: skip
-        super().__init__((max_acceleration, max_turn_rate), error_scale, dt, error_memory)
+                 dt: float = 0.01, error_memory: float | None = None, reference_motion: bool = False) -> None:  # fmt: skip
+        super().__init__((max_acceleration, max_turn_rate), error_scale, dt, error_memory, reference_motion)
 
     def command(self, observation: np.ndarray, context: Any, action: np.ndarray) -> np.ndarray:
         u = np.clip(action, -1.0, 1.0) * self.scale
@@ -496,14 +536,16 @@ class VelocityAction(MappedAction):
     """``MappedAction`` with a :class:`VelocityMap` (YAML: ``wmr_train.action_map.VelocityAction``)."""
 
     def __init__(self, env: gym.Env, max_speed: float = RobotGeometry().max_speed, max_turn_rate: float = RobotGeometry().max_turn_rate,
-                 error_scale: float | None = None, error_memory: float | None = None) -> None:  # fmt: skip
-        super().__init__(env, VelocityMap(max_speed, max_turn_rate, error_scale, dt=_dt(env), error_memory=error_memory))
+                 error_scale: float | None = None, error_memory: float | None = None, reference_motion: bool = False) -> None:  # fmt: skip
+        super().__init__(env, VelocityMap(max_speed, max_turn_rate, error_scale, dt=_dt(env), error_memory=error_memory,
+                                          reference_motion=reference_motion))  # fmt: skip
 
 
 class VecVelocityAction(VecMappedAction):
     def __init__(self, venv: VecEnv, max_speed: float = RobotGeometry().max_speed, max_turn_rate: float = RobotGeometry().max_turn_rate,
-                 error_scale: float | None = None, error_memory: float | None = None) -> None:  # fmt: skip
-        super().__init__(venv, VelocityMap(max_speed, max_turn_rate, error_scale, dt=_dt(venv), error_memory=error_memory))
+                 error_scale: float | None = None, error_memory: float | None = None, reference_motion: bool = False) -> None:  # fmt: skip
+        super().__init__(venv, VelocityMap(max_speed, max_turn_rate, error_scale, dt=_dt(venv), error_memory=error_memory,
+                                           reference_motion=reference_motion))  # fmt: skip
 
 
 VEC_FORMS = {ResidualAction: VecResidualAction, AccelerationAction: VecAccelerationAction, VelocityAction: VecVelocityAction}
