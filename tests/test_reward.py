@@ -162,3 +162,30 @@ def test_the_objective_reward_is_the_same_in_the_vector_env_and_keeps_fingerprin
 def test_a_bad_objective_lambda_is_refused_by_name(lam: float) -> None:
     with pytest.raises(ValueError, match="^reward objective_lambda must be a positive finite number"):
         RewardWeights(objective_lambda=lam)
+
+
+def test_the_objective_in_log_error_is_s_asinh_of_each_error_and_its_evaluation_is_the_ranked_objective() -> None:
+    """objective_error_scale s: each |e_i| of the objective reward becomes s asinh(|e_i| / s), the divergence charge
+    alike, on the env's rewards of an FSMC episode (from its reported errors and applied commands); wmr train evaluates
+    such a run on the plain objective reward, whose return is minus J_lambda."""
+    from wmr_gym.reward import OBJECTIVE_UNIT
+    from wmr_train.cli import evaluation_env
+
+    s, lam = 0.005, 1e-5
+    weights = RewardWeights(objective_lambda=lam, objective_error_scale=s)
+    assert weights(0.3, -0.002, 0.0, 0.0) == pytest.approx(-s * (math.asinh(60.0) + math.asinh(0.4)) / OBJECTIVE_UNIT, rel=1e-12)
+    assert weights(1e-4, 0.0, 2.0, 3.0) == pytest.approx(-(1e-4 * (1 - 0.02**2 / 6) + lam * 13.0) / OBJECTIVE_UNIT, rel=1e-8)  # series
+    assert weights.divergence_charge(12.0, 0.0, 400) == pytest.approx(-s * math.asinh(2400.0) * 600 / OBJECTIVE_UNIT, rel=1e-12)
+    shaped, metrics, error = _episode({"reward": {"objective_lambda": lam, "objective_error_scale": s}}, "fsmc", seed=3)
+    plain, _, _ = _episode({"reward": {"objective_lambda": lam}}, "fsmc", seed=3)
+    logged = -(s * np.arcsinh(np.abs(error[1:]) / s).sum() + lam * metrics["steps"] * metrics["p_avg"]) / OBJECTIVE_UNIT
+    assert shaped == pytest.approx(logged, rel=1e-6) and shaped > plain  # below |e| everywhere: a smaller cost
+    reward = {"objective_lambda": lam, "objective_horizon": 500, "objective_error_scale": s}
+    training = {"dt": 0.02, "max_episode_steps": 500, "reward": reward}
+    assert evaluation_env(training, 0.01)["reward"] == {"objective_lambda": lam, "objective_horizon": 1000}
+    assert evaluation_env(training, None)["reward"] == {"objective_lambda": lam, "objective_horizon": 500}
+    assert fingerprint(training) != fingerprint({**training, "reward": evaluation_env(training, None)["reward"]})
+    with pytest.raises(ValueError, match="objective_error_scale needs an objective_lambda"):
+        RewardWeights(objective_error_scale=s)
+    with pytest.raises(ValueError, match="^reward objective_error_scale must be a positive finite number"):
+        RewardWeights(objective_lambda=lam, objective_error_scale=0.0)

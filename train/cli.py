@@ -267,9 +267,14 @@ def train(args: argparse.Namespace, command: str) -> Path:
 
 
 def evaluation_env(env_kwargs: dict[str, Any], eval_dt: float | None) -> dict[str, Any]:
-    """The env ``env_kwargs`` at control period ``eval_dt`` (None: ``env_kwargs`` themselves) over episodes as long: its
-    ``max_episode_steps`` and its objective reward's ``objective_horizon`` rescaled to the new period. ValueError unless
-    0 < ``eval_dt`` <= the env's dt, a whole number of evaluation periods per training period, and a finite episode."""
+    """The env ``env_kwargs`` at control period ``eval_dt`` (None: the training period) over episodes as long: its
+    ``max_episode_steps`` and its objective reward's ``objective_horizon`` rescaled to the new period, and an objective
+    reward in log error (``objective_error_scale``, a training reward) back to the ranked one, so that every model is
+    evaluated and chosen on J_lambda. ValueError unless 0 < ``eval_dt`` <= the env's dt, a whole number of evaluation
+    periods per training period, and a finite episode."""
+    reward = env_kwargs.get("reward")
+    if isinstance(reward, dict) and reward.get("objective_error_scale") is not None:
+        env_kwargs = {**env_kwargs, "reward": {key: value for key, value in reward.items() if key != "objective_error_scale"}}
     if eval_dt is None:
         return env_kwargs
     config = WMRConfig.from_kwargs(**env_kwargs)

@@ -38,6 +38,7 @@ class ScalarMath:
     sqrt = staticmethod(math.sqrt)
     abs = staticmethod(abs)
     log1p = staticmethod(math.log1p)
+    asinh = staticmethod(math.asinh)
     maximum = staticmethod(max)
     uint64 = staticmethod(int)
 
@@ -123,6 +124,7 @@ class ArrayMath:
     sqrt = np.sqrt
     abs = np.abs
     log1p = np.log1p
+    asinh = np.arcsinh
     maximum = np.maximum
 
     @staticmethod

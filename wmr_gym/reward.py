@@ -50,6 +50,12 @@ class RewardWeights:
     (default 1000, the registered horizon) because ``gymnasium.make``'s TimeLimit, not the env, holds the
     episode's length; give the same N to both when changing it. lambda = 1e-5 prices effort as the fronts
     do where the agents live (P_avg 20 to 300; :mod:`wmr_bench.regret`).
+
+    **The objective reward in log error** (``objective_error_scale`` = s [m], with ``objective_lambda``; default None,
+    the objective reward above): each error |e_i| becomes s asinh(|e_i| / s), which is |e_i| to within 2 % below s / 3
+    and logarithmic beyond, so that a learner's value estimates span the millimetres of a steady state and the
+    decimetres of a start alike (|e| = 0.3 m costs s asinh(60) = 4.8 s, not 60 s; the divergence charge alike). A
+    training reward beside the ranked one: its return is no longer minus J_lambda.
     """
 
     error_scale: float = 0.5
@@ -58,6 +64,7 @@ class RewardWeights:
     effort_shape: str = "tanh"
     objective_lambda: float | None = None
     objective_horizon: int = 1000
+    objective_error_scale: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("error_scale", "effort_scale"):
@@ -66,6 +73,10 @@ class RewardWeights:
         if self.objective_lambda is not None:
             object.__setattr__(self, "objective_lambda", check_number("reward objective_lambda", self.objective_lambda,
                                                                                   maximum=OBJECTIVE_LAMBDA_LIMIT))
+        if self.objective_error_scale is not None:
+            if self.objective_lambda is None:
+                raise ValueError("reward objective_error_scale needs an objective_lambda: it shapes the objective reward's error term")
+            object.__setattr__(self, "objective_error_scale", check_number("reward objective_error_scale", self.objective_error_scale))
         check_number("reward effort_weight", self.effort_weight, positive=False)
         if self.effort_shape not in EFFORT_SHAPES:
             raise ValueError(f"reward effort_shape must be one of {', '.join(EFFORT_SHAPES)}, got {self.effort_shape!r}")
@@ -73,7 +84,7 @@ class RewardWeights:
     def __call__(self, error_x: Batch, error_y: Batch, v_rate: Batch, omega: Batch) -> Batch:
         xp = math_for(error_x)
         if self.objective_lambda is not None:
-            return -(xp.abs(error_x) + xp.abs(error_y) + self.objective_lambda * (v_rate * v_rate + omega * omega)) / OBJECTIVE_UNIT
+            return -(self._objective_error(error_x, error_y) + self.objective_lambda * (v_rate * v_rate + omega * omega)) / OBJECTIVE_UNIT
         tracking = xp.tanh((xp.abs(error_x) + xp.abs(error_y)) / self.error_scale)
         power = v_rate * v_rate + omega * omega
         if self.effort_shape == "tanh":
@@ -88,4 +99,12 @@ class RewardWeights:
         """What the objective reward adds to the last reward of an episode diverged after ``steps`` periods: the rest
         of its horizon at the final error (class docstring)."""
         xp = math_for(error_x)
-        return -(xp.abs(error_x) + xp.abs(error_y)) * xp.maximum(self.objective_horizon - steps, 0) / OBJECTIVE_UNIT
+        return -self._objective_error(error_x, error_y) * xp.maximum(self.objective_horizon - steps, 0) / OBJECTIVE_UNIT
+
+    def _objective_error(self, error_x: Batch, error_y: Batch) -> Batch:
+        """The objective reward's error term: |e_1| + |e_2|, or in log error with ``objective_error_scale`` (class docstring)."""
+        xp = math_for(error_x)
+        if self.objective_error_scale is None:
+            return xp.abs(error_x) + xp.abs(error_y)
+        s = self.objective_error_scale
+        return s * (xp.asinh(xp.abs(error_x) / s) + xp.asinh(xp.abs(error_y) / s))
