@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -189,3 +191,12 @@ def test_the_objective_in_log_error_is_s_asinh_of_each_error_and_its_evaluation_
         RewardWeights(objective_error_scale=s)
     with pytest.raises(ValueError, match="^reward objective_error_scale must be a positive finite number"):
         RewardWeights(objective_lambda=lam, objective_error_scale=0.0)
+
+
+def test_the_log_error_field_at_its_default_keeps_every_fingerprint() -> None:
+    """objective_error_scale was added after models were shipped: at None it is not hashed, so their cards still load."""
+    for kwargs in ({}, {"reward": {"objective_lambda": 1e-5, "objective_horizon": 500}, "dt": 0.02, "max_episode_steps": 500}):
+        reward = {**kwargs.get("reward", {}), "objective_error_scale": None}
+        assert fingerprint({**kwargs, "reward": reward}) == fingerprint(kwargs)
+    card = json.loads(Path("train/models/tqc/card.json").read_text())
+    assert fingerprint(card["env_kwargs"]) == card["fingerprint"]

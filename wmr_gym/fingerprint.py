@@ -29,6 +29,7 @@ NEUTRAL_DEFAULTS = {
     ("reward", "effort_shape"): "tanh",
     ("reward", "objective_lambda"): None,
     ("reward", "objective_horizon"): 1000,
+    ("reward", "objective_error_scale"): None,
     ("action_scale",): "physical",
     ("stressors",): dataclasses.asdict(StressorLevels()),  # all off
 }
