@@ -193,6 +193,13 @@ def test_the_curves_table_gives_each_run_its_first_last_and_lowest_iae_models():
     assert row == "| run-a | 0 | 0.03 | 300 | 2,000 | 0.04 | 100 | 1,000 | 0.02 |"
 
 
+def test_the_logged_runs_table_gives_each_run_its_lowest_and_last_evaluation():
+    point = lambda steps, j: {"steps": steps, "j_mean": j, "j_ci_low": j - 0.01, "j_ci_high": j + 0.01, "episodes": 20}  # noqa: E731
+    document = {"logged": {"runs/a/seed_0": {"points": [point(50_000, 0.5), point(100_000, 0.04), point(150_000, 0.06)]}}}
+    row = published.logged_runs_table(document).splitlines()[2]
+    assert row == "| `runs/a/seed_0` | 50,000 to 150,000 | 0.04 [0.03, 0.05] | 100,000 | 0.06 |"
+
+
 def test_what_the_mpc_page_says_of_the_bound_holds_in_the_committed_files():
     """docs/mpc.md, "Regret of every agent in the default run": every agent above the bound, the closest four at 2.2
     to 2.7 times its IAE, the paper's FSMC at 7.5; the bound tracks to centimetre-seconds at P_avg 13 to 20, where
@@ -499,3 +506,74 @@ def test_what_the_learning_page_says_of_the_tuned_learners_holds_in_the_committe
         run = json.loads(path.read_text())
         assert run["backend"] == "sbx" and run["hyperparameters"]["gradient_steps"] == 7 and run["total_steps"] == 600_000
         assert "--conf-file data/tuning/learners/tqc/tqc-tuned.yml" in run["command"] and run["wall_time_s"] < 30 * 60
+
+
+STEADY_STATE = published.RESULTS / "steady_state.json"
+
+
+@pytest.mark.regression
+def test_a_rerun_of_the_steady_state_diagnostic_gives_the_committed_figures(tmp_path):
+    from benchmarks import steady_state
+
+    document = json.loads(STEADY_STATE.read_text())
+    steady_state.main(["--out", str(tmp_path / "steady_state.json")])
+    rerun = json.loads((tmp_path / "steady_state.json").read_text())
+    assert document["command"] == "python -m benchmarks.steady_state"
+    settings = ("first_seed", "episodes", "dt", "models")
+    assert {key: rerun[key] for key in settings} == {key: document[key] for key in settings}
+    assert rerun["difficulties"].keys() == document["difficulties"].keys()
+    for difficulty, rows in document["difficulties"].items():
+        assert rerun["difficulties"][difficulty].keys() == rows.keys()
+        for agent, row in rows.items():
+            for key, value in row.items():
+                again = rerun["difficulties"][difficulty][agent][key]
+                assert math.isclose(again, value, rel_tol=LEARNED_AGREEMENT), (difficulty, agent, key, again, value)
+
+
+def test_what_the_learning_page_says_of_tqc_s_steady_state_holds_in_the_committed_diagnostic():
+    """docs/learning.md, "Where TQC loses its IAE": the start is TQC's best, the rest its loss, without slip and wind too."""
+    document = json.loads(STEADY_STATE.read_text())
+    assert document["first_seed"] == 300_000 and document["episodes"] == 100
+    rows = document["difficulties"]
+    tqc, stsmc, fsmc = (rows["1"][name] for name in ("tqc", "stsmc-tuned", "fsmc-tuned"))
+    assert tqc["iae_start"] < stsmc["iae_start"] < fsmc["iae_start"]  # the start's offset: closed best by TQC
+    assert tqc["iae_rest"] > 2 * fsmc["iae_rest"] > 2 * stsmc["iae_rest"]
+    assert tqc["iae_rest"] > 0.6 * tqc["iae"]
+    calm = rows["0"]
+    assert calm["tqc"]["steady_error_mm"] > 0.5 * tqc["steady_error_mm"]  # half of it without any slip or wind
+    assert calm["fsmc-tuned"]["steady_error_mm"] < 0.05 and calm["stsmc-tuned"]["steady_error_mm"] < 0.3
+    assert 0.5 < tqc["slow_share"] < 0.6 and 0.65 < calm["tqc"]["slow_share"] < 0.75  # mostly below 0.5 Hz: slow wander
+    page = (published.ROOT / "docs" / "learning.md").read_text()
+    for figure in (tqc["iae_start"], stsmc["iae_start"], fsmc["iae_start"], tqc["iae_rest"], stsmc["iae_rest"], fsmc["iae_rest"]):
+        assert f"{figure:.4f}" in page, figure
+    for figure in (tqc["steady_error_mm"], calm["tqc"]["steady_error_mm"], calm["fsmc-tuned"]["steady_error_mm"], stsmc["steady_error_mm"]):
+        assert f"{figure:.2f} mm" in page, figure
+
+
+def test_what_the_learning_page_says_of_the_tqc_probes_holds_in_their_committed_curves():
+    """docs/learning.md, "Where TQC loses its IAE": no probe moves the lowest J_lambda of its seed's tuned run by more
+    than a run's own evaluations move; the log-error reward learns faster early and ends a little above."""
+    document = json.loads(published.TQC_PROBES.read_text())
+    curves = {run: {p["steps"]: p["j_mean"] for p in entry["points"]} for run, entry in document["logged"].items()}
+    best = {run: min(curve.values()) for run, curve in curves.items()}
+    probes = {"memory": ("runs/memory/tqc-memory1", "tqc-tuned"), "motion": ("runs/motion/tqc-motion", "tqc-tuned"),
+              "log-error": ("runs/log-error", "tqc-tuned"), "anneal": ("runs/anneal", "tqc-tuned-1200k"),
+              "entropy": ("runs/entropy", "tqc-tuned-1200k")}  # fmt: skip
+    change = {(name, seed): best[f"{folder}/seed_{seed}"] / best[f"runs/leaderboard/{base}/seed_{seed}"] - 1
+              for name, (folder, base) in probes.items() for seed in (0, 1)}  # fmt: skip
+    assert set(best) == {f"{folder}/seed_{seed}" for folder, _ in probes.values() for seed in (0, 1)} | {
+        f"runs/leaderboard/{base}/seed_{seed}" for base in ("tqc-tuned", "tqc-tuned-1200k") for seed in (0, 1)}
+    assert min(change.values()) == change[("entropy", 0)] and max(change.values()) == change[("entropy", 1)]
+    page = (published.ROOT / "docs" / "learning.md").read_text()
+    stated = {"memory": "-3.3 and +0.7 %", "motion": "-1.6 and -2.2 %", "anneal": "-2.4 and +0.1 %", "entropy": "-3.9 and +10.4 %",
+              "log-error": "+6.1 and +7.3 %"}  # fmt: skip
+    for name, text in stated.items():
+        assert text == f"{100 * change[(name, 0)]:+.1f} and {100 * change[(name, 1)]:+.1f} %" and text in page, name
+    for seed in (0, 1):  # after 1.2 M steps from 0.6: consecutive evaluations move by a median of 3 to 6 %
+        curve = curves[f"runs/leaderboard/tqc-tuned-1200k/seed_{seed}"]
+        steps = [k for k in sorted(curve) if k >= 600_000]
+        moves = sorted(abs(curve[b] / curve[a] - 1) for a, b in zip(steps[:-1], steps[1:], strict=True) if max(curve[a], curve[b]) < 0.1)
+        assert 0.025 < moves[len(moves) // 2] < 0.06
+        logged, tuned = curves[f"runs/log-error/seed_{seed}"], curves[f"runs/leaderboard/tqc-tuned/seed_{seed}"]
+        early = [logged[k] / tuned[k] - 1 for k in range(100_000, 350_001, 50_000)]
+        assert -0.39 < min(early) and max(early) < -0.06 and logged[600_000] > tuned[600_000]

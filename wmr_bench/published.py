@@ -80,6 +80,9 @@ DISTILLATION = ROOT / "docs" / "distillation_results.json"
 DISTILLATION_CURVES = ROOT / "docs" / "distillation_curves.json"
 """The learning curves of the distillation runs and of from-scratch PPO on the training-time evaluation range
 (``python -m wmr_bench.curves``, its ``command`` field)."""
+TQC_PROBES = ROOT / "docs" / "results" / "tqc-probes" / "curves.json"
+"""The probes of TQC's steady state (docs/learning.md, "Where TQC loses its IAE"): ``python -m wmr_bench.curves
+--from-logs`` over each probe run and the tuned runs of the same seeds it is set against (its ``command`` field)."""
 SLICE_EPISODES = 3
 """Per-episode rows kept in a published benchmark file: each scenario's first held-out episodes (and the
 deterministic ones), every agent."""
@@ -374,6 +377,21 @@ def curves_table(document: dict[str, Any]) -> str:
     return report.markdown_table(header, rows)
 
 
+def logged_runs_table(document: dict[str, Any]) -> str:
+    """Per run of a learning-curves file read from its logs (``logged``, J_lambda of each evaluation): the steps it
+    evaluated from and to, its lowest J_lambda (the model ``wmr train`` selects) with its steps and 95 % interval, and its
+    last evaluation's J_lambda."""
+    header = ["run", "evaluated: steps", "lowest J_lambda [m s]", "at steps", "last J_lambda [m s]"]
+    rows = []
+    for run, curve in document["logged"].items():
+        points = curve["points"]
+        best = min(points, key=lambda point: point["j_mean"])
+        interval = report.with_interval({**best, "n": best["episodes"]}, "j")
+        rows.append([f"`{run}`", f"{points[0]['steps']:,} to {points[-1]['steps']:,}", interval,
+                     f"{best['steps']:,}", report.number(points[-1]["j_mean"])])  # fmt: skip
+    return report.markdown_table(header, rows)
+
+
 def trimmed(document: dict[str, Any], episodes: int = SLICE_EPISODES) -> dict[str, Any]:
     """A benchmark document with its per-episode rows cut to the scenarios' first ``episodes`` held-out seeds."""
     settings = document["settings"]
@@ -609,6 +627,7 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
            if len(real_loop_learned) == len(REALISTIC_TUNED) else {}),
         "real_loop_mpc": lambda: real_loop_table(real_loop_mpc, realistic_tuned),
         "off_policy_representation": representation_table,
+        "tqc_probes": lambda: logged_runs_table(json.loads(TQC_PROBES.read_text())),
         "learner_tuning": learner_tuning_table,
         **leaderboard_tables(leaderboard),
         **{f"gains_{agent}": functools.partial(gains_table, agent, tuned_folder) for agent in tuned_agents(tuned_folder)},
