@@ -509,6 +509,10 @@ def test_what_the_learning_page_says_of_the_tuned_learners_holds_in_the_committe
 
 
 STEADY_STATE = published.RESULTS / "steady_state.json"
+SWITCHING_AGREEMENT = 2e-3
+"""The steady-state figures of the super-twisting law (STSMC) across CPUs: its switching amplifies the last bits a CPU
+rounds differently, 1.8e-4 relative at most under the baseline dispatch (tests/test_portability.py) against 1e-10 for
+FSMC and below for the learned agents; ten times that."""
 
 
 @pytest.mark.regression
@@ -527,7 +531,8 @@ def test_a_rerun_of_the_steady_state_diagnostic_gives_the_committed_figures(tmp_
         for agent, row in rows.items():
             for key, value in row.items():
                 again = rerun["difficulties"][difficulty][agent][key]
-                assert math.isclose(again, value, rel_tol=LEARNED_AGREEMENT), (difficulty, agent, key, again, value)
+                tolerance = SWITCHING_AGREEMENT if "stsmc" in agent else LEARNED_AGREEMENT
+                assert math.isclose(again, value, rel_tol=tolerance), (difficulty, agent, key, again, value)
 
 
 def test_what_the_learning_page_says_of_tqc_s_steady_state_holds_in_the_committed_diagnostic():
