@@ -53,6 +53,7 @@ def commands(out: Path, tmp_path: Path) -> list[list[str]]:
         ["distill", "--expert", "fbtc-tuned", "--n-envs", "2", "--total-steps", "0", "--out", str(out)],
         ["import-model", str(SHIPPED_MODEL), str(out)],
         ["import-model", str(zip_file), str(out), "--trusted", "--algo", "PPO"],
+        ["snapshot-ensemble", str(tmp_path / "a-run"), str(out), "--members", "2"],
     ]
 
 

@@ -162,9 +162,13 @@ class LearnedAgent:
         self.normalization = stored.normalization(inputs)
         self.policy = stored.policy(device)
         self._mode = mode_of(self.policy)
-        if self.policy.observation_space.shape != (inputs,) or self.policy.action_space.shape != (2,):
-            spaces = f"{self.policy.observation_space.shape} -> {self.policy.action_space.shape}"
-            raise ModelFileError(f"{self.model_path}: policy spaces {spaces} are not WMRSlip-v0's")
+        self.snapshots = [(policy, normalization, mode_of(policy)) for policy, normalization in stored.snapshots(device, inputs)]
+        for policy, _, _ in [(self.policy, None, None), *self.snapshots]:
+            if policy.observation_space.shape != (inputs,) or policy.action_space.shape != (2,):
+                spaces = f"{policy.observation_space.shape} -> {policy.action_space.shape}"
+                raise ModelFileError(f"{self.model_path}: policy spaces {spaces} are not WMRSlip-v0's")
+        if self.snapshots and getattr(self.policy, "lstm_actor", None) is not None:
+            raise ModelFileError(f"{self.model_path}: a snapshot ensemble's members must be feed-forward policies")
 
     def predict(
         self,
@@ -180,27 +184,37 @@ class LearnedAgent:
         batch = checked.astype(np.float32)
         starts = None if episode_start is None else np.asarray(episode_start, dtype=bool).reshape(-1)
         if self.mapped is None:
-            if self.normalization is not None:
-                batch = self.normalization.normalize(batch)
             action, state = self._policy_actions(batch, state, starts, deterministic)
             action = self.to_env_action(action)
         else:
             map_state, policy_state = (None, None) if state is None else state
             raw = batch.astype(np.float64)
             policy_input, context, map_state = self.mapped.prepare(raw, map_state, starts)
-            policy_input = policy_input.astype(np.float32)
-            if self.normalization is not None:
-                policy_input = self.normalization.normalize(policy_input)
-            action, policy_state = self._policy_actions(policy_input, policy_state, starts, deterministic)
+            action, policy_state = self._policy_actions(policy_input.astype(np.float32), policy_state, starts, deterministic)
             action, state = self.mapped.command(raw, context, np.asarray(action, dtype=np.float64)), (map_state, policy_state)
         return (action[0] if single else action), state
 
     def _policy_actions(self, batch: np.ndarray, state: Any, starts: np.ndarray | None, deterministic: bool) -> tuple[np.ndarray, Any]:
-        """The policy's actions (n, 2) and state for a float32 batch (n, inputs): its mode directly where
-        :func:`mode_of` has one, else SB3's ``predict``."""
-        if deterministic and self._mode is not None:
-            return self._mode(batch), state
-        return self.policy.predict(batch, state=state, episode_start=starts, deterministic=deterministic)
+        """The policy's actions (n, 2) and state for a float32 batch (n, inputs) of unnormalized policy inputs, each
+        normalized by its policy's statistics: its mode directly where :func:`mode_of` has one, else SB3's ``predict``;
+        of a snapshot ensemble (:mod:`wmr_train.snapshot_ensemble`) the mean of its members' deterministic actions."""
+        if not self.snapshots:
+            return _member_actions(self.policy, self.normalization, self._mode, batch, state, starts, deterministic)
+        if not deterministic:
+            raise ValueError(f"{self.model_path} is a snapshot ensemble, whose action is its members' mean: it acts deterministically only")
+        members = [(self.policy, self.normalization, self._mode), *self.snapshots]
+        actions = [_member_actions(policy, normalization, mode, batch, None, starts, True)[0] for policy, normalization, mode in members]
+        return np.mean(actions, axis=0, dtype=np.float64).astype(np.float32), state
+
+
+def _member_actions(policy: Any, normalization: Any, mode: Any, batch: np.ndarray, state: Any, starts: np.ndarray | None,
+                    deterministic: bool) -> tuple[np.ndarray, Any]:  # fmt: skip
+    """One policy's actions for unnormalized inputs ``batch``, normalized by its ``normalization`` (if any) first."""
+    if normalization is not None:
+        batch = normalization.normalize(batch)
+    if deterministic and mode is not None:
+        return mode(batch), state
+    return policy.predict(batch, state=state, episode_start=starts, deterministic=deterministic)
 
 
 # The registered learned agents: pyproject's entry-point group ``wmr_gym.agents`` names these factories, and

@@ -403,6 +403,7 @@ def _resume(model: PPO, directory: Path, action_map: dict[str, Any], seed: int) 
     restored); returns its card. Nothing is unpickled (:mod:`wmr_train.model_store`).
     The model must be of ``model``'s algorithm and backend and act through the YAML's ``action_map``."""
     stored = read_model(directory)
+    stored.refuse_snapshots("be resumed")
     if stored.card["algorithm"] != type(model).__name__:
         raise ModelFileError(f"cannot resume {directory}: it is a {stored.card['algorithm']} model, this run trains {type(model).__name__}")
     backend = "sbx" if sbx_backend.is_sbx(model) else "torch"

@@ -385,6 +385,7 @@ def init_from(model: PPO, directory: Any, action_map: dict[str, Any]) -> dict[st
     from wmr_train.model_store import POLICY, read_model, sha256
 
     stored = read_model(directory)
+    stored.refuse_snapshots("be trained from")
     if stored.card.get("observation_layout") != layout():
         raise ModelFileError(f"cannot start from {directory}: it reads the observation layout {stored.card.get('observation_layout')}, "
                              f"the current env's is {layout()}; distil or train it again")  # fmt: skip

@@ -34,6 +34,7 @@ import pickle
 import shlex
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -102,18 +103,26 @@ def main(argv: list[str] | None = None) -> int:
     if not args.trusted and not sealing:
         print(f"wmr import-model: error: refusing to read {args.source} without --trusted. {RISK}", file=sys.stderr)
         return 2
+    return write_model_command("wmr import-model", args.out, lambda: seal_model(args.source, args.out) if sealing
+                               else import_model(args, command="wmr import-model " + shlex.join(argv)))  # fmt: skip
+
+
+def write_model_command(prog: str, out: Path, write: Callable[[], Path]) -> int:
+    """A command writing the model directory ``out`` by ``write()``: ``out`` checked (:func:`check_out`) before and
+    again under its lock; exit 0 once written, 2 on bad input (a ValueError or ModelFileError, said in one line), 1
+    when the disk refuses (``out`` left as it was)."""
     try:
-        check_out(args.out)
-        with exclusive(args.out, "OUT"):
-            check_out(args.out)
-            out = seal_model(args.source, args.out) if sealing else import_model(args, command="wmr import-model " + shlex.join(argv))
+        check_out(out)
+        with exclusive(out, "OUT"):
+            check_out(out)
+            written = write()
     except (ValueError, ModelFileError) as error:
-        print(f"wmr import-model: error: {' '.join(str(error).split())}", file=sys.stderr)
+        print(f"{prog}: error: {' '.join(str(error).split())}", file=sys.stderr)
         return 2
     except OSError as error:
-        print(f"wmr import-model: error: {error.strerror or error} ({error.filename}); {args.out} left as it was", file=sys.stderr)
+        print(f"{prog}: error: {error.strerror or error} ({error.filename}); {out} left as it was", file=sys.stderr)
         return 1
-    print(f"wmr import-model: wrote {out}")
+    print(f"{prog}: wrote {written}")
     return 0
 
 

@@ -22,6 +22,11 @@ file                what it holds, and how it is read
 ``sbx_state.npz``   an SBX model's training state instead of ``optimizer.pt`` (its networks, their targets, optax
                     states, entropy coefficient and PRNG keys, each array named by its pytree path):
                     numpy arrays, ``numpy.load(allow_pickle=False)``
+``snapshots.pt``    a snapshot ensemble's earlier members (card field ``snapshots``,
+                    :mod:`wmr_train.snapshot_ensemble`): a list of the weights each acts with
+                    (:func:`acting_weights`), the rest of each taken from ``policy.pt``; read as ``policy.pt``
+``snapshots_normalization.json`` their observation statistics, a JSON list of ``normalization.json``'s
+                    objects (null for a member without), in the order of ``snapshots.pt``
 =================== ==========================================================================
 
 Reading checks the card's own SHA-256 against ``card.sha256`` before the card is parsed (strictly:
@@ -45,6 +50,7 @@ from __future__ import annotations
 import importlib
 import json
 import math
+import re
 import shutil
 import zipfile
 from dataclasses import dataclass
@@ -62,9 +68,10 @@ from wmr_train.card import ARGUMENT_CLASSES, POLICIES, ModelFileError, check_car
 FORMAT = "wmr-model/1"
 CARD, POLICY, OPTIMIZER, NORMALIZATION, REPLAY_BUFFER = "card.json", "policy.pt", "optimizer.pt", "normalization.json", "replay_buffer.npz"
 SBX_STATE = "sbx_state.npz"
+SNAPSHOTS, SNAPSHOT_NORMALIZATION = "snapshots.pt", "snapshots_normalization.json"
 CARD_DIGEST = "card.sha256"
 """The SHA-256 of ``card.json``, as ``sha256sum`` writes it (``sha256sum -c card.sha256`` checks it)."""
-DATA_FILES = (POLICY, OPTIMIZER, NORMALIZATION, REPLAY_BUFFER, SBX_STATE)
+DATA_FILES = (POLICY, OPTIMIZER, NORMALIZATION, REPLAY_BUFFER, SBX_STATE, SNAPSHOTS, SNAPSHOT_NORMALIZATION)
 ALGORITHMS = {
     "PPO": "stable_baselines3.PPO", "A2C": "stable_baselines3.A2C", "SAC": "stable_baselines3.SAC",
     "TD3": "stable_baselines3.TD3", "DDPG": "stable_baselines3.DDPG",
@@ -279,6 +286,46 @@ class StoredModel:
 
     def policy(self, device: str = "cpu") -> Any:
         """The policy (SB3's BasePolicy), built from the card's description, weights loaded, in eval mode."""
+        return self._policy_with(self.tensors(POLICY, device), POLICY, device)
+
+    def snapshots(self, device: str = "cpu", observation_dim: int = OBS_DIM) -> list[tuple[Any, Normalization | None]]:
+        """A snapshot ensemble's earlier members (card field ``snapshots``), each (its policy, as :meth:`policy`, and
+        its observation statistics); [] for a model without. ModelFileError unless the card's ``snapshots.steps``, the
+        policies of ``snapshots.pt`` and the statistics of ``snapshots_normalization.json`` are as many."""
+        if "snapshots" not in self.card:
+            return []
+        steps = self.card["snapshots"].get("steps") if isinstance(self.card["snapshots"], dict) else None
+        if not isinstance(steps, list) or not steps or not {SNAPSHOTS, SNAPSHOT_NORMALIZATION} <= set(self.card["files"]):
+            raise ModelFileError(f"{self.directory}: card field 'snapshots' must hold the members' 'steps', and the card's files "
+                                 f"{SNAPSHOTS} and {SNAPSHOT_NORMALIZATION}")  # fmt: skip
+        weights = self.tensors(SNAPSHOTS, device)
+        own = self.tensors(POLICY, device)
+        try:
+            statistics = strict_json((self.directory / SNAPSHOT_NORMALIZATION).read_text(encoding="utf-8"), SNAPSHOT_NORMALIZATION)
+            if not isinstance(statistics, list):
+                raise ValueError("not a list")
+            normalizations = [None if entry is None else Normalization.from_json(json.dumps(entry), observation_dim)
+                              for entry in statistics]  # fmt: skip
+        except (ValueError, TypeError, KeyError, UnicodeDecodeError) as error:
+            raise ModelFileError(f"{self.directory / SNAPSHOT_NORMALIZATION}: not a list of valid statistics ({error})") from None
+        if not isinstance(weights, list) or not len(weights) == len(normalizations) == len(steps):
+            raise ModelFileError(f"{self.directory}: {SNAPSHOTS}, {SNAPSHOT_NORMALIZATION} and card field 'snapshots.steps' must "
+                                 f"hold as many members ({len(steps)} steps)")  # fmt: skip
+        acting = set(acting_weights(own))
+        if not all(isinstance(state, dict) and set(state) == acting for state in weights):
+            raise ModelFileError(f"{self.directory / SNAPSHOTS}: each member must hold exactly the acting weights of {POLICY} "
+                                 f"({', '.join(sorted(acting))[:200]})")  # fmt: skip
+        return [(self._policy_with({**own, **state}, f"{SNAPSHOTS}[{i}]", device), normalizations[i]) for i, state in enumerate(weights)]
+
+    def refuse_snapshots(self, purpose: str) -> None:
+        """ModelFileError when the model is a snapshot ensemble, which acts as its members' mean and so cannot ``purpose``
+        as one policy would (be resumed, trained from, exported to SB3)."""
+        if "snapshots" in self.card:
+            raise ModelFileError(f"{self.directory} is a snapshot ensemble (policies acting by their mean action): it cannot "
+                                 f"{purpose}; use one of its run's checkpoints")  # fmt: skip
+
+    def _policy_with(self, state: Any, where: str, device: str) -> Any:
+        """The card's policy with the weights ``state`` (a ``state_dict`` of the file entry ``where``), in eval mode."""
         description = self.card["policy"]
         if not isinstance(description, dict) or not isinstance(description.get("arguments", {}), dict):
             raise ModelFileError(f"{self.directory}: card field 'policy' must be an object with a class and arguments")
@@ -286,7 +333,7 @@ class StoredModel:
         arguments = _unplain(description.get("arguments", {}), "policy")
         try:
             policy = policy_class(lr_schedule=lambda _: 0.0, **arguments)
-            policy.load_state_dict(self.tensors(POLICY, device))
+            policy.load_state_dict(state)
         except ModelFileError:
             raise
         except (TypeError, ValueError, RuntimeError, KeyError, AttributeError) as error:
@@ -295,7 +342,7 @@ class StoredModel:
         import torch
 
         if not all(bool(torch.isfinite(tensor).all()) for tensor in policy.state_dict().values() if tensor.is_floating_point()):
-            raise ModelFileError(f"{self.directory / POLICY} holds NaN or infinite weights; refused")
+            raise ModelFileError(f"{self.directory / where} holds NaN or infinite weights; refused")
         policy.set_training_mode(False)
         return policy.to(device)
 
@@ -335,6 +382,30 @@ class StoredModel:
             return Normalization.from_json((self.directory / NORMALIZATION).read_text(encoding="utf-8"), observation_dim)
         except (ValueError, TypeError, KeyError, UnicodeDecodeError) as error:
             raise ModelFileError(f"{self.directory / NORMALIZATION}: not valid statistics ({error})") from None
+
+
+CHECKPOINT_FOLDER = re.compile(r"^(?P<prefix>[a-z0-9]+)_(?P<steps>\d+)_steps$")
+"""A checkpoint's folder in a run: ``checkpoints/<prefix>_<N>_steps`` (:class:`wmr_train.callbacks.Checkpoints`; the
+prefix is the run's selected folder, :data:`SELECTED_FOLDERS`)."""
+
+
+def run_checkpoints(run: str | Path, prefix: str | None = None) -> list[tuple[int, Path]]:
+    """(N, folder) of each checkpoint of the ``wmr train`` run ``run`` (:data:`CHECKPOINT_FOLDER`; only ``prefix``'s where
+    given), by N; [] for a run without."""
+    folder = Path(run) / "checkpoints"
+    found = [(int(match["steps"]), path) for path in (folder.iterdir() if folder.is_dir() else [])
+             if (match := CHECKPOINT_FOLDER.match(path.name)) and path.is_dir() and prefix in (None, match["prefix"])]  # fmt: skip
+    return sorted(found)
+
+
+ACTOR_PREFIX = "actor."
+
+
+def acting_weights(state: dict[str, Any]) -> dict[str, Any]:
+    """The entries of a policy's ``state_dict`` its deterministic action depends on: an off-policy policy's actor
+    (``actor.*``: SAC, TD3, TQC, CrossQ, whose critics and targets do not act), else the whole ``state_dict``."""
+    actor = {name: tensor for name, tensor in state.items() if name.startswith(ACTOR_PREFIX)}
+    return actor or dict(state)
 
 
 def refuse_pickled(path: Path) -> None:

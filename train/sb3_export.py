@@ -35,6 +35,7 @@ def load_for_sb3(directory: str | Path, n_envs: int = 1, seed: int | None = None
     from wmr_train.action_scaling import VecRescaledAction
 
     stored = read_model(directory)
+    stored.refuse_snapshots("be exported to SB3, whose policy is one network")
     venv = make_sb3_vec_env(n_envs, seed=seed, **{**stored.card["env_kwargs"], "action_scale": "physical"})  # the action map rescales
     action_map = stored.card["action_map"]
     if action_map.get("kind") == "rescale":

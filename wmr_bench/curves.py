@@ -31,7 +31,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -43,7 +42,6 @@ from wmr_bench.episodes import Condition, run_condition
 from wmr_bench.ranking import episode_row, rank
 from wmr_files.atomic import save_figure, write_text
 
-CHECKPOINT = re.compile(r"^[a-z0-9]+_(?P<steps>\d+)_steps$")  # ppo_<N>_steps, sac_<N>_steps, ...: wmr_train.cli.selected_name
 DISTILLED = "distilled"
 REFERENCES = ("fsmc", "stsmc")
 EVALUATION_SEED = 1_000_000
@@ -55,7 +53,9 @@ EVALUATIONS = ("evaluations.npz", "evaluations/evaluations.npz")
 
 def has_checkpoints(run: Path) -> bool:
     """Whether ``run`` holds ``wmr train`` checkpoints (else its curve comes from its logs)."""
-    return any(CHECKPOINT.match(path.name) for path in (run / "checkpoints").glob("*_steps"))
+    from wmr_train.model_store import run_checkpoints
+
+    return bool(run_checkpoints(run))
 
 
 def wmr_train_evaluation_env(card: dict[str, Any]) -> dict[str, Any]:
@@ -132,7 +132,9 @@ def logged_wall_seconds(run: Path, steps: Sequence[int]) -> np.ndarray:
 
 def checkpoints(run: Path) -> list[tuple[int, Path]]:
     """(steps, model) of a run's checkpoints, its last model and a ``wmr distill`` run's distilled model, by steps."""
-    found = [(int(m["steps"]), path) for path in (run / "checkpoints").glob("*_steps") if (m := CHECKPOINT.match(path.name))]
+    from wmr_train.model_store import run_checkpoints
+
+    found = run_checkpoints(run)
     if not found:
         raise ValueError(f"run {run} has no checkpoints (train with --checkpoint-freq > 0)")
     if (run / DISTILLED / "card.json").is_file():

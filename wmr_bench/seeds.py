@@ -33,7 +33,6 @@ from wmr_files.output_manifest import claim_run_folder
 from wmr_train import hyperparams
 
 SUMMARY = "seeds.json"
-_CHECKPOINT = re.compile(r"^[a-z0-9]+_(\d+)_steps$")
 ENGINE_OPTIONS = ("--seeds", "--out", "--resume", "--ray-address", "--num-cpus")
 """Options of a multi-seed run that are not passed on to each seed's run (``--serial``, ``--ray``: flags, dropped too)."""
 MAX_SEEDS = 1000
@@ -74,13 +73,12 @@ def seed_state(run: Path, total_steps: int, name: str = "ppo") -> tuple[str, Pat
     """("done", None) when ``run/<name>`` (the selected model, ``wmr_train.cli.selected_name``) has ``total_steps``;
     ("checkpoint", its directory) for the latest checkpoint, or ``run/last_model`` where that has more steps (a finished
     run trained on to a larger ``total_steps`` without checkpoints); ("new", None) otherwise."""
-    from wmr_train.model_store import CARD
+    from wmr_train.model_store import CARD, run_checkpoints
 
     card = run / name / CARD
     if card.is_file() and json.loads(card.read_text()).get("total_steps", 0) >= total_steps:
         return "done", None
-    saved = [(int(match[1]), 1, path) for path in (run / "checkpoints").glob(f"{name}_*_steps")
-             if (match := _CHECKPOINT.match(path.name)) and (path / CARD).is_file()]  # fmt: skip
+    saved = [(steps, 1, path) for steps, path in run_checkpoints(run, name) if (path / CARD).is_file()]
     if (last := run / "last_model" / CARD).is_file():
         saved.append((int(json.loads(last.read_text())["model_steps"]), 0, last.parent))  # a checkpoint of as many steps first
     if saved:

@@ -76,8 +76,11 @@ def from_scratch(card: dict[str, Any]) -> str:
     if kind == "residual":
         raise ValueError("the chosen model acts through a residual over a classical law (its card's action_map): "
                          "the leaderboard ships learners from scratch only")  # fmt: skip
+    snapshots = card.get("snapshots")
+    ensemble = (f"; it acts by the mean action of its run's {len(snapshots['steps']) + 1} newest checkpoints (a snapshot ensemble, "
+                f"wmr snapshot-ensemble)" if isinstance(snapshots, dict) else "")  # fmt: skip
     return (f"trained from random weights by {card.get('algorithm')} on {card.get('env_id')}'s reward: no expert data, "
-            f"no classical base (its action map: {kind or 'the env action'}), no demonstrations")  # fmt: skip
+            f"no classical base (its action map: {kind or 'the env action'}), no demonstrations{ensemble}")  # fmt: skip
 
 
 def ship(selection_file: Path, agent: str, out: Path) -> dict[str, Any]:

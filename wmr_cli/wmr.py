@@ -1,5 +1,6 @@
 """The ``wmr`` command: ``wmr bench``, ``wmr paper`` and ``wmr tune`` parsed here; ``wmr train ...`` forwarded to
 ``wmr_train.cli`` (its ``--seeds`` run by :mod:`wmr_bench.seeds`), ``wmr import-model ...`` to ``wmr_train.importing``,
+``wmr snapshot-ensemble ...`` to ``wmr_train.snapshot_ensemble``,
 and ``wmr compare``, ``wmr distill``, ``wmr front``, ``wmr pareto``, ``wmr tune-learner`` to their modules of this package.
 Your own agents come in by ``wmr bench --agent NAME=module:attr`` and ``wmr tune NAME=module:Class``
 (:mod:`wmr_bench.agent_spec`); no option is read as an abbreviation of a longer one.
@@ -207,6 +208,8 @@ def parser() -> Parser:
                         "(see `wmr compare --help`)", add_help=False)  # fmt: skip
     commands.add_parser("front", help="the achievable IAE-effort front: mpc and mpc-oracle over effort weights (see `wmr front --help`)",
                         add_help=False)  # fmt: skip
+    commands.add_parser("snapshot-ensemble", help="one run's newest checkpoints as one agent, acting by their mean action "
+                        "(see `wmr snapshot-ensemble --help`)", add_help=False)  # fmt: skip
     commands.add_parser("import-model", help="convert a trusted SB3 zip or rl-zoo3 run into a model directory of data only "
                         "(see `wmr import-model --help`)", add_help=False)  # fmt: skip
     return wmr
@@ -223,6 +226,10 @@ def main(argv: list[str] | None = None) -> int:
         from wmr_train.importing import main as import_main
 
         return int(import_main(argv[1:]) or 0)
+    if argv and argv[0] == "snapshot-ensemble":
+        from wmr_train.snapshot_ensemble import main as snapshot_ensemble_main
+
+        return int(snapshot_ensemble_main(argv[1:]) or 0)
     if argv and argv[0] == "compare":
         from wmr_cli.compare import main as compare_main
 
