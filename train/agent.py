@@ -41,26 +41,41 @@ TQC_MODEL = SHIPPED_MODEL.with_name("tqc")
 
 
 def mode_of(policy: Any) -> Any:
-    """For a feed-forward actor-critic policy with a diagonal Gaussian (PPO's and A2C's ``MlpPolicy``): a function of a
-    float32 batch returning the distribution's mode clipped to the action box, what ``policy.predict(batch,
-    deterministic=True)`` returns, computed as SB3's ``get_distribution`` does but without its per-call switch to eval
-    mode and its distribution object (most of its cost at the benchmark's batch sizes; the policy is in eval mode
-    already). None for any other policy, which keeps its own ``predict``."""
+    """A function of a float32 batch returning the policy's deterministic action, what ``policy.predict(batch,
+    deterministic=True)`` returns bit for bit, without its per-call checks, switch to eval mode and (for PPO) its
+    distribution object, most of its cost at the benchmark's batch sizes (the policy is in eval mode already):
+
+    - a feed-forward actor-critic policy with a diagonal Gaussian (PPO's and A2C's ``MlpPolicy``): the mean, clipped to
+      the action box;
+    - an off-policy actor (SAC, TD3, TQC, CrossQ: a policy with an ``actor`` and a box of actions): its ``_predict``,
+      unscaled from its squashed [-1, 1] as ``predict`` does, else clipped.
+
+    None for any other policy (a recurrent one), which keeps its own ``predict``."""
     import torch
+    from gymnasium import spaces
     from stable_baselines3.common.distributions import DiagGaussianDistribution
     from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
-    if type(policy) is not ActorCriticPolicy or not isinstance(policy.action_dist, DiagGaussianDistribution) or policy.squash_output:
-        return None
-    low, high = policy.action_space.low, policy.action_space.high
+    low, high, shape = policy.action_space.low, policy.action_space.high, policy.action_space.shape
+    if type(policy) is ActorCriticPolicy and isinstance(policy.action_dist, DiagGaussianDistribution) and not policy.squash_output:
 
-    def mode(batch: np.ndarray) -> np.ndarray:
-        with torch.no_grad():
-            features = BasePolicy.extract_features(policy, torch.as_tensor(batch, device=policy.device), policy.pi_features_extractor)
-            mean = policy.action_net(policy.mlp_extractor.forward_actor(features))
-        return np.clip(mean.cpu().numpy().reshape(-1, *policy.action_space.shape), low, high)
+        def mode(batch: np.ndarray) -> np.ndarray:
+            with torch.no_grad():
+                features = BasePolicy.extract_features(policy, torch.as_tensor(batch, device=policy.device), policy.pi_features_extractor)
+                mean = policy.action_net(policy.mlp_extractor.forward_actor(features))
+            return np.clip(mean.cpu().numpy().reshape(-1, *shape), low, high)
 
-    return mode
+        return mode
+    if isinstance(policy, BasePolicy) and getattr(policy, "actor", None) is not None and isinstance(policy.action_space, spaces.Box):
+
+        def actor_mode(batch: np.ndarray) -> np.ndarray:
+            with torch.no_grad():
+                actions = policy._predict(torch.as_tensor(batch, device=policy.device), deterministic=True)
+            actions = actions.cpu().numpy().reshape(-1, *shape)
+            return policy.unscale_action(actions) if policy.squash_output else np.clip(actions, low, high)
+
+        return actor_mode
+    return None
 
 
 def shipped_model_available(name: str = "ppo") -> bool:
