@@ -82,6 +82,10 @@ LEADERBOARD_EXTENDED_STEPS ?= 1200000
 EXTENDED_K = $(shell expr $(LEADERBOARD_EXTENDED_STEPS) / 1000)
 # The shipped learners ranked beside the seeds (each `python -m wmr_bench.shipping`'s choice; opt-in agents), comma-separated
 LEADERBOARD_SHIPPED ?= tqc
+# Runs of LEADERBOARD_SNAPSHOTS (names under runs/leaderboard/) also rank as snapshot ensembles of their newest
+# checkpoints (benchmarks/snapshot_ensembles.py picks K on the selection episodes), kept in
+# data/leaderboard/<name>-snapshots/ (built where absent) and ranked as <name>-snapshots-scratch.
+LEADERBOARD_SNAPSHOTS ?= tqc tqc-$(EXTENDED_K)k
 comma = ,
 LEADERBOARD_AGENTS = $(DEFAULT_SET)$(if $(LEADERBOARD_SHIPPED),$(comma)$(LEADERBOARD_SHIPPED))
 LEADERBOARD_SEEDS ?= 0-4
@@ -139,9 +143,12 @@ leaderboard: install $(if $(filter sbx,$(LEADERBOARD_BACKEND)),install-sbx)
 			$(KEEP_SEEDS);; \
 		esac; \
 	done
+	$(PY) -m benchmarks.snapshot_ensembles $(foreach name,$(LEADERBOARD_SNAPSHOTS),runs/leaderboard/$(name)/seed_*) --out results/leaderboard/snapshot_ensembles.json \
+		$(foreach name,$(LEADERBOARD_SNAPSHOTS),$(if $(wildcard data/leaderboard/$(name)-snapshots),,--build $(name)=data/leaderboard/$(name)-snapshots))
 	for set in "held-out --seed 100000" "fresh --seed 200000"; do \
 		OMP_NUM_THREADS=1 $(VENV)/bin/wmr bench --agents $(LEADERBOARD_AGENTS) $(foreach algo,$(LEADERBOARD_ALGOS),--model $(algo)-scratch=data/leaderboard/$(algo)) \
 			$(foreach algo,$(LEADERBOARD_EXTENDED),--model $(algo)-$(EXTENDED_K)k-scratch=data/leaderboard/$(algo)-$(EXTENDED_K)k) \
+			$(foreach name,$(LEADERBOARD_SNAPSHOTS),--model $(name)-snapshots-scratch=data/leaderboard/$(name)-snapshots) \
 			--scenarios random --difficulties 1 --no-plots --no-progress --num-cpus 1 --out results/leaderboard/$${set%% *} $${set#* } || exit 1; \
 	done
 	$(PY) -m wmr_bench.published --tables-only --leaderboard results/leaderboard

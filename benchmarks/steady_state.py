@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from wmr_baselines import make_agent
+from wmr_bench.choices import model_option
 from wmr_bench.episodes import Condition, run_condition
 from wmr_files.atomic import write_text
 from wmr_train.agent import LearnedAgent
@@ -73,25 +74,23 @@ def measure(agents: dict[str, Any], seeds: list[int], difficulty: float) -> dict
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--agents", default=",".join(AGENTS), help="registered agents, comma-separated")
-    parser.add_argument("--model", action="append", default=[], metavar="NAME=DIR", help="a wmr train model directory")
+    parser.add_argument("--model", action="append", type=model_option, default=[], metavar="NAME=DIR", help="a wmr train model directory")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--first-seed", type=int, default=FIRST_SEED)
     parser.add_argument("--out", type=Path, default=OUT)
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error(f"--episodes must be at least 1, got {args.episodes}")
-    models = {}
-    for spec in args.model:
-        name, sep, directory = spec.partition("=")
-        if not sep or not name or not directory:
-            parser.error(f"--model must be NAME=DIR, got {spec!r}")
-        models[name] = directory
+    several = [name for name, directories in args.model if len(directories) != 1]
+    if several:
+        parser.error(f"--model {several[0]}=...: one model directory per name here (its steady state is one model's)")
+    models = {name: str(directories[0]) for name, directories in args.model}
     names = [name for name in args.agents.split(",") if name]
     seeds = list(range(args.first_seed, args.first_seed + args.episodes))
+    agents = {name: make_agent(name, dt=DT) for name in names}  # built once: each episode starts from its reset
+    agents.update({name: LearnedAgent(directory, name=name, dt=DT) for name, directory in models.items()})
     results = {}
     for difficulty in DIFFICULTIES:
-        agents = {name: make_agent(name, dt=DT) for name in names}
-        agents.update({name: LearnedAgent(directory, name=name, dt=DT) for name, directory in models.items()})
         results[f"{difficulty:g}"] = rows = measure(agents, seeds, difficulty)
         for name, row in rows.items():
             print(f"d={difficulty:g} {name:20s} " + " ".join(f"{key} {value:.4g}" for key, value in row.items()))

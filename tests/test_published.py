@@ -42,12 +42,31 @@ def dominates(a: dict, b: dict) -> bool:
     return a["iae_mean"] < b["iae_mean"] and a["p_avg_mean"] <= b["p_avg_mean"]
 
 
-def agree(ours: dict, theirs: dict, keys=METRICS) -> list[str]:
-    agent = str(ours.get("agent"))
-    law = tuned_gains(agent).agent if agent in shipped_names() else agent
-    if law in OPT_IN:
+SWITCHING_AGREEMENT = 2e-3
+"""The steady-state figures of the super-twisting law (STSMC) across CPUs: its switching amplifies the last bits a CPU
+rounds differently, 1.8e-4 relative at most under the baseline dispatch (tests/test_portability.py) against 1e-10 for
+FSMC and below for the learned agents; ten times that."""
+SWITCHING_LAWS = ("stsmc",)
+
+
+def law_of(agent: str) -> str:
+    """The law a shipped tuned agent runs (``stsmc-tuned``: ``stsmc``), else the agent's own name."""
+    return tuned_gains(agent).agent if agent in shipped_names() else agent
+
+
+def agree(ours: dict, theirs: dict, keys=METRICS, amplified: bool = False) -> list[str]:
+    """What differs between a rerun's row ``ours`` and the committed ``theirs``, by the agent's rule: an opt-in law's
+    (the MPCs and the predicted laws) by :func:`optimizer_disagreements`, a learned agent's to
+    :data:`LEARNED_AGREEMENT`, a law's to :data:`AGREEMENT`; of figures that amplify round-off (``amplified``: the
+    steady-state diagnostic's spectra and windows), a switching law's to :data:`SWITCHING_AGREEMENT` and any other's to
+    :data:`LEARNED_AGREEMENT`."""
+    law = law_of(str(ours.get("agent")))
+    if law in OPT_IN and law not in LEARNED:
         return optimizer_disagreements(ours, theirs, keys)
-    tolerance = LEARNED_AGREEMENT if law in LEARNED else AGREEMENT
+    if amplified:
+        tolerance = SWITCHING_AGREEMENT if law in SWITCHING_LAWS else LEARNED_AGREEMENT
+    else:
+        tolerance = LEARNED_AGREEMENT if law in LEARNED else AGREEMENT
     return [f"{key}: {ours[key]!r} != committed {theirs[key]!r}" for key in keys
             if not math.isclose(float(ours[key]), float(theirs[key]), rel_tol=tolerance, abs_tol=1e-15)]  # fmt: skip
 
@@ -391,7 +410,7 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     tqc_improvement = document["statistics"]["random"]["agents"]["tqc-scratch"]["probability_of_improvement"]
     assert tqc_improvement["sac-scratch"]["ci_low"] > 0.95
     scratch = [agent for agent in ranking if agent.endswith(published.SCRATCH_SUFFIX)]
-    at_600k = [agent for agent in scratch if agent != "tqc-1200k-scratch"]  # the budget of the first four
+    at_600k = ["sac-scratch", "ppo-scratch", "td3-scratch", "tqc-scratch"]  # the four algorithms' learners on the budget
     assert tqc["chattering_mean"] == min(ranking[a]["chattering_mean"] for a in at_600k) < ranking["fsmc-tuned"]["chattering_mean"]
     # still dominated by laws; tuned STSMC tracks with about half its IAE at a higher effort
     assert all(dominates(ranking[law], tqc) for law in ("fsmc-tuned", "stsmc")) and not dominates(ranking["stsmc-tuned"], tqc)
@@ -411,18 +430,31 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     assert 0.91 < longer["iae_mean"] / tqc["iae_mean"] < 0.935 and abs(longer["p_avg_mean"] / tqc["p_avg_mean"] - 1) < 0.05
     longer_improvement = document["statistics"]["random"]["agents"]["tqc-1200k-scratch"]["probability_of_improvement"]["tqc-scratch"]
     assert 0.6 < longer_improvement["ci_low"] <= longer_improvement["value"] < 0.7
-    # the shipped tqc, seed 0 of those: dominates the shipped ppo on both sets, is dominated by tuned FSMC (and plain
-    # STSMC on the held-out episodes); its regret to the realistic front is above 2 held-out, below it fresh
+    # their snapshot ensembles: the best learner from scratch, 9 % below the same runs' selected models at 3 to 4 %
+    # less effort, beating them on an episode with probability 0.66 to 0.75; at 600,000 steps 2 % below
+    ensembles, ensembles_600k = ranking["tqc-1200k-snapshots-scratch"], ranking["tqc-snapshots-scratch"]
+    assert ensembles["n"] == ensembles_600k["n"] == 500 and ensembles["n_diverged"] == ensembles_600k["n_diverged"] == 0
+    assert all(dominates(ensembles, ranking[a]) for a in scratch if a != "tqc-1200k-snapshots-scratch")
+    assert 0.90 < ensembles["iae_mean"] / longer["iae_mean"] < 0.915 and 0.95 < ensembles["p_avg_mean"] / longer["p_avg_mean"] < 0.98
+    assert 0.97 < ensembles_600k["iae_mean"] / tqc["iae_mean"] < 0.985
+    ensemble_improvement = document["statistics"]["random"]["agents"]["tqc-1200k-snapshots-scratch"]["probability_of_improvement"]
+    assert 0.66 <= ensemble_improvement["tqc-1200k-scratch"]["ci_low"] <= ensemble_improvement["tqc-1200k-scratch"]["value"] < 0.75
+    # the shipped tqc, the ensemble of seed 2: dominates the shipped ppo on both sets, is dominated by tuned FSMC (and
+    # plain STSMC on the held-out episodes); its regret to the realistic front is above 2 held-out, below it fresh, and
+    # below the single model shipped before (seed 0 of tqc-1200k-scratch: 2.19 and 1.98)
     shipped = ranking["tqc"]
     assert shipped["n"] == 100 and shipped["n_diverged"] == 0 and dominates(shipped, ranking["ppo"])
     dominating_laws = ["fsmc-tuned", "stsmc"] if episodes == "held-out" else ["fsmc-tuned"]
     assert [law for law in ("fsmc-tuned", "stsmc") if dominates(ranking[law], shipped)] == dominating_laws
-    assert (shipped["regret_realistic"] > 2) == (episodes == "held-out") and 1.9 < shipped["regret_realistic"] < 2.3
+    before = 2.19 if episodes == "held-out" else 1.98
+    assert (shipped["regret_realistic"] > 2) == (episodes == "held-out") and 1.75 < shipped["regret_realistic"] < before
     stsmc_tuned = ranking["stsmc-tuned"]
-    assert 0.52 < stsmc_tuned["iae_mean"] / shipped["iae_mean"] < 0.6 and 1.25 < stsmc_tuned["p_avg_mean"] / shipped["p_avg_mean"] < 1.5
-    seed_0 = [r for r in document["per_seed"]["random"]["tqc-1200k-scratch"] if r["training_seed"] == 0]
-    assert [shipped["iae_mean"]] == [r["iae_mean"] for r in seed_0]  # the same model on the same episodes
-    assert shipped["iae_mean"] == min(r["iae_mean"] for r in document["per_seed"]["random"]["tqc-1200k-scratch"])
+    assert 0.58 < stsmc_tuned["iae_mean"] / shipped["iae_mean"] < 0.65 and 1.2 < stsmc_tuned["p_avg_mean"] / shipped["p_avg_mean"] < 1.45
+    seed_2 = [r for r in document["per_seed"]["random"]["tqc-1200k-snapshots-scratch"] if r["training_seed"] == 2]
+    assert [shipped["iae_mean"]] == [r["iae_mean"] for r in seed_2]  # the same model on the same episodes
+    assert shipped["iae_mean"] == min(r["iae_mean"] for r in document["per_seed"]["random"]["tqc-1200k-snapshots-scratch"])
+    single = [r for r in document["per_seed"]["random"]["tqc-1200k-scratch"] if r["training_seed"] == 2][0]
+    assert shipped["iae_mean"] < 0.9 * single["iae_mean"]  # 13 % below its seed's selected model (held-out)
 
 
 def test_what_the_learning_page_says_of_the_tuned_tqc_curves_holds_in_their_committed_file():
@@ -453,12 +485,13 @@ def test_the_shipped_tqc_is_its_seeds_choice_on_the_selection_episodes_and_learn
     assert record["rule"] == RULE and record["evaluation_seeds"].startswith(f"{SELECTION_SEED}..") and "--seed 1000100" in record["command"]
     scores = {int(seed): score["iae_mean"] for seed, score in record["scores"].items()}
     assert sorted(scores) == record["training_seeds"] == [0, 1, 2, 3, 4]
-    assert record["selected_seed"] == min(scores, key=lambda seed: (scores[seed], seed)) == card["seed"] == 0
-    assert record["siblings"] == ["data/leaderboard/tqc-1200k"]
-    sibling = read_model(published.ROOT / "data" / "leaderboard" / "tqc-1200k" / f"seed_{card['seed']}")
+    assert record["selected_seed"] == min(scores, key=lambda seed: (scores[seed], seed)) == card["seed"] == 2
+    assert record["siblings"] == ["data/leaderboard/tqc-1200k-snapshots"]
+    sibling = read_model(published.ROOT / "data" / "leaderboard" / "tqc-1200k-snapshots" / f"seed_{card['seed']}")
     assert all((sibling.directory / name).read_bytes() == (TQC_MODEL / name).read_bytes() for name in card["files"])
     assert {k: v for k, v in card.items() if k not in ("selection", "from_scratch")} == sibling.card
     assert card["from_scratch"] == from_scratch(sibling.card) and "no demonstrations" in card["from_scratch"]
+    assert "16 newest checkpoints (a snapshot ensemble" in card["from_scratch"] and len(card["snapshots"]["steps"]) == 15
 
 
 def trials_of(card: dict) -> dict[int, dict]:
@@ -509,10 +542,6 @@ def test_what_the_learning_page_says_of_the_tuned_learners_holds_in_the_committe
 
 
 STEADY_STATE = published.RESULTS / "steady_state.json"
-SWITCHING_AGREEMENT = 2e-3
-"""The steady-state figures of the super-twisting law (STSMC) across CPUs: its switching amplifies the last bits a CPU
-rounds differently, 1.8e-4 relative at most under the baseline dispatch (tests/test_portability.py) against 1e-10 for
-FSMC and below for the learned agents; ten times that."""
 
 
 @pytest.mark.regression
@@ -520,19 +549,18 @@ def test_a_rerun_of_the_steady_state_diagnostic_gives_the_committed_figures(tmp_
     from benchmarks import steady_state
 
     document = json.loads(STEADY_STATE.read_text())
-    steady_state.main(["--out", str(tmp_path / "steady_state.json")])
+    models = [option for name, directory in document["models"].items() for option in ("--model", f"{name}={directory}")]
+    assert document["command"] == " ".join(["python -m benchmarks.steady_state", *models])
+    steady_state.main([*models, "--out", str(tmp_path / "steady_state.json")])
     rerun = json.loads((tmp_path / "steady_state.json").read_text())
-    assert document["command"] == "python -m benchmarks.steady_state"
     settings = ("first_seed", "episodes", "dt", "models")
     assert {key: rerun[key] for key in settings} == {key: document[key] for key in settings}
     assert rerun["difficulties"].keys() == document["difficulties"].keys()
     for difficulty, rows in document["difficulties"].items():
         assert rerun["difficulties"][difficulty].keys() == rows.keys()
         for agent, row in rows.items():
-            for key, value in row.items():
-                again = rerun["difficulties"][difficulty][agent][key]
-                tolerance = SWITCHING_AGREEMENT if "stsmc" in agent else LEARNED_AGREEMENT
-                assert math.isclose(again, value, rel_tol=tolerance), (difficulty, agent, key, again, value)
+            mismatches = agree({"agent": agent, **rerun["difficulties"][difficulty][agent]}, row, keys=tuple(row), amplified=True)
+            assert not mismatches, (difficulty, agent, mismatches)
 
 
 def test_what_the_learning_page_says_of_tqc_s_steady_state_holds_in_the_committed_diagnostic():
@@ -545,14 +573,21 @@ def test_what_the_learning_page_says_of_tqc_s_steady_state_holds_in_the_committe
     assert tqc["iae_rest"] > 2 * fsmc["iae_rest"] > 2 * stsmc["iae_rest"]
     assert tqc["iae_rest"] > 0.6 * tqc["iae"]
     calm = rows["0"]
-    assert calm["tqc"]["steady_error_mm"] > 0.5 * tqc["steady_error_mm"]  # half of it without any slip or wind
+    assert calm["tqc"]["steady_error_mm"] > 0.4 * tqc["steady_error_mm"]  # nearly half of it without any slip or wind
     assert calm["fsmc-tuned"]["steady_error_mm"] < 0.05 and calm["stsmc-tuned"]["steady_error_mm"] < 0.3
-    assert 0.5 < tqc["slow_share"] < 0.6 and 0.65 < calm["tqc"]["slow_share"] < 0.75  # mostly below 0.5 Hz: slow wander
+    assert 0.5 < tqc["slow_share"] < 0.6 and 0.4 < calm["tqc"]["slow_share"] < 0.5  # about half below 0.5 Hz
+    single, calm_single = rows["1"]["tqc-1200k-seed-2"], calm["tqc-1200k-seed-2"]  # the shipped ensemble's seed, one model
+    assert document["models"] == {"tqc-1200k-seed-2": "data/leaderboard/tqc-1200k/seed_2"}
+    assert abs(single["iae_start"] / tqc["iae_start"] - 1) < 0.01 and single["iae_rest"] > 1.1 * tqc["iae_rest"]
+    assert calm_single["steady_error_mm"] > 1.2 * calm["tqc"]["steady_error_mm"]
     page = (published.ROOT / "docs" / "learning.md").read_text()
-    for figure in (tqc["iae_start"], stsmc["iae_start"], fsmc["iae_start"], tqc["iae_rest"], stsmc["iae_rest"], fsmc["iae_rest"]):
+    for figure in (tqc["iae_start"], stsmc["iae_start"], fsmc["iae_start"], tqc["iae_rest"], stsmc["iae_rest"], fsmc["iae_rest"],
+                   single["iae_rest"]):  # fmt: skip
         assert f"{figure:.4f}" in page, figure
-    for figure in (tqc["steady_error_mm"], calm["tqc"]["steady_error_mm"], calm["fsmc-tuned"]["steady_error_mm"], stsmc["steady_error_mm"]):
+    for figure in (tqc["steady_error_mm"], calm["tqc"]["steady_error_mm"], calm["fsmc-tuned"]["steady_error_mm"], stsmc["steady_error_mm"],
+                   single["steady_error_mm"], calm_single["steady_error_mm"]):  # fmt: skip
         assert f"{figure:.2f} mm" in page, figure
+    assert f"{tqc['slow_share']:.0%} of its variance at difficulty 1, {calm['tqc']['slow_share']:.0%} at 0".replace("%", " %") in page
 
 
 def test_what_the_learning_page_says_of_the_tqc_probes_holds_in_their_committed_curves():
@@ -582,3 +617,38 @@ def test_what_the_learning_page_says_of_the_tqc_probes_holds_in_their_committed_
         logged, tuned = curves[f"runs/log-error/seed_{seed}"], curves[f"runs/leaderboard/tqc-tuned/seed_{seed}"]
         early = [logged[k] / tuned[k] - 1 for k in range(100_000, 350_001, 50_000)]
         assert -0.39 < min(early) and max(early) < -0.06 and logged[600_000] > tuned[600_000]
+
+
+def test_what_the_learning_page_says_of_the_snapshot_ensembles_holds_in_their_committed_file():
+    """docs/learning.md, "Snapshot ensembles": K chosen per family on the selection episodes, every 1.2 M run improved,
+    the weights' mean worse; the leaderboard's ensembles are those of the chosen K, each of its run's newest checkpoints."""
+    from wmr_bench.shipping import SELECTION_SEED
+    from wmr_train.model_store import read_model
+
+    document = json.loads(published.SNAPSHOT_ENSEMBLES.read_text())
+    assert document["first_seed"] == SELECTION_SEED and document["episodes"] == 100 and document["members"] == [4, 6, 10, 16]
+    families = document["families"]
+    assert {family: entry["chosen"] for family, entry in families.items()} == {"tqc-tuned": 4, "tqc-tuned-1200k": 16}
+    for entry in families.values():  # the chosen K: the lowest five-run mean of the actions' among those every run has
+        actions = {int(name.split("-")[1]): value for name, value in entry["iae_mean_of_runs"].items() if name.startswith("actions-")}
+        assert entry["chosen"] == min(actions, key=lambda k: (actions[k], k)) and entry["runs"] == 5
+    longer, budget = families["tqc-tuned-1200k"], families["tqc-tuned"]
+    assert longer["improved_runs"] == 5 and budget["improved_runs"] == 4
+    assert budget["iae_mean_of_runs"]["actions-10"] > budget["iae_mean_of_runs"]["selected"]
+    pairs = [entry["agents"][f"weights-{k}"]["iae_mean"] / entry["agents"][f"actions-{k}"]["iae_mean"]
+             for entry in document["runs"].values() for k in document["members"] if f"actions-{k}" in entry["agents"]]  # fmt: skip
+    assert len(pairs) == 35 and sum(ratio < 1 for ratio in pairs) == 6 and min(pairs) > 0.99 and 8.5 < max(pairs) < 9
+    assert all(means[f"weights-{k}"] > means[f"actions-{k}"] for means in (longer["iae_mean_of_runs"], budget["iae_mean_of_runs"])
+               for k in document["members"] if f"actions-{k}" in means)  # fmt: skip
+    assert 2.6 < longer["iae_mean_of_runs"]["weights-16"] / longer["iae_mean_of_runs"]["selected"] < 2.7
+    page = (published.ROOT / "docs" / "learning.md").read_text()
+    means, budget_means = longer["iae_mean_of_runs"], budget["iae_mean_of_runs"]
+    for figure in (means["actions-16"], means["selected"], budget_means["actions-4"], budget_means["selected"], means["weights-16"]):
+        assert f"{figure:.5f}" in page, figure
+    for family, folder in (("tqc-tuned", "tqc-snapshots"), ("tqc-tuned-1200k", "tqc-1200k-snapshots")):
+        for seed in range(5):
+            run = f"runs/leaderboard/{family}/seed_{seed}"
+            card = read_model(published.ROOT / "data" / "leaderboard" / folder / f"seed_{seed}").card
+            steps = document["runs"][run]["checkpoints"][-families[family]["chosen"]:]
+            assert card["snapshots"]["run"] == run and card["snapshots"]["steps"] == steps[:-1]
+            assert card["snapshots"]["newest_steps"] == card["model_steps"] == steps[-1] and card["seed"] == seed

@@ -81,6 +81,7 @@ DISTILLATION_CURVES = ROOT / "docs" / "distillation_curves.json"
 """The learning curves of the distillation runs and of from-scratch PPO on the training-time evaluation range
 (``python -m wmr_bench.curves``, its ``command`` field)."""
 TQC_PROBES = ROOT / "docs" / "results" / "tqc-probes" / "curves.json"
+SNAPSHOT_ENSEMBLES = ROOT / "docs" / "results" / "snapshot_ensembles.json"
 """The probes of TQC's steady state (docs/learning.md, "Where TQC loses its IAE"): ``python -m wmr_bench.curves
 --from-logs`` over each probe run and the tuned runs of the same seeds it is set against (its ``command`` field)."""
 SLICE_EPISODES = 3
@@ -392,6 +393,22 @@ def logged_runs_table(document: dict[str, Any]) -> str:
     return report.markdown_table(header, rows)
 
 
+def snapshot_ensembles_table(document: dict[str, Any]) -> str:
+    """Per family of runs of ``benchmarks/snapshot_ensembles.py``'s file: the mean IAE over its runs of their selected
+    models, newest checkpoints, and per K the mean of K checkpoints' actions (the snapshot ensemble) and of their
+    weights, the chosen K in bold, and how many runs its ensemble improves."""
+    header = ["runs", "selected", "newest", *(f"K = {k}: actions / weights" for k in document["members"]), "chosen K", "runs improved"]
+    rows = []
+    for family, entry in document["families"].items():
+        means, chosen = entry["iae_mean_of_runs"], entry["chosen"]
+        pairs = [(report.number(means[f"actions-{k}"]), report.number(means[f"weights-{k}"]), k) if f"actions-{k}" in means else None
+                 for k in document["members"]]  # fmt: skip
+        cells = ["-" if pair is None else f"{f'**{pair[0]}**' if pair[2] == chosen else pair[0]} / {pair[1]}" for pair in pairs]
+        rows.append([f"`{family}` ({entry['runs']})", report.number(means["selected"]), report.number(means["newest"]), *cells,
+                     str(chosen), f"{entry['improved_runs']} of {entry['runs']}"])  # fmt: skip
+    return report.markdown_table(header, rows)
+
+
 def trimmed(document: dict[str, Any], episodes: int = SLICE_EPISODES) -> dict[str, Any]:
     """A benchmark document with its per-episode rows cut to the scenarios' first ``episodes`` held-out seeds."""
     settings = document["settings"]
@@ -628,6 +645,7 @@ def tables(root: Path = RESULTS, pareto: Path = PARETO, tuned_folder: Path = TUN
         "real_loop_mpc": lambda: real_loop_table(real_loop_mpc, realistic_tuned),
         "off_policy_representation": representation_table,
         "tqc_probes": lambda: logged_runs_table(json.loads(TQC_PROBES.read_text())),
+        "snapshot_ensembles": lambda: snapshot_ensembles_table(json.loads(SNAPSHOT_ENSEMBLES.read_text())),
         "learner_tuning": learner_tuning_table,
         **leaderboard_tables(leaderboard),
         **{f"gains_{agent}": functools.partial(gains_table, agent, tuned_folder) for agent in tuned_agents(tuned_folder)},
