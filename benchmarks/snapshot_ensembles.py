@@ -63,7 +63,7 @@ def weight_average(newest: Path, members: list[Path], name: str) -> LearnedAgent
 def run_agents(run: Path, members: list[int], scratch: Path) -> dict[str, Any]:
     """The module docstring's agents of ``run`` (the ensembles built under ``scratch``), those of each K it has checkpoints for."""
     found = model_store.run_checkpoints(run)
-    algo = read_algorithm(found[-1][1])
+    algo = str(model_store.read_model(found[-1][1]).card["algorithm"]).lower()
     agents = {"selected": LearnedAgent(run / selected_name(algo), name="selected", dt=DT),
               "newest": LearnedAgent(found[-1][1], name="newest", dt=DT)}  # fmt: skip
     for k in (k for k in members if k <= len(found)):
@@ -74,8 +74,9 @@ def run_agents(run: Path, members: list[int], scratch: Path) -> dict[str, Any]:
     return agents
 
 
-def read_algorithm(model: Path) -> str:
-    return str(model_store.read_model(model).card["algorithm"]).lower()
+def label(run: Path) -> str:
+    """``run`` as the JSON and the ensembles' cards name it: relative to the repository where it lies in it."""
+    return str(run.relative_to(ROOT) if run.is_relative_to(ROOT) else run)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -115,8 +116,7 @@ def main(argv: list[str] | None = None) -> None:
                 rows[name] = {"iae_mean": float(np.mean([e.metrics["iae"] for e in own])),
                               "p_avg_mean": float(np.mean([e.metrics["p_avg"] for e in own]))}  # fmt: skip
                 print(f"{run.parent.name}/{run.name} {name:12s} IAE {rows[name]['iae_mean']:.5f} P_avg {rows[name]['p_avg_mean']:.2f}")
-            label = str(run.relative_to(ROOT) if run.is_relative_to(ROOT) else run)
-            runs[label] = {"family": run.parent.name, "checkpoints": [s for s, _ in model_store.run_checkpoints(run)], "agents": rows}
+            runs[label(run)] = {"family": run.parent.name, "checkpoints": [s for s, _ in model_store.run_checkpoints(run)], "agents": rows}
     families: dict[str, dict[str, Any]] = {}
     for family in dict.fromkeys(entry["family"] for entry in runs.values()):
         own = [entry for entry in runs.values() if entry["family"] == family]
@@ -130,8 +130,8 @@ def main(argv: list[str] | None = None) -> None:
     for run in args.runs:
         if run.parent.name in builds:
             k = families[run.parent.name]["chosen"]
-            out, given = Path(builds[run.parent.name]) / run.name, run.relative_to(ROOT) if run.is_relative_to(ROOT) else run
-            snapshot_ensemble.build(run, k, out, command=f"wmr snapshot-ensemble {given} {out} --members {k}", run_label=str(given))
+            out = Path(builds[run.parent.name]) / run.name
+            snapshot_ensemble.build(run, k, out, command=f"wmr snapshot-ensemble {label(run)} {out} --members {k}", run_label=label(run))
             print(f"wrote {out} (the {k} newest checkpoints of {run})")
     command = " ".join(["python -m benchmarks.snapshot_ensembles", *(sys.argv[1:] if argv is None else argv)])
     document = {"command": command, "first_seed": args.first_seed, "episodes": args.episodes, "dt": DT, "members": members,

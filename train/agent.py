@@ -178,7 +178,7 @@ class LearnedAgent:
         self.policy = stored.policy(device)
         self._mode = mode_of(self.policy)
         self.snapshots = [(policy, normalization, mode_of(policy)) for policy, normalization in stored.snapshots(device, inputs)]
-        for policy, _, _ in [(self.policy, None, None), *self.snapshots]:
+        for policy in [self.policy, *(member for member, _, _ in self.snapshots)]:
             if policy.observation_space.shape != (inputs,) or policy.action_space.shape != (2,):
                 spaces = f"{policy.observation_space.shape} -> {policy.action_space.shape}"
                 raise ModelFileError(f"{self.model_path}: policy spaces {spaces} are not WMRSlip-v0's")

@@ -10,10 +10,11 @@ agent's action (before the card's action map) is the mean of the members' determ
 
 It averages actions, not weights. The members are one run's policies at successive times; their mean cancels the part
 of each one's error that differs between them (for TQC on WMRSlip-v0, a slow wander of the steady state:
-``benchmarks/steady_state.py``). A mean of the weights (stochastic weight averaging) is another thing: on the
-leaderboard's five TQC runs it helped three and made one three times worse, its checkpoints having moved apart, where
-the mean of actions helped all five (docs: learning, "Snapshot ensembles"). The ensemble trains nothing and reads
-nothing but the run's own checkpoints; it is not resumable (it holds no optimizer state or replay buffer).
+``benchmarks/steady_state.py``). A mean of the weights (stochastic weight averaging) is another thing: checkpoints far
+apart no longer lie in one basin of the weights, and on the leaderboard's TQC runs it was at best about as good as the
+mean of the actions and often several times worse (``benchmarks/snapshot_ensembles.py``; docs: learning, "Snapshot
+ensembles"). The ensemble trains nothing and reads nothing but the run's own checkpoints; it is not resumable (it
+holds no optimizer state or replay buffer).
 """
 
 from __future__ import annotations
