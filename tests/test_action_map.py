@@ -264,6 +264,10 @@ def test_the_reference_motion_is_the_unicycle_motion_of_eq_10_11_in_closed_form(
     assert from_description(mapping.describe(), 0.01).describe()["reference_motion"] is True
     vector = VecVelocityAction(make_sb3_vec_env(3, seed=2), error_scale=0.005, reference_motion=True)
     assert vector.reset().shape == (3, 25) and vector.observation_space.shape == (25,)
+    accelerating = VecAccelerationAction(make_sb3_vec_env(3, seed=2), error_scale=0.005, error_memory=1.0, reference_motion=True)
+    assert accelerating.reset().shape == (3, 16 + 6 + 2 + 3)  # the acceleration map's wrappers take both features too
+    assert AccelerationAction(gym.make("WMRSlip-v0"), error_scale=0.005, reference_motion=True).action_map.describe() == {
+        "kind": "acceleration", "max_acceleration": 10.0, "max_turn_rate": 40.0, "error_scale": 0.005, "reference_motion": True}
     with pytest.raises(ValueError, match="reference_motion"):
         VelocityMap(reference_motion="yes")
 

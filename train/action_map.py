@@ -523,13 +523,17 @@ class VecResidualAction(VecMappedAction):
 class AccelerationAction(MappedAction):
     """``MappedAction`` with an :class:`AccelerationMap` (YAML: ``wmr_train.action_map.AccelerationAction``)."""
 
-    def __init__(self, env: gym.Env, max_acceleration: float = 10.0, max_turn_rate: float = 40.0, error_scale: float | None = None) -> None:
-        super().__init__(env, AccelerationMap(max_acceleration, max_turn_rate, error_scale, dt=_dt(env)))
+    def __init__(self, env: gym.Env, max_acceleration: float = 10.0, max_turn_rate: float = 40.0, error_scale: float | None = None,
+                 error_memory: float | None = None, reference_motion: bool = False) -> None:  # fmt: skip
+        super().__init__(env, AccelerationMap(max_acceleration, max_turn_rate, error_scale, dt=_dt(env), error_memory=error_memory,
+                                              reference_motion=reference_motion))  # fmt: skip
 
 
 class VecAccelerationAction(VecMappedAction):
-    def __init__(self, venv: VecEnv, max_acceleration: float = 10.0, max_turn_rate: float = 40.0, error_scale: float | None = None) -> None:
-        super().__init__(venv, AccelerationMap(max_acceleration, max_turn_rate, error_scale, dt=_dt(venv)))
+    def __init__(self, venv: VecEnv, max_acceleration: float = 10.0, max_turn_rate: float = 40.0, error_scale: float | None = None,
+                 error_memory: float | None = None, reference_motion: bool = False) -> None:  # fmt: skip
+        super().__init__(venv, AccelerationMap(max_acceleration, max_turn_rate, error_scale, dt=_dt(venv), error_memory=error_memory,
+                                               reference_motion=reference_motion))  # fmt: skip
 
 
 class VelocityAction(MappedAction):
