@@ -2,7 +2,7 @@
 (:mod:`wmr_train.snapshot_ensemble`) and, for comparison, the mean of their weights.
 
 Per run (a ``wmr train`` folder with ``checkpoints/``; default the leaderboard's tuned TQC runs, at 600,000 and 1.2 M
-steps) and per K of ``--members``, on the selection episodes (``--first-seed`` .. + ``--episodes`` - 1 of the random
+steps, and its tuned TD3 runs) and per K of ``--members``, on the selection episodes (``--first-seed`` .. + ``--episodes`` - 1 of the random
 scenario at difficulty 1 and the benchmark's 0.01 s; default 1,000,100 on, the range ``wmr_bench.shipping`` selects the
 shipped seed on, apart from the held-out and fresh ranges the leaderboard reports): the mean IAE (eq. 42) and P_avg of
 
@@ -42,7 +42,8 @@ from wmr_train.cli import selected_name
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "docs" / "results" / "snapshot_ensembles.json"
-RUNS = [ROOT / "runs" / "leaderboard" / family / f"seed_{seed}" for family in ("tqc-tuned", "tqc-tuned-1200k") for seed in range(5)]
+FAMILIES = ("tqc-tuned", "tqc-tuned-1200k", "td3-tuned")
+RUNS = [ROOT / "runs" / "leaderboard" / family / f"seed_{seed}" for family in FAMILIES for seed in range(5)]
 MEMBERS = (4, 6, 10, 16)
 FIRST_SEED = 1_000_100
 DT = 0.01

@@ -401,9 +401,13 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     assert ppo["n"] == 500 and dominates(sac, ppo) and not dominates(ppo, ranking["ppo"])
     improvement = document["statistics"]["random"]["agents"]["sac-scratch"]["probability_of_improvement"]
     assert 0.7 < improvement["ppo-scratch"]["ci_low"] <= improvement["ppo-scratch"]["value"] < 0.85
-    td3 = ranking["td3-scratch"]  # TD3 from scratch: last of the three, dominated by SAC and by the shipped ppo
-    assert td3["n"] == 500 and dominates(sac, td3) and dominates(ranking["ppo"], td3)
-    assert improvement["td3-scratch"]["ci_low"] > 0.9
+    td3 = ranking["td3-scratch"]  # TD3 from scratch, tuned: last of the four, dominated by SAC, PPO from scratch and the shipped ppo
+    assert td3["n"] == 500 and td3["n_diverged"] == 0 and all(dominates(ranking[a], td3) for a in ("sac-scratch", "ppo-scratch", "ppo"))
+    assert 0.85 < improvement["td3-scratch"]["ci_low"] <= improvement["td3-scratch"]["value"] < 0.92
+    td3_seeds = sorted(r["iae_mean"] for r in document["per_seed"]["random"]["td3-scratch"])
+    assert td3_seeds[0] < 1.05 * sac["iae_mean"] and td3_seeds[-1] > 5 * td3_seeds[-2]  # one seed carries the mean
+    td3_iqm = document["statistics"]["random"]["agents"]["td3-scratch"]["iqm"]["value"]
+    assert td3_iqm < 0.5 * td3["iae_mean"] and td3_iqm < 0.263  # below the untuned seeds' IQM (the changelog)
     tqc = ranking["tqc-scratch"]  # TQC from scratch on its tuned YAML: the best learner from scratch, dominating the other three
     assert tqc["n"] == 500 and tqc["n_diverged"] == 0
     assert all(dominates(tqc, ranking[other]) for other in ("sac-scratch", "ppo-scratch", "td3-scratch"))
@@ -628,22 +632,28 @@ def test_what_the_learning_page_says_of_the_snapshot_ensembles_holds_in_their_co
     document = json.loads(published.SNAPSHOT_ENSEMBLES.read_text())
     assert document["first_seed"] == SELECTION_SEED and document["episodes"] == 100 and document["members"] == [4, 6, 10, 16]
     families = document["families"]
-    assert {family: entry["chosen"] for family, entry in families.items()} == {"tqc-tuned": 4, "tqc-tuned-1200k": 16}
+    assert {family: entry["chosen"] for family, entry in families.items()} == {"tqc-tuned": 4, "tqc-tuned-1200k": 16, "td3-tuned": 4}
     for entry in families.values():  # the chosen K: the lowest five-run mean of the actions' among those every run has
         actions = {int(name.split("-")[1]): value for name, value in entry["iae_mean_of_runs"].items() if name.startswith("actions-")}
         assert entry["chosen"] == min(actions, key=lambda k: (actions[k], k)) and entry["runs"] == 5
     longer, budget = families["tqc-tuned-1200k"], families["tqc-tuned"]
     assert longer["improved_runs"] == 5 and budget["improved_runs"] == 4
     assert budget["iae_mean_of_runs"]["actions-10"] > budget["iae_mean_of_runs"]["selected"]
-    pairs = [entry["agents"][f"weights-{k}"]["iae_mean"] / entry["agents"][f"actions-{k}"]["iae_mean"]
-             for entry in document["runs"].values() for k in document["members"] if f"actions-{k}" in entry["agents"]]  # fmt: skip
+    td3 = families["td3-tuned"]  # still learning: one run (seed 3) carries the chosen K's mean, the only run it improves
+    assert td3["improved_runs"] == 1 and td3["iae_mean_of_runs"]["actions-4"] < td3["iae_mean_of_runs"]["selected"]
+    seed_3 = document["runs"]["runs/leaderboard/td3-tuned/seed_3"]["agents"]
+    assert seed_3["actions-4"]["iae_mean"] < seed_3["selected"]["iae_mean"]
+    tqc_runs = [entry["agents"] for entry in document["runs"].values() if entry["family"].startswith("tqc")]
+    pairs = [agents[f"weights-{k}"]["iae_mean"] / agents[f"actions-{k}"]["iae_mean"] for agents in tqc_runs for k in document["members"]
+             if f"actions-{k}" in agents]  # fmt: skip
     assert len(pairs) == 35 and sum(ratio < 1 for ratio in pairs) == 6 and min(pairs) > 0.99 and 8.5 < max(pairs) < 9
     assert all(means[f"weights-{k}"] > means[f"actions-{k}"] for means in (longer["iae_mean_of_runs"], budget["iae_mean_of_runs"])
                for k in document["members"] if f"actions-{k}" in means)  # fmt: skip
     assert 2.6 < longer["iae_mean_of_runs"]["weights-16"] / longer["iae_mean_of_runs"]["selected"] < 2.7
     page = (published.ROOT / "docs" / "learning.md").read_text()
     means, budget_means = longer["iae_mean_of_runs"], budget["iae_mean_of_runs"]
-    for figure in (means["actions-16"], means["selected"], budget_means["actions-4"], budget_means["selected"], means["weights-16"]):
+    for figure in (means["actions-16"], means["selected"], budget_means["actions-4"], budget_means["selected"], means["weights-16"],
+                   td3["iae_mean_of_runs"]["actions-4"]):  # fmt: skip
         assert f"{figure:.5f}" in page, figure
     for family, folder in (("tqc-tuned", "tqc-snapshots"), ("tqc-tuned-1200k", "tqc-1200k-snapshots")):
         for seed in range(5):
@@ -652,3 +662,14 @@ def test_what_the_learning_page_says_of_the_snapshot_ensembles_holds_in_their_co
             steps = document["runs"][run]["checkpoints"][-families[family]["chosen"]:]
             assert card["snapshots"]["run"] == run and card["snapshots"]["steps"] == steps[:-1]
             assert card["snapshots"]["newest_steps"] == card["model_steps"] == steps[-1] and card["seed"] == seed
+
+
+def test_what_the_learning_page_says_of_the_tuned_td3_curves_holds_in_their_committed_file():
+    """docs/learning.md, the tuned TD3 seeds' curves: still learning at 600,000 steps, each seed's best evaluation its last."""
+    document = json.loads((published.ROOT / "docs" / "leaderboard_curves_td3.json").read_text())
+    j = {run: {p["steps"]: p["j_mean"] for p in entry["points"]} for run, entry in document["logged"].items()}
+    assert sorted(j) == [f"runs/leaderboard/td3-tuned/seed_{seed}" for seed in range(5)]
+    assert all(min(curve, key=curve.get) == max(curve) == 600_000 for curve in j.values())
+    assert min(curve[600_000] for curve in j.values()) == pytest.approx(0.122, abs=5e-4)
+    assert max(curve[600_000] for curve in j.values()) == pytest.approx(1.55, abs=5e-3)
+    assert all(-0.695 < curve[600_000] / curve[400_000] - 1 < -0.395 for curve in j.values())  # 40 to 69 % below
