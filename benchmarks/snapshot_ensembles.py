@@ -34,8 +34,10 @@ from typing import Any
 
 import numpy as np
 
-from wmr_bench.episodes import Condition, run_condition
+from wmr_bench.choices import model_option
+from wmr_bench.episodes import Condition, per_agent, run_condition
 from wmr_files.atomic import write_text
+from wmr_gym.metrics import mean_metrics
 from wmr_train import model_store, snapshot_ensemble
 from wmr_train.agent import LearnedAgent
 from wmr_train.cli import selected_name
@@ -86,17 +88,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--members", default=",".join(map(str, MEMBERS)), help="the K to try, comma-separated (each at least 2)")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--first-seed", type=int, default=FIRST_SEED)
-    parser.add_argument("--build", action="append", default=[], metavar="FAMILY=DIR", help="write the family's ensembles to DIR/seed_S")
+    parser.add_argument("--build", action="append", type=model_option, default=[], metavar="FAMILY=DIR",
+                        help="write the family's ensembles to DIR/seed_S")  # fmt: skip
     parser.add_argument("--out", type=Path, default=OUT)
     args = parser.parse_args(argv)
-    builds = dict(spec.partition("=")[::2] for spec in args.build)
     families_given = {run.parent.name for run in args.runs}
-    for spec in args.build:
-        family, _, directory = spec.partition("=")
-        if not family or not directory or family not in families_given:
-            parser.error(f"--build must be FAMILY=DIR with FAMILY one of {sorted(families_given)}, got {spec!r}")
-    existing = [str(Path(builds[run.parent.name]) / run.name) for run in args.runs if run.parent.name in builds
-                and (Path(builds[run.parent.name]) / run.name).exists()]  # fmt: skip
+    for family, directories in args.build:
+        if family not in families_given or len(directories) != 1:
+            parser.error(f"--build must be FAMILY=DIR, one DIR and FAMILY one of {sorted(families_given)}, got {family}="
+                         + ",".join(map(str, directories)))  # fmt: skip
+    builds = {family: directories[0] for family, directories in args.build}
+    existing = [str(builds[run.parent.name] / run.name) for run in args.runs
+                if run.parent.name in builds and (builds[run.parent.name] / run.name).exists()]  # fmt: skip
     if existing:
         parser.error(f"--build: {existing[0]} exists; move it away first (an ensemble is written only where nothing is)")
     members = sorted({int(k) for k in args.members.split(",") if k})
@@ -112,10 +115,8 @@ def main(argv: list[str] | None = None) -> None:
             agents = run_agents(run, members, Path(scratch))
             episodes = run_condition(agents, Condition("random", difficulty=1.0), seeds)
             rows = {}
-            for name in agents:
-                own = [episode for episode in episodes if episode.agent == name]
-                rows[name] = {"iae_mean": float(np.mean([e.metrics["iae"] for e in own])),
-                              "p_avg_mean": float(np.mean([e.metrics["p_avg"] for e in own]))}  # fmt: skip
+            for name, own in per_agent(episodes).items():
+                rows[name] = {f"{key}_mean": value for key, value in mean_metrics([episode.metrics for episode in own]).items()}
                 print(f"{run.parent.name}/{run.name} {name:12s} IAE {rows[name]['iae_mean']:.5f} P_avg {rows[name]['p_avg_mean']:.2f}")
             runs[label(run)] = {"family": run.parent.name, "checkpoints": [s for s, _ in model_store.run_checkpoints(run)], "agents": rows}
     families: dict[str, dict[str, Any]] = {}
@@ -131,7 +132,7 @@ def main(argv: list[str] | None = None) -> None:
     for run in args.runs:
         if run.parent.name in builds:
             k = families[run.parent.name]["chosen"]
-            out = Path(builds[run.parent.name]) / run.name
+            out = builds[run.parent.name] / run.name
             snapshot_ensemble.build(run, k, out, command=f"wmr snapshot-ensemble {label(run)} {out} --members {k}", run_label=label(run))
             print(f"wrote {out} (the {k} newest checkpoints of {run})")
     command = " ".join(["python -m benchmarks.snapshot_ensembles", *(sys.argv[1:] if argv is None else argv)])

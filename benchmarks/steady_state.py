@@ -30,8 +30,9 @@ import numpy as np
 
 from wmr_baselines import make_agent
 from wmr_bench.choices import model_option
-from wmr_bench.episodes import Condition, run_condition
+from wmr_bench.episodes import Condition, per_agent, run_condition
 from wmr_files.atomic import write_text
+from wmr_gym.metrics import mean_metrics
 from wmr_train.agent import LearnedAgent
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -63,11 +64,9 @@ def measure(agents: dict[str, Any], seeds: list[int], difficulty: float) -> dict
     """Each agent's :func:`window_metrics` on ``seeds`` at ``difficulty``, with its episodes' mean IAE and P_avg."""
     episodes = run_condition(agents, Condition("random", difficulty=difficulty), seeds, keep_series=len(seeds))
     rows = {}
-    for name in agents:
-        own = [episode for episode in episodes if episode.agent == name]
+    for name, own in per_agent(episodes).items():
         error = np.stack([episode.series.error for episode in own])
-        rows[name] = {**window_metrics(own[0].series.t, error), "iae": float(np.mean([e.metrics["iae"] for e in own])),
-                      "p_avg": float(np.mean([e.metrics["p_avg"] for e in own]))}  # fmt: skip
+        rows[name] = {**window_metrics(own[0].series.t, error), **mean_metrics([episode.metrics for episode in own])}
     return rows
 
 

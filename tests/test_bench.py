@@ -25,14 +25,14 @@ from scipy import stats
 import wmr_baselines
 from wmr_bench import bench, choices
 from wmr_bench.bench import SCHEMA
-from wmr_bench.episodes import Condition, run_condition
+from wmr_bench.episodes import Condition, per_agent, run_condition
 from wmr_bench.ranking import SOLVER_FIELDS, pareto_front, rank
 from wmr_bench.results import read_results
 from wmr_cli.wmr import main
 from wmr_files.atomic import atomic_write, write_text
 from wmr_files.output_manifest import OutputFolderError
 from wmr_gym import REALISTIC_STRESSORS, WMRConfig
-from wmr_gym.metrics import METRICS, EpisodeTrace, episode_metrics, mean_ci
+from wmr_gym.metrics import METRICS, EpisodeTrace, episode_metrics, mean_ci, mean_metrics
 from wmr_gym.observation import Obs
 
 
@@ -459,6 +459,11 @@ def test_the_batched_runner_matches_single_env_episodes():
             assert episode.metrics[metric] == pytest.approx(expected[metric], rel=1e-5, abs=1e-9), metric
     runaway = episodes[2]
     assert runaway.metrics["diverged"] and len(runaway.series.t) == runaway.metrics["steps"] + 1  # first episode only
+    grouped = per_agent(episodes)
+    assert list(grouped) == ["standin", "runaway"] and [e.seed for e in grouped["runaway"]] == [7, 8]
+    means = mean_metrics([e.metrics for e in grouped["runaway"]], keys=("iae", "steps"))
+    assert means == pytest.approx({"iae": (episodes[2].metrics["iae"] + episodes[3].metrics["iae"]) / 2,
+                                   "steps": (episodes[2].metrics["steps"] + episodes[3].metrics["steps"]) / 2})  # fmt: skip
 
 
 def test_perfect_tracking_of_the_nominal_circle_scores_p_avg_one_and_no_error():

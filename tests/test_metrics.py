@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from wmr_gym.metrics import EpisodeTrace, average_power, average_power_terms, episode_metrics, hold_to_horizon, mean_ci
+from wmr_gym.metrics import EpisodeTrace, average_power, average_power_terms, episode_metrics, hold_to_horizon, mean_ci, mean_metrics
 
 DT = 0.01
 HORIZON = 1000
@@ -172,3 +172,8 @@ def test_p_avg_is_the_sum_of_its_speed_rate_and_turn_rate_parts():
     assert average_power(applied, DT) == pytest.approx(13.0)
     turning = np.array([[1.0, 7.0], [1.0, 3.0], [1.0, 1.0]])  # omega(k) for k = 1, 2: 3 and 1; row 0 is before the episode
     assert average_power_terms(turning, DT) == (0.0, pytest.approx(5.0))
+
+
+def test_mean_metrics_refuses_no_episodes():
+    with pytest.raises(ValueError, match="metrics must hold at least one"):
+        mean_metrics([])

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from wmr_baselines import LEARNED, OPT_IN, PREDICTED
+from wmr_baselines import LEARNED, PREDICTED, REAL_LOOP
 from wmr_baselines.tuned import shipped_names, tuned_gains
 from wmr_bench import published
 from wmr_bench.bench import BenchSettings, run_bench
@@ -47,21 +47,25 @@ SWITCHING_AGREEMENT = 2e-3
 rounds differently, 1.8e-4 relative at most under the baseline dispatch (tests/test_portability.py) against 1e-10 for
 FSMC and below for the learned agents; ten times that."""
 SWITCHING_LAWS = ("stsmc",)
+OPTIMIZERS = ("mpc", "mpc-oracle", *REAL_LOOP)
+"""The laws that solve an optimization each period (IPOPT), whose episodes are compared by :func:`optimizer_disagreements`."""
 
 
 def law_of(agent: str) -> str:
-    """The law a shipped tuned agent runs (``stsmc-tuned``: ``stsmc``), else the agent's own name."""
-    return tuned_gains(agent).agent if agent in shipped_names() else agent
+    """The law an agent runs: a shipped tuned agent's (``stsmc-tuned``: ``stsmc``), a predicted law's own law on the
+    predicted observation (``mpc-predicted``: ``mpc``), else the agent's own name."""
+    law = tuned_gains(agent).agent if agent in shipped_names() else agent
+    return law.removesuffix("-predicted") if law in PREDICTED else law
 
 
 def agree(ours: dict, theirs: dict, keys=METRICS, amplified: bool = False) -> list[str]:
-    """What differs between a rerun's row ``ours`` and the committed ``theirs``, by the agent's rule: an opt-in law's
-    (the MPCs and the predicted laws) by :func:`optimizer_disagreements`, a learned agent's to
+    """What differs between a rerun's row ``ours`` and the committed ``theirs``, by the law it runs (:func:`law_of`):
+    an optimizer's (:data:`OPTIMIZERS`) by :func:`optimizer_disagreements`, a learned agent's to
     :data:`LEARNED_AGREEMENT`, a law's to :data:`AGREEMENT`; of figures that amplify round-off (``amplified``: the
     steady-state diagnostic's spectra and windows), a switching law's to :data:`SWITCHING_AGREEMENT` and any other's to
     :data:`LEARNED_AGREEMENT`."""
     law = law_of(str(ours.get("agent")))
-    if law in OPT_IN and law not in LEARNED:
+    if law in OPTIMIZERS:
         return optimizer_disagreements(ours, theirs, keys)
     if amplified:
         tolerance = SWITCHING_AGREEMENT if law in SWITCHING_LAWS else LEARNED_AGREEMENT
@@ -673,3 +677,12 @@ def test_what_the_learning_page_says_of_the_tuned_td3_curves_holds_in_their_comm
     assert min(curve[600_000] for curve in j.values()) == pytest.approx(0.122, abs=5e-4)
     assert max(curve[600_000] for curve in j.values()) == pytest.approx(1.55, abs=5e-3)
     assert all(-0.695 < curve[600_000] / curve[400_000] - 1 < -0.395 for curve in j.values())  # 40 to 69 % below
+
+
+def test_only_an_optimizer_is_compared_by_the_optimizers_tolerances():
+    row = {"iae": 0.03, "p_avg": 50.0}
+    moved = {"iae": 0.03 * 1.01, "p_avg": 50.0}  # 1 %: within an optimizer's tolerance, far beyond a law's round-off
+    for agent in ("mpc-tuned", "mpc-predicted", "mpc-real-loop"):
+        assert not agree({"agent": agent, **moved}, row, keys=("iae", "p_avg")), agent
+    for agent in ("stsmc-predicted", "fsmc-tuned", "tqc"):
+        assert agree({"agent": agent, **moved}, row, keys=("iae", "p_avg")) == [f"iae: {moved['iae']!r} != committed 0.03"], agent

@@ -177,7 +177,8 @@ class LearnedAgent:
         self.normalization = stored.normalization(inputs)
         self.policy = stored.policy(device)
         self._mode = mode_of(self.policy)
-        self.snapshots = [(policy, normalization, mode_of(policy)) for policy, normalization in stored.snapshots(device, inputs)]
+        members = stored.snapshots(self.policy, device, inputs)
+        self.snapshots = [(policy, normalization, mode_of(policy)) for policy, normalization in members]
         for policy in [self.policy, *(member for member, _, _ in self.snapshots)]:
             if policy.observation_space.shape != (inputs,) or policy.action_space.shape != (2,):
                 spaces = f"{policy.observation_space.shape} -> {policy.action_space.shape}"

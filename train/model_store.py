@@ -288,9 +288,10 @@ class StoredModel:
         """The policy (SB3's BasePolicy), built from the card's description, weights loaded, in eval mode."""
         return self._policy_with(self.tensors(POLICY, device), POLICY, device)
 
-    def snapshots(self, device: str = "cpu", observation_dim: int = OBS_DIM) -> list[tuple[Any, Normalization | None]]:
+    def snapshots(self, policy: Any, device: str = "cpu", observation_dim: int = OBS_DIM) -> list[tuple[Any, Normalization | None]]:
         """A snapshot ensemble's earlier members (card field ``snapshots``), each (its policy, as :meth:`policy`, and
-        its observation statistics); [] for a model without. ModelFileError unless the card's ``snapshots.steps``, the
+        its observation statistics); [] for a model without. ``policy``: the model's own, from :meth:`policy`, whose
+        weights each member's acting weights complete. ModelFileError unless the card's ``snapshots.steps``, the
         policies of ``snapshots.pt`` and the statistics of ``snapshots_normalization.json`` are as many."""
         if "snapshots" not in self.card:
             return []
@@ -299,7 +300,7 @@ class StoredModel:
             raise ModelFileError(f"{self.directory}: card field 'snapshots' must hold the members' 'steps', and the card's files "
                                  f"{SNAPSHOTS} and {SNAPSHOT_NORMALIZATION}")  # fmt: skip
         weights = self.tensors(SNAPSHOTS, device)
-        own = self.tensors(POLICY, device)
+        own = policy.state_dict()
         try:
             statistics = strict_json((self.directory / SNAPSHOT_NORMALIZATION).read_text(encoding="utf-8"), SNAPSHOT_NORMALIZATION)
             if not isinstance(statistics, list):

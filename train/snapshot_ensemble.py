@@ -75,7 +75,8 @@ def build(run: Path, members: int, out: Path, command: str, run_label: str | Non
         (temporary / store.CARD_DIGEST).write_text(store.digest_line(temporary / store.CARD), encoding="ascii")
 
     replace_directory_atomically(out, write)
-    store.read_model(out).snapshots(observation_dim=inputs.pop())  # what was written reads back, every member loading
+    written = store.read_model(out)
+    written.snapshots(written.policy(), observation_dim=inputs.pop())  # what was written reads back, every member loading
     return Path(out)
 
 

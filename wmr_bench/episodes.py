@@ -151,6 +151,14 @@ def run_condition(
     return [episode for episodes in by_agent for episode in episodes]
 
 
+def per_agent(episodes: Sequence[Episode]) -> dict[str, list[Episode]]:
+    """``episodes`` grouped by agent, in the order the agents first appear (:func:`run_condition`'s)."""
+    grouped: dict[str, list[Episode]] = {}
+    for episode in episodes:
+        grouped.setdefault(episode.agent, []).append(episode)
+    return grouped
+
+
 def _run_chunk(agents: Mapping[str, Any], condition: Condition, seeds: Sequence[int | None], kept: int,
                on_done: Callable[[int], None] | None = None, timeout_s: float | None = DEFAULT_TIMEOUT_S,
                tolerate_failures: bool = False) -> list[list[Episode]]:  # fmt: skip

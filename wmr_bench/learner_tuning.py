@@ -38,6 +38,7 @@ import numpy as np
 
 from wmr_bench.tuning import TUNING_SEED, Objective, open_study, rollout, run_study
 from wmr_files.atomic import write_text
+from wmr_gym.metrics import mean_metrics
 from wmr_gym.validation import check_choice, check_integer
 
 ALGORITHMS = ("ppo", "sac", "td3", "tqc", "crossq")
@@ -251,8 +252,7 @@ def evaluate_trial(params: dict[str, Any], *, algo: str, base: dict[str, Any], s
     run = rollout(LearnedAgent(folder / "run" / selected_name(algo), name=f"{algo}-trial"), num_envs=episodes, seed=TUNING_SEED)
     objective = Objective("iae", lam * len(run.errors) * run.dt)  # lambda t_f, t_f the tuning episodes' horizon
     metrics = run.metrics()
-    return {"value": objective.value(metrics), "iae": float(np.mean([m["iae"] for m in metrics])),
-            "p_avg": float(np.mean([m["p_avg"] for m in metrics])), "diverged": int(run.terminated.sum()), "env_steps": steps,
+    return {"value": objective.value(metrics), **mean_metrics(metrics), "diverged": int(run.terminated.sum()), "env_steps": steps,
             "train_s": round(train_s, 1), "model": str(folder / "run" / selected_name(algo))}  # fmt: skip
 
 

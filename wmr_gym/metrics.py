@@ -28,6 +28,7 @@ Confidence intervals (``mean_ci``): BCa bootstrap of the mean over episodes (``s
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -125,6 +126,13 @@ def episode_metrics(trace: EpisodeTrace) -> dict[str, float | bool | int]:
         "diverged": bool(trace.terminated),
         "steps": trace.steps,
     }
+
+
+def mean_metrics(metrics: Sequence[Mapping[str, float | bool | int]], keys: Sequence[str] = ("iae", "p_avg")) -> dict[str, float]:
+    """The mean over episodes of each metric of ``keys``: ``metrics`` one :func:`episode_metrics` dict per episode."""
+    if len(metrics) == 0:
+        raise ValueError("metrics must hold at least one episode's metrics")
+    return {key: float(np.mean([m[key] for m in metrics])) for key in keys}
 
 
 RESAMPLES = 4000
