@@ -72,6 +72,25 @@ def test_the_ensembles_action_is_its_members_mean_and_it_stores_their_actors_alo
     np.testing.assert_allclose(LearnedAgent(two).predict(batch)[0], actions[1:].mean(axis=0), rtol=1e-5, atol=1e-6)
 
 
+@pytest.mark.parametrize("model", ["td3-run", "shipped-tqc"])
+def test_the_members_batched_pass_is_their_loop(run: Path, tmp_path: Path, model: str) -> None:
+    """The ensemble's one batched pass over its members (TD3's actor here, the shipped TQC's squashed Gaussian) gives
+    what the loop over the members' own policies gives, to float32 round-off."""
+    from wmr_train.agent import TQC_MODEL, actor_layers
+
+    if model == "td3-run":
+        path = tmp_path / "ensemble"
+        assert wmr_main(["snapshot-ensemble", str(run), str(path), "--members", "3"]) == 0
+    else:
+        path = TQC_MODEL
+    agent = LearnedAgent(path)
+    assert agent._ensemble is not None
+    batch = observations()
+    batched = agent.predict(batch)[0]
+    agent._ensemble = None  # the loop over the members
+    np.testing.assert_allclose(batched, agent.predict(batch)[0], rtol=1e-6, atol=1e-5)
+    assert actor_layers(LearnedAgent().policy) is None  # PPO's policy has no off-policy actor: the loop serves it
+
 @pytest.mark.parametrize(("members", "message"), [("1", "--members must be an integer of at least 2"),
                                                   ("4", "--members 4: RUN .* holds 3 checkpoints")])  # fmt: skip
 def test_a_bad_member_count_is_refused_in_one_line_naming_it(run: Path, tmp_path: Path, capsys, members: str, message: str) -> None:

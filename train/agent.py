@@ -78,6 +78,74 @@ def mode_of(policy: Any) -> Any:
     return None
 
 
+ELEMENTWISE_ACTIVATIONS = ("ReLU", "Tanh", "ELU", "LeakyReLU", "GELU", "SiLU", "Sigmoid", "Softplus")
+"""torch.nn activations an actor's layers may hold for :func:`ensemble_mode` (parameterless, elementwise)."""
+
+
+def actor_layers(policy: Any) -> list[Any] | None:
+    """The layers of an off-policy policy's deterministic action on its flat observation, in order: SAC's and TQC's
+    ``latent_pi`` and ``mu`` then the squashing tanh (the mode of the squashed Gaussian), TD3's ``mu`` (ending in its
+    tanh); each an ``nn.Linear`` or one of :data:`ELEMENTWISE_ACTIVATIONS`. None for any other policy (CrossQ's batch
+    normalization, gSDE, a features extractor that is not a flattening)."""
+    import torch
+    from stable_baselines3.common.distributions import SquashedDiagGaussianDistribution
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    actor = getattr(policy, "actor", None)
+    if (actor is None or not getattr(policy, "squash_output", False) or getattr(actor, "use_sde", False)
+            or type(getattr(actor, "features_extractor", None)) is not FlattenExtractor):  # fmt: skip
+        return None
+    if isinstance(getattr(actor, "latent_pi", None), torch.nn.Sequential) and isinstance(actor.mu, torch.nn.Linear) \
+            and isinstance(actor.action_dist, SquashedDiagGaussianDistribution):  # fmt: skip
+        layers = [*actor.latent_pi, actor.mu, torch.nn.Tanh()]
+    elif not hasattr(actor, "latent_pi") and isinstance(getattr(actor, "mu", None), torch.nn.Sequential):
+        layers = list(actor.mu)
+    else:
+        return None
+    plain = all(type(layer) is torch.nn.Linear or (type(layer).__name__ in ELEMENTWISE_ACTIVATIONS and not list(layer.parameters()))
+                for layer in layers)  # fmt: skip
+    return layers if plain else None
+
+
+def ensemble_mode(policies: list[Any]) -> Any:
+    """A function of the members' normalized float32 inputs (K, n, inputs) returning each member's deterministic action
+    (K, n, 2), what :func:`mode_of` of each returns, in one batched pass: each linear layer of the K members as one
+    batched matrix product (``torch.baddbmm``) instead of K small ones (the per-call cost dominates at these sizes).
+    None unless every member is an off-policy actor of :func:`actor_layers` with the same layers and action box."""
+    import torch
+
+    stacks = [actor_layers(policy) for policy in policies]
+    if any(stack is None for stack in stacks):
+        return None
+    shapes = {tuple((type(layer).__name__, tuple(getattr(layer, "weight", torch.empty(0)).shape), getattr(layer, "bias", None) is None)
+                    for layer in stack) for stack in stacks}  # fmt: skip
+    boxes = {(policy.action_space.low.tobytes(), policy.action_space.high.tobytes()) for policy in policies}
+    if len(shapes) != 1 or len(boxes) != 1:
+        return None
+    layers: list[Any] = []
+    for same in zip(*stacks, strict=True):
+        if type(same[0]) is torch.nn.Linear:
+            weight = torch.stack([layer.weight.detach() for layer in same]).transpose(1, 2).contiguous()  # (K, in, out)
+            bias = None if same[0].bias is None else torch.stack([layer.bias.detach() for layer in same]).unsqueeze(1)
+            layers.append((weight, bias))
+        else:
+            layers.append(same[0])
+    first = policies[0]
+
+    def mode(inputs: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            x = torch.as_tensor(inputs, device=first.device)
+            for layer in layers:
+                if isinstance(layer, tuple):
+                    weight, bias = layer
+                    x = torch.bmm(x, weight) if bias is None else torch.baddbmm(bias, x, weight)
+                else:
+                    x = layer(x)
+        return first.unscale_action(x.cpu().numpy())
+
+    return mode
+
+
 def shipped_model_available(name: str = "ppo") -> bool:
     """Whether the shipped model's card of the registered learned agent ``name`` (``ppo``,
     ``residual-stsmc``, ``distilled``, ``distilled-realistic``, ``tqc``) is present (its files are checked when it is loaded)."""
@@ -185,6 +253,7 @@ class LearnedAgent:
                 raise ModelFileError(f"{self.model_path}: policy spaces {spaces} are not WMRSlip-v0's")
         if self.snapshots and getattr(self.policy, "lstm_actor", None) is not None:
             raise ModelFileError(f"{self.model_path}: a snapshot ensemble's members must be feed-forward policies")
+        self._ensemble = ensemble_mode([self.policy, *(member for member, _, _ in self.snapshots)]) if self.snapshots else None
 
     def predict(
         self,
@@ -219,7 +288,11 @@ class LearnedAgent:
         if not deterministic:
             raise ValueError(f"{self.model_path} is a snapshot ensemble, whose action is its members' mean: it acts deterministically only")
         members = [(self.policy, self.normalization, self._mode), *self.snapshots]
-        actions = [_member_actions(policy, normalization, mode, batch, None, starts, True)[0] for policy, normalization, mode in members]
+        if self._ensemble is not None:  # one batched pass over the members (ensemble_mode)
+            inputs = np.stack([batch if normalization is None else normalization.normalize(batch) for _, normalization, _ in members])
+            actions = self._ensemble(inputs.astype(np.float32, copy=False))
+        else:
+            actions = [_member_actions(*member, batch, None, starts, True)[0] for member in members]
         return np.mean(actions, axis=0, dtype=np.float64).astype(np.float32), state
 
 
