@@ -73,19 +73,20 @@ results: install
 # ranking beside the default set on the benchmark's held-out episodes and on fresh ones, published into
 # docs/results/leaderboard/. Resumable: rerun either after a kill, finished trials and seeds are kept. Neither replaces
 # what it did not make: a committed study or model folder that its runs/ did not produce stops it (move it away first).
-# An algorithm of LEADERBOARD_EXTENDED also trains on to LEADERBOARD_EXTENDED_STEPS: its run copied to
-# runs/leaderboard/<algo>-<K>k (K the steps in thousands) and resumed there, each seed from its latest model, the
-# models kept in data/leaderboard/<algo>-<K>k/ and ranked as <algo>-<K>k-scratch beside the budget's own.
+# An algorithm of LEADERBOARD_EXTENDED also trains on to each budget of LEADERBOARD_EXTENDED_STEPS in turn: the run of
+# the budget before copied to runs/leaderboard/<algo>-<K>k (K the steps in thousands) and resumed there, each seed
+# from its latest model, the models kept in data/leaderboard/<algo>-<K>k/ and ranked as <algo>-<K>k-scratch beside
+# the budget's own.
 LEADERBOARD_ALGOS ?= ppo sac td3 tqc crossq
 LEADERBOARD_EXTENDED ?= tqc
-LEADERBOARD_EXTENDED_STEPS ?= 1200000
-EXTENDED_K = $(shell expr $(LEADERBOARD_EXTENDED_STEPS) / 1000)
+LEADERBOARD_EXTENDED_STEPS ?= 1200000 1800000
+EXTENDED_K = $(foreach steps,$(LEADERBOARD_EXTENDED_STEPS),$(shell expr $(steps) / 1000))
 # The shipped learners ranked beside the seeds (each `python -m wmr_bench.shipping`'s choice; opt-in agents), comma-separated
 LEADERBOARD_SHIPPED ?= tqc
 # Runs of LEADERBOARD_SNAPSHOTS (names under runs/leaderboard/) also rank as snapshot ensembles of their newest
 # checkpoints (benchmarks/snapshot_ensembles.py picks K on the selection episodes), kept in
 # data/leaderboard/<name>-snapshots/ (built where absent) and ranked as <name>-snapshots-scratch.
-LEADERBOARD_SNAPSHOTS ?= tqc tqc-$(EXTENDED_K)k
+LEADERBOARD_SNAPSHOTS ?= tqc $(foreach k,$(EXTENDED_K),tqc-$(k)k)
 comma = ,
 LEADERBOARD_AGENTS = $(DEFAULT_SET)$(if $(LEADERBOARD_SHIPPED),$(comma)$(LEADERBOARD_SHIPPED))
 LEADERBOARD_SEEDS ?= 0-4
@@ -136,18 +137,18 @@ leaderboard: install $(if $(filter sbx,$(LEADERBOARD_BACKEND)),install-sbx)
 			--eval-dt 0.01 --no-progress-bar"; \
 		$(VENV)/bin/wmr train $$options $$steps $$start || exit 1; \
 		$(KEEP_SEEDS); \
-		case " $(LEADERBOARD_EXTENDED) " in *" $$algo "*) \
-			name=$$algo-$(EXTENDED_K)k; $(REFUSE_FOREIGN_SEEDS); \
+		case " $(LEADERBOARD_EXTENDED) " in *" $$algo "*) for steps in $(LEADERBOARD_EXTENDED_STEPS); do \
+			name=$$algo-$$(expr $$steps / 1000)k; $(REFUSE_FOREIGN_SEEDS); \
 			[ -d runs/leaderboard/$$name ] || cp -r $$run runs/leaderboard/$$name || exit 1; run=runs/leaderboard/$$name; \
-			$(VENV)/bin/wmr train $$options --total-steps $(LEADERBOARD_EXTENDED_STEPS) --eval-freq 50000 --resume $$run || exit 1; \
-			$(KEEP_SEEDS);; \
-		esac; \
+			$(VENV)/bin/wmr train $$options --total-steps $$steps --eval-freq 50000 --resume $$run || exit 1; \
+			$(KEEP_SEEDS); \
+		done;; esac; \
 	done
 	$(PY) -m benchmarks.snapshot_ensembles $(foreach name,$(LEADERBOARD_SNAPSHOTS),runs/leaderboard/$(name)/seed_*) --out results/leaderboard/snapshot_ensembles.json \
 		$(foreach name,$(LEADERBOARD_SNAPSHOTS),$(if $(wildcard data/leaderboard/$(name)-snapshots),,--build $(name)=data/leaderboard/$(name)-snapshots))
 	for set in "held-out --seed 100000" "fresh --seed 200000"; do \
 		OMP_NUM_THREADS=1 $(VENV)/bin/wmr bench --agents $(LEADERBOARD_AGENTS) $(foreach algo,$(LEADERBOARD_ALGOS),--model $(algo)-scratch=data/leaderboard/$(algo)) \
-			$(foreach algo,$(LEADERBOARD_EXTENDED),--model $(algo)-$(EXTENDED_K)k-scratch=data/leaderboard/$(algo)-$(EXTENDED_K)k) \
+			$(foreach algo,$(LEADERBOARD_EXTENDED),$(foreach k,$(EXTENDED_K),--model $(algo)-$(k)k-scratch=data/leaderboard/$(algo)-$(k)k)) \
 			$(foreach name,$(LEADERBOARD_SNAPSHOTS),--model $(name)-snapshots-scratch=data/leaderboard/$(name)-snapshots) \
 			--scenarios random --difficulties 1 --no-plots --no-progress --num-cpus 1 --out results/leaderboard/$${set%% *} $${set#* } || exit 1; \
 	done

@@ -1,10 +1,11 @@
 """Snapshot ensembles of training runs, against their selected models: the mean of the K newest checkpoints' actions
 (:mod:`wmr_train.snapshot_ensemble`) and, for comparison, the mean of their weights.
 
-Per run (a ``wmr train`` folder with ``checkpoints/``; default the leaderboard's tuned TQC runs, at 600,000 and 1.2 M
-steps, and its tuned TD3 runs) and per K of ``--members``, on the selection episodes (``--first-seed`` .. + ``--episodes`` - 1 of the random
-scenario at difficulty 1 and the benchmark's 0.01 s; default 1,000,100 on, the range ``wmr_bench.shipping`` selects the
-shipped seed on, apart from the held-out and fresh ranges the leaderboard reports): the mean IAE (eq. 42) and P_avg of
+Per run (a ``wmr train`` folder with ``checkpoints/``; default the leaderboard's tuned TQC runs, at 600,000, 1.2 M
+and 1.8 M steps, and its tuned TD3 runs) and per K of ``--members``, on the selection episodes (``--first-seed`` ..
++ ``--episodes`` - 1 of the random scenario at difficulty 1 and the benchmark's 0.01 s; default 1,000,100 on, the
+range ``wmr_bench.shipping`` selects the shipped seed on, apart from the held-out and fresh ranges the leaderboard
+reports): the mean IAE (eq. 42) and P_avg of
 
 - ``selected``: the run's selected model (``RUN/<algo>``, the lowest J_lambda of its training-time evaluations), what
   the leaderboard ranks without an ensemble;
@@ -20,7 +21,7 @@ exists): the leaderboard's ``data/leaderboard/<algo>-snapshots``. Writes ``docs/
 (``--out``).
 
     .venv/bin/python -m benchmarks.snapshot_ensembles --build tqc-tuned=data/leaderboard/tqc-snapshots \
-        --build tqc-tuned-1200k=data/leaderboard/tqc-1200k-snapshots
+        --build tqc-tuned-1200k=data/leaderboard/tqc-1200k-snapshots --build tqc-tuned-1800k=data/leaderboard/tqc-1800k-snapshots
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ from wmr_train.cli import selected_name
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "docs" / "results" / "snapshot_ensembles.json"
-FAMILIES = ("tqc-tuned", "tqc-tuned-1200k", "td3-tuned")
+FAMILIES = ("tqc-tuned", "tqc-tuned-1200k", "tqc-tuned-1800k", "td3-tuned")
 RUNS = [ROOT / "runs" / "leaderboard" / family / f"seed_{seed}" for family in FAMILIES for seed in range(5)]
 MEMBERS = (4, 6, 10, 16)
 FIRST_SEED = 1_000_100

@@ -438,31 +438,44 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     assert 0.91 < longer["iae_mean"] / tqc["iae_mean"] < 0.935 and abs(longer["p_avg_mean"] / tqc["p_avg_mean"] - 1) < 0.05
     longer_improvement = document["statistics"]["random"]["agents"]["tqc-1200k-scratch"]["probability_of_improvement"]["tqc-scratch"]
     assert 0.6 < longer_improvement["ci_low"] <= longer_improvement["value"] < 0.7
-    # their snapshot ensembles: the best learner from scratch, 9 % below the same runs' selected models at 3 to 4 %
-    # less effort, beating them on an episode with probability 0.66 to 0.75; at 600,000 steps 2 % below
+    # their snapshot ensembles: 9 % below the same runs' selected models at 3 to 4 % less effort, beating them on an
+    # episode with probability 0.66 to 0.75; at 600,000 steps 2 % below
     ensembles, ensembles_600k = ranking["tqc-1200k-snapshots-scratch"], ranking["tqc-snapshots-scratch"]
     assert ensembles["n"] == ensembles_600k["n"] == 500 and ensembles["n_diverged"] == ensembles_600k["n_diverged"] == 0
-    assert all(dominates(ensembles, ranking[a]) for a in scratch if a != "tqc-1200k-snapshots-scratch")
     assert 0.90 < ensembles["iae_mean"] / longer["iae_mean"] < 0.915 and 0.95 < ensembles["p_avg_mean"] / longer["p_avg_mean"] < 0.98
     assert 0.97 < ensembles_600k["iae_mean"] / tqc["iae_mean"] < 0.985
-    ensemble_improvement = document["statistics"]["random"]["agents"]["tqc-1200k-snapshots-scratch"]["probability_of_improvement"]
+    statistics = document["statistics"]["random"]["agents"]
+    ensemble_improvement = statistics["tqc-1200k-snapshots-scratch"]["probability_of_improvement"]
     assert 0.66 <= ensemble_improvement["tqc-1200k-scratch"]["ci_low"] <= ensemble_improvement["tqc-1200k-scratch"]["value"] < 0.75
-    # the shipped tqc, the ensemble of seed 2: dominates the shipped ppo on both sets, is dominated by tuned FSMC (and
-    # plain STSMC on the held-out episodes); its regret to the realistic front is above 2 held-out, below it fresh, and
-    # below the single model shipped before (seed 0 of tqc-1200k-scratch: 2.19 and 1.98)
+    # trained on to 1.8 M steps: 4 % below the 1.2 M runs at no more effort (to 0.2 %); their ensembles the best learner
+    # from scratch, 7 to 9 % below the same runs' selected models and 2 to 3.5 % below the 1.2 M ensembles
+    longest, longest_ensembles = ranking["tqc-1800k-scratch"], ranking["tqc-1800k-snapshots-scratch"]
+    assert longest["n"] == longest_ensembles["n"] == 500 and longest["n_diverged"] == longest_ensembles["n_diverged"] == 0
+    assert 0.955 < longest["iae_mean"] / longer["iae_mean"] < 0.962 and longest["p_avg_mean"] < 1.002 * longer["p_avg_mean"]
+    undominated = [a for a in scratch if a != "tqc-1800k-snapshots-scratch" and not dominates(longest_ensembles, ranking[a])]
+    assert undominated == ([] if episodes == "held-out" else ["tqc-1200k-snapshots-scratch"])  # at 0.1 % more P_avg (fresh)
+    assert longest_ensembles["p_avg_mean"] < 1.002 * ensembles["p_avg_mean"]
+    assert 0.91 < longest_ensembles["iae_mean"] / longest["iae_mean"] < 0.93
+    assert 0.96 < longest_ensembles["iae_mean"] / ensembles["iae_mean"] < 0.98
+    longest_improvement = statistics["tqc-1800k-snapshots-scratch"]["probability_of_improvement"]
+    for other, low, high in (("tqc-1200k-snapshots-scratch", 0.53, 0.6), ("tqc-1800k-scratch", 0.69, 0.78)):
+        assert low < longest_improvement[other]["ci_low"] <= longest_improvement[other]["value"] < high, other
+    # the shipped tqc, the 1.8 M ensemble of seed 3: dominates the shipped ppo on both sets and is dominated by tuned FSMC
+    # alone; its regret to the realistic front is below 2 on both sets, below the 1.2 M ensemble of seed 2 shipped
+    # before (2.16 and 1.81, the changelog)
     shipped = ranking["tqc"]
     assert shipped["n"] == 100 and shipped["n_diverged"] == 0 and dominates(shipped, ranking["ppo"])
-    dominating_laws = ["fsmc-tuned", "stsmc"] if episodes == "held-out" else ["fsmc-tuned"]
-    assert [law for law in ("fsmc-tuned", "stsmc") if dominates(ranking[law], shipped)] == dominating_laws
-    before = 2.19 if episodes == "held-out" else 1.98
-    assert (shipped["regret_realistic"] > 2) == (episodes == "held-out") and 1.75 < shipped["regret_realistic"] < before
+    assert [agent for agent, row in ranking.items() if dominates(row, shipped)] == ["fsmc-tuned"]
+    before = 2.16 if episodes == "held-out" else 1.81
+    assert 1.7 < shipped["regret_realistic"] < min(2, before)
     stsmc_tuned = ranking["stsmc-tuned"]
-    assert 0.58 < stsmc_tuned["iae_mean"] / shipped["iae_mean"] < 0.65 and 1.2 < stsmc_tuned["p_avg_mean"] / shipped["p_avg_mean"] < 1.45
-    seed_2 = [r for r in document["per_seed"]["random"]["tqc-1200k-snapshots-scratch"] if r["training_seed"] == 2]
-    assert [shipped["iae_mean"]] == [r["iae_mean"] for r in seed_2]  # the same model on the same episodes
-    assert shipped["iae_mean"] == min(r["iae_mean"] for r in document["per_seed"]["random"]["tqc-1200k-snapshots-scratch"])
-    single = [r for r in document["per_seed"]["random"]["tqc-1200k-scratch"] if r["training_seed"] == 2][0]
-    assert shipped["iae_mean"] < 0.9 * single["iae_mean"]  # 13 % below its seed's selected model (held-out)
+    assert 0.6 < stsmc_tuned["iae_mean"] / shipped["iae_mean"] < 0.7 and 1.25 < stsmc_tuned["p_avg_mean"] / shipped["p_avg_mean"] < 1.45
+    per_seed = document["per_seed"]["random"]
+    seed_3 = [r for r in per_seed["tqc-1800k-snapshots-scratch"] if r["training_seed"] == 3]
+    assert [shipped["iae_mean"]] == [r["iae_mean"] for r in seed_3]  # the same model on the same episodes
+    assert shipped["iae_mean"] == min(r["iae_mean"] for r in per_seed["tqc-1800k-snapshots-scratch"])
+    single = [r for r in per_seed["tqc-1800k-scratch"] if r["training_seed"] == 3][0]
+    assert shipped["iae_mean"] < 0.915 * single["iae_mean"]  # 14 % below its seed's selected model held-out, 9 % fresh
 
 
 def test_what_the_learning_page_says_of_the_tuned_tqc_curves_holds_in_their_committed_file():
@@ -481,6 +494,24 @@ def test_what_the_learning_page_says_of_the_tuned_tqc_curves_holds_in_their_comm
     assert diverged == {"runs/leaderboard/tqc-tuned-1200k/seed_1": 1_100_000}
 
 
+def test_what_the_learning_page_says_of_the_tqc_curves_to_1800k_holds_in_their_committed_file():
+    """docs/learning.md, the tuned TQC seeds trained on to 1.8 M steps: on the 1.2 M runs' plateau, one divergence."""
+    from wmr_train.model_store import read_model
+
+    document = json.loads((published.ROOT / "docs" / "leaderboard_curves_tqc_1800k.json").read_text())
+    j = {run: {p["steps"]: p["j_mean"] for p in entry["points"]} for run, entry in document["logged"].items()}
+    assert sorted(j) == [f"runs/leaderboard/tqc-tuned-1800k/seed_{seed}" for seed in range(5)]
+    before = {run: min(v for k, v in curve.items() if k <= 1_200_000) for run, curve in j.items()}
+    after = {run: min(v for k, v in curve.items() if k > 1_200_000) for run, curve in j.items()}
+    assert all(-0.07 < after[run] / before[run] - 1 < -0.013 for run in j)  # 1.4 to 6.9 % below
+    assert 0.0391 < min(after.values()) < max(after.values()) < 0.0424
+    spikes = {(run, k) for run, curve in j.items() for k, v in curve.items() if k > 1_200_000 and v > 0.1}
+    assert {(run[-6:], k) for run, k in spikes if j[run][k] > 1} == {("seed_0", 1_550_000)}
+    for seed in range(5):  # each seed's selected model: its lowest evaluation after 1.2 M steps
+        card = read_model(published.ROOT / "data" / "leaderboard" / "tqc-1800k" / f"seed_{seed}").card
+        curve = j[f"runs/leaderboard/tqc-tuned-1800k/seed_{seed}"]
+        assert card["model_steps"] == min(curve, key=curve.get) and 5_000 < card["wall_time_s"] < 6_000
+
 def test_the_shipped_tqc_is_its_seeds_choice_on_the_selection_episodes_and_learned_from_scratch():
     """train/models/tqc: python -m wmr_bench.shipping's seed, the lowest mean IAE on the selection episodes (the card's
     record), byte for byte that seed's committed model; from scratch, as its card says."""
@@ -493,9 +524,10 @@ def test_the_shipped_tqc_is_its_seeds_choice_on_the_selection_episodes_and_learn
     assert record["rule"] == RULE and record["evaluation_seeds"].startswith(f"{SELECTION_SEED}..") and "--seed 1000100" in record["command"]
     scores = {int(seed): score["iae_mean"] for seed, score in record["scores"].items()}
     assert sorted(scores) == record["training_seeds"] == [0, 1, 2, 3, 4]
-    assert record["selected_seed"] == min(scores, key=lambda seed: (scores[seed], seed)) == card["seed"] == 2
-    assert record["siblings"] == ["data/leaderboard/tqc-1200k-snapshots"]
-    sibling = read_model(published.ROOT / "data" / "leaderboard" / "tqc-1200k-snapshots" / f"seed_{card['seed']}")
+    assert record["selected_seed"] == min(scores, key=lambda seed: (scores[seed], seed)) == card["seed"] == 3
+    assert record["siblings"] == ["data/leaderboard/tqc-1800k-snapshots"]
+    assert "--model tqc-1200k-snapshots-scratch=data/leaderboard/tqc-1200k-snapshots" in record["command"]  # both families ranked
+    sibling = read_model(published.ROOT / "data" / "leaderboard" / "tqc-1800k-snapshots" / f"seed_{card['seed']}")
     assert all((sibling.directory / name).read_bytes() == (TQC_MODEL / name).read_bytes() for name in card["files"])
     assert {k: v for k, v in card.items() if k not in ("selection", "from_scratch")} == sibling.card
     assert card["from_scratch"] == from_scratch(sibling.card) and "no demonstrations" in card["from_scratch"]
@@ -578,14 +610,14 @@ def test_what_the_learning_page_says_of_tqc_s_steady_state_holds_in_the_committe
     rows = document["difficulties"]
     tqc, stsmc, fsmc = (rows["1"][name] for name in ("tqc", "stsmc-tuned", "fsmc-tuned"))
     assert tqc["iae_start"] < stsmc["iae_start"] < fsmc["iae_start"]  # the start's offset: closed best by TQC
-    assert tqc["iae_rest"] > 2 * fsmc["iae_rest"] > 2 * stsmc["iae_rest"]
-    assert tqc["iae_rest"] > 0.6 * tqc["iae"]
+    assert tqc["iae_rest"] > 1.9 * fsmc["iae_rest"] > 2 * stsmc["iae_rest"]
+    assert 0.6 < tqc["iae_rest"] / tqc["iae"] < 0.65  # three fifths
     calm = rows["0"]
-    assert calm["tqc"]["steady_error_mm"] > 0.4 * tqc["steady_error_mm"]  # nearly half of it without any slip or wind
+    assert calm["tqc"]["steady_error_mm"] > 0.4 * tqc["steady_error_mm"]  # two fifths of it without any slip or wind
     assert calm["fsmc-tuned"]["steady_error_mm"] < 0.05 and calm["stsmc-tuned"]["steady_error_mm"] < 0.3
-    assert 0.5 < tqc["slow_share"] < 0.6 and 0.4 < calm["tqc"]["slow_share"] < 0.5  # about half below 0.5 Hz
-    single, calm_single = rows["1"]["tqc-1200k-seed-2"], calm["tqc-1200k-seed-2"]  # the shipped ensemble's seed, one model
-    assert document["models"] == {"tqc-1200k-seed-2": "data/leaderboard/tqc-1200k/seed_2"}
+    assert 0.5 < tqc["slow_share"] < 0.6 and 0.6 < calm["tqc"]["slow_share"] < 0.65  # more than half below 0.5 Hz
+    single, calm_single = rows["1"]["tqc-1800k-seed-3"], calm["tqc-1800k-seed-3"]  # the shipped ensemble's seed, one model
+    assert document["models"] == {"tqc-1800k-seed-3": "data/leaderboard/tqc-1800k/seed_3"}
     assert abs(single["iae_start"] / tqc["iae_start"] - 1) < 0.01 and single["iae_rest"] > 1.1 * tqc["iae_rest"]
     assert calm_single["steady_error_mm"] > 1.2 * calm["tqc"]["steady_error_mm"]
     page = (published.ROOT / "docs" / "learning.md").read_text()
@@ -636,30 +668,41 @@ def test_what_the_learning_page_says_of_the_snapshot_ensembles_holds_in_their_co
     document = json.loads(published.SNAPSHOT_ENSEMBLES.read_text())
     assert document["first_seed"] == SELECTION_SEED and document["episodes"] == 100 and document["members"] == [4, 6, 10, 16]
     families = document["families"]
-    assert {family: entry["chosen"] for family, entry in families.items()} == {"tqc-tuned": 4, "tqc-tuned-1200k": 16, "td3-tuned": 4}
+    assert {family: entry["chosen"] for family, entry in families.items()} == {"tqc-tuned": 4, "tqc-tuned-1200k": 16,
+                                                                               "tqc-tuned-1800k": 16, "td3-tuned": 4}  # fmt: skip
     for entry in families.values():  # the chosen K: the lowest five-run mean of the actions' among those every run has
         actions = {int(name.split("-")[1]): value for name, value in entry["iae_mean_of_runs"].items() if name.startswith("actions-")}
         assert entry["chosen"] == min(actions, key=lambda k: (actions[k], k)) and entry["runs"] == 5
-    longer, budget = families["tqc-tuned-1200k"], families["tqc-tuned"]
-    assert longer["improved_runs"] == 5 and budget["improved_runs"] == 4
+    longer, budget, longest = families["tqc-tuned-1200k"], families["tqc-tuned"], families["tqc-tuned-1800k"]
+    assert longer["improved_runs"] == longest["improved_runs"] == 5 and budget["improved_runs"] == 4
+    for name in ("actions-16", "selected"):  # 1.8 M against 1.2 M: 2 % below, the ensembles and the selected models alike
+        assert 0.97 < longest["iae_mean_of_runs"][name] / longer["iae_mean_of_runs"][name] < 0.985, name
     assert budget["iae_mean_of_runs"]["actions-10"] > budget["iae_mean_of_runs"]["selected"]
     td3 = families["td3-tuned"]  # still learning: one run (seed 3) carries the chosen K's mean, the only run it improves
     assert td3["improved_runs"] == 1 and td3["iae_mean_of_runs"]["actions-4"] < td3["iae_mean_of_runs"]["selected"]
     seed_3 = document["runs"]["runs/leaderboard/td3-tuned/seed_3"]["agents"]
     assert seed_3["actions-4"]["iae_mean"] < seed_3["selected"]["iae_mean"]
-    tqc_runs = [entry["agents"] for entry in document["runs"].values() if entry["family"].startswith("tqc")]
-    pairs = [agents[f"weights-{k}"]["iae_mean"] / agents[f"actions-{k}"]["iae_mean"] for agents in tqc_runs for k in document["members"]
-             if f"actions-{k}" in agents]  # fmt: skip
+    def weights_over_actions(families: tuple[str, ...]) -> list[float]:
+        runs = [entry["agents"] for entry in document["runs"].values() if entry["family"] in families]
+        return [agents[f"weights-{k}"]["iae_mean"] / agents[f"actions-{k}"]["iae_mean"] for agents in runs for k in document["members"]
+                if f"actions-{k}" in agents]  # fmt: skip
+
+    pairs = weights_over_actions(("tqc-tuned", "tqc-tuned-1200k"))
     assert len(pairs) == 35 and sum(ratio < 1 for ratio in pairs) == 6 and min(pairs) > 0.99 and 8.5 < max(pairs) < 9
-    assert all(means[f"weights-{k}"] > means[f"actions-{k}"] for means in (longer["iae_mean_of_runs"], budget["iae_mean_of_runs"])
+    late = weights_over_actions(("tqc-tuned-1800k",))  # checkpoints from 1.05 M steps on: nearly one basin
+    assert len(late) == 20 and sum(ratio < 1 for ratio in late) == 10 and 0.966 < min(late) < 0.97 and max(late) < 3
+    assert all(means[f"weights-{k}"] > means[f"actions-{k}"] for means in (entry["iae_mean_of_runs"] for entry in (longer, budget, longest))
                for k in document["members"] if f"actions-{k}" in means)  # fmt: skip
     assert 2.6 < longer["iae_mean_of_runs"]["weights-16"] / longer["iae_mean_of_runs"]["selected"] < 2.7
+    assert 1.25 < longest["iae_mean_of_runs"]["weights-16"] / longest["iae_mean_of_runs"]["selected"] < 1.27
     page = (published.ROOT / "docs" / "learning.md").read_text()
-    means, budget_means = longer["iae_mean_of_runs"], budget["iae_mean_of_runs"]
+    means, budget_means, longest_means = longer["iae_mean_of_runs"], budget["iae_mean_of_runs"], longest["iae_mean_of_runs"]
     for figure in (means["actions-16"], means["selected"], budget_means["actions-4"], budget_means["selected"], means["weights-16"],
-                   td3["iae_mean_of_runs"]["actions-4"]):  # fmt: skip
+                   td3["iae_mean_of_runs"]["actions-4"], longest_means["actions-16"], longest_means["selected"],
+                   longest_means["weights-16"]):  # fmt: skip
         assert f"{figure:.5f}" in page, figure
-    for family, folder in (("tqc-tuned", "tqc-snapshots"), ("tqc-tuned-1200k", "tqc-1200k-snapshots")):
+    for family in ("tqc-tuned", "tqc-tuned-1200k", "tqc-tuned-1800k"):
+        folder = family.replace("-tuned", "") + "-snapshots"  # tqc-snapshots, tqc-1200k-snapshots, tqc-1800k-snapshots
         for seed in range(5):
             run = f"runs/leaderboard/{family}/seed_{seed}"
             card = read_model(published.ROOT / "data" / "leaderboard" / folder / f"seed_{seed}").card
