@@ -521,12 +521,18 @@ def test_the_shipped_tqc_is_its_seeds_choice_on_the_selection_episodes_and_learn
 
     card = read_model(TQC_MODEL).card
     record = card["selection"]
-    assert record["rule"] == RULE and record["evaluation_seeds"].startswith(f"{SELECTION_SEED}..") and "--seed 1000100" in record["command"]
+    assert record["rule"].startswith(RULE) and record["evaluation_seeds"].startswith(f"{SELECTION_SEED}..")
+    assert "--seed 1000100" in record["command"]
     scores = {int(seed): score["iae_mean"] for seed, score in record["scores"].items()}
     assert sorted(scores) == record["training_seeds"] == [0, 1, 2, 3, 4]
     assert record["selected_seed"] == min(scores, key=lambda seed: (scores[seed], seed)) == card["seed"] == 3
     assert record["siblings"] == ["data/leaderboard/tqc-1800k-snapshots"]
-    assert "--model tqc-1200k-snapshots-scratch=data/leaderboard/tqc-1200k-snapshots" in record["command"]  # both families ranked
+    families = record["families"]  # both TQC families ranked on the same episodes: the 1.8 M ensembles' seed 3 is the lowest
+    assert record["agent"] == "tqc-1800k-snapshots-scratch" and sorted(families) == ["tqc-1200k-snapshots-scratch", record["agent"]]
+    assert families[record["agent"]] == {"selected_seed": 3, **record["scores"]["3"]}
+    assert families[record["agent"]]["iae_mean"] < families["tqc-1200k-snapshots-scratch"]["iae_mean"]
+    page = (published.ROOT / "docs" / "learning.md").read_text()
+    assert all(f"{entry['iae_mean']:.5f}" in page for entry in families.values())
     sibling = read_model(published.ROOT / "data" / "leaderboard" / "tqc-1800k-snapshots" / f"seed_{card['seed']}")
     assert all((sibling.directory / name).read_bytes() == (TQC_MODEL / name).read_bytes() for name in card["files"])
     assert {k: v for k, v in card.items() if k not in ("selection", "from_scratch")} == sibling.card

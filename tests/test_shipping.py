@@ -56,6 +56,24 @@ def test_a_tie_goes_to_the_lower_seed() -> None:
     assert shipping.selection(document, "a")["selected_seed"] == 2
 
 
+def test_of_several_families_the_lowest_chosen_seed_ships_and_each_familys_choice_is_recorded() -> None:
+    def runs(scores: dict[int, float]) -> list[dict]:
+        return [{"training_seed": s, "iae_mean": v, "p_avg_mean": 40.0 + s} for s, v in scores.items()]
+
+    families = {"short": runs({0: 0.040, 1: 0.031, 2: 0.036}), "long": runs({0: 0.030, 1: 0.034}), "tied": runs({5: 0.030, 6: 0.05})}
+    document = {"settings": {"seeds": [shipping.SELECTION_SEED], "models": {name: [name] for name in families}},
+                "per_seed": {"random": families}}  # fmt: skip
+    record = shipping.family_selection(document, ["short", "long"])
+    assert record["agent"] == "long" and record["selected_seed"] == 0 and record["siblings"] == ["long"]
+    assert record["families"] == {"short": {"selected_seed": 1, "iae_mean": 0.031, "p_avg_mean": 41.0},
+                                  "long": {"selected_seed": 0, "iae_mean": 0.030, "p_avg_mean": 40.0}}  # fmt: skip
+    assert record["rule"].startswith(shipping.RULE) and "several families" in record["rule"]
+    assert shipping.family_selection(document, ["tied", "long"])["agent"] == "tied"  # a tie to the first named
+    assert shipping.family_selection(document, ["short"]) == shipping.selection(document, "short")  # one: its own record
+    with pytest.raises(ValueError, match="name each family of seeds once"):
+        shipping.family_selection(document, ["long", "long"])
+
+
 def test_refusals_name_the_episodes_the_agent_and_the_folder(tmp_path: Path, capsys) -> None:
     held_out = select(tmp_path / "held-out", seed=100_000)
     assert shipping.main([str(held_out), "sac-seeds", str(tmp_path / "out")]) == 2

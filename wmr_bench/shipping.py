@@ -1,4 +1,4 @@
-"""``python -m wmr_bench.shipping SELECTION AGENT OUT``: ship a learner's best training seed as a stored model.
+"""``python -m wmr_bench.shipping SELECTION AGENT [AGENT ...] OUT``: ship a learner's best training seed as a stored model.
 
 SELECTION is the ``results.json`` of a ``wmr bench`` run that ranked the training seeds of learner AGENT as one agent
 (``--model AGENT=FOLDER``, a folder of ``wmr train --seeds`` runs or models) on random-scenario episodes of the
@@ -6,10 +6,13 @@ selection range: seeds from :data:`SELECTION_SEED` on (``wmr bench --seed 100010
 tuning robots, the training-time evaluations (1,000,000 + seed + robot index, 20 robots) and the benchmark's held-out
 and fresh episodes (100,000 and 200,000 on), so that the shipped model's rankings there are not biased by its choice.
 
-The rule: the seed of lowest mean IAE (eq. 42) on those episodes, a tie to the lower seed. Its model is copied to OUT
+The rule: the seed of lowest mean IAE (eq. 42) on those episodes, a tie to the lower seed. Given several AGENTs (families
+of seeds of one algorithm ranked in the same selection run, such as TQC at two budgets), each family's seed is chosen
+so, and the family whose chosen seed's mean IAE is lowest ships (a tie to the first named). Its model is copied to OUT
 byte for byte but for its card, which gains a ``from_scratch`` field (:func:`from_scratch`: a model started from
 another, distilled or acting over a classical law is refused) and a ``selection`` record (the rule, the episodes, every seed's mean IAE and
-P_avg, the chosen seed, the siblings' folders and the selection run's command) and its digest anew. OUT must be absent
+P_avg, the chosen seed, the siblings' folders and the selection run's command; with several AGENTs, each family's
+choice under ``families``) and its digest anew. OUT must be absent
 or a model directory: it is replaced whole and atomically (:func:`wmr_files.atomic.replace_directory_atomically`),
 and nothing else is written.
 """
@@ -19,6 +22,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -48,6 +52,26 @@ def selection(document: dict[str, Any], agent: str) -> dict[str, Any]:
     return {"rule": RULE, "evaluation_seeds": f"{min(seeds)}..{max(seeds)}, random scenario ({len(seeds)} episodes)",
             "training_seeds": sorted(scores), "selected_seed": chosen, "scores": {str(s): scores[s] for s in sorted(scores)},
             "siblings": [str(folder) for folder in folders], "command": settings.get("command")}  # fmt: skip
+
+
+def family_selection(document: dict[str, Any], agents: Sequence[str]) -> dict[str, Any]:
+    """The :func:`selection` record of the family among ``agents`` whose chosen seed has the lowest mean IAE (a tie to
+    the first named); with several, it holds each family's choice under ``families`` (agent: chosen seed, its mean IAE
+    and P_avg) and the chosen family's name under ``agent``. ValueError as :func:`selection`'s, or for a family named twice."""
+    if not agents or len(set(agents)) != len(agents):
+        raise ValueError(f"name each family of seeds once, got {list(agents)}")
+    records = {agent: selection(document, agent) for agent in agents}
+    if len(records) == 1:
+        return records[agents[0]]
+
+    def chosen(agent: str) -> dict[str, Any]:
+        record = records[agent]
+        return {"selected_seed": record["selected_seed"], **record["scores"][str(record["selected_seed"])]}
+
+    families = {agent: chosen(agent) for agent in agents}
+    best = min(agents, key=lambda agent: (families[agent]["iae_mean"], agents.index(agent)))
+    return {**records[best], "rule": f"{RULE}; of several families of seeds, the one whose chosen seed's is lowest (a tie to the "
+                                     f"first named)", "agent": best, "families": families}  # fmt: skip
 
 
 def seed_model(record: dict[str, Any]) -> Path:
@@ -83,15 +107,15 @@ def from_scratch(card: dict[str, Any]) -> str:
             f"no classical base (its action map: {kind or 'the env action'}), no demonstrations{ensemble}")  # fmt: skip
 
 
-def ship(selection_file: Path, agent: str, out: Path) -> dict[str, Any]:
-    """Copy ``agent``'s chosen training seed (:func:`selection`) to ``out`` with its card's ``selection`` record, which
-    it returns. ``out`` must be absent or a model directory (:func:`wmr_train.model_store.is_model_directory`)."""
+def ship(selection_file: Path, agents: Sequence[str], out: Path) -> dict[str, Any]:
+    """Copy the chosen training seed of ``agents`` (:func:`family_selection`) to ``out`` with its card's ``selection``
+    record, which it returns. ``out`` must be absent or a model directory (:func:`wmr_train.model_store.is_model_directory`)."""
     from wmr_train.model_store import is_model_directory, read_model, rewrite_card
 
     if out.exists() and not is_model_directory(out):
         raise ValueError(f"OUT {out} exists and is not a model directory: shipping replaces only a model")
     document = json.loads(selection_file.read_text())
-    record = selection(document, agent)
+    record = family_selection(document, agents)
     chosen = read_model(seed_model(record))
     rewrite_card(chosen, into=out, from_scratch=from_scratch(chosen.card), selection=record)
     read_model(out)
@@ -101,15 +125,16 @@ def ship(selection_file: Path, agent: str, out: Path) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m wmr_bench.shipping", description=__doc__.splitlines()[0])
     p.add_argument("selection", type=Path, help="results.json of the wmr bench run over the selection episodes")
-    p.add_argument("agent", help="the --model name of the learner's seeds in that run")
+    p.add_argument("agents", nargs="+", metavar="AGENT", help="the --model name of the learner's seeds in that run; several: "
+                   "families of one algorithm's seeds, the lowest chosen seed's family ships")  # fmt: skip
     p.add_argument("out", type=Path, help="the shipped model directory (absent, or a model directory it replaces)")
     args = p.parse_args(argv)
     try:
-        record = ship(args.selection, args.agent, args.out)
+        record = ship(args.selection, args.agents, args.out)
     except (ValueError, OSError) as error:
         print(f"python -m wmr_bench.shipping: error: {error}", file=sys.stderr)
         return 2
-    print(f"{args.agent}: training seed {record['selected_seed']} of {record['training_seeds']} -> {args.out}")
+    print(f"{record.get('agent', args.agents[0])}: training seed {record['selected_seed']} of {record['training_seeds']} -> {args.out}")
     return 0
 
 
