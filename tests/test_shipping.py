@@ -17,13 +17,18 @@ from wmr_train.model_store import read_model
 LEADERBOARD_SAC = Path(__file__).resolve().parents[1] / "data" / "leaderboard" / "sac"
 
 
-def select(tmp_path: Path, seed: int = shipping.SELECTION_SEED) -> Path:
-    """A selection run of two committed SAC seeds (0 and 3) on 3 random episodes from ``seed``; its results.json."""
-    seeds = tmp_path / "seeds"
-    for s in (0, 3):
-        shutil.copytree(LEADERBOARD_SAC / f"seed_{s}", seeds / f"seed_{s}")
+def select(tmp_path: Path, seed: int = shipping.SELECTION_SEED, families: dict[str, tuple[int, ...]] | None = None) -> Path:
+    """A selection run of committed SAC seeds on 3 random episodes from ``seed``, by default one family ``sac-seeds`` of
+    seeds 0 and 3 (``families``: name -> seeds, each under ``tmp_path/name``); its results.json."""
+    families = {"sac-seeds": (0, 3)} if families is None else families
+    models = []
+    for name, chosen in families.items():
+        folder = tmp_path / ("seeds" if name == "sac-seeds" else name)
+        for s in chosen:
+            shutil.copytree(LEADERBOARD_SAC / f"seed_{s}", folder / f"seed_{s}")
+        models += ["--model", f"{name}={folder}"]
     out = tmp_path / "selection"
-    argv = ["bench", "--agents", "fsmc", "--model", f"sac-seeds={seeds}", "--scenarios", "random", "--episodes", "3",
+    argv = ["bench", "--agents", "fsmc", *models, "--scenarios", "random", "--episodes", "3",
             "--seed", str(seed), "--json-only", "--no-progress", "--num-cpus", "1", "--out", str(out)]  # fmt: skip
     assert wmr(argv) == 0
     return out / "results.json"
@@ -72,6 +77,21 @@ def test_of_several_families_the_lowest_chosen_seed_ships_and_each_familys_choic
     assert shipping.family_selection(document, ["short"]) == shipping.selection(document, "short")  # one: its own record
     with pytest.raises(ValueError, match="name each family of seeds once"):
         shipping.family_selection(document, ["long", "long"])
+
+
+def test_the_command_ships_the_family_of_the_lowest_chosen_seed(tmp_path: Path, capsys) -> None:
+    results = select(tmp_path, families={"sac-a": (0, 3), "sac-b": (1, 2)})
+    per_seed = json.loads(results.read_text())["per_seed"]["random"]
+    best = {name: min(runs, key=lambda run: (run["iae_mean"], run["training_seed"])) for name, runs in per_seed.items() if name != "fsmc"}
+    family = min(best, key=lambda name: (best[name]["iae_mean"], name))
+    out = tmp_path / "shipped"
+    assert shipping.main([str(results), "sac-a", "sac-b", str(out)]) == 0
+    assert f"{family}: training seed {best[family]['training_seed']} of" in capsys.readouterr().out
+    record = read_model(out).card["selection"]
+    assert record["agent"] == family and record["selected_seed"] == read_model(out).card["seed"] == best[family]["training_seed"]
+    assert {name: entry["iae_mean"] for name, entry in record["families"].items()} == {name: run["iae_mean"] for name, run in best.items()}
+    source = tmp_path / family / f"seed_{best[family]['training_seed']}"
+    assert all(filecmp.cmp(source / name, out / name, shallow=False) for name in read_model(out).card["files"])
 
 
 def test_refusals_name_the_episodes_the_agent_and_the_folder(tmp_path: Path, capsys) -> None:
