@@ -47,6 +47,12 @@ def observations(n: int = 64) -> np.ndarray:
     return np.array(rows)
 
 
+def assert_equal_to_round_off(actual: np.ndarray, desired: np.ndarray) -> None:
+    """Equal to float32 round-off at the actions' scale: a sum taken in another order (a batched pass, another CPU's
+    vector width) moves a small action by a few ulps of the largest one, here about 1e-7 of 30 rad/s."""
+    np.testing.assert_allclose(actual, desired, rtol=1e-5, atol=1e-6 * float(np.abs(desired).max()))
+
+
 def test_the_ensembles_action_is_its_members_mean_and_it_stores_their_actors_alone(run: Path, tmp_path: Path) -> None:
     out = tmp_path / "ensemble"
     assert wmr_main(["snapshot-ensemble", str(run), str(out), "--members", "3"]) == 0
@@ -59,8 +65,8 @@ def test_the_ensembles_action_is_its_members_mean_and_it_stores_their_actors_alo
     single = [LearnedAgent(path) for _, path in run_checkpoints(run)]
     actions = np.stack([agent.predict(batch)[0] for agent in single])
     assert not np.allclose(actions[0], actions[2], atol=1e-3)  # the members differ, so the mean is a real test
-    np.testing.assert_allclose(ensemble.predict(batch)[0], actions.mean(axis=0), rtol=1e-5, atol=1e-6)
-    np.testing.assert_allclose(ensemble.predict(batch[0])[0], actions.mean(axis=0)[0], rtol=1e-5, atol=1e-6)
+    assert_equal_to_round_off(ensemble.predict(batch)[0], actions.mean(axis=0))
+    assert_equal_to_round_off(ensemble.predict(batch[0])[0], actions.mean(axis=0)[0])
     from wmr_bench.shipping import from_scratch
 
     assert from_scratch(stored.card).endswith("it acts by the mean action of its run's 3 newest checkpoints (a snapshot ensemble, "
@@ -69,7 +75,7 @@ def test_the_ensembles_action_is_its_members_mean_and_it_stores_their_actors_alo
         ensemble.predict(batch, deterministic=False)
     two = tmp_path / "two"
     assert wmr_main(["snapshot-ensemble", str(run), str(two), "--members", "2"]) == 0  # the two newest
-    np.testing.assert_allclose(LearnedAgent(two).predict(batch)[0], actions[1:].mean(axis=0), rtol=1e-5, atol=1e-6)
+    assert_equal_to_round_off(LearnedAgent(two).predict(batch)[0], actions[1:].mean(axis=0))
 
 
 @pytest.mark.parametrize("model", ["td3-run", "shipped-tqc"])
@@ -88,8 +94,9 @@ def test_the_members_batched_pass_is_their_loop(run: Path, tmp_path: Path, model
     batch = observations()
     batched = agent.predict(batch)[0]
     agent._ensemble = None  # the loop over the members
-    np.testing.assert_allclose(batched, agent.predict(batch)[0], rtol=1e-6, atol=1e-5)
+    assert_equal_to_round_off(batched, agent.predict(batch)[0])
     assert actor_layers(LearnedAgent().policy) is None  # PPO's policy has no off-policy actor: the loop serves it
+
 
 @pytest.mark.parametrize(("members", "message"), [("1", "--members must be an integer of at least 2"),
                                                   ("4", "--members 4: RUN .* holds 3 checkpoints")])  # fmt: skip
