@@ -74,13 +74,14 @@ results: install
 # docs/results/leaderboard/. Resumable: rerun either after a kill, finished trials and seeds are kept. Neither replaces
 # what it did not make: a committed study or model folder that its runs/ did not produce stops it (move it away first).
 # An algorithm of LEADERBOARD_EXTENDED also trains on to each budget of LEADERBOARD_EXTENDED_STEPS in turn: the run of
-# the budget before copied to runs/leaderboard/<algo>-<K>k (K the steps in thousands) and resumed there, each seed
+# the budget before copied to runs/leaderboard/<algo>-<K>k (K the steps in thousands, EXTENDED_K) and resumed there, each seed
 # from its latest model, the models kept in data/leaderboard/<algo>-<K>k/ and ranked as <algo>-<K>k-scratch beside
 # the budget's own.
 LEADERBOARD_ALGOS ?= ppo sac td3 tqc crossq
 LEADERBOARD_EXTENDED ?= tqc
 LEADERBOARD_EXTENDED_STEPS ?= 1200000 1800000
 EXTENDED_K = $(foreach steps,$(LEADERBOARD_EXTENDED_STEPS),$(shell expr $(steps) / 1000))
+EXTENDED_BUDGETS = $(join $(EXTENDED_K),$(foreach steps,$(LEADERBOARD_EXTENDED_STEPS),:$(steps)))
 # The shipped learners ranked beside the seeds (each `python -m wmr_bench.shipping`'s choice; opt-in agents), comma-separated
 LEADERBOARD_SHIPPED ?= tqc
 # Runs of LEADERBOARD_SNAPSHOTS (names under runs/leaderboard/) also rank as snapshot ensembles of their newest
@@ -137,8 +138,8 @@ leaderboard: install $(if $(filter sbx,$(LEADERBOARD_BACKEND)),install-sbx)
 			--eval-dt 0.01 --no-progress-bar"; \
 		$(VENV)/bin/wmr train $$options $$steps $$start || exit 1; \
 		$(KEEP_SEEDS); \
-		case " $(LEADERBOARD_EXTENDED) " in *" $$algo "*) for steps in $(LEADERBOARD_EXTENDED_STEPS); do \
-			name=$$algo-$$(expr $$steps / 1000)k; $(REFUSE_FOREIGN_SEEDS); \
+		case " $(LEADERBOARD_EXTENDED) " in *" $$algo "*) for budget in $(EXTENDED_BUDGETS); do \
+			steps=$${budget#*:}; name=$$algo-$${budget%%:*}k; $(REFUSE_FOREIGN_SEEDS); \
 			[ -d runs/leaderboard/$$name ] || cp -r $$run runs/leaderboard/$$name || exit 1; run=runs/leaderboard/$$name; \
 			$(VENV)/bin/wmr train $$options --total-steps $$steps --eval-freq 50000 --resume $$run || exit 1; \
 			$(KEEP_SEEDS); \

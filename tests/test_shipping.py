@@ -23,7 +23,7 @@ def select(tmp_path: Path, seed: int = shipping.SELECTION_SEED, families: dict[s
     families = {"sac-seeds": (0, 3)} if families is None else families
     models = []
     for name, chosen in families.items():
-        folder = tmp_path / ("seeds" if name == "sac-seeds" else name)
+        folder = tmp_path / name
         for s in chosen:
             shutil.copytree(LEADERBOARD_SAC / f"seed_{s}", folder / f"seed_{s}")
         models += ["--model", f"{name}={folder}"]
@@ -46,7 +46,7 @@ def test_the_seed_of_lowest_mean_iae_on_the_selection_episodes_is_shipped_with_i
     assert record["selected_seed"] == best == card["seed"] and record["training_seeds"] == [0, 3]
     assert record["evaluation_seeds"].startswith("1000100..1000102") and "--model sac-seeds=" in record["command"]
     assert {s: v["iae_mean"] for s, v in record["scores"].items()} == {str(r["training_seed"]): r["iae_mean"] for r in runs}
-    source = tmp_path / "seeds" / f"seed_{best}"
+    source = tmp_path / "sac-seeds" / f"seed_{best}"
     assert all(filecmp.cmp(source / name, out / name, shallow=False) for name in card["files"])
     assert {k: v for k, v in card.items() if k not in ("selection", "from_scratch")} == read_model(source).card
     assert card["from_scratch"].startswith("trained from random weights by SAC") and "action map: velocity" in card["from_scratch"]

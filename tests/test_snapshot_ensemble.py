@@ -90,12 +90,32 @@ def test_the_members_batched_pass_is_their_loop(run: Path, tmp_path: Path, model
     else:
         path = TQC_MODEL
     agent = LearnedAgent(path)
-    assert agent._ensemble is not None
+    assert agent._ensemble is not None and agent._stacked is not None
     batch = observations()
     batched = agent.predict(batch)[0]
+    agent._stacked = None  # each member's statistics in turn: the same numbers, bit for bit
+    np.testing.assert_array_equal(agent.predict(batch)[0], batched)
     agent._ensemble = None  # the loop over the members
     assert_equal_to_round_off(batched, agent.predict(batch)[0])
     assert actor_layers(LearnedAgent().policy) is None  # PPO's policy has no off-policy actor: the loop serves it
+
+
+def test_members_statistics_stack_only_where_they_normalize_alike() -> None:
+    """Normalization.stacked gives every member's normalized batch at once, as each member's own; members that do not
+    all normalize their observations with one clip and epsilon are not stacked."""
+    from dataclasses import replace
+
+    from wmr_train.agent import TQC_MODEL
+    from wmr_train.model_store import Normalization
+
+    members = [statistics for _, statistics, _ in LearnedAgent(TQC_MODEL).snapshots[:3]]
+    batch = np.random.default_rng(1).normal(size=(5, members[0].obs_mean.size)).astype(np.float32)
+    stacked = Normalization.stacked(members)
+    np.testing.assert_array_equal(stacked.normalize(batch), np.stack([member.normalize(batch) for member in members]))
+    assert not np.array_equal(members[0].normalize(batch), members[1].normalize(batch))  # the members' statistics differ
+    for odd in (None, replace(members[0], norm_obs=False), replace(members[0], clip_obs=5.0), replace(members[0], epsilon=1e-4)):
+        assert Normalization.stacked([*members, odd]) is None
+    assert Normalization.stacked([]) is None
 
 
 @pytest.mark.parametrize(("members", "message"), [("1", "--members must be an integer of at least 2"),

@@ -230,7 +230,7 @@ class LearnedAgent:
 
     def __init__(self, model_path: str | Path | None = None, dt: float = 0.01, device: str = "cpu", name: str = "ppo",
                  expected_action_map: dict[str, Any] | None = None) -> None:  # fmt: skip
-        from wmr_train.model_store import read_model
+        from wmr_train.model_store import Normalization, read_model
 
         self.name = name
         self.model_path = SHIPPED_MODEL if model_path is None else Path(model_path)
@@ -247,13 +247,15 @@ class LearnedAgent:
         self._mode = mode_of(self.policy)
         members = stored.snapshots(self.policy, device, inputs)
         self.snapshots = [(policy, normalization, mode_of(policy)) for policy, normalization in members]
-        for policy in [self.policy, *(member for member, _, _ in self.snapshots)]:
+        policies = [self.policy, *(member for member, _, _ in self.snapshots)]
+        for policy in policies:
             if policy.observation_space.shape != (inputs,) or policy.action_space.shape != (2,):
                 spaces = f"{policy.observation_space.shape} -> {policy.action_space.shape}"
                 raise ModelFileError(f"{self.model_path}: policy spaces {spaces} are not WMRSlip-v0's")
         if self.snapshots and getattr(self.policy, "lstm_actor", None) is not None:
             raise ModelFileError(f"{self.model_path}: a snapshot ensemble's members must be feed-forward policies")
-        self._ensemble = ensemble_mode([self.policy, *(member for member, _, _ in self.snapshots)]) if self.snapshots else None
+        self._ensemble = ensemble_mode(policies) if self.snapshots else None
+        self._stacked = Normalization.stacked([self.normalization, *(statistics for _, statistics, _ in self.snapshots)])
 
     def predict(
         self,
@@ -289,7 +291,10 @@ class LearnedAgent:
             raise ValueError(f"{self.model_path} is a snapshot ensemble, whose action is its members' mean: it acts deterministically only")
         members = [(self.policy, self.normalization, self._mode), *self.snapshots]
         if self._ensemble is not None:  # one batched pass over the members (ensemble_mode)
-            inputs = np.stack([batch if normalization is None else normalization.normalize(batch) for _, normalization, _ in members])
+            if self._stacked is not None:  # every member's statistics at once
+                inputs = self._stacked.normalize(batch)
+            else:
+                inputs = np.stack([batch if normalization is None else normalization.normalize(batch) for _, normalization, _ in members])
             actions = self._ensemble(inputs.astype(np.float32, copy=False))
         else:
             actions = [_member_actions(*member, batch, None, starts, True)[0] for member in members]

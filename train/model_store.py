@@ -53,7 +53,7 @@ import math
 import re
 import shutil
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -207,6 +207,19 @@ class Normalization:
             return observation
         normalized = np.clip((observation - self.obs_mean) / np.sqrt(self.obs_var + self.epsilon), -self.clip_obs, self.clip_obs)
         return normalized.astype(np.float32)
+
+    @staticmethod
+    def stacked(normalizations: list[Normalization | None]) -> Normalization | None:
+        """K members' statistics as one: ``obs_mean`` and ``obs_var`` stacked (K, 1, d), so that ``normalize`` maps a
+        batch (n, d) to every member's (K, n, d) by the same formula at once; None unless each member normalizes its
+        observations with the same clip_obs and epsilon (the checkpoints of one run do)."""
+        if not normalizations or any(n is None or not n.norm_obs for n in normalizations):
+            return None
+        first = normalizations[0]
+        if any((n.clip_obs, n.epsilon) != (first.clip_obs, first.epsilon) for n in normalizations):
+            return None
+        return replace(first, obs_mean=np.stack([n.obs_mean for n in normalizations])[:, None],
+                       obs_var=np.stack([n.obs_var for n in normalizations])[:, None])  # fmt: skip
 
     @classmethod
     def of(cls, vec_normalize: Any) -> Normalization:
