@@ -94,9 +94,9 @@ LEADERBOARD_SEEDS ?= 0-4
 LEADERBOARD_PPO_STEPS ?= 10000000
 LEADERBOARD_OFF_POLICY_STEPS ?= 600000
 LEADERBOARD_CPUS ?= 2
-# torch, or sbx: SAC, TD3 and TQC tuned and trained by SBX (--backend sbx, the sbx extra installed); PPO and CrossQ by torch
+# torch, or sbx: SAC, TD3, TQC and CrossQ tuned and trained by SBX (--backend sbx, the sbx extra installed); PPO by torch
 LEADERBOARD_BACKEND ?= torch
-SBX_ALGOS = sac td3 tqc
+SBX_ALGOS = sac td3 tqc crossq
 BACKEND_OF_ALGO = case " $(SBX_ALGOS) " in *" $$algo "*) backend=$(LEADERBOARD_BACKEND);; *) backend=torch;; esac
 # The seeds of run $$run (models $$algo/) kept in data/leaderboard/$$name/, refusing to replace another model
 KEEP_SEEDS = for seed in $$run/seed_*; do kept=data/leaderboard/$$name/$$(basename $$seed); mkdir -p data/leaderboard/$$name; \

@@ -121,8 +121,7 @@ def test_a_tiny_study_keeps_its_best_trial_scored_as_the_benchmark_scores_it_and
     (["tune-learner", "sac", "--trials", "0"], "trials"),
     (["tune-learner", "sac", "--steps", "-5"], "steps"),
     (["tune-learner", "td3", "--conf-file", "train/td3.yml", "--episodes", "0"], "episodes"),
-    (["tune-learner", "ppo", "--backend", "sbx"], "--backend sbx trains --algo sac, td3, tqc, not ppo"),
-    (["tune-learner", "crossq", "--backend", "sbx"], "not crossq; use --backend torch"),
+    (["tune-learner", "ppo", "--backend", "sbx"], "--backend sbx trains --algo sac, td3, tqc, crossq, not ppo; use --backend torch"),
     (["tune-learner", "sac", "--backend", "jax"], "invalid choice"),
 ])  # fmt: skip
 def test_bad_input_is_one_line_naming_it(argv, named, capsys, tmp_path) -> None:

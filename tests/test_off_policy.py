@@ -283,21 +283,24 @@ def test_the_representation_probe_writes_its_row_with_the_map_and_the_hyperparam
 
 # --- --backend sbx (wmr_train.sbx_backend): SBX's SAC, stored as SB3's torch policy ---------------------------------
 
-SBX_ALGORITHMS = {"sac": {"n_critics": 3}, "td3": {"n_critics": 3}, "tqc": {"n_quantiles": 5}}
+SBX_ALGORITHMS = {"sac": {"n_critics": 3}, "td3": {"n_critics": 3}, "tqc": {"n_quantiles": 5}, "crossq": {"n_critics": 3}}
 """The algorithms of --backend sbx, and the critics of their conversion test (SBX's TQC has two, of n_quantiles outputs)."""
 
 
 @pytest.mark.parametrize("algo", list(SBX_ALGORITHMS))
 def test_the_converted_policy_acts_and_values_as_sbxs_own(algo: str) -> None:
-    """The SB3 torch policy holding an SBX SAC's, TD3's or TQC's weights (trained a little, critics of another width than
-    the actor) acts as SBX's deterministic prediction and values as SBX's critics and their targets, and a TD3's actor
-    target acts as SBX's: the conversion is exact."""
+    """The SB3 torch policy holding an SBX SAC's, TD3's, TQC's or CrossQ's weights (trained a little, critics of another
+    width than the actor) acts as SBX's deterministic prediction and values as SBX's critics and their targets, and a
+    TD3's actor target acts as SBX's: the conversion is exact. CrossQ's batch renormalization, past its warm-up, holds
+    running statistics away from their initial 0 and 1, which the torch policy normalizes by at evaluation as SBX does."""
     sbx = pytest.importorskip("sbx")
     from wmr_train.sbx_backend import torch_policy
 
     env = gym.make("WMRSlip-v0", **EASY)
-    model = getattr(sbx, algo.upper())("MlpPolicy", env, learning_starts=100, batch_size=32, seed=0,
-                                       policy_kwargs={"net_arch": {"pi": [32, 16], "qf": [24, 8]}, **SBX_ALGORITHMS[algo]})  # fmt: skip
+    renorm = {"renorm_warmup_steps": 50} if algo == "crossq" else {}  # the torch policy's own warm-up plays no part at evaluation
+    policy_kwargs = {"net_arch": {"pi": [32, 16], "qf": [24, 8]}, **SBX_ALGORITHMS[algo], **renorm}
+    algorithm = getattr(sbx, sbx_backend.ALGORITHMS[algo])
+    model = algorithm("MlpPolicy", env, learning_starts=100, batch_size=32, seed=0, policy_kwargs=policy_kwargs)
     model.learn(300)
     policy = torch_policy(model)
     rng = np.random.default_rng(0)
@@ -308,6 +311,14 @@ def test_the_converted_policy_acts_and_values_as_sbxs_own(algo: str) -> None:
     assert np.abs(expected / scale).max() > 0.05  # not all at the initial zero
     np.testing.assert_allclose(actions / scale, expected / scale, rtol=0, atol=1e-5)
     taken = rng.uniform(-1, 1, size=(64, 2)).astype(np.float32)
+    if algo == "crossq":  # no targets; the statistics are the policy's, not the initial ones
+        stats = model.policy.actor_state.batch_stats["BatchRenorm_1"]
+        assert np.abs(np.asarray(stats["mean"])).max() > 0.01 and int(stats["steps"]) > 50
+        values = torch.stack(policy.critic(torch.from_numpy(observations), torch.from_numpy(taken))).detach().numpy()
+        state = model.policy.qf_state
+        expected = np.asarray(state.apply_fn({"params": state.params, "batch_stats": state.batch_stats}, observations, taken, train=False))
+        np.testing.assert_allclose(values, expected, rtol=1e-5, atol=1e-5)
+        return
     for critic, field in ((policy.critic, "params"), (policy.critic_target, "target_params")):
         values = critic(torch.from_numpy(observations), torch.from_numpy(taken))
         if algo == "tqc":  # (batch, critic, quantile), SBX's critics apart
@@ -342,8 +353,9 @@ def test_an_sbx_run_stores_a_model_torch_alone_runs(algo: str, tmp_path: Path) -
     assert sorted(selected.card["files"]) == ["normalization.json", "policy.pt", SBX_STATE]
     assert read_model(run / "checkpoints" / f"{algo}_400_steps").card["num_timesteps"] == 400
     for model in (last, selected, read_model(run / "best_model")):
-        assert model.card["algorithm"] == algo.upper() and model.card["backend"] == "sbx" and "jax" in model.card["libraries"]
-        assert model.card["policy"]["class"].endswith(f".{algo}.policies.{algo.upper()}Policy")
+        name = sbx_backend.ALGORITHMS[algo]
+        assert model.card["algorithm"] == name and model.card["backend"] == "sbx" and "jax" in model.card["libraries"]
+        assert model.card["policy"]["class"].endswith(f".{algo}.policies.{name}Policy")
     script = ("import sys; sys.modules.update(jax=None, sbx=None, flax=None)\n"
               "import numpy as np\nfrom wmr_train.agent import LearnedAgent\n"
               f"agent = LearnedAgent({str(run / algo)!r}, name={algo!r})\n"
@@ -358,21 +370,19 @@ def _arrays(path: Path) -> dict[str, np.ndarray]:
         return {name: arrays[name] for name in arrays.files}
 
 
-def test_a_resumed_sbx_run_restores_its_whole_state_and_continues(tmp_path: Path, monkeypatch, capsys) -> None:
-    """Resuming an SBX run restores every array of its training state (networks, targets, optax states, entropy
-    coefficient, PRNG keys), its replay buffer and its policy exactly: resumed without learning, it stores them
-    unchanged. Resumed for 400 more steps, it counts 600 + 400 and its optimizers go on counting. A torch model resumed
-    with --backend sbx, or an SBX one with --backend torch, is refused in one line naming --backend."""
+def _resumed_unchanged(algo: str, tmp_path: Path, monkeypatch) -> tuple[Path, list[str], dict[str, dict[str, np.ndarray]]]:
+    """A 600-step SBX run of ``algo`` resumed without learning stores every array of its training state, its replay buffer
+    and its policy unchanged; the run, its command's common arguments and the stored arrays."""
     sbx = pytest.importorskip("sbx")
-    conf = easy_conf("sac", tmp_path)
+    conf = easy_conf(algo, tmp_path)
     run = tmp_path / "run"
-    common = ["--algo", "sac", "--conf-file", str(conf), *QUIET]
+    common = ["--algo", algo, "--conf-file", str(conf), *QUIET]
     assert main([*common, "--backend", "sbx", "--out", str(run), "--total-steps", "600"]) == 0
     stored = {name: _arrays(run / "last_model" / name) for name in (SBX_STATE, REPLAY_BUFFER)}
     policy = torch.load(run / "last_model" / "policy.pt", weights_only=True)
 
     with monkeypatch.context() as patch:
-        patch.setattr(sbx.SAC, "learn", lambda self, *args, **kwargs: self)
+        patch.setattr(getattr(sbx, sbx_backend.ALGORITHMS[algo]), "learn", lambda self, *args, **kwargs: self)
         resume = ["--resume", str(run / "last_model"), "--total-steps", "1000"]
         assert main([*common, "--backend", "sbx", "--out", str(tmp_path / "restored"), *resume]) == 0
     for name, arrays in stored.items():
@@ -382,7 +392,25 @@ def test_a_resumed_sbx_run_restores_its_whole_state_and_continues(tmp_path: Path
             assert restored[key].dtype == array.dtype and np.array_equal(restored[key], array), (name, key)
     for name, tensor in torch.load(tmp_path / "restored" / "last_model" / "policy.pt", weights_only=True).items():
         assert torch.equal(tensor, policy[name]), name
+    return run, common, stored
 
+
+def test_a_resumed_sbx_crossq_restores_its_batch_statistics(tmp_path: Path, monkeypatch) -> None:
+    """CrossQ's training state holds its batch renormalizations' running statistics and step counters besides its
+    networks and optimizers; resumed, an SBX CrossQ run restores them exactly, as every other array."""
+    _, _, stored = _resumed_unchanged("crossq", tmp_path, monkeypatch)
+    statistics = [name for name in stored[SBX_STATE] if "/batch_stats/" in name]
+    assert {name.rsplit("/", 1)[1] for name in statistics} == {"mean", "var", "r_max", "d_max", "steps"}
+    assert any(name.startswith("actor/") for name in statistics) and any(name.startswith("critic/") for name in statistics)
+    assert stored[SBX_STATE]["actor/batch_stats/BatchRenorm_0/steps"] > 0
+
+
+def test_a_resumed_sbx_run_restores_its_whole_state_and_continues(tmp_path: Path, monkeypatch, capsys) -> None:
+    """Resuming an SBX run restores every array of its training state (networks, targets, optax states, entropy
+    coefficient, PRNG keys), its replay buffer and its policy exactly: resumed without learning, it stores them
+    unchanged. Resumed for 400 more steps, it counts 600 + 400 and its optimizers go on counting. A torch model resumed
+    with --backend sbx, or an SBX one with --backend torch, is refused in one line naming --backend."""
+    run, common, stored = _resumed_unchanged("sac", tmp_path, monkeypatch)
     assert main([*common, "--backend", "sbx", "--out", str(run), "--resume", str(run / "last_model"), "--total-steps", "1000"]) == 0
     resumed = read_model(run / "last_model")
     assert resumed.card["num_timesteps"] == 1000 and [s["to_step"] for s in resumed.card["segments"]] == [600, 1000]
@@ -402,7 +430,7 @@ def test_a_resumed_sbx_run_restores_its_whole_state_and_continues(tmp_path: Path
 
 
 @pytest.mark.parametrize(("algo", "changes", "message"), [
-    *((algo, {}, f"--backend sbx trains --algo sac, td3, tqc, not {algo}") for algo in ("ppo", "caps-ppo", "bc-ppo", "crossq")),
+    *((algo, {}, f"--backend sbx trains --algo sac, td3, tqc, crossq, not {algo}") for algo in ("ppo", "caps-ppo", "bc-ppo")),
     ("sac", {"policy_kwargs": "dict(net_arch=[64, 64], layer_norm=True)"}, "n_critics of policy_kwargs exactly, not layer_norm"),
     ("sac", {"policy_kwargs": "dict(net_arch=[64, 64], activation_fn=nn.Tanh)"}, "not activation_fn"),
     ("sac", {"use_sde": True}, "not use_sde"),
@@ -445,7 +473,9 @@ def test_backend_sbx_keeps_xla_on_one_thread_at_threads_1(monkeypatch, threads, 
     assert os.environ.get("XLA_FLAGS") == after
 
 
-def test_a_short_sbx_run_learns_the_easy_task(tmp_path: Path) -> None:
-    """SBX's SAC cuts J_lambda on the easy task as SB3's does (test_a_short_run_learns_the_easy_task, the same budget and bar)."""
+@pytest.mark.parametrize("algo", ["sac", "crossq"])
+def test_a_short_sbx_run_learns_the_easy_task(algo: str, tmp_path: Path) -> None:
+    """SBX's SAC and CrossQ cut J_lambda on the easy task as SB3's and sb3-contrib's do (test_a_short_run_learns_the_easy_task,
+    the same budget and bar)."""
     pytest.importorskip("sbx")
-    assert_learns("sac", tmp_path, "--backend", "sbx")
+    assert_learns(algo, tmp_path, "--backend", "sbx")

@@ -3,6 +3,7 @@ a rerun of a slice of the benchmark (a few agents and episodes) gives the commit
 
 import json
 import math
+import statistics
 
 import pytest
 
@@ -585,6 +586,16 @@ def test_what_the_learning_page_says_of_the_tuned_learners_holds_in_the_committe
         run = json.loads(path.read_text())
         assert run["backend"] == "sbx" and run["hyperparameters"]["gradient_steps"] == 7 and run["total_steps"] == 600_000
         assert "--conf-file data/tuning/learners/tqc/tqc-tuned.yml" in run["command"] and run["wall_time_s"] < 30 * 60
+
+
+def test_what_the_learning_page_says_of_sbxs_crossq_speed_holds_in_its_committed_file():
+    """docs/learning.md, "Off-policy algorithms": SBX's CrossQ trains faster than sb3-contrib's, the ratio the page gives."""
+    speed = json.loads((published.ROOT / "docs" / "results" / "performance" / "sbx_speed_crossq.json").read_text())
+    assert speed["algo"] == "crossq" and speed["command"] == "python -m benchmarks.sbx_speed --algo crossq"
+    ratios = [sbx / torch for sbx, torch in zip(speed["steps_per_second"]["sbx"], speed["steps_per_second"]["torch"], strict=True)]
+    assert len(ratios) == speed["rounds"] == 4 and speed["ratio_sbx_over_torch"] == round(statistics.median(ratios), 2) == 2.41
+    page = " ".join((published.ROOT / "docs" / "learning.md").read_text().split())
+    assert "CrossQ trains at 2.41 times sb3-contrib's env steps per second, the median of 4 interleaved chunks of 8000 steps" in page
 
 
 STEADY_STATE = published.RESULTS / "steady_state.json"

@@ -2,9 +2,9 @@
 
 ``--algo`` picks the algorithm: ``ppo`` (and its variants ``caps-ppo``, ``bc-ppo``), or the off-policy ``sac``,
 ``td3`` (stable-baselines3), ``tqc`` and ``crossq`` (sb3-contrib), each with its YAML ``train/<algo>.yml``
-(``--conf-file`` to give another); ``--backend sbx`` trains SAC, TD3 or TQC with SBX, the JAX port of SB3, faster on a CPU, into the same
-model format (:mod:`wmr_train.sbx_backend`). The run directory (``--out``) receives, each model a directory of data
-(:mod:`wmr_train.model_store`: its card, policy and optimizer tensors, observation statistics and, for an
+(``--conf-file`` to give another); ``--backend sbx`` trains SAC, TD3, TQC or CrossQ with SBX, the JAX port of SB3,
+faster on a CPU, into the same model format (:mod:`wmr_train.sbx_backend`). The run directory (``--out``) receives,
+each model a directory of data (:mod:`wmr_train.model_store`: its card, policy and optimizer tensors, observation statistics and, for an
 off-policy run's last model and checkpoints, the replay buffer's arrays, with the card's SHA-256 of each)
 
 - ``ppo/`` (PPO and its variants) or ``<algo>/``: the selected model (the best held-out evaluation when
@@ -95,7 +95,7 @@ def parser() -> argparse.ArgumentParser:
                    help="ppo; caps-ppo: PPO with the CAPS smoothness terms (wmr_train.caps); bc-ppo: PPO anchored to a distilled "
                         "model; sac, td3 (stable-baselines3), tqc, crossq (sb3-contrib): off-policy, from scratch")  # fmt: skip
     p.add_argument("--backend", choices=sbx_backend.BACKENDS, default="torch",
-                   help="torch: stable-baselines3's (sb3-contrib's); sbx: SBX's SAC, TD3 or TQC (JAX, pip install "
+                   help="torch: stable-baselines3's (sb3-contrib's); sbx: SBX's SAC, TD3, TQC or CrossQ (JAX, pip install "
                         "'wmr-gym[sbx]'), stored as the same torch policy")  # fmt: skip
     p.add_argument("--seed", type=int, default=0, help="seed of torch, numpy, the training and the evaluation robots")
     p.add_argument("--n-envs", type=int, default=None, help="parallel robots (default: YAML n_envs)")

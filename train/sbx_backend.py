@@ -1,16 +1,19 @@
-"""``wmr train --backend sbx``: SAC, TD3 and TQC trained by SBX (the JAX port of stable-baselines3, ``pip install
+"""``wmr train --backend sbx``: SAC, TD3, TQC and CrossQ trained by SBX (the JAX port of stable-baselines3, ``pip install
 'wmr-gym[sbx]'``), stored in the format of torch's (:mod:`wmr_train.model_store`), so that torch alone runs the model.
 
 SBX is built on SB3: its algorithm takes SB3's vec env, ``ReplayBuffer``, logger and callbacks, so ``wmr train`` runs
 it as it runs SB3's. Its networks are flax modules, so a stored model holds them twice, as data:
 
-- ``policy.pt``: the ``state_dict`` of the SB3 torch ``SACPolicy``, ``TD3Policy`` or ``TQCPolicy`` (sb3-contrib's) of
-  the same network holding SBX's weights (:func:`torch_policy`): a flax ``Dense`` kernel is (in, out), the transpose of
-  a torch ``Linear`` weight. SBX's SAC and TQC actor is SB3's (hidden ``Dense`` + ReLU layers, then a mean and a
-  log-std head, the action tanh(mean) when deterministic), its TD3 actor SB3's too (``Dense`` + ReLU layers, tanh after
-  the last; its target to ``actor_target``), and its critic ensemble one vmapped ``Dense`` stack whose kernels carry the
-  critic index first, critic k being SB3's ``qf<k>`` (TQC's two critics, of ``n_quantiles`` outputs each, are apart);
-  the targets go to ``critic_target`` alike. Only the networks this conversion is exact for are trained (:func:`algorithm`
+- ``policy.pt``: the ``state_dict`` of the SB3 torch ``SACPolicy``, ``TD3Policy``, or sb3-contrib's ``TQCPolicy`` or
+  ``CrossQPolicy``, of the same network holding SBX's weights (:func:`torch_policy`): a flax ``Dense`` kernel is (in,
+  out), the transpose of a torch ``Linear`` weight. SBX's SAC and TQC actor is SB3's (hidden ``Dense`` + ReLU layers,
+  then a mean and a log-std head, the action tanh(mean) when deterministic), its TD3 actor SB3's too (``Dense`` + ReLU
+  layers, tanh after the last; its target to ``actor_target``), and its critic ensemble one vmapped ``Dense`` stack
+  whose kernels carry the critic index first, critic k being SB3's ``qf<k>`` (TQC's two critics, of ``n_quantiles``
+  outputs each, are apart); the targets go to ``critic_target`` alike. SBX's CrossQ networks are sb3-contrib's: a
+  batch renormalization before the first layer and after each hidden ReLU (``BatchRenorm_i``, its scale and bias
+  parameters, its running mean and variance in ``batch_stats``; both normalize at evaluation by (x - mean) /
+  sqrt(var + 0.001)), no targets. Only the networks this conversion is exact for are trained (:func:`algorithm`
   refuses the other options, naming them).
 - ``sbx_state.npz``: what SBX resumes from (:func:`state_arrays`): every leaf of its training state (the actor's and the
   critics' parameters, their targets, their optax states, SAC's and TQC's entropy coefficient and its optimizer, the PRNG
@@ -30,12 +33,14 @@ from wmr_train.card import ModelFileError
 
 BACKENDS = ("torch", "sbx")
 """``wmr train --backend`` (and ``wmr tune-learner``'s): stable-baselines3's torch algorithms, or SBX's."""
-ALGORITHMS = {"sac": "SAC", "td3": "TD3", "tqc": "TQC"}
+ALGORITHMS = {"sac": "SAC", "td3": "TD3", "tqc": "TQC", "crossq": "CrossQ"}
 """``--algo`` -> SBX's class, for the algorithms ``--backend sbx`` trains."""
 CONVERTED_POLICY_KWARGS = {"sac": ("net_arch", "n_critics"), "td3": ("net_arch", "n_critics"),
-                           "tqc": ("net_arch", "n_critics", "n_quantiles")}  # fmt: skip
+                           "tqc": ("net_arch", "n_critics", "n_quantiles"), "crossq": ("net_arch", "n_critics")}  # fmt: skip
 """Each algorithm's ``policy_kwargs`` whose SBX networks :func:`torch_policy` converts exactly (SBX's defaults for the
-rest: ReLU, no layer norm, no dropout, its MLP actor and critics; SBX's TQC has two critics, whatever ``n_critics``)."""
+rest: ReLU, no layer norm, no dropout, its MLP actor and critics; SBX's TQC has two critics, whatever ``n_critics``;
+CrossQ's batch renormalization at SBX's momentum 0.99, which is sb3-contrib's ``batch_norm_momentum`` 0.01, as the
+two count it the other way round)."""
 ONE_THREAD_FLAGS = "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"
 """XLA_FLAGS that keep XLA's CPU computations on one thread, as ``torch.set_num_threads(1)`` does torch's."""
 LIBRARIES = ("sbx", "jax", "flax", "optax")
@@ -78,31 +83,78 @@ def is_sbx(model: Any) -> bool:
 
 
 def torch_policy(model: Any) -> Any:
-    """The SB3 torch policy (``SACPolicy``, ``TD3Policy``, sb3-contrib's ``TQCPolicy``) of ``model``'s (an SBX SAC, TD3 or
-    TQC) network holding its weights: actor (and a TD3's actor target), critics and their targets."""
+    """The SB3 torch policy (``SACPolicy``, ``TD3Policy``, sb3-contrib's ``TQCPolicy`` or ``CrossQPolicy``) of ``model``'s
+    (an SBX SAC, TD3, TQC or CrossQ) network holding its weights: actor (and a TD3's actor target), critics and their
+    targets (CrossQ has none), CrossQ's batch renormalization statistics."""
     import torch
+    from sb3_contrib.crossq.policies import CrossQPolicy
     from sb3_contrib.tqc.policies import TQCPolicy
     from stable_baselines3.sac.policies import SACPolicy
     from stable_baselines3.td3.policies import TD3Policy
 
     sbx_policy, actor = model.policy, model.policy.actor_state
     net_arch = {"pi": list(sbx_policy.net_arch_pi), "qf": list(sbx_policy.net_arch_qf)}
-    policy_class = {"SAC": SACPolicy, "TD3": TD3Policy, "TQC": TQCPolicy}[type(model).__name__]
+    policy_class = {"SAC": SACPolicy, "TD3": TD3Policy, "TQC": TQCPolicy, "CrossQ": CrossQPolicy}[type(model).__name__]
     quantiles = {"n_quantiles": sbx_policy.n_quantiles} if policy_class is TQCPolicy else {}
     policy = policy_class(model.observation_space, model.action_space, lambda _: 0.0, net_arch=net_arch, n_critics=sbx_policy.n_critics,
                           **quantiles)  # fmt: skip
-    if policy_class is TD3Policy:  # one MLP, tanh after its last layer
-        state = {**_mlp("actor.mu", _dense_layers(actor.params["params"])),
-                 **_mlp("actor_target.mu", _dense_layers(actor.target_params["params"]))}
-    else:  # hidden layers, then the mean and log-std heads
-        *hidden, mean, log_std = _dense_layers(actor.params["params"])
-        state = {**_mlp("actor.latent_pi", hidden), **_linear("actor.mu", *mean), **_linear("actor.log_std", *log_std)}
-    for prefix, field in (("critic", "params"), ("critic_target", "target_params")):
-        for k, layers in enumerate(_critics(sbx_policy, field)):
-            state.update(_mlp(f"{prefix}.qf{k}", layers))
+    if policy_class is CrossQPolicy:  # batch renormalizations, no targets
+        state = _crossq_state(sbx_policy)
+    else:
+        if policy_class is TD3Policy:  # one MLP, tanh after its last layer
+            state = {**_mlp("actor.mu", _dense_layers(actor.params["params"])),
+                     **_mlp("actor_target.mu", _dense_layers(actor.target_params["params"]))}
+        else:  # hidden layers, then the mean and log-std heads
+            *hidden, mean, log_std = _dense_layers(actor.params["params"])
+            state = {**_mlp("actor.latent_pi", hidden), **_linear("actor.mu", *mean), **_linear("actor.log_std", *log_std)}
+        for prefix, field in (("critic", "params"), ("critic_target", "target_params")):
+            for k, layers in enumerate(_critics(sbx_policy, field)):
+                state.update(_mlp(f"{prefix}.qf{k}", layers))
     policy.load_state_dict({name: torch.tensor(array) for name, array in state.items()})
     policy.set_training_mode(False)
     return policy
+
+
+def _crossq_state(sbx_policy: Any) -> dict[str, np.ndarray]:
+    """sb3-contrib's ``CrossQPolicy`` entries of an SBX CrossQ policy: the actor's ``latent_pi`` and heads, each critic
+    ``qf<k>`` (SBX's vmapped critics, the critic index first in every array)."""
+    actor = sbx_policy.actor_state
+    state, (mean, log_std) = _renormalized_mlp("actor.latent_pi", actor.params, actor.batch_stats, heads=2)
+    state.update({**_linear("actor.mu", *mean), **_linear("actor.log_std", *log_std)})
+    (params,) = sbx_policy.qf_state.params.values()  # a BatchNormTrainState's params hold the layers themselves
+    (stats,) = sbx_policy.qf_state.batch_stats.values()
+    for k in range(sbx_policy.n_critics):
+        params_k, stats_k = ({name: {key: np.asarray(array)[k] for key, array in layer.items()} for name, layer in tree.items()}
+                             for tree in (params, stats))  # fmt: skip
+        hidden, (output,) = _renormalized_mlp(f"critic.qf{k}", params_k, stats_k, heads=1)
+        state.update({**hidden, **_linear(f"critic.qf{k}.{3 * len(stats_k) - 2}", *output)})  # after the last renormalization
+    return state
+
+
+Layers = list[tuple[np.ndarray, np.ndarray]]
+"""A network's Dense layers in order, each (kernel, bias)."""
+
+
+def _renormalized_mlp(prefix: str, params: Any, stats: Any, heads: int) -> tuple[dict[str, np.ndarray], Layers]:
+    """sb3-contrib's CrossQ ``nn.Sequential`` (``BatchRenorm1d`` i at index 3 i, ``Linear`` i at 3 i + 1, ReLU between)
+    of a flax module of ``BatchRenorm_0..h`` (``params`` their scale and bias, ``stats`` their running statistics) and
+    ``Dense_0..h-1``, h the hidden layers; and the ``heads`` Dense layers after them, as (kernel, bias)."""
+    renorms = [f"BatchRenorm_{i}" for i in range(len(stats))]
+    if sorted(stats) != sorted(renorms) or not set(renorms) <= set(params):
+        raise ValueError(f"SBX's CrossQ network holds the batch statistics of {sorted(stats)}; it has no exact sb3-contrib form")
+    layers = _dense_layers({name: layer for name, layer in params.items() if name not in renorms})
+    if len(layers) != len(renorms) - 1 + heads:
+        raise ValueError(f"SBX's CrossQ network holds {len(layers)} Dense layers and {len(renorms)} batch renormalizations; it has "
+                         f"no exact sb3-contrib form")  # fmt: skip
+    state = {}
+    for i, name in enumerate(renorms):
+        renorm, statistics, at = params[name], stats[name], f"{prefix}.{3 * i}"
+        state.update({f"{at}.scale": np.asarray(renorm["scale"]), f"{at}.bias": np.asarray(renorm["bias"]),
+                      f"{at}.ra_mean": np.asarray(statistics["mean"]), f"{at}.ra_var": np.asarray(statistics["var"]),
+                      f"{at}.steps": np.asarray(statistics["steps"], dtype=np.int64)})  # fmt: skip
+    for i, layer in enumerate(layers[: len(renorms) - 1]):
+        state.update(_linear(f"{prefix}.{3 * i + 1}", *layer))
+    return state, layers[len(renorms) - 1 :]
 
 
 def _critics(sbx_policy: Any, field: str) -> list[list[tuple[np.ndarray, np.ndarray]]]:

@@ -6,7 +6,7 @@ shipped YAML (``train/<algo>.yml``; PPO's is ``train/ppo_objective.yml``, both o
 
 1. writes its YAML entry: the base entry with the sampled keys replaced (:func:`trial_entry`), a file of data;
 2. trains from scratch for ``steps`` env steps with ``wmr train`` on it (seed ``seed``, no evaluation or checkpoint; with
-   ``backend`` ``"sbx"`` SBX's SAC, TD3 or TQC, ``wmr train --backend sbx``, faster on a CPU: benchmarks/sbx_speed.py);
+   ``backend`` ``"sbx"`` SBX's SAC, TD3, TQC or CrossQ, ``wmr train --backend sbx``, faster on a CPU: benchmarks/sbx_speed.py);
 3. runs the last model on the tuning robots of the laws' tuner (:data:`wmr_bench.tuning.TUNING_SEED` ..
    ``TUNING_SEED + episodes - 1`` of the random scenario of WMRSlip-v0: never a training, evaluation or benchmark seed)
    and scores mean(IAE + lambda t_f P_avg) (eq. 42), lambda the YAML's ``objective_lambda`` (the reward's own, in the

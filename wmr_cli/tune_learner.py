@@ -25,7 +25,7 @@ def parser() -> Parser:
     p.add_argument("--conf-file", type=Path, help="the base YAML (default: train/<algo>.yml, PPO's train/ppo_objective.yml)")
     p.add_argument("--out", type=Path, default=Path("runs/tune-learner"), help="study and result: OUT/ALGO/ (default: %(default)s)")
     p.add_argument("--backend", choices=BACKENDS, default="torch",
-                   help="train the trials with wmr train --backend (sbx: SAC, TD3 or TQC by SBX; default: %(default)s)")
+                   help="train the trials with wmr train --backend (sbx: SAC, TD3, TQC or CrossQ by SBX; default: %(default)s)")
     p.add_argument("--resume", action="store_true", help="continue the study in OUT (a killed run): finished trials are kept")
     add_engine_arguments(p)
     p.add_argument("--verbose", action="store_true", help="print every trial")
