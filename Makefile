@@ -78,6 +78,10 @@ results: install
 # from its latest model, the models kept in data/leaderboard/<algo>-<K>k/ and ranked as <algo>-<K>k-scratch beside
 # the budget's own.
 LEADERBOARD_ALGOS ?= ppo sac td3 tqc crossq
+# An algorithm of LEADERBOARD_BASE also trains five seeds on its base YAML (train/<algo>.yml, PPO's
+# train/ppo_objective.yml) where a tuned one exists, kept in data/leaderboard/<algo>-base/ and ranked as
+# <algo>-base-scratch: PPO's 200,000-step study chose a YAML that does worse over its 10 M steps (docs/learning.md).
+LEADERBOARD_BASE ?= ppo
 LEADERBOARD_EXTENDED ?= tqc
 LEADERBOARD_EXTENDED_STEPS ?= 1200000 1800000
 EXTENDED_K = $(foreach steps,$(LEADERBOARD_EXTENDED_STEPS),$(shell expr $(steps) / 1000))
@@ -129,15 +133,22 @@ leaderboard: install $(if $(filter sbx,$(LEADERBOARD_BACKEND)),install-sbx)
 		run=runs/leaderboard/$$algo; tuned=runs/tune-learner/$$algo/$$algo-tuned.yml; \
 		[ -f $$tuned ] || tuned=data/tuning/learners/$$algo/$$algo-tuned.yml; \
 		$(BACKEND_OF_ALGO); \
-		if [ -f $$tuned ]; then conf=$$tuned; elif [ $$algo = ppo ]; then conf=train/ppo_objective.yml; else conf=train/$$algo.yml; fi; \
+		if [ $$algo = ppo ]; then base=train/ppo_objective.yml; else base=train/$$algo.yml; fi; \
+		if [ -f $$tuned ]; then conf=$$tuned; else conf=$$base; fi; \
 		if [ $$algo = ppo ]; then steps="--total-steps $(LEADERBOARD_PPO_STEPS) --eval-freq 500000"; \
 		else steps="--total-steps $(LEADERBOARD_OFF_POLICY_STEPS) --eval-freq 50000"; fi; \
 		name=$$algo; $(REFUSE_FOREIGN_SEEDS); \
 		if [ -d $$run ]; then start="--resume $$run"; else start="--out $$run"; fi; \
-		options="--algo $$algo --backend $$backend --conf-file $$conf --seeds $(LEADERBOARD_SEEDS) --num-cpus $(LEADERBOARD_CPUS) \
-			--eval-dt 0.01 --no-progress-bar"; \
+		settings="--seeds $(LEADERBOARD_SEEDS) --num-cpus $(LEADERBOARD_CPUS) --eval-dt 0.01 --no-progress-bar"; \
+		options="--algo $$algo --backend $$backend --conf-file $$conf $$settings"; \
 		$(VENV)/bin/wmr train $$options $$steps $$start || exit 1; \
 		$(KEEP_SEEDS); \
+		case " $(LEADERBOARD_BASE) " in *" $$algo "*) if [ $$conf != $$base ]; then \
+			name=$$algo-base; run=runs/leaderboard/$$name; $(REFUSE_FOREIGN_SEEDS); \
+			if [ -d $$run ]; then start="--resume $$run"; else start="--out $$run"; fi; \
+			$(VENV)/bin/wmr train --algo $$algo --backend $$backend --conf-file $$base $$settings $$steps $$start || exit 1; \
+			$(KEEP_SEEDS); run=runs/leaderboard/$$algo; \
+		fi;; esac; \
 		case " $(LEADERBOARD_EXTENDED) " in *" $$algo "*) for budget in $(EXTENDED_BUDGETS); do \
 			steps=$${budget#*:}; name=$$algo-$${budget%%:*}k; $(REFUSE_FOREIGN_SEEDS); \
 			[ -d runs/leaderboard/$$name ] || cp -r $$run runs/leaderboard/$$name || exit 1; run=runs/leaderboard/$$name; \
@@ -149,6 +160,7 @@ leaderboard: install $(if $(filter sbx,$(LEADERBOARD_BACKEND)),install-sbx)
 		$(foreach name,$(LEADERBOARD_SNAPSHOTS),$(if $(wildcard data/leaderboard/$(name)-snapshots),,--build $(name)=data/leaderboard/$(name)-snapshots))
 	for set in "held-out --seed 100000" "fresh --seed 200000"; do \
 		OMP_NUM_THREADS=1 $(VENV)/bin/wmr bench --agents $(LEADERBOARD_AGENTS) $(foreach algo,$(LEADERBOARD_ALGOS),--model $(algo)-scratch=data/leaderboard/$(algo)) \
+			$(foreach algo,$(LEADERBOARD_BASE),--model $(algo)-base-scratch=data/leaderboard/$(algo)-base) \
 			$(foreach algo,$(LEADERBOARD_EXTENDED),$(foreach k,$(EXTENDED_K),--model $(algo)-$(k)k-scratch=data/leaderboard/$(algo)-$(k)k)) \
 			$(foreach name,$(LEADERBOARD_SNAPSHOTS),--model $(name)-snapshots-scratch=data/leaderboard/$(name)-snapshots) \
 			--scenarios random --difficulties 1 --no-plots --no-progress --num-cpus 1 --out results/leaderboard/$${set%% *} $${set#* } || exit 1; \

@@ -402,13 +402,30 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     assert abs(sac["max_error_mean"] / ranking["stsmc-tuned"]["max_error_mean"] - 1) < 0.05
     assert sac["rms_error_last_half_mean"] > 10 * ranking["stsmc-tuned"]["rms_error_last_half_mean"]
     assert sac["rms_error_last_half_mean"] > 3 * ranking["ppo"]["rms_error_last_half_mean"]
-    ppo = ranking["ppo-scratch"]  # PPO from scratch on the same representation: behind SAC, which dominates it
-    assert ppo["n"] == 500 and dominates(sac, ppo) and not dominates(ppo, ranking["ppo"])
-    improvement = document["statistics"]["random"]["agents"]["sac-scratch"]["probability_of_improvement"]
-    assert 0.7 < improvement["ppo-scratch"]["ci_low"] <= improvement["ppo-scratch"]["value"] < 0.85
-    td3 = ranking["td3-scratch"]  # TD3 from scratch, tuned: last of the four, dominated by SAC, PPO from scratch and the shipped ppo
-    assert td3["n"] == 500 and td3["n_diverged"] == 0 and all(dominates(ranking[a], td3) for a in ("sac-scratch", "ppo-scratch", "ppo"))
+    # PPO from scratch on its tuned YAML and on its base one: SAC dominates both, neither the other; the tuned one's
+    # lower mean is its seed 4's, and it loses on a typical episode (IQM 18 to 24 % higher) at eight times the effort
+    ppo, base = ranking["ppo-scratch"], ranking["ppo-base-scratch"]
+    assert ppo["n"] == base["n"] == 500 and ppo["n_diverged"] == base["n_diverged"] == 0
+    assert dominates(sac, ppo) and dominates(sac, base) and not dominates(ppo, base) and not dominates(base, ppo)
+    agents = document["statistics"]["random"]["agents"]
+    iqm = {learner: agents[learner]["iqm"]["value"] for learner in ("ppo-scratch", "ppo-base-scratch")}
+    assert ppo["iae_mean"] < base["iae_mean"] and 1.15 < iqm["ppo-scratch"] / iqm["ppo-base-scratch"] < 1.27
+    tuned_over_base = agents["ppo-scratch"]["probability_of_improvement"]["ppo-base-scratch"]
+    assert 0.3 < tuned_over_base["ci_low"] <= tuned_over_base["value"] <= tuned_over_base["ci_high"] < 0.45
+    assert 7.5 < ppo["p_avg_mean"] / base["p_avg_mean"] < 8.5
+    per_seed = document["per_seed"]["random"]
+    ppo_seeds, base_seeds = ({r["training_seed"]: r["iae_mean"] for r in per_seed[a]} for a in ("ppo-scratch", "ppo-base-scratch"))
+    assert max(ppo_seeds, key=ppo_seeds.get) == max(base_seeds, key=base_seeds.get) == 4 and base_seeds[4] > 2 * ppo_seeds[4]
+    improvement = agents["sac-scratch"]["probability_of_improvement"]
+    assert 0.8 < improvement["ppo-scratch"]["ci_low"] <= improvement["ppo-scratch"]["value"] < 0.86
+    assert 0.73 < improvement["ppo-base-scratch"]["ci_low"] <= improvement["ppo-base-scratch"]["value"] < 0.79
+    td3 = ranking["td3-scratch"]  # TD3 from scratch, tuned: last, dominated by SAC, PPO on its base YAML and the shipped ppo
+    assert td3["n"] == 500 and td3["n_diverged"] == 0
+    assert all(dominates(ranking[a], td3) for a in ("sac-scratch", "ppo-base-scratch", "ppo")) and not dominates(ppo, td3)
     assert 0.85 < improvement["td3-scratch"]["ci_low"] <= improvement["td3-scratch"]["value"] < 0.92
+    for learner, low, high in (("ppo-scratch", 0.62, 0.71), ("ppo-base-scratch", 0.69, 0.78)):
+        over_td3 = agents[learner]["probability_of_improvement"]["td3-scratch"]
+        assert low < over_td3["ci_low"] <= over_td3["value"] <= over_td3["ci_high"] < high, learner
     td3_seeds = sorted(r["iae_mean"] for r in document["per_seed"]["random"]["td3-scratch"])
     assert td3_seeds[0] < 1.05 * sac["iae_mean"] and td3_seeds[-1] > 5 * td3_seeds[-2]  # one seed carries the mean
     td3_iqm = document["statistics"]["random"]["agents"]["td3-scratch"]["iqm"]["value"]
@@ -471,7 +488,6 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     assert 1.7 < shipped["regret_realistic"] < min(2, before)
     stsmc_tuned = ranking["stsmc-tuned"]
     assert 0.6 < stsmc_tuned["iae_mean"] / shipped["iae_mean"] < 0.7 and 1.25 < stsmc_tuned["p_avg_mean"] / shipped["p_avg_mean"] < 1.45
-    per_seed = document["per_seed"]["random"]
     seed_3 = [r for r in per_seed["tqc-1800k-snapshots-scratch"] if r["training_seed"] == 3]
     assert [shipped["iae_mean"]] == [r["iae_mean"] for r in seed_3]  # the same model on the same episodes
     assert shipped["iae_mean"] == min(r["iae_mean"] for r in per_seed["tqc-1800k-snapshots-scratch"])
@@ -586,6 +602,21 @@ def test_what_the_learning_page_says_of_the_tuned_learners_holds_in_the_committe
         run = json.loads(path.read_text())
         assert run["backend"] == "sbx" and run["hyperparameters"]["gradient_steps"] == 7 and run["total_steps"] == 600_000
         assert "--conf-file data/tuning/learners/tqc/tqc-tuned.yml" in run["command"] and run["wall_time_s"] < 30 * 60
+
+
+def test_what_the_learning_page_says_of_the_tuned_ppo_curves_holds_in_their_committed_file():
+    """docs/learning.md, PPO's seeds on the tuned YAML level off above the base YAML's: each seed's best evaluation."""
+    best = {}
+    for name, folder in (("leaderboard_curves_ppo.json", "ppo-tuned"), ("leaderboard_curves.json", "ppo")):
+        document = json.loads((published.ROOT / "docs" / name).read_text())
+        runs = {run: entry for run, entry in document["logged"].items() if run.startswith(f"runs/leaderboard/{folder}/")}
+        assert sorted(runs) == [f"runs/leaderboard/{folder}/seed_{seed}" for seed in range(5)]
+        best[folder] = sorted(min(p["j_mean"] for p in entry["points"]) for entry in runs.values())
+    assert [round(best["ppo-tuned"][0], 3), round(best["ppo-tuned"][-1], 3)] == [0.221, 0.684]
+    assert [round(best["ppo"][0], 3), round(best["ppo"][-1], 3)] == [0.125, 0.258]
+    cards = [json.loads((published.ROOT / "data" / "leaderboard" / "ppo" / f"seed_{seed}" / "card.json").read_text()) for seed in range(5)]
+    assert all("--conf-file data/tuning/learners/ppo/ppo-tuned.yml" in card["command"] for card in cards)
+    assert [round(card["wall_time_s"]) for card in cards] == [1080, 1162, 760, 619, 626]
 
 
 def test_what_the_learning_page_says_of_sbxs_crossq_speed_holds_in_its_committed_file():
