@@ -64,7 +64,7 @@ def main() -> None:
     result = {
         "what": f"Training speed of SBX's {name} (JAX) against {torch_library.__name__}'s (torch), as a ratio in one process.",
         "algo": args.algo,
-        "steps_per_second": {name: [round(float(r), 1) for r in rate] for name, rate in rates.items()},
+        "steps_per_second": {backend: [round(float(r), 1) for r in rate] for backend, rate in rates.items()},
         "ratio_sbx_over_torch": round(float(np.median(rates["sbx"] / rates["torch"])), 2),
         "chunk": args.chunk,
         "rounds": args.rounds,

@@ -255,7 +255,8 @@ class LearnedAgent:
         if self.snapshots and getattr(self.policy, "lstm_actor", None) is not None:
             raise ModelFileError(f"{self.model_path}: a snapshot ensemble's members must be feed-forward policies")
         self._ensemble = ensemble_mode(policies) if self.snapshots else None
-        self._stacked = Normalization.stacked([self.normalization, *(statistics for _, statistics, _ in self.snapshots)])
+        members_statistics = [self.normalization, *(statistics for _, statistics, _ in self.snapshots)]
+        self._stacked = None if self._ensemble is None else Normalization.stacked(members_statistics)  # the batched pass's
 
     def predict(
         self,
