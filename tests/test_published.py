@@ -21,6 +21,12 @@ in the last digits (docs/reproducibility.md), never in the figures the tables pr
 LEARNED_AGREEMENT = 1e-5
 """The same for a torch policy: its matrix products round differently with the batch's size (a slice runs fewer robots
 at once than the full run), a few 1e-7 relative on an episode's metrics."""
+LEARNED_MEAN_AGREEMENT = 1e-4
+"""The same for a learner's means over its 500 episodes, at the tables' four digits: a closed loop near bang-bang can
+fork on the last bit of another CPU's dispatch. Measured under the baseline dispatch (tests/cross_cpu.py): one held-out
+episode of ppo-scratch (PPO on its tuned YAML, P_avg 1,913; seed 100014 of training seed 0) moved by 1.75 % in IAE,
+its mean IAE by 2.0e-5 and its mean P_avg by 3.4e-5, while every other episode of it and of SAC, TD3, PPO on its base
+YAML and TQC's ensembles agreed to 3.4e-8."""
 OPTIMIZER_AGREEMENT = {"iae_x": 0.04, "iae_y": 0.04, "iae": 0.03, "p_avg": 0.03, "wheel_effort": 0.01, "chattering": 0.12,
                        "max_error": 0.01, "rms_error_last_half": 0.03, "steps": 0.0, "diverged": 0.0}
 FALLBACK_SLACK = 3
@@ -154,7 +160,7 @@ def test_a_rerun_of_the_leaderboards_learners_gives_the_committed_episodes(tmp_p
     entries = {entry["agent"]: entry for entry in document["ranking"]["random"]}
     for entry in rerun["ranking"]["random"]:
         for metric in ("iae_mean", "p_avg_mean", "rms_error_last_half_mean"):
-            assert math.isclose(entry[metric], entries[entry["agent"]][metric], rel_tol=LEARNED_AGREEMENT), (entry["agent"], metric)
+            assert math.isclose(entry[metric], entries[entry["agent"]][metric], rel_tol=LEARNED_MEAN_AGREEMENT), (entry["agent"], metric)
 
 
 def test_the_optimizers_rule_covers_a_moved_iteration_cap():
