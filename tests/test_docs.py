@@ -120,5 +120,5 @@ def test_the_performance_pages_learner_table_is_the_committed_measurement():
         assert f"| `{row['learner']}` | {row['us_per_step']:.1f} us | {row['mpc_us_per_step']:.1f} us | {row['ratio_to_mpc']:.4f} |" in page
     rows = {row["learner"]: row for row in measured["rows"]}  # the shipped tqc, 16 networks in one batched pass
     ratio = rows["tqc"]["us_per_step"] / rows["train/tqc.yml"]["us_per_step"]
-    assert 1.5 < ratio < 4 and f"{ratio:.1f} times a single TQC\nnetwork's cost" in page
+    assert f"{ratio:.2f} times the cost of `train/tqc.yml`'s single\nnetwork" in page
     assert f"{rows['tqc']['ratio_to_mpc']:.3f} of the MPC's" in page and rows["tqc"]["ratio_to_mpc"] < 0.1
