@@ -247,7 +247,8 @@ class LearnedAgent:
         self._mode = mode_of(self.policy)
         members = stored.snapshots(self.policy, device, inputs)
         self.snapshots = [(policy, normalization, mode_of(policy)) for policy, normalization in members]
-        policies = [self.policy, *(member for member, _, _ in self.snapshots)]
+        self._members = [(self.policy, self.normalization, self._mode), *self.snapshots]  # (policy, statistics, mode) each
+        policies = [policy for policy, _, _ in self._members]
         for policy in policies:
             if policy.observation_space.shape != (inputs,) or policy.action_space.shape != (2,):
                 spaces = f"{policy.observation_space.shape} -> {policy.action_space.shape}"
@@ -255,7 +256,7 @@ class LearnedAgent:
         if self.snapshots and getattr(self.policy, "lstm_actor", None) is not None:
             raise ModelFileError(f"{self.model_path}: a snapshot ensemble's members must be feed-forward policies")
         self._ensemble = ensemble_mode(policies) if self.snapshots else None
-        members_statistics = [self.normalization, *(statistics for _, statistics, _ in self.snapshots)]
+        members_statistics = [statistics for _, statistics, _ in self._members]
         self._stacked = None if self._ensemble is None else Normalization.stacked(members_statistics)  # the batched pass's
 
     def predict(
@@ -290,15 +291,14 @@ class LearnedAgent:
             return _member_actions(self.policy, self.normalization, self._mode, batch, state, starts, deterministic)
         if not deterministic:
             raise ValueError(f"{self.model_path} is a snapshot ensemble, whose action is its members' mean: it acts deterministically only")
-        members = [(self.policy, self.normalization, self._mode), *self.snapshots]
         if self._ensemble is not None:  # one batched pass over the members (ensemble_mode)
             if self._stacked is not None:  # every member's statistics at once
                 inputs = self._stacked.normalize(batch)
             else:
-                inputs = np.stack([batch if normalization is None else normalization.normalize(batch) for _, normalization, _ in members])
+                inputs = np.stack([batch if statistics is None else statistics.normalize(batch) for _, statistics, _ in self._members])
             actions = self._ensemble(inputs.astype(np.float32, copy=False))
         else:
-            actions = [_member_actions(*member, batch, None, starts, True)[0] for member in members]
+            actions = [_member_actions(*member, batch, None, starts, True)[0] for member in self._members]
         return np.mean(actions, axis=0, dtype=np.float64).astype(np.float32), state
 
 

@@ -157,7 +157,7 @@ def _renormalized_mlp(prefix: str, params: Any, stats: Any, heads: int) -> tuple
     return state, layers[len(renorms) - 1 :]
 
 
-def _critics(sbx_policy: Any, field: str) -> list[list[tuple[np.ndarray, np.ndarray]]]:
+def _critics(sbx_policy: Any, field: str) -> list[Layers]:
     """Each critic's (kernel, bias) layers of ``field`` (``params`` or ``target_params``): SAC's and TD3's ensemble is one
     vmapped ContinuousCritic (each kernel with the critic index first), TQC's two ContinuousCritic apart."""
     if hasattr(sbx_policy, "qf1_state"):
@@ -167,7 +167,7 @@ def _critics(sbx_policy: Any, field: str) -> list[list[tuple[np.ndarray, np.ndar
     return [[(kernel[k], bias[k]) for kernel, bias in layers] for k in range(sbx_policy.n_critics)]
 
 
-def _dense_layers(params: Any) -> list[tuple[np.ndarray, np.ndarray]]:
+def _dense_layers(params: Any) -> Layers:
     """The (kernel, bias) of a flax module's ``Dense_0``, ``Dense_1``, ... in order; nothing else may be there."""
     names = [f"Dense_{i}" for i in range(len(params))]
     if sorted(params) != sorted(names):
@@ -180,7 +180,7 @@ def _linear(name: str, kernel: np.ndarray, bias: np.ndarray) -> dict[str, np.nda
     return {f"{name}.weight": np.ascontiguousarray(kernel.T), f"{name}.bias": np.array(bias)}
 
 
-def _mlp(prefix: str, layers: list[tuple[np.ndarray, np.ndarray]]) -> dict[str, np.ndarray]:
+def _mlp(prefix: str, layers: Layers) -> dict[str, np.ndarray]:
     """The entries of an SB3 MLP (``nn.Sequential`` of Linear and activation: the Linear layers at the even indices)."""
     return {name: array for index, layer in enumerate(layers) for name, array in _linear(f"{prefix}.{2 * index}", *layer).items()}
 
