@@ -1,5 +1,6 @@
 """``wmr tune-learner`` (wmr_bench.learner_tuning): the search space, the trial's YAML, and a tiny study end to end."""
 
+import functools
 import json
 import math
 from pathlib import Path
@@ -114,6 +115,50 @@ def test_a_tiny_study_keeps_its_best_trial_scored_as_the_benchmark_scores_it_and
     capsys.readouterr()
     assert main(argv) == 2  # without --resume, the study exists
     assert "--resume" in capsys.readouterr().err
+
+
+class Killed(BaseException):
+    """What a kill does to a trial: it stops where it is, nothing after it runs (no ``except`` of the code catches it)."""
+
+
+@pytest.mark.parametrize("backend", ["torch", "sbx"])
+def test_a_trial_a_killed_run_left_running_continues_from_its_newest_checkpoint(backend: str, tmp_path: Path, monkeypatch) -> None:
+    """A trial killed after its checkpoints at 200 and 400 of 800 steps resumes, asked again, at 400: its model's card
+    lists both segments and their training time, and the checkpoints' replay buffers are deleted once it is scored."""
+    from wmr_bench.learner_tuning import TRIAL_CHECKPOINTS, evaluate_trial, trial_folder
+    from wmr_train import callbacks
+
+    if backend == "sbx":
+        pytest.importorskip("sbx")
+
+    base = yaml.safe_load(small_conf(tmp_path).read_text())["WMRSlip-v0"]
+    params, steps = params_of("sac", base), 200 * TRIAL_CHECKPOINTS
+    trial = functools.partial(evaluate_trial, params, algo="sac", base=base, steps=steps, seed=0, episodes=2, lam=1e-5,
+                              directory=str(tmp_path / "study"), backend=backend)  # fmt: skip
+    run = trial_folder(tmp_path / "study", params) / "run"
+    store = callbacks.Checkpoints._on_step
+
+    def killed_after_400_steps(self) -> bool:
+        store(self)
+        if self.num_timesteps >= 400:
+            raise Killed
+        return True
+
+    with monkeypatch.context() as patch, pytest.raises(Killed):
+        patch.setattr(callbacks.Checkpoints, "_on_step", killed_after_400_steps)
+        trial()
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["sac_200_steps", "sac_400_steps"]
+    assert not (run / "sac").exists()
+    first_segment = json.loads((run / "checkpoints" / "sac_400_steps" / "card.json").read_text())["wall_time_s"]
+
+    result = trial()
+    card = json.loads((run / "sac" / "card.json").read_text())
+    assert card["num_timesteps"] == steps and [(s["from_step"], s["to_step"]) for s in card["segments"]] == [(0, 400), (400, steps)]
+    assert card["segments"][0]["interrupted"] and "--resume" in card["segments"][1]["command"]
+    assert card.get("backend", "torch") == backend
+    assert result["train_s"] == card["wall_time_s"] >= first_segment and math.isfinite(result["value"])
+    assert not (run / "checkpoints").exists() and not (run / "last_model").exists()
+    assert trial() == result  # trained and scored, it is scored again without training
 
 
 @pytest.mark.parametrize("argv, named", [

@@ -5,8 +5,11 @@ A study searches one algorithm's hyperparameters (:data:`SPACES`, the parameters
 shipped YAML (``train/<algo>.yml``; PPO's is ``train/ppo_objective.yml``, both on the objective reward). A trial
 
 1. writes its YAML entry: the base entry with the sampled keys replaced (:func:`trial_entry`), a file of data;
-2. trains from scratch for ``steps`` env steps with ``wmr train`` on it (seed ``seed``, no evaluation or checkpoint; with
-   ``backend`` ``"sbx"`` SBX's SAC, TD3, TQC or CrossQ, ``wmr train --backend sbx``, faster on a CPU: benchmarks/sbx_speed.py);
+2. trains from scratch for ``steps`` env steps with ``wmr train`` on it (seed ``seed``, no evaluation; with ``backend``
+   ``"sbx"`` SBX's SAC, TD3, TQC or CrossQ, ``wmr train --backend sbx``, faster on a CPU: benchmarks/sbx_speed.py),
+   storing :data:`TRIAL_CHECKPOINTS` checkpoints on the way, so that a trial a killed run left running continues from its
+   newest one when the study is resumed (replay buffer included; its robots' episodes start anew there, so it is not bit
+   for bit the uninterrupted trial, and its card lists both segments); a scored trial's checkpoints are deleted;
 3. runs the last model on the tuning robots of the laws' tuner (:data:`wmr_bench.tuning.TUNING_SEED` ..
    ``TUNING_SEED + episodes - 1`` of the random scenario of WMRSlip-v0: never a training, evaluation or benchmark seed)
    and scores mean(IAE + lambda t_f P_avg) (eq. 42), lambda the YAML's ``objective_lambda`` (the reward's own, in the
@@ -43,6 +46,9 @@ from wmr_gym.validation import check_choice, check_integer
 
 ALGORITHMS = ("ppo", "sac", "td3", "tqc", "crossq")
 """What ``wmr tune-learner`` tunes: PPO and the off-policy algorithms of ``wmr train``."""
+
+TRIAL_CHECKPOINTS = 4
+"""Checkpoints a trial stores, every ``steps // TRIAL_CHECKPOINTS`` env steps: what a killed trial continues from."""
 MAX_TRIALS, MAX_STEPS, MAX_EPISODES = 10_000, 10**9, 4096
 
 
@@ -228,37 +234,47 @@ class LearnerTuneSettings:
 
 def evaluate_trial(params: dict[str, Any], *, algo: str, base: dict[str, Any], steps: int, seed: int, episodes: int, lam: float,
                    directory: str, backend: str = "torch") -> dict[str, Any]:  # fmt: skip
-    """One trial (module docstring): its YAML, ``wmr train`` from scratch, the last model on the tuning robots."""
+    """One trial (module docstring): its YAML, ``wmr train`` from scratch (or on from the newest checkpoint a killed
+    run left), the last model on the tuning robots."""
+    import json
+
     import yaml
 
+    from wmr_bench.seeds import seed_state
     from wmr_train.agent import LearnedAgent
     from wmr_train.cli import main as train_main
     from wmr_train.cli import selected_name
+    from wmr_train.model_store import CARD, run_checkpoints
 
     folder = trial_folder(Path(directory), params)
-    entry = trial_entry(algo, base, params)
-    conf = write_text(folder / "conf.yml", yaml.safe_dump({"WMRSlip-v0": entry}, sort_keys=False))
-    argv = ["--algo", algo, "--backend", backend, "--conf-file", str(conf), "--total-steps", str(steps), "--seed", str(seed),
-            "--eval-freq", "0", "--checkpoint-freq", "0", "--no-progress-bar", "--out", str(folder / "run")]  # fmt: skip
-    began = time.perf_counter()
-    try:
-        status = train_main(argv)
-    except (RuntimeError, ValueError) as error:  # a NaN in the networks, a combination torch refuses
-        return {"value": math.inf, "error": " ".join(str(error).split())[:300], "env_steps": 0}
-    train_s = time.perf_counter() - began
-    if status != 0:
-        return {"value": math.inf, "error": f"wmr train exited with status {status}", "env_steps": 0}
-    shutil.rmtree(folder / "run" / "last_model", ignore_errors=True)  # its replay buffer; the selected model is the same policy
-    run = rollout(LearnedAgent(folder / "run" / selected_name(algo), name=f"{algo}-trial"), num_envs=episodes, seed=TUNING_SEED)
+    run_folder, name = folder / "run", selected_name(algo)
+    if seed_state(run_folder, steps, name)[0] != "done":  # a trial a killed run left trained and unscored needs no training
+        entry = trial_entry(algo, base, params)
+        conf = write_text(folder / "conf.yml", yaml.safe_dump({"WMRSlip-v0": entry}, sort_keys=False))
+        # the newest checkpoint short of the end (a run killed between its last checkpoint and its selected model redoes a part)
+        newest = [path for taken, path in run_checkpoints(run_folder, name) if taken < steps and (path / CARD).is_file()][-1:]
+        argv = ["--algo", algo, "--backend", backend, "--conf-file", str(conf), "--total-steps", str(steps), "--seed", str(seed),
+                "--eval-freq", "0", "--checkpoint-freq", str(max(steps // TRIAL_CHECKPOINTS, 1)), "--no-progress-bar",
+                "--out", str(run_folder), *(["--resume", str(newest[0])] if newest else [])]  # fmt: skip
+        try:
+            status = train_main(argv)
+        except (RuntimeError, ValueError) as error:  # a NaN in the networks, a combination torch refuses
+            return {"value": math.inf, "error": " ".join(str(error).split())[:300], "env_steps": 0}
+        if status != 0:
+            return {"value": math.inf, "error": f"wmr train exited with status {status}", "env_steps": 0}
+    for replay_buffers in (run_folder / "last_model", run_folder / "checkpoints"):  # the selected model is the same policy
+        shutil.rmtree(replay_buffers, ignore_errors=True)
+    train_s = json.loads((run_folder / name / CARD).read_text())["wall_time_s"]  # every segment's, a killed one's to its checkpoint
+    run = rollout(LearnedAgent(run_folder / name, name=f"{algo}-trial"), num_envs=episodes, seed=TUNING_SEED)
     objective = Objective("iae", lam * len(run.errors) * run.dt)  # lambda t_f, t_f the tuning episodes' horizon
     metrics = run.metrics()
     return {"value": objective.value(metrics), **mean_metrics(metrics), "diverged": int(run.terminated.sum()), "env_steps": steps,
-            "train_s": round(train_s, 1), "model": str(folder / "run" / selected_name(algo))}  # fmt: skip
+            "train_s": round(train_s, 1), "model": str(run_folder / name)}  # fmt: skip
 
 
 def trial_folder(directory: Path, params: dict[str, Any]) -> Path:
-    """A trial's folder, named by a digest of its hyperparameters: a trial asked again (the study's first, a trial a killed
-    run left running) trains again into its own folder."""
+    """A trial's folder, named by a digest of its hyperparameters: a trial asked again (a trial a killed run left
+    running) continues in its own folder, from its newest checkpoint."""
     import hashlib
     import json
 
