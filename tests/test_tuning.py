@@ -14,7 +14,18 @@ import wmr_baselines
 from wmr_baselines import CLASSICAL, OPT_IN, make_agent
 from wmr_baselines.tuned import TUNED_DIR, read_tuned, shipped_names, tuned_agents, tuned_name
 from wmr_bench.engine import SerialEngine
-from wmr_bench.tuning import GRIDS, TUNING_SEED, Objective, TuneSettings, evaluate_gains, open_study, run_study, search_space, tune
+from wmr_bench.tuning import (
+    GRIDS,
+    TUNING_SEED,
+    Objective,
+    TuneSettings,
+    evaluate_gains,
+    open_study,
+    run_study,
+    sampler_seed,
+    search_space,
+    tune,
+)
 
 
 def bowl(gains, calls=None):
@@ -27,8 +38,10 @@ def bowl(gains, calls=None):
 def toy_study(tmp_path, resume=False, seed=0):
     import optuna
 
-    return open_study(tmp_path / "toy.journal", "bowl", "minimize", optuna.samplers.TPESampler(seed=seed, multivariate=True),
-                      {"objective": "bowl"}, resume)  # fmt: skip
+    def sampler(trials: int):
+        return optuna.samplers.TPESampler(seed=sampler_seed(seed, trials), multivariate=True)
+
+    return open_study(tmp_path / "toy.journal", "bowl", "minimize", sampler, {"objective": "bowl"}, resume)
 
 
 def toy_space():
@@ -63,12 +76,25 @@ def test_a_resumed_study_keeps_its_finished_trials_and_reruns_an_interrupted_one
     assert resumed.user_attrs["interrupted"] == [interrupted.number]
 
 
+def test_a_resumed_study_asks_new_points_not_its_first_trials_again(tmp_path):
+    """Killed after 3 trials of TPE's random start and resumed, a study draws 3 points it has not drawn: a sampler seeded
+    as at the start would draw the first 3 again (as a resumed CrossQ study did, its trials 12 to 14 those of 1 to 3);
+    and two studies resumed alike draw alike."""
+    points = []
+    for folder in (tmp_path / "a", tmp_path / "b"):
+        run_study(toy_study(folder), toy_space(), bowl, trials=3, engine=SerialEngine())
+        resumed = toy_study(folder, resume=True)
+        run_study(resumed, toy_space(), bowl, trials=6, engine=SerialEngine())
+        points.append([(t.params["x"], t.params["y"]) for t in resumed.trials])
+    assert len(set(points[0])) == 6 and points[0] == points[1]
+
+
 def test_resuming_with_other_settings_is_refused_naming_the_setting(tmp_path):
     import optuna
 
-    open_study(tmp_path / "s.journal", "iae", "minimize", optuna.samplers.TPESampler(), {"episodes": 4}, resume=False)
+    open_study(tmp_path / "s.journal", "iae", "minimize", lambda _: optuna.samplers.TPESampler(), {"episodes": 4}, resume=False)
     with pytest.raises(ValueError, match="episodes was 4, now 8"):
-        open_study(tmp_path / "s.journal", "iae", "minimize", optuna.samplers.TPESampler(), {"episodes": 8}, resume=True)
+        open_study(tmp_path / "s.journal", "iae", "minimize", lambda _: optuna.samplers.TPESampler(), {"episodes": 8}, resume=True)
 
 
 def test_an_env_steps_budget_stops_the_study(tmp_path):

@@ -271,9 +271,20 @@ class StudyRun:
     resumed: list[int] = field(default_factory=list)
 
 
-def open_study(storage_path: Path, name: str, direction: str, sampler: Any, attributes: dict[str, Any], resume: bool) -> Any:
+def sampler_seed(seed: int, trials: int) -> int:
+    """The seed of a study's sampler once the study holds ``trials`` trials: ``seed`` for a new study, else one drawn from
+    (``seed``, ``trials``). A resumed study's sampler seeded as at the start would draw its first trials' points again
+    (TPE's random start): a resumed CrossQ study asked its trials 1, 2 and 3 again so."""
+    import numpy as np
+
+    return seed if trials == 0 else int(np.random.SeedSequence([seed, trials]).generate_state(1)[0])
+
+
+def open_study(storage_path: Path, name: str, direction: str, sampler_for: Callable[[int], Any], attributes: dict[str, Any],
+               resume: bool) -> Any:  # fmt: skip
     """The Optuna study ``name`` in the journal file ``storage_path``: new (ValueError if it exists and
-    not ``resume``) or resumed (ValueError if its recorded ``attributes`` differ from these)."""
+    not ``resume``) or resumed (ValueError if its recorded ``attributes`` differ from these). Its sampler is
+    ``sampler_for(n)``, n the trials the journal holds (0 for a new study; seed it by :func:`sampler_seed`)."""
     import optuna
     from optuna.storages import JournalStorage
     from optuna.storages.journal import JournalFileBackend
@@ -284,7 +295,8 @@ def open_study(storage_path: Path, name: str, direction: str, sampler: Any, attr
     exists = name in {summary.study_name for summary in optuna.get_all_study_summaries(storage)}
     if exists and not resume:
         raise ValueError(f"study {name!r} already exists in {storage_path}; pass --resume to continue it or choose another --out")
-    study = optuna.create_study(storage=storage, study_name=name, direction=direction, sampler=sampler, load_if_exists=True)
+    study = optuna.create_study(storage=storage, study_name=name, direction=direction, sampler=sampler_for(0), load_if_exists=True)
+    study.sampler = sampler_for(len(study.get_trials(deepcopy=False)))
     if exists:
         for key, value in attributes.items():
             if study.user_attrs.get(key) != value:
@@ -409,12 +421,13 @@ class TuneSettings:
         grid = GRIDS[self.agent]
         return [dict(zip(grid, values, strict=True)) for values in itertools.product(*grid.values())]
 
-    def sampler_object(self) -> Any:
+    def sampler_object(self, trials: int = 0) -> Any:
+        """The study's sampler once it holds ``trials`` trials (:func:`sampler_seed`)."""
         import optuna
 
         if self.sampler == "grid":  # every point is enqueued; the sampler never draws
             return optuna.samplers.RandomSampler(seed=self.seed)
-        return optuna.samplers.TPESampler(seed=self.seed, multivariate=True, constant_liar=True)
+        return optuna.samplers.TPESampler(seed=sampler_seed(self.seed, trials), multivariate=True, constant_liar=True)
 
     def gain_defaults(self) -> dict[str, Any]:
         """The gains and their defaults: the classical agent's, or your own law's (:func:`law_defaults`)."""
@@ -453,7 +466,7 @@ def tune(settings: TuneSettings, engine: Engine, progress: Callable[[str], None]
         attributes = {"agent": settings.agent, "objective": objective.describe(), "episodes": settings.episodes,
                       "first_seed": TUNING_SEED, "env_kwargs": settings.full_env_kwargs, "sampler": settings.sampler,
                       "sampler_seed": settings.seed, "space": {k: repr(v) for k, v in space.items()}}  # fmt: skip
-        study = open_study(storage, objective.study_name, objective.direction, settings.sampler_object(), attributes, settings.resume)
+        study = open_study(storage, objective.study_name, objective.direction, settings.sampler_object, attributes, settings.resume)
         if settings.sampler == "grid" and not study.trials:
             for point in settings.grid_points():
                 study.enqueue_trial(point)
