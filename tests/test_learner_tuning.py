@@ -122,7 +122,8 @@ class Killed(BaseException):
 
 
 @pytest.mark.parametrize("backend", ["torch", "sbx"])
-def test_a_trial_a_killed_run_left_running_continues_from_its_newest_checkpoint(backend: str, tmp_path: Path, monkeypatch) -> None:
+def test_a_trial_a_killed_run_left_running_continues_from_its_newest_checkpoint(backend: str, tmp_path: Path, monkeypatch,
+                                                                                 capsys) -> None:  # fmt: skip
     """A trial killed after its checkpoints at 200 and 400 of 800 steps resumes, asked again, at 400: its model's card
     lists both segments and their training time, and the checkpoints' replay buffers are deleted once it is scored."""
     from wmr_bench.learner_tuning import TRIAL_CHECKPOINTS, evaluate_trial, trial_folder
@@ -151,7 +152,9 @@ def test_a_trial_a_killed_run_left_running_continues_from_its_newest_checkpoint(
     assert not (run / "sac").exists()
     first_segment = json.loads((run / "checkpoints" / "sac_400_steps" / "card.json").read_text())["wall_time_s"]
 
+    capsys.readouterr()
     result = trial()
+    assert f"wmr train: {steps} steps (resumed at 400: {steps - 400}) in " in capsys.readouterr().out
     card = json.loads((run / "sac" / "card.json").read_text())
     assert card["num_timesteps"] == steps and [(s["from_step"], s["to_step"]) for s in card["segments"]] == [(0, 400), (400, steps)]
     assert card["segments"][0]["interrupted"] and "--resume" in card["segments"][1]["command"]

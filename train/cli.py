@@ -262,7 +262,9 @@ def train(args: argparse.Namespace, command: str) -> Path:
         save_model(model, chosen, {**card, "model_steps": int(model.num_timesteps)})
     else:
         replace_directory_atomically(chosen, lambda temporary: shutil.copytree(out / selected, temporary, dirs_exist_ok=True))
-    print(f"wmr train: {model.num_timesteps} steps in {wall_time:.0f} s; selected {selected} -> {chosen}")
+    trained = f"{model.num_timesteps} steps" if start_steps == 0 else \
+        f"{model.num_timesteps} steps (resumed at {start_steps}: {model.num_timesteps - start_steps})"  # fmt: skip
+    print(f"wmr train: {trained} in {wall_time:.0f} s; selected {selected} -> {chosen}")
     return chosen
 
 

@@ -300,6 +300,7 @@ def tune_learner(settings: LearnerTuneSettings, engine: Any, progress: Callable[
                   "first_seed": TUNING_SEED, "seed": settings.seed, "sampler_seed": settings.sampler_seed, "lambda": settings.lam,
                   "space": {k: repr(v) for k, v in space.items()}, "backend": settings.backend}  # fmt: skip
     attributes = json.loads(json.dumps(attributes))  # the journal's JSON form, so a resumed study compares equal
+
     def sampler(trials: int) -> Any:
         return optuna.samplers.TPESampler(seed=sampler_seed(settings.sampler_seed, trials), multivariate=True, constant_liar=True)
 
