@@ -35,6 +35,18 @@ def test_each_seed_gets_the_single_seed_command_with_its_own_run_directory():
     assert seed_argv(argv, 1, Path("runs/x")) == ["--total-steps", "9", "--seed", "1", "--out", "runs/x/seed_1"]
 
 
+def test_a_seed_killed_after_its_last_checkpoint_resumes_from_the_one_before(tmp_path):
+    """Killed between its checkpoint at the total steps (and its last model) and its selected model, a seed has no step
+    left to train there, which --resume refuses: it resumes from the newest checkpoint short of the total."""
+    run = tmp_path / "seed_0"
+    for folder, steps in (("checkpoints/ppo_256_steps", 256), ("checkpoints/ppo_512_steps", 512), ("last_model", 512)):
+        (run / folder).mkdir(parents=True)
+        (run / folder / CARD).write_text(json.dumps({"model_steps": steps}))
+    assert seed_state(run, 512) == ("checkpoint", run / "checkpoints" / "ppo_256_steps")
+    assert seed_state(run, 1024) == ("checkpoint", run / "checkpoints" / "ppo_512_steps")
+    assert seed_state(run, 256) == ("new", None)
+
+
 def test_two_seeds_train_apart_and_a_resumed_run_skips_the_finished_one(tmp_path, capsys):
     out = tmp_path / "seeds"
     assert main(["--seeds", "0-1", "--serial", "--out", str(out), *TINY]) == 0

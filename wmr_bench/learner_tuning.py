@@ -245,18 +245,17 @@ def evaluate_trial(params: dict[str, Any], *, algo: str, base: dict[str, Any], s
     from wmr_train.agent import LearnedAgent
     from wmr_train.cli import main as train_main
     from wmr_train.cli import selected_name
-    from wmr_train.model_store import CARD, run_checkpoints
+    from wmr_train.model_store import CARD
 
     folder = trial_folder(Path(directory), params)
     run_folder, name = folder / "run", selected_name(algo)
-    if seed_state(run_folder, steps, name)[0] != "done":  # a trial a killed run left trained and unscored needs no training
+    state, newest = seed_state(run_folder, steps, name)  # as a killed seed of wmr train --seeds resumes
+    if state != "done":  # a trial a killed run left trained and unscored needs no training
         entry = trial_entry(algo, base, params)
         conf = write_text(folder / "conf.yml", yaml.safe_dump({"WMRSlip-v0": entry}, sort_keys=False))
-        # the newest checkpoint short of the end (a run killed between its last checkpoint and its selected model redoes a part)
-        newest = [path for taken, path in run_checkpoints(run_folder, name) if taken < steps and (path / CARD).is_file()][-1:]
         argv = ["--algo", algo, "--backend", backend, "--conf-file", str(conf), "--total-steps", str(steps), "--seed", str(seed),
                 "--eval-freq", "0", "--checkpoint-freq", str(max(steps // TRIAL_CHECKPOINTS, 1)), "--no-progress-bar",
-                "--out", str(run_folder), *(["--resume", str(newest[0])] if newest else [])]  # fmt: skip
+                "--out", str(run_folder), *([] if newest is None else ["--resume", str(newest)])]  # fmt: skip
         try:
             status = train_main(argv)
         except (RuntimeError, ValueError) as error:  # a NaN in the networks, a combination torch refuses

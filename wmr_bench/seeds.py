@@ -71,8 +71,10 @@ def seed_argv(argv: list[str], seed: int, out: Path) -> list[str]:
 
 def seed_state(run: Path, total_steps: int, name: str = "ppo") -> tuple[str, Path | None]:
     """("done", None) when ``run/<name>`` (the selected model, ``wmr_train.cli.selected_name``) has ``total_steps``;
-    ("checkpoint", its directory) for the latest checkpoint, or ``run/last_model`` where that has more steps (a finished
-    run trained on to a larger ``total_steps`` without checkpoints); ("new", None) otherwise."""
+    ("checkpoint", its directory) for the latest checkpoint short of ``total_steps``, or ``run/last_model`` where that
+    has more steps (a finished run trained on to a larger ``total_steps`` without checkpoints); ("new", None) otherwise.
+    A model at ``total_steps`` without the selected model (a run killed between its last checkpoint and its end) has no
+    step left to train, which ``--resume`` refuses: the one before it is resumed and the rest trained again."""
     from wmr_train.model_store import CARD, run_checkpoints
 
     card = run / name / CARD
@@ -81,6 +83,7 @@ def seed_state(run: Path, total_steps: int, name: str = "ppo") -> tuple[str, Pat
     saved = [(steps, 1, path) for steps, path in run_checkpoints(run, name) if (path / CARD).is_file()]
     if (last := run / "last_model" / CARD).is_file():
         saved.append((int(json.loads(last.read_text())["model_steps"]), 0, last.parent))  # a checkpoint of as many steps first
+    saved = [model for model in saved if model[0] < total_steps]
     if saved:
         return "checkpoint", max(saved)[2]
     return "new", None

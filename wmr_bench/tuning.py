@@ -292,11 +292,12 @@ def open_study(storage_path: Path, name: str, direction: str, sampler_for: Calla
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage_path.parent.mkdir(parents=True, exist_ok=True)
     storage = JournalStorage(JournalFileBackend(str(storage_path)))
-    exists = name in {summary.study_name for summary in optuna.get_all_study_summaries(storage)}
+    held = {summary.study_name: summary.n_trials for summary in optuna.get_all_study_summaries(storage)}
+    exists = name in held
     if exists and not resume:
         raise ValueError(f"study {name!r} already exists in {storage_path}; pass --resume to continue it or choose another --out")
-    study = optuna.create_study(storage=storage, study_name=name, direction=direction, sampler=sampler_for(0), load_if_exists=True)
-    study.sampler = sampler_for(len(study.get_trials(deepcopy=False)))
+    study = optuna.create_study(storage=storage, study_name=name, direction=direction, sampler=sampler_for(held.get(name, 0)),
+                                load_if_exists=True)  # fmt: skip
     if exists:
         for key, value in attributes.items():
             if study.user_attrs.get(key) != value:
