@@ -487,6 +487,8 @@ def test_what_the_learning_page_says_of_the_leaderboard_holds_in_the_committed_f
     # the shipped tqc, the 1.8 M ensemble of seed 3: dominates the shipped ppo on both sets and is dominated by tuned FSMC
     # alone; its regret to the realistic front is below 2 on both sets, below the 1.2 M ensemble of seed 2 shipped
     # before (2.16 and 1.81, the changelog)
+    unshipped = ("sac-scratch", "td3-scratch", "ppo-scratch")  # no seed of theirs tracks as well as the shipped ppo
+    assert all(row["iae_mean"] > ranking["ppo"]["iae_mean"] for learner in unshipped for row in per_seed[learner])
     shipped = ranking["tqc"]
     assert shipped["n"] == 100 and shipped["n_diverged"] == 0 and dominates(shipped, ranking["ppo"])
     assert [agent for agent, row in ranking.items() if dominates(row, shipped)] == ["fsmc-tuned"]
