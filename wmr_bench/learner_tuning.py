@@ -17,8 +17,8 @@ shipped YAML (``train/<algo>.yml``; PPO's is ``train/ppo_objective.yml``, both o
 
 The budget is ``trials`` x ``steps`` training env steps (the evaluation episodes besides), the same for every algorithm
 given the same arguments; the first trial of a new study is the base YAML itself when its values lie in the space (so
-the tuned entry is never worse than the shipped one on the tuning robots), and TPE (seeded by
-:func:`wmr_bench.tuning.sampler_seed`; multivariate, constant liar) asks the rest. A trial that fails to train (a
+the tuned entry is never worse than the shipped one on the tuning robots), and TPE (:func:`wmr_bench.tuning.tpe_sampler`:
+seeded, multivariate, constant liar) asks the rest. A trial that fails to train (a
 hyperparameter combination the algorithm refuses, a NaN) scores infinity.
 The study lives in an Optuna journal (``OUT/<algo>/study.journal``), so ``resume`` continues a killed study as
 ``wmr tune`` does (:func:`wmr_bench.tuning.run_study`). The result is ``OUT/<algo>/<algo>-tuned.yml``, the best trial's
@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from wmr_bench.tuning import TUNING_SEED, Objective, open_study, rollout, run_study, sampler_seed
+from wmr_bench.tuning import TUNING_SEED, Objective, open_study, rollout, run_study, tpe_sampler
 from wmr_files.atomic import write_text
 from wmr_gym.metrics import mean_metrics
 from wmr_gym.validation import check_choice, check_integer
@@ -286,7 +286,6 @@ def tune_learner(settings: LearnerTuneSettings, engine: Any, progress: Callable[
     """Run the study of ``settings`` on ``engine``; write ``<algo>-tuned.yml`` and its card. Returns the card."""
     import json
 
-    import optuna
     import yaml
     from optuna.trial import TrialState
 
@@ -299,10 +298,7 @@ def tune_learner(settings: LearnerTuneSettings, engine: Any, progress: Callable[
                   "first_seed": TUNING_SEED, "seed": settings.seed, "sampler_seed": settings.sampler_seed, "lambda": settings.lam,
                   "space": {k: repr(v) for k, v in space.items()}, "backend": settings.backend}  # fmt: skip
     attributes = json.loads(json.dumps(attributes))  # the journal's JSON form, so a resumed study compares equal
-
-    def sampler(trials: int) -> Any:
-        return optuna.samplers.TPESampler(seed=sampler_seed(settings.sampler_seed, trials), multivariate=True, constant_liar=True)
-
+    sampler = functools.partial(tpe_sampler, settings.sampler_seed)
     study = open_study(directory / "study.journal", "iae+lam*tf*p_avg", "minimize", sampler, attributes, settings.resume)
     evaluate = functools.partial(evaluate_trial, algo=settings.algo, base=base, steps=settings.steps, seed=settings.seed,
                                  episodes=settings.episodes, lam=settings.lam, directory=str(directory),

@@ -280,6 +280,13 @@ def sampler_seed(seed: int, trials: int) -> int:
     return seed if trials == 0 else int(np.random.SeedSequence([seed, trials]).generate_state(1)[0])
 
 
+def tpe_sampler(seed: int, trials: int) -> Any:
+    """The tuners' TPE sampler (multivariate, constant liar) of a study holding ``trials`` trials (:func:`sampler_seed`)."""
+    import optuna
+
+    return optuna.samplers.TPESampler(seed=sampler_seed(seed, trials), multivariate=True, constant_liar=True)
+
+
 def open_study(storage_path: Path, name: str, direction: str, sampler_for: Callable[[int], Any], attributes: dict[str, Any],
                resume: bool) -> Any:  # fmt: skip
     """The Optuna study ``name`` in the journal file ``storage_path``: new (ValueError if it exists and
@@ -422,13 +429,13 @@ class TuneSettings:
         grid = GRIDS[self.agent]
         return [dict(zip(grid, values, strict=True)) for values in itertools.product(*grid.values())]
 
-    def sampler_object(self, trials: int = 0) -> Any:
-        """The study's sampler once it holds ``trials`` trials (:func:`sampler_seed`)."""
+    def sampler_object(self, trials: int) -> Any:
+        """The study's sampler once it holds ``trials`` trials (:func:`tpe_sampler`)."""
         import optuna
 
         if self.sampler == "grid":  # every point is enqueued; the sampler never draws
             return optuna.samplers.RandomSampler(seed=self.seed)
-        return optuna.samplers.TPESampler(seed=sampler_seed(self.seed, trials), multivariate=True, constant_liar=True)
+        return tpe_sampler(self.seed, trials)
 
     def gain_defaults(self) -> dict[str, Any]:
         """The gains and their defaults: the classical agent's, or your own law's (:func:`law_defaults`)."""
